@@ -1,0 +1,11 @@
+# The default scenarios are embedded so that `dtmr demo` runs from anywhere.
+set(DTMR_EMBEDDED_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/cli/embedded_scenarios.hpp)
+file(READ ${PROJECT_SOURCE_DIR}/scenarios/paper_sim.yaml DTMR_PAPER_SIM_YAML)
+configure_file(embedded_scenarios.hpp.in ${DTMR_EMBEDDED_HEADER} @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenarios/paper_sim.yaml)
+
+add_executable(dtmr main.cpp simulate_command.cpp)
+target_include_directories(dtmr PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(dtmr PRIVATE dtmr::sim CLI11::CLI11)
+dtmr_set_warnings(dtmr)
+install(TARGETS dtmr EXPORT dtmrTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,0 +1,15 @@
+#pragma once
+// Command registration: each command group lives in its own file and adds its subcommands to
+// the app. A command's callback stores its exit code in `exit_code` (0 success, 1 negative
+// verdict); bad input throws dtmr::InputError, which main turns into exit code 2.
+#include <CLI/CLI.hpp>
+
+namespace dtmr::cli {
+
+struct Context {
+  int exit_code = 0;
+};
+
+void AddSimulateCommands(CLI::App& app, Context& context);  // simulate, demo
+
+}  // namespace dtmr::cli

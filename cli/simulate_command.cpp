@@ -1,0 +1,128 @@
+// dtmr simulate, dtmr demo.
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+#include "cli/commands.hpp"
+#include "cli/embedded_scenarios.hpp"
+#include "cli/progress.hpp"
+#include "common/atomic_file.hpp"
+#include "common/input_error.hpp"
+#include "sim/controller_factory.hpp"
+#include "sim/episode_io.hpp"
+#include "sim/runner.hpp"
+#include "sim/scenario.hpp"
+
+namespace dtmr::cli {
+namespace {
+
+struct SimulateOptions {
+  std::string scenario, failure = "nominal", controller, out;
+  std::uint64_t seed = 1;
+  double onset = -1;  // <0: the scenario's failure_onset
+};
+
+sim::EpisodeResult Simulate(const sim::Scenario& scenario, const std::string& controller_name,
+                            const std::string& failure, std::uint64_t seed, double onset,
+                            const std::string& label) {
+  scenario.ModelOf(failure);  // validates the name before any work
+  auto controller = sim::MakeController(scenario, controller_name);
+  sim::FixedControllerPolicy policy(*controller, "none");
+  sim::EpisodeOptions options;
+  options.failure = failure;
+  options.seed = seed;
+  options.onset = onset >= 0 ? onset : scenario.failure_onset;
+  Progress progress(label);
+  options.on_step = [&](double t) {
+    std::ostringstream os;
+    os << "t = " << t << " s";
+    progress.Update(t, scenario.duration, os.str());
+  };
+  return sim::RunEpisode(scenario, policy, options);
+}
+
+void PrintSummary(const sim::EpisodeResult& r) {
+  std::cout << r.controller << " under " << r.failure << ": "
+            << (r.collided ? "COLLIDED at t = " + std::to_string(r.collision_time) + " s"
+                : r.reached_goal
+                    ? "reached the goal at t = " + std::to_string(r.time_to_goal) + " s"
+                    : "did not reach the goal")
+            << ", min clearance " << r.min_clearance << " m, mean path error " << r.mean_path_error
+            << " m\n";
+}
+
+int RunSimulate(const SimulateOptions& o) {
+  const sim::Scenario scenario = sim::LoadScenario(o.scenario);
+  const std::string controller = o.controller.empty() ? scenario.nominal_controller : o.controller;
+  const auto result = Simulate(scenario, controller, o.failure, o.seed, o.onset, "simulate");
+  sim::WriteEpisode(o.out, scenario, result,
+                    scenario.name + ": " + controller + " under " + o.failure);
+  PrintSummary(result);
+  std::cout << "wrote " << o.out << "/{trajectory.csv,summary.json,trajectory.svg}\n";
+  return 0;
+}
+
+int RunDemo(const std::string& out, const std::string& scenario_file) {
+  const sim::Scenario scenario =
+      scenario_file.empty() ? sim::ParseScenario(kPaperSimYaml, "<embedded paper_sim.yaml>")
+                            : sim::LoadScenario(scenario_file);
+  EnsureDirectory(out);
+  const std::vector<std::string> colors{"#2ca02c", "#d62728", "#ff7f0e", "#9467bd",
+                                        "#8c564b", "#e377c2", "#17becf", "#bcbd22"};
+  std::vector<sim::PlotPath> paths;
+  std::ostringstream report;
+  report << "# dtmr demo: " << scenario.name << "\n\n"
+         << scenario.description << "\n\n"
+         << "Every run uses the nominal controller `" << scenario.nominal_controller
+         << "` with no correction; the failure starts at t = " << scenario.failure_onset
+         << " s.\n\n![trajectories](trajectories.svg)\n\n"
+         << "| failure | collided | reached goal | time to goal [s] | min clearance [m] | mean "
+            "path error [m] |\n"
+         << "|---|---|---|---|---|---|\n";
+  std::size_t i = 0;
+  for (const auto& failure : scenario.FailureNames(false)) {
+    const auto r =
+        Simulate(scenario, scenario.nominal_controller, failure, 1, -1, "demo " + failure);
+    const auto dir = std::filesystem::path(out) / "runs" / failure;
+    sim::WriteEpisode(dir, scenario, r, scenario.name + ": no correction under " + failure);
+    PrintSummary(r);
+    auto p = sim::ToPlotPath(r, failure == "nominal" ? "nominal" : failure + ", no correction",
+                             colors[i++ % colors.size()]);
+    paths.push_back(std::move(p));
+    report << "| " << failure << " | " << (r.collided ? "yes" : "no") << " | "
+           << (r.reached_goal ? "yes" : "no") << " | "
+           << (r.reached_goal ? std::to_string(r.time_to_goal) : "-") << " | " << r.min_clearance
+           << " | " << r.mean_path_error << " |\n";
+  }
+  WriteFileAtomically(std::filesystem::path(out) / "trajectories.svg",
+                      sim::PlotScenario(scenario, paths, scenario.name + ": no correction"));
+  WriteFileAtomically(std::filesystem::path(out) / "report.md", report.str());
+  std::cout << "wrote " << out << "/report.md, " << out << "/trajectories.svg and " << out
+            << "/runs/<failure>/\n";
+  return 0;
+}
+
+}  // namespace
+
+void AddSimulateCommands(CLI::App& app, Context& context) {
+  auto opts = std::make_shared<SimulateOptions>();
+  CLI::App* sim = app.add_subcommand(
+      "simulate", "Run one closed-loop episode with a fixed controller (no monitor)");
+  sim->add_option("--scenario", opts->scenario, "Scenario YAML file")->required();
+  sim->add_option("--failure", opts->failure, "Failure to inject (nominal or a key of failures:)");
+  sim->add_option("--controller", opts->controller,
+                  "Controller to deploy (default: the nominal one)");
+  sim->add_option("--seed", opts->seed, "Episode seed (noise)");
+  sim->add_option("--onset", opts->onset, "Failure onset time [s] (default: the scenario's)");
+  sim->add_option("--out", opts->out, "Output directory")->required();
+  sim->callback([opts, &context] { context.exit_code = RunSimulate(*opts); });
+
+  auto out = std::make_shared<std::string>("dtmr-demo");
+  auto scenario = std::make_shared<std::string>();
+  CLI::App* demo = app.add_subcommand("demo", "The paper's simulation case study end to end");
+  demo->add_option("--out", *out, "Output directory")->capture_default_str();
+  demo->add_option("--scenario", *scenario, "Scenario (default: the embedded paper_sim.yaml)");
+  demo->callback([out, scenario, &context] { context.exit_code = RunDemo(*out, *scenario); });
+}
+
+}  // namespace dtmr::cli

@@ -1,0 +1,34 @@
+# Helpers to declare a stage library with uniform warnings, include paths and install rules.
+#   dtmr_add_library(NAME stage SOURCES ... [PUBLIC_DEPS ...] [PRIVATE_DEPS ...])
+# creates target dtmr_<stage> with alias dtmr::<stage>; headers are included as <stage/foo.hpp>.
+function(dtmr_set_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic)
+endfunction()
+
+function(dtmr_add_library)
+  cmake_parse_arguments(A "" "NAME" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  set(t dtmr_${A_NAME})
+  add_library(${t} ${A_SOURCES})
+  add_library(dtmr::${A_NAME} ALIAS ${t})
+  set_target_properties(${t} PROPERTIES EXPORT_NAME ${A_NAME} OUTPUT_NAME dtmr_${A_NAME})
+  target_include_directories(${t} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+                                         $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/dtmr>)
+  target_compile_features(${t} PUBLIC cxx_std_20)
+  target_link_libraries(${t} PUBLIC ${A_PUBLIC_DEPS} PRIVATE ${A_PRIVATE_DEPS})
+  dtmr_set_warnings(${t})
+  install(TARGETS ${t} EXPORT dtmrTargets
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/dtmr/${A_NAME}
+          FILES_MATCHING PATTERN "*.hpp")
+endfunction()
+
+# dtmr_add_test(NAME name SOURCES ... DEPS ...): one GoogleTest executable registered with ctest.
+function(dtmr_add_test)
+  cmake_parse_arguments(A "" "NAME" "SOURCES;DEPS;LABELS" ${ARGN})
+  add_executable(${A_NAME} ${A_SOURCES})
+  target_link_libraries(${A_NAME} PRIVATE ${A_DEPS} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${A_NAME} PRIVATE DTMR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                               DTMR_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  dtmr_set_warnings(${A_NAME})
+  gtest_discover_tests(${A_NAME} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${A_LABELS}")
+endfunction()

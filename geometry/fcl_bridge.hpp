@@ -1,0 +1,31 @@
+#pragma once
+// FCL bridge: the obstacles' convex parts as FCL prisms and the robot footprint as a sphere in the
+// z = 0 plane, for fast floating-point proximity checks. Its answers are approximate (GJK with a
+// distance tolerance of 1e-6 m, double rounding): a pre-filter or a simulator check, never a
+// safety verdict. Covers obstacles only; the workspace boundary is checked by ClearanceField or
+// exactly by ExactMap.
+#include <memory>
+
+#include "geometry/map.hpp"
+#include "geometry/polygon.hpp"
+
+namespace dtmr::geometry {
+
+class FclObstacleSet {
+ public:
+  explicit FclObstacleSet(const Map& map);
+  ~FclObstacleSet();
+  FclObstacleSet(FclObstacleSet&&) noexcept;
+  FclObstacleSet& operator=(FclObstacleSet&&) noexcept;
+
+  // Distance from the disc (center, radius) to the nearest obstacle part; 0 or negative (the
+  // penetration depth estimate is not used) when they collide. +infinity with no obstacles.
+  double Distance(const Point2& center, double radius) const;
+  bool Collides(const Point2& center, double radius) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace dtmr::geometry

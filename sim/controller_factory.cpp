@@ -1,0 +1,81 @@
+#include "sim/controller_factory.hpp"
+
+#include "common/input_error.hpp"
+#include "mpc/pure_pursuit.hpp"
+
+namespace dtmr::sim {
+namespace {
+
+// Takes the named parameters out of the spec; whatever is left is unknown.
+class ParamReader {
+ public:
+  ParamReader(const Scenario& scenario, const ControllerSpec& spec)
+      : scenario_(scenario), spec_(spec), left_(spec.params) {}
+
+  void Take(const std::string& name, double* value) {
+    auto it = left_.find(name);
+    if (it == left_.end()) return;
+    *value = it->second;
+    left_.erase(it);
+  }
+  void Take(const std::string& name, int* value) {
+    double v = *value;
+    Take(name, &v);
+    if (v != static_cast<int>(v)) Fail(name, "must be an integer");
+    *value = static_cast<int>(v);
+  }
+  [[noreturn]] void Fail(const std::string& name, const std::string& reason) const {
+    auto line = spec_.param_lines.find(name);
+    throw InputError(scenario_.file, line == spec_.param_lines.end() ? spec_.line : line->second,
+                     "controllers." + spec_.name + ".params." + name, reason);
+  }
+  void Finish() const {
+    if (!left_.empty())
+      Fail(left_.begin()->first, "unknown parameter for a " + spec_.type + " controller");
+  }
+
+ private:
+  const Scenario& scenario_;
+  const ControllerSpec& spec_;
+  std::map<std::string, double> left_;
+};
+
+}  // namespace
+
+std::unique_ptr<mpc::Controller> MakeController(const Scenario& scenario,
+                                                const ControllerSpec& spec) {
+  const mpc::FailureModel model = scenario.ModelOf(spec.model);
+  ParamReader params(scenario, spec);
+  if (spec.type == "pure_pursuit") {
+    mpc::PurePursuitOptions o;
+    o.speed = scenario.reference.speed();
+    o.horizon_steps = scenario.HorizonSteps();
+    o.dt = scenario.dt;
+    params.Take("lookahead", &o.lookahead);
+    params.Take("speed", &o.speed);
+    params.Take("min_speed", &o.min_speed);
+    params.Take("curvature_slowdown", &o.curvature_slowdown);
+    params.Finish();
+    std::string why;
+    if (!o.IsValid(&why)) {
+      throw InputError(scenario.file, spec.line, "controllers." + spec.name, why);
+    }
+    return std::make_unique<mpc::PurePursuit>(spec.name, scenario.reference, scenario.robot, model,
+                                              o);
+  }
+  throw InputError(scenario.file, spec.line, "controllers." + spec.name + ".type",
+                   "controller type '" + spec.type + "' is not available in this build");
+}
+
+std::unique_ptr<mpc::Controller> MakeController(const Scenario& scenario, const std::string& name) {
+  const ControllerSpec* spec = scenario.FindController(name);
+  if (!spec) {
+    std::string known;
+    for (const auto& c : scenario.controllers) known += (known.empty() ? "" : ", ") + c.name;
+    throw InputError(scenario.file, 0, "controllers",
+                     "unknown controller '" + name + "' (known: " + known + ")");
+  }
+  return MakeController(scenario, *spec);
+}
+
+}  // namespace dtmr::sim

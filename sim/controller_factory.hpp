@@ -1,0 +1,19 @@
+#pragma once
+// Builds the controllers named in a scenario (`controllers:`), each with the model of the failure
+// it is tuned for, its parameters and its back end. Unknown parameters are InputErrors with the
+// scenario file and line.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "mpc/controller.hpp"
+#include "sim/scenario.hpp"
+
+namespace dtmr::sim {
+
+std::unique_ptr<mpc::Controller> MakeController(const Scenario& scenario,
+                                                const ControllerSpec& spec);
+// By name; throws InputError listing the known controllers if absent.
+std::unique_ptr<mpc::Controller> MakeController(const Scenario& scenario, const std::string& name);
+
+}  // namespace dtmr::sim

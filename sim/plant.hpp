@@ -1,0 +1,46 @@
+#pragma once
+// The plant: the true robot, with a failure injected at an onset time, process noise on the
+// state and measurement noise on what the controllers observe.
+#include <cstdint>
+#include <vector>
+
+#include "mpc/unicycle.hpp"
+#include "sim/random.hpp"
+#include "sim/scenario.hpp"
+
+namespace dtmr::sim {
+
+class Plant {
+ public:
+  Plant(const Scenario& scenario, mpc::FailureModel failure, double onset, const mpc::State& start,
+        std::uint64_t seed);
+
+  const mpc::State& state() const { return state_; }
+  double time() const { return time_; }
+  bool FailureActive() const { return time_ >= onset_; }
+  // The model in force now (nominal before the onset).
+  const mpc::FailureModel& ActiveModel() const;
+
+  // The state as sensed: true state plus measurement noise.
+  mpc::State Observe();
+  // Clamps u to the robot's limits and applies it for one control period dt, integrating with
+  // RK4 at dt / substeps; process noise enters after each period, spread linearly over its
+  // sub-steps so the fine path stays continuous. Returns the fine path: substeps + 1 states
+  // from the state before to the state after the period.
+  const std::vector<mpc::State>& Step(const mpc::Input& u);
+  // The input actually applied in the last Step (after clamping).
+  const mpc::Input& applied() const { return applied_; }
+
+ private:
+  const Scenario& scenario_;
+  mpc::FailureModel failure_;
+  mpc::FailureModel nominal_;
+  double onset_;
+  mpc::State state_;
+  double time_ = 0.0;
+  Random random_;
+  mpc::Input applied_ = mpc::Input::Zero();
+  std::vector<mpc::State> fine_;
+};
+
+}  // namespace dtmr::sim

@@ -1,0 +1,98 @@
+#pragma once
+// The closed-loop runner: a policy (a fixed controller, or the recovery loop) drives the plant;
+// collisions are detected continuously along the fine RK4 path; the episode stops on collision,
+// on reaching the goal (or finishing the patrol laps), or at the scenario's duration.
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "geometry/clearance.hpp"
+#include "mpc/controller.hpp"
+#include "sim/plant.hpp"
+#include "sim/scenario.hpp"
+
+namespace dtmr::sim {
+
+// What a policy decides in one control period.
+struct Action {
+  mpc::Input input = mpc::Input::Zero();
+  std::string controller;  // name of the controller deployed
+  mpc::Plan plan;          // its plan (predictions), may be empty for a fail-safe stop
+  bool fail_safe = false;
+};
+
+class Policy {
+ public:
+  virtual ~Policy() = default;
+  virtual std::string name() const = 0;
+  // Decides from the observed state at time t.
+  virtual Action Act(const mpc::State& observed, double t) = 0;
+};
+
+// Deploys one controller throughout. A plan that is not usable is never applied: the remaining
+// inputs of the last usable plan are (shifted by one period), else the robot stops.
+class FixedControllerPolicy final : public Policy {
+ public:
+  explicit FixedControllerPolicy(mpc::Controller& controller, std::string policy_name = "none");
+  std::string name() const override { return policy_name_; }
+  Action Act(const mpc::State& observed, double t) override;
+
+ private:
+  mpc::Controller& controller_;
+  std::string policy_name_;
+  mpc::Plan last_;
+  std::size_t last_offset_ = 0;
+};
+
+struct EpisodeOptions {
+  std::string failure = "nominal";
+  double onset = 0.0;
+  std::uint64_t seed = 1;
+  double duration = 0.0;  // 0: the scenario's
+  bool use_start_override = false;
+  mpc::State start = mpc::State::Zero();
+  // Called after every period with the step just recorded (progress, logging).
+  std::function<void(double t)> on_step;
+};
+
+struct StepRecord {
+  double t = 0;
+  mpc::State state;     // true state at t
+  mpc::State observed;  // what the policy saw at t
+  mpc::Input input;     // applied over [t, t + dt)
+  std::string controller;
+  mpc::SolveStatus status = mpc::SolveStatus::kConverged;
+  bool fail_safe = false;
+  std::vector<mpc::State> predicted;  // the plan's predicted states x_p(0..N)
+  double clearance = 0;               // min clearance of the footprint centre over the period
+  double solve_seconds = 0;
+};
+
+struct EpisodeResult {
+  std::string policy, failure, controller;
+  std::uint64_t seed = 0;
+  std::vector<StepRecord> steps;
+  std::vector<mpc::State> fine_path;  // every RK4 sub-step state
+  bool collided = false;
+  double collision_time = -1;
+  geometry::Point2 collision_point{};
+  bool reached_goal = false;
+  double time_to_goal = -1;
+  double min_clearance = 0;        // min over the fine path of (clearance - radius)
+  double mean_tracking_error = 0;  // mean distance to the time-indexed reference
+  double mean_path_error = 0;      // mean distance to the reference path (cross-track)
+  int fail_safe_steps = 0;
+  int unusable_plans = 0;
+  double end_time = 0;
+};
+
+// The margin that covers the gap between a sub-step chord and the arc the robot drives: the
+// footprint centre deviates from the chord by at most h^2 |a|_max / 8, with the lateral
+// acceleration |a| <= |v_e| |omega_e| (wind adds no acceleration). See docs/simulation.md.
+double ChordMargin(double h, double v_max, double omega_max);
+
+EpisodeResult RunEpisode(const Scenario& scenario, Policy& policy, const EpisodeOptions& options);
+
+}  // namespace dtmr::sim

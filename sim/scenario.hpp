@@ -1,0 +1,96 @@
+#pragma once
+// Scenarios: the YAML files in scenarios/. Loading is strict: an unknown key, a wrong type, a
+// non-finite number, an invalid polygon, an obstacle outside the workspace or a start that
+// collides is an InputError naming the file, the line and the key. See docs/scenarios.md.
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "geometry/map.hpp"
+#include "mpc/reference.hpp"
+#include "mpc/unicycle.hpp"
+
+namespace dtmr::sim {
+
+struct FailureSpec {
+  std::string name;
+  std::vector<mpc::FailureTransform> transforms;
+  mpc::FailureModel model;
+  bool train = true;  // false: held out of training (the `unknown` failure)
+  int line = 0;
+};
+
+// A controller as written in the scenario. `params` are the numeric options of its type (MPC
+// weights, pursuit gains); the factory that builds it validates them and rejects unknown names.
+struct ControllerSpec {
+  std::string name;
+  std::string type;     // "pure_pursuit" | "mpc"
+  std::string model;    // failure it is tuned for: "nominal" or a key of `failures`
+  std::string backend;  // MPC back end: "sqp" | "ipopt" (empty for pure_pursuit)
+  std::map<std::string, double> params;
+  std::map<std::string, int> param_lines;
+  int line = 0;
+};
+
+struct NoiseSpec {
+  double process_xy = 0.0;         // std of position noise per sqrt(s) [m/sqrt(s)]
+  double process_theta = 0.0;      // [rad/sqrt(s)]
+  double measurement_xy = 0.0;     // std of observed position [m]
+  double measurement_theta = 0.0;  // [rad]
+};
+
+// Parameters of the run-time loop (the paper's gamma, eta*, Bayesian likelihoods and N_s).
+struct RecoverySpec {
+  double gamma = 0.75;             // confidence threshold
+  double eta_star = 0.25;          // performance threshold on ||(dx, dy, dtheta)||
+  double p_meet_given_good = 0.8;  // Pr(eta < eta* | controller is right)
+  double p_meet_given_bad = 0.3;   // Pr(eta < eta* | controller is wrong)
+  int neighbors = 10;              // N_s of the perturbation scheme
+};
+
+struct TrainingSpec {
+  int episodes = 4;              // per controller-failure pair
+  double start_jitter_xy = 0.1;  // uniform half-width [m]
+  double start_jitter_theta = 0.05;
+  double duration = 0.0;  // 0: the scenario's duration
+};
+
+struct Scenario {
+  std::string file;
+  std::string name;
+  std::string description;
+  double dt = 0.1;
+  double horizon = 5.0;  // seconds; steps = round(horizon / dt)
+  double duration = 40.0;
+  int substeps = 10;  // RK4 sub-steps per control period in the plant
+  mpc::RobotLimits robot;
+  mpc::State start = mpc::State::Zero();
+  std::optional<geometry::Point2> goal;  // open task; absent for a patrol
+  double goal_tolerance = 0.3;
+  double laps = 0.0;  // patrol: laps to complete
+  mpc::Reference reference = mpc::Reference::Path({{0, 0}, {1, 0}}, 1.0);
+  geometry::Map map = geometry::Map::Create({{0, 0}, {1, 0}, {0, 1}}, {});
+  std::vector<std::string> obstacle_names;
+  std::vector<FailureSpec> failures;  // in file order; "nominal" is implicit, never listed
+  double failure_onset = 0.0;
+  std::vector<ControllerSpec> controllers;  // in file order
+  std::string nominal_controller;           // the controller for `nominal`
+  NoiseSpec noise;
+  RecoverySpec recovery;
+  TrainingSpec training;
+
+  int HorizonSteps() const;
+  // nullptr if absent. "nominal" yields the nominal model.
+  const FailureSpec* FindFailure(const std::string& name) const;
+  const ControllerSpec* FindController(const std::string& name) const;
+  // The model for a failure name ("nominal" or a listed failure); throws InputError if unknown.
+  mpc::FailureModel ModelOf(const std::string& failure) const;
+  // Names: "nominal" first, then the listed failures.
+  std::vector<std::string> FailureNames(bool training_only) const;
+};
+
+Scenario LoadScenario(const std::string& path);
+Scenario ParseScenario(const std::string& yaml_text, const std::string& file);
+
+}  // namespace dtmr::sim
