@@ -1,0 +1,13 @@
+# Google Benchmark programs (not run by ctest). Each stage adds its own below.
+find_package(benchmark REQUIRED)
+function(dtmr_add_benchmark name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE benchmark::benchmark)
+  target_compile_definitions(${name} PRIVATE DTMR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  dtmr_set_warnings(${name})
+endfunction()
+foreach(stage geometry mpc sim trees reach recovery verify proofs)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${stage}/CMakeLists.txt)
+    add_subdirectory(${stage})
+  endif()
+endforeach()
