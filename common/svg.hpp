@@ -41,7 +41,7 @@ class SvgCanvas {
   double xmin_, xmax_, ymin_, ymax_;
   double scale_;
   double width_, height_;
-  double margin_left_ = 60, margin_right_ = 180, margin_top_ = 40, margin_bottom_ = 50;
+  double margin_left_ = 60, margin_right_ = 240, margin_top_ = 40, margin_bottom_ = 50;
   std::string title_, x_label_ = "x [m]", y_label_ = "y [m]";
   std::vector<std::string> body_;
   std::vector<std::pair<std::string, SvgStyle>> legend_;

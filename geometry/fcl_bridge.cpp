@@ -60,7 +60,10 @@ double FclObstacleSet::Distance(const Point2& center, double radius) const {
   fcl::CollisionObjectd robot(sphere, pose);
   double best = std::numeric_limits<double>::infinity();
   for (const auto& object : impl_->objects) {
+    // The default GJK tolerance (1e-6, relative) left errors of ~2e-4 m at 4 m in tests here.
     fcl::DistanceRequestd request;
+    request.distance_tolerance = 1e-12;
+    request.gjk_solver_type = fcl::GST_INDEP;
     fcl::DistanceResultd result;
     fcl::distance(&robot, &object, request, result);
     best = std::min(best, result.min_distance);

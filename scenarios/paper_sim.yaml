@@ -27,8 +27,8 @@ obstacles:
     purpose: rises from the bottom wall; a robot that runs wide out of the climb hits its face
     polygon: [[15.0, -5.0], [19.5, -5.0], [19.5, 1.3], [15.0, 1.3]]
   - name: pillar
-    purpose: narrows the exit of the first bend at the bottom wall
-    polygon: [[9.0, -5.0], [11.0, -5.0], [11.0, -4.0], [9.0, -4.0]]
+    purpose: narrows the bottom of the first bend; a robot pushed or drifting down hits it
+    polygon: [[8.5, -5.0], [11.5, -5.0], [11.5, -3.2], [8.5, -3.2]]
   - name: goal post
     purpose: a post just before the goal on the upper side
     polygon: [[22.5, 1.6], [23.5, 1.6], [23.5, 2.6], [22.5, 2.6]]
