@@ -39,14 +39,15 @@ const std::vector<mpc::State>& Plant::Step(const mpc::Input& u) {
   mpc::State x = state_;
   for (int i = 0; i < m; ++i) {
     // The failure switches on at its onset, also within a period.
-    const double t = time_ + i * h;
-    const mpc::FailureModel& model = t >= onset_ ? failure_ : nominal_;
+    const double t = (periods_ + static_cast<double>(i) / m) * scenario_.dt;
+    const mpc::FailureModel& model = IsActiveAt(t) ? failure_ : nominal_;
     x = model.Rk4Step(x, applied_, h) + w / m;
     fine_.push_back(x);
   }
   x[2] = mpc::WrapAngle(x[2]);
   state_ = x;
-  time_ += scenario_.dt;
+  ++periods_;
+  time_ = periods_ * scenario_.dt;
   return fine_;
 }
 

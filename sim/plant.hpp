@@ -17,7 +17,7 @@ class Plant {
 
   const mpc::State& state() const { return state_; }
   double time() const { return time_; }
-  bool FailureActive() const { return time_ >= onset_; }
+  bool FailureActive() const { return IsActiveAt(time_); }
   // The model in force now (nominal before the onset).
   const mpc::FailureModel& ActiveModel() const;
 
@@ -32,12 +32,16 @@ class Plant {
   const mpc::Input& applied() const { return applied_; }
 
  private:
+  // Onset comparisons allow 1e-9 s so that an onset on a period boundary (t = k dt) is met exactly.
+  bool IsActiveAt(double t) const { return t >= onset_ - 1e-9; }
+
   const Scenario& scenario_;
   mpc::FailureModel failure_;
   mpc::FailureModel nominal_;
   double onset_;
   mpc::State state_;
-  double time_ = 0.0;
+  double time_ = 0.0;  // = periods_ * dt, never accumulated
+  long periods_ = 0;
   Random random_;
   mpc::Input applied_ = mpc::Input::Zero();
   std::vector<mpc::State> fine_;

@@ -33,7 +33,8 @@ TEST(ExactTest, TouchingCountsAsIntersecting) {
 }
 
 TEST(ExactTest, SegmentClearanceAgainstMap) {
-  const Map map = Map::Create({{0, 0}, {10, 0}, {10, 10}, {0, 10}}, {{{4, 4}, {6, 4}, {6, 6}, {4, 6}}});
+  const Map map =
+      Map::Create({{0, 0}, {10, 0}, {10, 10}, {0, 10}}, {{{4, 4}, {6, 4}, {6, 6}, {4, 6}}});
   const ExactMap exact(map);
   // Passing 1 m below the obstacle, 2 m above the floor.
   EXPECT_EQ(exact.SquaredClearance(ExactSegment(ExactPoint(1, 2), ExactPoint(9, 3))),
@@ -47,7 +48,8 @@ TEST(ExactTest, SegmentClearanceAgainstMap) {
 // The double-precision ClearanceField agrees with the exact distances up to rounding.
 RC_GTEST_PROP(ExactTest, DoubleClearanceMatchesExact, ()) {
   const Map map = Map::Create({{0, 0}, {10, 0}, {10, 8}, {0, 8}},
-                              {{{2, 2}, {4, 2}, {3, 4}}, {{6, 1}, {8, 1}, {8, 3}, {6, 3}},
+                              {{{2, 2}, {4, 2}, {3, 4}},
+                               {{6, 1}, {8, 1}, {8, 3}, {6, 3}},
                                {{5, 5}, {9, 5}, {9, 6}, {6, 6}, {6, 7}, {5, 7}}});
   const ClearanceField field(map);
   const ExactMap exact(map);
@@ -57,7 +59,8 @@ RC_GTEST_PROP(ExactTest, DoubleClearanceMatchesExact, ()) {
   const Point2 a{coord(-1, 11), coord(-1, 9)};
   const Point2 b{coord(-1, 11), coord(-1, 9)};
   const double d = field.Segment(a, b);
-  const double e = std::sqrt(CGAL::to_double(exact.SquaredClearance(ExactSegment(ToExact(a), ToExact(b)))));
+  const double e =
+      std::sqrt(CGAL::to_double(exact.SquaredClearance(ExactSegment(ToExact(a), ToExact(b)))));
   if (e == 0.0) {
     RC_ASSERT(d <= 1e-12);
   } else {

@@ -1,5 +1,5 @@
-// FCL's floating-point answers against CGAL's exact ones on random discs. FCL (GJK/EPA through
-// FCL's own GJK solver, distance tolerance 1e-12) is allowed to differ from the exact distance by at most
+// FCL's floating-point answers against CGAL's exact ones on random discs. FCL (its own GJK
+// solver, distance tolerance 1e-12) may differ from the exact distance by at most
 // kTolerance, and may disagree on collision only for discs that are within kTolerance of contact.
 #include "geometry/fcl_bridge.hpp"
 
@@ -47,8 +47,8 @@ TEST(FclBridgeTest, AgreesWithExactDistancesOnRandomDiscs) {
     collisions += exact_hit;
     if (exact_hit != fcl_hit) {
       ++disagreements;
-      EXPECT_LE(std::abs(exact), kTolerance) << "FCL and CGAL disagree far from contact at (" << c.x
-                                             << ", " << c.y << "), r = " << r;
+      EXPECT_LE(std::abs(exact), kTolerance)
+          << "FCL and CGAL disagree far from contact at (" << c.x << ", " << c.y << "), r = " << r;
     }
     if (!exact_hit) {
       max_error = std::max(max_error, std::abs(approx - exact));
@@ -60,8 +60,9 @@ TEST(FclBridgeTest, AgreesWithExactDistancesOnRandomDiscs) {
   EXPECT_GT(collisions, 100);  // the sample exercises both verdicts
   RecordProperty("max_distance_error_m", std::to_string(max_error));
   RecordProperty("collision_disagreements", disagreements);
-  std::printf("FCL vs CGAL: max distance error %.3g m over 3000 discs, %d collision disagreements\n",
-              max_error, disagreements);
+  std::printf(
+      "FCL vs CGAL: max distance error %.3g m over 3000 discs, %d collision disagreements\n",
+      max_error, disagreements);
 }
 
 }  // namespace

@@ -20,7 +20,8 @@ std::string ErrorOf(const Polygon2& workspace, const std::vector<Polygon2>& obst
 }
 
 TEST(MapTest, AcceptsAValidMapAndKeepsCoordinates) {
-  const Map map = Map::Create(kSquare, {{{1, 1}, {2, 1}, {2, 2}}, {{0, 5}, {3, 5}, {3, 6}, {0, 6}}});
+  const Map map =
+      Map::Create(kSquare, {{{1, 1}, {2, 1}, {2, 2}}, {{0, 5}, {3, 5}, {3, 6}, {0, 6}}});
   EXPECT_EQ(map.obstacles().size(), 2u);
   EXPECT_EQ(map.obstacles()[0][1], (Point2{2, 1}));
   EXPECT_EQ(map.obstacle_parts().size(), 2u);  // both convex
@@ -42,14 +43,17 @@ TEST(MapTest, RejectsSelfIntersectingObstacle) {
 
 TEST(MapTest, RejectsObstacleOutsideWorkspace) {
   int index = 99;
-  const auto msg = ErrorOf(kSquare, {{{1, 1}, {2, 1}, {2, 2}}, {{9, 9}, {11, 9}, {11, 11}}}, &index);
+  const auto msg =
+      ErrorOf(kSquare, {{{1, 1}, {2, 1}, {2, 2}}, {{9, 9}, {11, 9}, {11, 11}}}, &index);
   EXPECT_EQ(index, 1);
-  EXPECT_NE(msg.find("obstacle 1 is outside the workspace (vertex 1 at (11, 9))"), std::string::npos)
+  EXPECT_NE(msg.find("obstacle 1 is outside the workspace (vertex 1 at (11, 9))"),
+            std::string::npos)
       << msg;
 }
 
 TEST(MapTest, RejectsObstacleWhoseEdgeLeavesANonConvexWorkspace) {
-  // A U-shaped workspace; the obstacle's vertices are all inside but its top edge crosses the notch.
+  // A U-shaped workspace; the obstacle's vertices are all inside but its top edge crosses the
+  // notch.
   const Polygon2 u{{0, 0}, {10, 0}, {10, 10}, {6, 10}, {6, 4}, {4, 4}, {4, 10}, {0, 10}};
   int index = 99;
   const auto msg = ErrorOf(u, {{{1, 6}, {9, 6}, {9, 7}, {1, 7}}}, &index);

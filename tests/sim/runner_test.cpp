@@ -1,0 +1,148 @@
+#include "sim/runner.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "common/atomic_file.hpp"
+#include "sim/controller_factory.hpp"
+#include "sim/episode_io.hpp"
+#include "sim/scenario.hpp"
+
+namespace dtmr::sim {
+namespace {
+
+// Drives one constant input throughout (no feedback), to test the runner on its own.
+class ConstantPolicy final : public Policy {
+ public:
+  explicit ConstantPolicy(mpc::Input u) : u_(u) {}
+  std::string name() const override { return "constant"; }
+  Action Act(const mpc::State&, double) override {
+    Action a;
+    a.input = u_;
+    a.controller = "constant";
+    a.plan.status = mpc::SolveStatus::kConverged;
+    return a;
+  }
+
+ private:
+  mpc::Input u_;
+};
+
+Scenario Corridor(const std::string& extra, int substeps, double dt) {
+  return ParseScenario("dt: " + std::to_string(dt) + "\nhorizon: " + std::to_string(dt) +
+                           "\nduration: 10\nsubsteps: " + std::to_string(substeps) + R"(
+robot: {radius: 0.05, v_max: 1.0, omega_max: 1.0}
+start: [0, 0, 0]
+goal: [6, 0]
+goal_tolerance: 0.2
+workspace: [[-1, -2], [8, -2], [8, 2], [-1, 2]]
+controllers:
+  c0: {type: pure_pursuit, model: nominal}
+)" + extra,
+                       "corridor.yaml");
+}
+
+TEST(RunnerTest, DetectsACollisionBetweenSamples) {
+  // A 4 cm wall across the corridor at x = 2.5. With dt = 1 s and one sub-step the samples are at
+  // x = 0, 1, 2, 3, ...: none is near the wall, but the chord from 2 to 3 crosses it.
+  const std::string wall = "obstacles:\n  - [[2.48, -2], [2.52, -2], [2.52, 2], [2.48, 2]]\n";
+  const Scenario s = Corridor(wall, 1, 1.0);
+  ConstantPolicy policy(mpc::Input(1.0, 0.0));
+  const EpisodeResult r = RunEpisode(s, policy, {});
+  ASSERT_TRUE(r.collided);
+  EXPECT_NEAR(r.collision_time, 2.0, 1e-12);
+  EXPECT_NEAR(r.collision_point.x, 2.0, 1e-12);
+  EXPECT_LT(r.min_clearance, 0.0);
+  // Every sample on its own is clear of the wall.
+  for (const auto& step : r.steps) EXPECT_GT(std::abs(step.state[0] - 2.5), 0.4);
+}
+
+TEST(RunnerTest, ReachesTheGoalInAFreeCorridor) {
+  const Scenario s = Corridor("", 10, 0.1);
+  auto c = MakeController(s, "c0");
+  FixedControllerPolicy policy(*c);
+  const EpisodeResult r = RunEpisode(s, policy, {});
+  EXPECT_FALSE(r.collided);
+  EXPECT_TRUE(r.reached_goal);
+  EXPECT_GT(r.time_to_goal, 5.0);
+  EXPECT_LT(r.mean_path_error, 0.01);
+}
+
+TEST(RunnerTest, SameSeedSameBytesOtherSeedOtherBytes) {
+  const Scenario s = LoadScenario(std::string(DTMR_SOURCE_DIR) + "/scenarios/paper_sim.yaml");
+  auto run = [&](std::uint64_t seed) {
+    auto c = MakeController(s, s.nominal_controller);
+    FixedControllerPolicy policy(*c);
+    EpisodeOptions o;
+    o.failure = "f2";
+    o.seed = seed;
+    o.duration = 8.0;
+    const auto r = RunEpisode(s, policy, o);
+    return TrajectoryCsv(r) + SummaryJson(s, r).dump();
+  };
+  const std::string a = run(7), b = run(7), c = run(8);
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a, c);
+}
+
+TEST(RunnerTest, FailureStartsAtItsOnset) {
+  const Scenario s = Corridor("failures:\n  wind: {type: wind, velocity: [0, 0.5]}\n", 10, 0.1);
+  ConstantPolicy policy(mpc::Input(0.5, 0.0));
+  EpisodeOptions o;
+  o.failure = "wind";
+  o.onset = 1.0;
+  o.duration = 2.0;
+  const EpisodeResult r = RunEpisode(s, policy, o);
+  ASSERT_EQ(r.steps.size(), 20u);
+  EXPECT_DOUBLE_EQ(r.steps[10].state[1], 0.0);         // t = 1.0: not yet pushed
+  EXPECT_NEAR(r.steps[19].state[1], 0.5 * 0.9, 1e-9);  // t = 1.9: pushed for 0.9 s
+}
+
+TEST(RunnerTest, WritesTheContractFiles) {
+  const Scenario s = Corridor("", 10, 0.1);
+  auto c = MakeController(s, "c0");
+  FixedControllerPolicy policy(*c);
+  const EpisodeResult r = RunEpisode(s, policy, {});
+  const auto dir = std::filesystem::temp_directory_path() / "dtmr_runner_test";
+  std::filesystem::remove_all(dir);
+  WriteEpisode(dir, s, r, "test");
+  const std::string csv = ReadFileToString(dir / "trajectory.csv");
+  EXPECT_EQ(csv.rfind("t,x,y,theta,v,omega,controller", 0), 0u);
+  const auto summary = nlohmann::json::parse(ReadFileToString(dir / "summary.json"));
+  for (const char* key :
+       {"collided", "reached_goal", "time_to_goal", "min_clearance", "policy", "failure", "seed"}) {
+    EXPECT_TRUE(summary.contains(key)) << key;
+  }
+  EXPECT_EQ(summary["reached_goal"], true);
+  const std::string svg = ReadFileToString(dir / "trajectory.svg");
+  EXPECT_NE(svg.find("<svg"), std::string::npos);
+  EXPECT_NE(svg.find("<polyline"), std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
+// The paper's claim for the shipped scenario: the nominal robot reaches the goal; without
+// correction at least one failure drives it into an obstacle or a wall.
+TEST(RunnerTest, PaperSimNominalReachesGoalAndAnUncorrectedFailureCollides) {
+  const Scenario s = LoadScenario(std::string(DTMR_SOURCE_DIR) + "/scenarios/paper_sim.yaml");
+  int collisions = 0;
+  for (const auto& failure : s.FailureNames(false)) {
+    auto c = MakeController(s, s.nominal_controller);
+    FixedControllerPolicy policy(*c);
+    EpisodeOptions o;
+    o.failure = failure;
+    o.onset = s.failure_onset;
+    const EpisodeResult r = RunEpisode(s, policy, o);
+    if (failure == "nominal") {
+      EXPECT_TRUE(r.reached_goal);
+      EXPECT_FALSE(r.collided);
+      EXPECT_GT(r.min_clearance, 0.0);
+    } else {
+      collisions += r.collided;
+    }
+  }
+  EXPECT_GE(collisions, 1);
+}
+
+}  // namespace
+}  // namespace dtmr::sim

@@ -1,0 +1,153 @@
+// Strict scenario loading: every bad-input case is an InputError naming file, line and key.
+#include "sim/scenario.hpp"
+
+#include <gtest/gtest.h>
+
+#include "common/input_error.hpp"
+
+namespace dtmr::sim {
+namespace {
+
+// Line numbers below refer to this text (line 1 is "dt: 0.1").
+const std::string kBase = R"(dt: 0.1
+horizon: 2.0
+duration: 20
+robot: {radius: 0.2, v_max: 1.0, omega_max: 1.0}
+start: [0, 0, 0]
+goal: [8, 0]
+workspace: [[-1, -3], [9, -3], [9, 3], [-1, 3]]
+obstacles:
+  - [[3, 1], [4, 1], [4, 2], [3, 2]]
+  - [[5, -2], [6, -2], [6, -1]]
+failures:
+  f1: {type: steering_loss, fraction: 0.3}
+controllers:
+  c0: {type: pure_pursuit, model: nominal}
+  c1: {type: pure_pursuit, model: f1, params: {lookahead: 0.8}}
+)";
+
+std::string Replace(std::string text, const std::string& from, const std::string& to) {
+  const auto pos = text.find(from);
+  EXPECT_NE(pos, std::string::npos) << from;
+  return text.replace(pos, from.size(), to);
+}
+
+std::string ErrorOf(const std::string& text) {
+  try {
+    ParseScenario(text, "bad.yaml");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(ScenarioTest, LoadsTheBaseScenario) {
+  const Scenario s = ParseScenario(kBase, "ok.yaml");
+  EXPECT_EQ(s.HorizonSteps(), 20);
+  EXPECT_EQ(s.map.obstacles().size(), 2u);
+  EXPECT_EQ(s.nominal_controller, "c0");
+  ASSERT_NE(s.FindFailure("f1"), nullptr);
+  EXPECT_DOUBLE_EQ(s.FindFailure("f1")->model.steering(), 0.7);
+  EXPECT_EQ(s.FindController("c1")->params.at("lookahead"), 0.8);
+  EXPECT_EQ(s.FailureNames(false), (std::vector<std::string>{"nominal", "f1"}));
+}
+
+TEST(ScenarioTest, UnknownTopLevelKey) {
+  const auto msg = ErrorOf(kBase + "colour: red\n");
+  EXPECT_EQ(msg.rfind("bad.yaml:16: key 'colour': unknown key (allowed: ", 0), 0u) << msg;
+}
+
+TEST(ScenarioTest, UnknownNestedKey) {
+  const auto msg = ErrorOf(Replace(kBase, "omega_max: 1.0}", "omega_max: 1.0, mass: 3}"));
+  EXPECT_EQ(msg, "bad.yaml:4: key 'robot.mass': unknown key (allowed: omega_max, radius, v_max)");
+}
+
+TEST(ScenarioTest, WrongTypeNumber) {
+  EXPECT_EQ(ErrorOf(Replace(kBase, "dt: 0.1", "dt: fast")),
+            "bad.yaml:1: key 'dt': expected a number, got 'fast'");
+}
+
+TEST(ScenarioTest, WrongTypeList) {
+  EXPECT_EQ(ErrorOf(Replace(kBase, "start: [0, 0, 0]", "start: 0")),
+            "bad.yaml:5: key 'start': expected a list of 3 numbers");
+}
+
+TEST(ScenarioTest, NonFiniteNumber) {
+  EXPECT_EQ(ErrorOf(Replace(kBase, "duration: 20", "duration: .inf")),
+            "bad.yaml:3: key 'duration': '.inf' is not a finite number");
+}
+
+TEST(ScenarioTest, NonFiniteVertex) {
+  EXPECT_EQ(ErrorOf(Replace(kBase, "[[3, 1], [4, 1]", "[[3, 1], [.nan, 1]")),
+            "bad.yaml:9: key 'obstacles[0][1][0]': '.nan' is not a finite number");
+}
+
+TEST(ScenarioTest, PolygonNotSimple) {
+  EXPECT_EQ(ErrorOf(Replace(kBase, "[[3, 1], [4, 1], [4, 2], [3, 2]]",
+                            "[[3, 1], [4, 2], [4, 1], [3, 2]]")),
+            "bad.yaml:9: key 'obstacles[0]': obstacle 0 is not simple (its edges cross, touch or "
+            "repeat a vertex)");
+}
+
+TEST(ScenarioTest, PolygonNotCounterClockwise) {
+  EXPECT_EQ(ErrorOf(Replace(kBase, "[[-1, -3], [9, -3], [9, 3], [-1, 3]]",
+                            "[[-1, -3], [-1, 3], [9, 3], [9, -3]]")),
+            "bad.yaml:7: key 'workspace': workspace is not counter-clockwise (list its vertices "
+            "anticlockwise)");
+}
+
+TEST(ScenarioTest, ObstacleOutsideWorkspace) {
+  EXPECT_EQ(ErrorOf(Replace(kBase, "[[5, -2], [6, -2], [6, -1]]", "[[5, -2], [6, -4], [6, -1]]")),
+            "bad.yaml:10: key 'obstacles[1]': obstacle 1 is outside the workspace (vertex 1 at (6, "
+            "-4))");
+}
+
+TEST(ScenarioTest, StartInsideObstacle) {
+  EXPECT_EQ(ErrorOf(Replace(kBase, "start: [0, 0, 0]", "start: [3.5, 1.5, 0]")),
+            "bad.yaml:5: key 'start': start is inside an obstacle or outside the workspace");
+}
+
+TEST(ScenarioTest, StartWithinRobotRadiusOfObstacle) {
+  EXPECT_EQ(ErrorOf(Replace(kBase, "start: [0, 0, 0]", "start: [2.9, 1.5, 0]")),
+            "bad.yaml:5: key 'start': start is within the robot radius of an obstacle or wall "
+            "(clearance 0.10000000000000009 m <= radius 0.2 m)");
+}
+
+TEST(ScenarioTest, UnknownFailureType) {
+  EXPECT_EQ(ErrorOf(Replace(kBase, "type: steering_loss", "type: gremlins")),
+            "bad.yaml:12: key 'failures.f1.type': unknown failure type 'gremlins' (known: "
+            "steering_loss, speed_steering_loss, ice, wind, composite)");
+}
+
+TEST(ScenarioTest, FailureParameterOutOfRange) {
+  EXPECT_EQ(ErrorOf(Replace(kBase, "fraction: 0.3", "fraction: 1.5")),
+            "bad.yaml:12: key 'failures.f1.fraction': must be in [0, 0.95], got 1.5");
+}
+
+TEST(ScenarioTest, ControllerForUnknownFailure) {
+  EXPECT_EQ(ErrorOf(Replace(kBase, "model: f1", "model: f9")),
+            "bad.yaml:15: key 'controllers.c1.model': unknown failure 'f9'");
+}
+
+TEST(ScenarioTest, MissingRequiredKey) {
+  EXPECT_EQ(ErrorOf(Replace(kBase, "horizon: 2.0\n", "")), "bad.yaml: key 'horizon': missing");
+}
+
+TEST(ScenarioTest, YamlSyntaxError) {
+  EXPECT_EQ(ErrorOf(Replace(kBase, "goal: [8, 0]", "goal: [8, 0")).substr(0, 36),
+            "bad.yaml:7: YAML syntax error: end o");
+}
+
+TEST(ScenarioTest, EmptyFile) {
+  EXPECT_EQ(ErrorOf(""), "bad.yaml: empty scenario");
+}
+
+TEST(ScenarioTest, ShippedScenariosLoad) {
+  for (const char* name : {"paper_sim", "jackal_lab", "jackal_ellipse"}) {
+    const std::string path = std::string(DTMR_SOURCE_DIR) + "/scenarios/" + name + ".yaml";
+    EXPECT_NO_THROW(LoadScenario(path)) << path;
+  }
+}
+
+}  // namespace
+}  // namespace dtmr::sim
