@@ -12,7 +12,8 @@ function(dtmr_add_library)
   add_library(dtmr::${A_NAME} ALIAS ${t})
   set_target_properties(${t} PROPERTIES EXPORT_NAME ${A_NAME} OUTPUT_NAME dtmr_${A_NAME})
   target_include_directories(${t} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
-                                         $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/dtmr>)
+                                         $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/dtmr>
+                                         $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_compile_features(${t} PUBLIC cxx_std_20)
   target_link_libraries(${t} PUBLIC ${A_PUBLIC_DEPS} PRIVATE ${A_PRIVATE_DEPS})
   dtmr_set_warnings(${t})

@@ -1,0 +1,97 @@
+// The dtmr program as a user runs it: exit codes, one-line reasons on stderr, output files.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "common/atomic_file.hpp"
+
+namespace dtmr {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CommandResult {
+  int code;
+  std::string out, err;
+};
+
+CommandResult Dtmr(const std::string& args) {
+  // ctest runs the tests of this file in parallel processes: one scratch directory per call.
+  std::string tmpl = (fs::temp_directory_path() / "dtmr_cli_XXXXXX").string();
+  const fs::path dir = ::mkdtemp(tmpl.data());
+  const std::string cmd = std::string(DTMR_EXE) + " " + args + " >" + (dir / "out").string() +
+                          " 2>" + (dir / "err").string();
+  const int status = std::system(cmd.c_str());
+  CommandResult result{WIFEXITED(status) ? WEXITSTATUS(status) : -1, ReadFileToString(dir / "out"),
+                       ReadFileToString(dir / "err")};
+  fs::remove_all(dir);
+  return result;
+}
+
+const std::string kScenarios = std::string(DTMR_SOURCE_DIR) + "/scenarios/";
+
+TEST(CliTest, HelpListsTheCommands) {
+  const CommandResult r = Dtmr("--help");
+  EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.out.find("simulate"), std::string::npos);
+  EXPECT_NE(r.out.find("demo"), std::string::npos);
+}
+
+TEST(CliTest, UsageErrorsExitWithTwo) {
+  EXPECT_EQ(Dtmr("").code, 2);
+  EXPECT_EQ(Dtmr("frobnicate").code, 2);
+  const CommandResult r = Dtmr("simulate --out /tmp/x");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--scenario"), std::string::npos) << r.err;
+}
+
+TEST(CliTest, BadScenarioNamesFileLineAndKey) {
+  const fs::path bad =
+      fs::temp_directory_path() / ("dtmr_cli_bad_" + std::to_string(::getpid()) + ".yaml");
+  std::string text = ReadFileToString(kScenarios + "paper_sim.yaml");
+  text.replace(text.find("dt: 0.1"), 7, "dt: -0.1");
+  WriteFileAtomically(bad, text);
+  const CommandResult r =
+      Dtmr("simulate --scenario " + bad.string() + " --out /tmp/dtmr_cli_never");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find(bad.string() + ":"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("key 'dt': must be > 0, got -0.1"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists("/tmp/dtmr_cli_never"));
+}
+
+TEST(CliTest, MissingScenarioFile) {
+  const CommandResult r = Dtmr("simulate --scenario /nonexistent.yaml --out /tmp/x");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("/nonexistent.yaml: cannot read file"), std::string::npos) << r.err;
+}
+
+TEST(CliTest, UnknownFailureAndController) {
+  CommandResult r =
+      Dtmr("simulate --scenario " + kScenarios + "paper_sim.yaml --failure f9 --out /tmp/x");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("unknown failure 'f9'"), std::string::npos) << r.err;
+  r = Dtmr("simulate --scenario " + kScenarios + "paper_sim.yaml --controller c9 --out /tmp/x");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("unknown controller 'c9'"), std::string::npos) << r.err;
+}
+
+TEST(CliTest, SimulateWritesTheRunDirectory) {
+  const fs::path out = fs::temp_directory_path() / "dtmr_cli_run";
+  fs::remove_all(out);
+  const CommandResult r = Dtmr("simulate --scenario " + kScenarios +
+                               "jackal_lab.yaml --failure s20 --seed 3 --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto summary = nlohmann::json::parse(ReadFileToString(out / "summary.json"));
+  EXPECT_EQ(summary["failure"], "s20");
+  EXPECT_EQ(summary["seed"], 3);
+  EXPECT_TRUE(fs::exists(out / "trajectory.csv"));
+  EXPECT_TRUE(fs::exists(out / "trajectory.svg"));
+  fs::remove_all(out);
+}
+
+}  // namespace
+}  // namespace dtmr
