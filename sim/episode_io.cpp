@@ -25,6 +25,11 @@ std::string PlotScenario(const Scenario& scenario, const std::vector<PlotPath>& 
   for (std::size_t i = 0; i < scenario.map.obstacles().size(); ++i) {
     const auto& o = scenario.map.obstacles()[i];
     canvas.Polygon(to_pairs(o), {"#555555", "#9e9e9e", 1.0, 1.0, ""});
+    if (i < scenario.obstacle_names.size()) {
+      const auto box = geometry::BoundingBox(o);
+      canvas.Text(0.5 * (box.xmin + box.xmax), 0.5 * (box.ymin + box.ymax),
+                  scenario.obstacle_names[i], 10);
+    }
   }
   SvgStyle ref{"#7a7aff", "none", 1.2, 0.9, "5,4"};
   canvas.Polyline(to_pairs(scenario.reference.points()), ref);
