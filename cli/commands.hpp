@@ -11,5 +11,6 @@ struct Context {
 };
 
 void AddSimulateCommands(CLI::App& app, Context& context);  // simulate, demo
+void AddTreeCommands(CLI::App& app, Context& context);      // tree fit|predict|margin|knn
 
 }  // namespace dtmr::cli

@@ -1,0 +1,94 @@
+// dtmr tree fit | predict | margin | knn: the trees/ library from the command line.
+#include <iostream>
+#include <sstream>
+
+#include "cli/commands.hpp"
+#include "common/atomic_file.hpp"
+#include "common/exact_double.hpp"
+#include "common/input_error.hpp"
+#include "trees/decision_tree.hpp"
+#include "trees/samples.hpp"
+
+namespace dtmr::cli {
+namespace {
+
+struct TreeFitOptions {
+  std::string samples, out, criterion = "gini";
+  int max_depth = -1, min_samples_leaf = 1, min_samples_split = 2;
+};
+
+int RunTreeFit(const TreeFitOptions& o) {
+  trees::TreeOptions options;
+  if (o.criterion == "gini")
+    options.criterion = trees::Criterion::kGini;
+  else if (o.criterion == "entropy")
+    options.criterion = trees::Criterion::kEntropy;
+  else
+    throw InputError("", 0, "--criterion", "must be gini or entropy, got '" + o.criterion + "'");
+  options.max_depth = o.max_depth;
+  options.min_samples_leaf = o.min_samples_leaf;
+  options.min_samples_split = o.min_samples_split;
+  const trees::SampleSet samples = trees::ReadSamples(o.samples);
+  const std::string why = options.Validate(static_cast<int>(samples.label_names.size()));
+  if (!why.empty()) throw InputError("", 0, "options", why);
+  if (samples.controller_names.size() > trees::TreeOptions::kMaxControllersForSubsetSearch)
+    throw InputError(o.samples, 0, "controller", "more than 16 controllers");
+  const trees::DecisionTree tree = trees::DecisionTree::Fit(samples, options);
+  tree.Save(o.out);
+  std::cout << "fitted " << tree.num_leaves() << " leaves, depth " << tree.depth() << " on "
+            << samples.size() << " samples; wrote " << o.out << "\n";
+  return 0;
+}
+
+int RunTreePredict(const std::string& tree_file, const std::string& samples_file,
+                   const std::string& out) {
+  const trees::DecisionTree tree = trees::DecisionTree::Load(tree_file);
+  trees::SampleReadOptions read;
+  read.require_label = false;
+  read.controller_names = tree.controller_names();
+  const trees::SampleSet q = trees::ReadSamples(samples_file, read);
+  std::ostringstream os;
+  os << "label,explanation\n";
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    const trees::Explanation e = tree.Explain(q.x[i].data(), q.controller[i]);
+    os << tree.label_names()[e.label] << "," << tree.ExplanationText(e) << "\n";
+  }
+  if (out.empty())
+    std::cout << os.str();
+  else
+    WriteFileAtomically(out, os.str());
+  return 0;
+}
+
+}  // namespace
+
+void AddTreeCommands(CLI::App& app, Context& context) {
+  CLI::App* tree = app.add_subcommand("tree", "decision-tree monitor: fit, predict, margin, knn");
+  tree->require_subcommand(1);
+
+  auto fit_options = std::make_shared<TreeFitOptions>();
+  CLI::App* fit = tree->add_subcommand("fit", "fit a CART tree on samples, write tree.json");
+  fit->add_option("--samples", fit_options->samples, "CSV dx,dy,dtheta,controller,failure")
+      ->required();
+  fit->add_option("--out", fit_options->out, "output tree.json")->required();
+  fit->add_option("--max-depth", fit_options->max_depth, "maximum depth (default unlimited)");
+  fit->add_option("--min-samples-leaf", fit_options->min_samples_leaf, "minimum samples per leaf");
+  fit->add_option("--min-samples-split", fit_options->min_samples_split,
+                  "minimum samples to split a node");
+  fit->add_option("--criterion", fit_options->criterion, "gini or entropy");
+  fit->callback([fit_options, &context] { context.exit_code = RunTreeFit(*fit_options); });
+
+  auto predict_options = std::make_shared<std::array<std::string, 3>>();
+  CLI::App* predict =
+      tree->add_subcommand("predict", "label and explanation per sample (CSV label,explanation)");
+  predict->add_option("--tree", (*predict_options)[0], "tree.json")->required();
+  predict->add_option("--samples", (*predict_options)[1], "CSV dx,dy,dtheta,controller")
+      ->required();
+  predict->add_option("--out", (*predict_options)[2], "output CSV (default: stdout)");
+  predict->callback([predict_options, &context] {
+    context.exit_code =
+        RunTreePredict((*predict_options)[0], (*predict_options)[1], (*predict_options)[2]);
+  });
+}
+
+}  // namespace dtmr::cli
