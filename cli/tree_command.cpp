@@ -1,11 +1,14 @@
 // dtmr tree fit | predict | margin | knn: the trees/ library from the command line.
+#include <cmath>
 #include <iostream>
+#include <memory>
 #include <sstream>
 
 #include "cli/commands.hpp"
 #include "common/atomic_file.hpp"
 #include "common/exact_double.hpp"
 #include "common/input_error.hpp"
+#include "trees/boundary_distance.hpp"
 #include "trees/decision_tree.hpp"
 #include "trees/samples.hpp"
 
@@ -60,6 +63,74 @@ int RunTreePredict(const std::string& tree_file, const std::string& samples_file
   return 0;
 }
 
+struct MarginOptions {
+  std::string tree, samples, out, metric = "l2";
+  double radius = 0;
+  std::vector<double> weights;  // empty: the tree's metric_weights
+};
+
+trees::Metric ParseMetric(const std::string& kind, const std::vector<double>& weights,
+                          const std::array<double, trees::kNumAxes>& defaults) {
+  trees::Metric m;
+  if (kind == "l2")
+    m.kind = trees::MetricKind::kL2;
+  else if (kind == "linf")
+    m.kind = trees::MetricKind::kLinf;
+  else
+    throw InputError("", 0, "--metric", "must be l2 or linf, got '" + kind + "'");
+  m.weights = defaults;
+  if (!weights.empty()) {
+    if (weights.size() != trees::kNumAxes)
+      throw InputError("", 0, "--weights", "needs 3 values WDX,WDY,WDTHETA");
+    for (int a = 0; a < trees::kNumAxes; ++a) m.weights[a] = weights[a];
+  }
+  const std::string why = m.Validate();
+  if (!why.empty()) throw InputError("", 0, "--weights", why);
+  return m;
+}
+
+std::string LabelSet(std::uint64_t mask, const std::vector<std::string>& names) {
+  std::string out;
+  for (std::size_t l = 0; l < names.size(); ++l)
+    if ((mask >> l) & 1u) out += (out.empty() ? "" : ";") + names[l];
+  return out;
+}
+
+int RunTreeMargin(const MarginOptions& o) {
+  const trees::DecisionTree tree = trees::DecisionTree::Load(o.tree);
+  const trees::Metric metric = ParseMetric(o.metric, o.weights, tree.metric_weights());
+  if (!(std::isfinite(o.radius) && o.radius >= 0))
+    throw InputError("", 0, "--radius", "must be finite and >= 0");
+  trees::SampleReadOptions read;
+  read.require_label = false;
+  read.controller_names = tree.controller_names();
+  const trees::SampleSet q = trees::ReadSamples(o.samples, read);
+  const trees::BoundaryDistanceQuery query(tree, metric);
+  trees::BoundaryResult r;
+  std::ostringstream os;
+  os << "label,distance,nearest_other_label,witness_dx,witness_dy,witness_dtheta,"
+        "labels_within_radius\n";
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    query.Query(q.x[i].data(), q.controller[i], &r);
+    os << tree.label_names()[r.label] << ",";
+    if (r.nearest_other_label < 0) {
+      os << "inf,,,,";
+    } else {
+      if (!r.witness_verified)  // cannot happen for a valid partition; never print a false witness
+        throw std::logic_error("witness not verified at line " + std::to_string(q.line[i]));
+      os << FormatDouble(r.distance) << "," << tree.label_names()[r.nearest_other_label] << ","
+         << FormatDouble(r.witness[0]) << "," << FormatDouble(r.witness[1]) << ","
+         << FormatDouble(r.witness[2]) << ",";
+    }
+    os << LabelSet(query.LabelsWithin(r, o.radius), tree.label_names()) << "\n";
+  }
+  if (o.out.empty())
+    std::cout << os.str();
+  else
+    WriteFileAtomically(o.out, os.str());
+  return 0;
+}
+
 }  // namespace
 
 void AddTreeCommands(CLI::App& app, Context& context) {
@@ -89,6 +160,22 @@ void AddTreeCommands(CLI::App& app, Context& context) {
     context.exit_code =
         RunTreePredict((*predict_options)[0], (*predict_options)[1], (*predict_options)[2]);
   });
+  auto margin_options = std::make_shared<MarginOptions>();
+  CLI::App* margin = tree->add_subcommand(
+      "margin", "exact distance to the decision boundary per sample, with witness and label set");
+  margin->add_option("--tree", margin_options->tree, "tree.json")->required();
+  margin->add_option("--samples", margin_options->samples, "CSV dx,dy,dtheta,controller")
+      ->required();
+  margin->add_option("--metric", margin_options->metric, "l2 (default) or linf");
+  margin->add_option("--radius", margin_options->radius,
+                     "labels within this distance are listed (default 0)");
+  margin
+      ->add_option("--weights", margin_options->weights,
+                   "per-axis weights WDX,WDY,WDTHETA (default: the tree's metric_weights)")
+      ->delimiter(',');
+  margin->add_option("--out", margin_options->out, "output CSV (default: stdout)");
+  margin->callback(
+      [margin_options, &context] { context.exit_code = RunTreeMargin(*margin_options); });
 }
 
 }  // namespace dtmr::cli

@@ -1,0 +1,237 @@
+// Box partition and exact boundary distance: unit tests and RapidCheck properties.
+#include "trees/boundary_distance.hpp"
+
+#include <gtest/gtest.h>
+#include <rapidcheck.h>
+#include <rapidcheck/gtest.h>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <numbers>
+
+namespace dtmr::trees {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+// Coordinates on a grid so that fitted thresholds (midpoints) are grid points too, and queries
+// can land exactly on them.
+double GridValue(int i, int axis) {
+  return axis == 2 ? i * kPi / 8 : i * 0.25;
+}
+
+struct RandomCase {
+  DecisionTree tree;
+  std::vector<std::array<double, 3>> queries;
+  std::vector<int> query_controllers;
+};
+
+RandomCase GenerateCase() {
+  const int num_controllers = *rc::gen::inRange(1, 4);
+  const int num_labels = *rc::gen::inRange(2, 5);
+  const int n = *rc::gen::inRange(5, 160);
+  SampleSet s;
+  for (int c = 0; c < num_controllers; ++c) s.controller_names.push_back("c" + std::to_string(c));
+  for (int l = 0; l < num_labels; ++l) s.label_names.push_back("f" + std::to_string(l));
+  for (int i = 0; i < n; ++i) {
+    const int ix = *rc::gen::inRange(-8, 9), iy = *rc::gen::inRange(-8, 9);
+    const int it = *rc::gen::inRange(-7, 9);  // (-pi, pi]
+    s.Add({GridValue(ix, 0), GridValue(iy, 1), GridValue(it, 2)},
+          *rc::gen::inRange(0, num_controllers), *rc::gen::inRange(0, num_labels));
+  }
+  // Every controller needs a sample so that fitted trees mention it (not required, but varied).
+  TreeOptions o;
+  o.criterion = *rc::gen::element(Criterion::kGini, Criterion::kEntropy);
+  o.max_depth = *rc::gen::element(-1, 2, 4, 8);
+  o.min_samples_leaf = *rc::gen::inRange(1, 4);
+  RandomCase rcase{DecisionTree::Fit(s, o), {}, {}};
+  for (int q = 0; q < 40; ++q) {
+    std::array<double, 3> x;
+    for (int a = 0; a < 3; ++a) {
+      // Half-grid points hit thresholds exactly; others are arbitrary doubles.
+      const bool on_grid = *rc::gen::arbitrary<bool>();
+      if (on_grid) {
+        x[a] = a == 2 ? *rc::gen::inRange(-15, 17) * kPi / 16 : *rc::gen::inRange(-20, 21) * 0.125;
+      } else {
+        const double u = *rc::gen::inRange(-1000000, 1000001) / 1e6;
+        x[a] = a == 2 ? u * kPi : u * 3;
+      }
+      if (a == 2 && !(x[a] > -kPi)) x[a] = kPi;
+    }
+    rcase.queries.push_back(x);
+    rcase.query_controllers.push_back(*rc::gen::inRange(0, num_controllers));
+  }
+  return rcase;
+}
+
+Metric RandomMetric() {
+  Metric m;
+  m.kind = *rc::gen::element(MetricKind::kL2, MetricKind::kLinf);
+  for (int a = 0; a < 3; ++a) m.weights[a] = *rc::gen::element(0.5, 1.0, 2.0, 3.7, 10.0);
+  return m;
+}
+
+RC_GTEST_PROP(BoxPartitionProperty, EqualsTheTreeEverywhereIncludingThresholds, ()) {
+  const RandomCase r = GenerateCase();
+  const BoxPartition p(r.tree);
+  for (std::size_t q = 0; q < r.queries.size(); ++q) {
+    const double* x = r.queries[q].data();
+    const int c = r.query_controllers[q];
+    int containing = 0;
+    for (const LeafBox& b : p.Boxes(c)) containing += b.Contains(x);
+    RC_ASSERT(containing == 1);  // disjoint and covering
+    const int i = p.Locate(x, c);
+    RC_ASSERT(p.Boxes(c)[i].leaf == r.tree.Leaf(x, c));
+    RC_ASSERT(p.Boxes(c)[i].label == r.tree.Predict(x, c));
+  }
+}
+
+RC_GTEST_PROP(BoundaryDistanceProperty, PrunedSearchEqualsBruteForceAndWitnessFlips, ()) {
+  const RandomCase r = GenerateCase();
+  const BoundaryDistanceQuery query(r.tree, RandomMetric());
+  BoundaryResult fast, brute;
+  for (std::size_t q = 0; q < r.queries.size(); ++q) {
+    const double* x = r.queries[q].data();
+    const int c = r.query_controllers[q];
+    query.Query(x, c, &fast);
+    query.QueryBruteForce(x, c, &brute);
+    RC_ASSERT(fast.label == r.tree.Predict(x, c));
+    RC_ASSERT(fast.label_distance[fast.label] == 0.0);
+    for (int l = 0; l < r.tree.num_labels(); ++l)
+      RC_ASSERT(std::bit_cast<std::uint64_t>(fast.label_distance[l]) ==
+                std::bit_cast<std::uint64_t>(brute.label_distance[l]));
+    RC_ASSERT(fast.nearest_other_label == brute.nearest_other_label);
+    if (fast.nearest_other_label >= 0) {
+      RC_ASSERT(fast.witness_verified);
+      RC_ASSERT(r.tree.Predict(fast.witness.data(), c) != fast.label);
+      RC_ASSERT(fast.witness[2] > -kPi && fast.witness[2] <= kPi);
+      // The witness is (up to one ulp inside an open face) at the reported distance.
+      const double dw = PointDistance(query.metric(), x, fast.witness.data());
+      RC_ASSERT(std::abs(dw - fast.distance) <= 1e-12 * (1 + fast.distance));
+    }
+  }
+}
+
+RC_GTEST_PROP(BoundaryDistanceProperty, NoOtherLabelCloserThanTheDistance, ()) {
+  // Independent of the formula: random points closer than `distance` keep the label.
+  const RandomCase r = GenerateCase();
+  const Metric m = RandomMetric();
+  const BoundaryDistanceQuery query(r.tree, m);
+  BoundaryResult res;
+  for (std::size_t q = 0; q < r.queries.size(); ++q) {
+    const double* x = r.queries[q].data();
+    const int c = r.query_controllers[q];
+    query.Query(x, c, &res);
+    for (int k = 0; k < 10; ++k) {
+      std::array<double, 3> y;
+      for (int a = 0; a < 3; ++a) {
+        y[a] = x[a] + *rc::gen::inRange(-1000, 1001) / 500.0;
+        if (a == 2) y[a] = WrapAngle(y[a]);
+      }
+      const int l = r.tree.Predict(y.data(), c);
+      const double d = PointDistance(m, x, y.data());
+      RC_ASSERT(res.label_distance[l] <= d * (1 + 1e-12) + 1e-15);
+    }
+  }
+}
+
+DecisionTree ScaleAxis(const DecisionTree& t, int axis, double s) {
+  std::vector<TreeNode> nodes = t.nodes();
+  for (auto& n : nodes)
+    if (n.feature == axis) n.threshold *= s;
+  std::vector<std::int64_t> counts(t.ClassCounts(0),
+                                   t.ClassCounts(0) + t.nodes().size() * t.num_labels());
+  return DecisionTree::FromParts(nodes, counts, t.label_names(), t.controller_names(),
+                                 t.metric_weights(), "scaled");
+}
+
+RC_GTEST_PROP(BoundaryDistanceProperty, InvariantUnderRescalingAFeatureWithItsWeight, ()) {
+  const RandomCase r = GenerateCase();
+  Metric m = RandomMetric();
+  const int axis = *rc::gen::inRange(0, 2);  // dx or dy (dtheta's period fixes its scale)
+  const double s = std::ldexp(1.0, *rc::gen::inRange(-6, 7));  // powers of two: exact
+  const DecisionTree scaled = ScaleAxis(r.tree, axis, s);
+  Metric ms = m;
+  ms.weights[axis] /= s;
+  const BoundaryDistanceQuery q1(r.tree, m), q2(scaled, ms);
+  BoundaryResult a, b;
+  for (std::size_t q = 0; q < r.queries.size(); ++q) {
+    std::array<double, 3> x = r.queries[q], xs = x;
+    xs[axis] *= s;
+    q1.Query(x.data(), r.query_controllers[q], &a);
+    q2.Query(xs.data(), r.query_controllers[q], &b);
+    RC_ASSERT(a.label == b.label);
+    RC_ASSERT(a.label_distance == b.label_distance);
+  }
+}
+
+RC_GTEST_PROP(BoundaryDistanceProperty, InvariantUnderRelabellingControllers, ()) {
+  const RandomCase r = GenerateCase();
+  const int nc = r.tree.num_controllers();
+  std::vector<int> perm(nc);
+  for (int i = 0; i < nc; ++i) perm[i] = i;
+  std::reverse(perm.begin(), perm.end());
+  if (nc > 2) std::swap(perm[0], perm[1]);
+  std::vector<std::string> names(nc);
+  for (int c = 0; c < nc; ++c) names[perm[c]] = r.tree.controller_names()[c];
+  std::vector<TreeNode> nodes = r.tree.nodes();
+  for (auto& n : nodes) {
+    if (n.feature != kControllerFeature) continue;
+    std::uint64_t mask = 0;
+    for (int c = 0; c < nc; ++c)
+      if ((n.left_controllers >> c) & 1u) mask |= std::uint64_t{1} << perm[c];
+    n.left_controllers = mask;
+  }
+  std::vector<std::int64_t> counts(r.tree.ClassCounts(0),
+                                   r.tree.ClassCounts(0) + nodes.size() * r.tree.num_labels());
+  const DecisionTree relabelled = DecisionTree::FromParts(
+      nodes, counts, r.tree.label_names(), names, r.tree.metric_weights(), "relabelled");
+  const Metric m = RandomMetric();
+  const BoundaryDistanceQuery q1(r.tree, m), q2(relabelled, m);
+  BoundaryResult a, b;
+  for (std::size_t q = 0; q < r.queries.size(); ++q) {
+    const int c = r.query_controllers[q];
+    q1.Query(r.queries[q].data(), c, &a);
+    q2.Query(r.queries[q].data(), perm[c], &b);
+    RC_ASSERT(a.label == b.label);
+    RC_ASSERT(a.label_distance == b.label_distance);
+    RC_ASSERT(a.witness == b.witness);
+  }
+}
+
+TEST(BoundaryDistanceTest, HandComputedDistancesWithAngleWrap) {
+  // One split on dtheta at 0: label 0 for dtheta <= 0, label 1 above.
+  SampleSet s;
+  s.controller_names = {"a"};
+  s.label_names = {"neg", "pos"};
+  s.Add({0, 0, -1.0}, 0, 0);
+  s.Add({0, 0, 1.0}, 0, 1);
+  const DecisionTree t = DecisionTree::Fit(s);
+  ASSERT_EQ(t.nodes()[0].threshold, 0.0);
+  Metric m;
+  m.weights = {1, 1, 2};
+  const BoundaryDistanceQuery q(t, m);
+  BoundaryResult r;
+  const double near_pi[3] = {0, 0, 3.0};  // pos; the neg side is 0.14159 away across the wrap
+  q.Query(near_pi, 0, &r);
+  EXPECT_EQ(r.label, 1);
+  EXPECT_NEAR(r.distance, 2 * (kPi - 3.0), 1e-15);
+  EXPECT_TRUE(r.witness_verified);
+  EXPECT_NEAR(r.witness[2], -kPi, 1e-15);      // just inside (-pi, 0]
+  const double on_threshold[3] = {5, 5, 0.0};  // neg (0 goes left), pos at distance 0
+  q.Query(on_threshold, 0, &r);
+  EXPECT_EQ(r.label, 0);
+  EXPECT_EQ(r.distance, 0.0);
+  EXPECT_EQ(r.witness[2], std::nextafter(0.0, 1.0));
+  EXPECT_TRUE(r.witness_verified);
+  EXPECT_EQ(q.LabelsWithin(r, 0.0), 0b11u);
+  const double mid[3] = {0, 0, -1.5};
+  q.Query(mid, 0, &r);
+  EXPECT_NEAR(r.distance, 3.0, 1e-15);
+  EXPECT_EQ(q.LabelsWithin(r, 2.9), 0b01u);
+  EXPECT_EQ(q.LabelsWithin(r, 3.0), 0b11u);
+}
+
+}  // namespace
+}  // namespace dtmr::trees

@@ -1,0 +1,108 @@
+// The `dtmr tree` commands end to end: outputs, and bad input -> exit code 2 with file and line.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "common/csv.hpp"
+
+namespace {
+
+const std::string kDtmr = std::string(DTMR_BINARY_DIR) + "/cli/dtmr";
+
+struct RunResult {
+  int code;
+  std::string output;  // stdout and stderr
+};
+
+RunResult Dtmr(const std::string& args) {
+  const std::string cmd = kDtmr + " " + args + " 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf;
+  while (std::size_t n = fread(buf.data(), 1, buf.size(), pipe)) out.append(buf.data(), n);
+  const int status = pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+class TreeCommandTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() / ("dtmr_tree_cmd_" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir_);
+    std::ofstream f(Path("train.csv"));
+    f << "dx,dy,dtheta,controller,failure\n";
+    for (int i = 0; i < 60; ++i)
+      f << (i % 10) * 0.1 << "," << (i % 7) * 0.2 - 0.5 << "," << ((i % 5) - 2) * 0.5 << ","
+        << (i % 2 ? "mpc_a" : "mpc_b") << "," << ((i % 10) < 5 ? "nominal" : "motor") << "\n";
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
+  void Write(const std::string& name, const std::string& text) const {
+    std::ofstream(Path(name)) << text;
+  }
+  std::filesystem::path dir_;
+};
+
+TEST_F(TreeCommandTest, FitPredictMarginKnn) {
+  ASSERT_EQ(Dtmr("tree fit --samples " + Path("train.csv") + " --out " + Path("tree.json") +
+                 " --max-depth 4 --criterion entropy")
+                .code,
+            0);
+  RunResult r = Dtmr("tree predict --tree " + Path("tree.json") + " --samples " +
+                     Path("train.csv") + " --out " + Path("pred.csv"));
+  ASSERT_EQ(r.code, 0) << r.output;
+  const dtmr::CsvTable pred = dtmr::CsvTable::Read(Path("pred.csv"));
+  ASSERT_EQ(pred.rows(), 60u);
+  EXPECT_EQ(pred.Cell(0, pred.Column("label")), "nominal");
+  EXPECT_EQ(pred.Cell(0, pred.Column("explanation")), "dx <= 0.45");
+  EXPECT_EQ(pred.Cell(9, pred.Column("label")), "motor");
+  r = Dtmr("tree margin --tree " + Path("tree.json") + " --samples " + Path("train.csv") +
+           " --metric linf --weights 1,1,1 --radius 0.2 --out " + Path("margin.csv"));
+  ASSERT_EQ(r.code, 0) << r.output;
+  const dtmr::CsvTable margin = dtmr::CsvTable::Read(Path("margin.csv"));
+  EXPECT_EQ(margin.Cell(0, margin.Column("distance")), "0.45");  // dx = 0 to the face 0.45
+  EXPECT_EQ(margin.Cell(0, margin.Column("nearest_other_label")), "motor");
+  EXPECT_EQ(margin.Cell(0, margin.Column("labels_within_radius")), "nominal");
+  EXPECT_EQ(margin.Cell(4, margin.Column("labels_within_radius")), "motor;nominal");  // dx 0.4
+}
+
+TEST_F(TreeCommandTest, BadInputExitsWithCode2AndNamesFileAndLine) {
+  ASSERT_EQ(Dtmr("tree fit --samples " + Path("train.csv") + " --out " + Path("tree.json")).code,
+            0);
+  Write("missing.csv", "dx,dy,controller,failure\n1,2,mpc_a,x\n");
+  RunResult r = Dtmr("tree fit --samples " + Path("missing.csv") + " --out " + Path("t2.json"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("dtheta"), std::string::npos) << r.output;
+  Write("nan.csv", "dx,dy,dtheta,controller\n0,0,0,mpc_a\n0,nan,0,mpc_a\n");
+  r = Dtmr("tree predict --tree " + Path("tree.json") + " --samples " + Path("nan.csv"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("nan.csv:3"), std::string::npos) << r.output;
+  Write("unknown.csv", "dx,dy,dtheta,controller\n0,0,0,mpc_z\n");
+  r = Dtmr("tree margin --tree " + Path("tree.json") + " --samples " + Path("unknown.csv"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("unknown.csv:2"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("unknown controller 'mpc_z'"), std::string::npos) << r.output;
+  Write("empty.csv", "");
+  r = Dtmr("tree fit --samples " + Path("empty.csv") + " --out " + Path("t3.json"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("empty.csv"), std::string::npos) << r.output;
+  Write("bad_tree.json", "{\"format\": \"dtmr-tree\"}");
+  r = Dtmr("tree predict --tree " + Path("bad_tree.json") + " --samples " + Path("train.csv"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("bad_tree.json"), std::string::npos) << r.output;
+  r = Dtmr("tree knn --samples " + Path("train.csv") + " --queries " + Path("unknown.csv") +
+           " --neighbors 3");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("unknown.csv:2"), std::string::npos) << r.output;
+  r = Dtmr("tree knn --samples " + Path("train.csv") + " --queries " + Path("train.csv") +
+           " --neighbors 0");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(Path("t2.json")));
+}
+
+}  // namespace
