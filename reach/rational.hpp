@@ -1,0 +1,18 @@
+#pragma once
+// Exact rational text for doubles: every finite double is a dyadic rational p/q, written without
+// rounding (GMP mpq_set_d), and parsed back exactly.
+#include <gmpxx.h>
+
+#include <string>
+
+namespace dtmr::reach {
+
+// "p/q" in lowest terms ("p" when q = 1). Precondition: finite.
+std::string ExactRationalString(double value);
+std::string RationalString(const mpq_class& value);
+// Strict "p/q" or "p" (optional '-', decimal digits, q > 0). Returns false otherwise.
+bool ParseRational(const std::string& text, mpq_class* value);
+// The smallest double >= value.
+double RoundUpToDouble(const mpq_class& value);
+
+}  // namespace dtmr::reach
