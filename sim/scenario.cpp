@@ -494,17 +494,28 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& file) {
   if (root["recovery"]) {
     const YAML::Node n = root["recovery"];
     r.ExpectMap(n, "recovery",
-                {"gamma", "eta_star", "p_meet_given_good", "p_meet_given_bad", "neighbors"});
+                {"gamma", "eta_star", "p_meet_given_good", "p_meet_given_bad", "neighbors",
+                     "deviation_steps", "boundary_radius"});
     if (n["gamma"]) s.recovery.gamma = r.InRange(n["gamma"], "recovery.gamma", 0.0, 1.0);
     if (n["eta_star"]) s.recovery.eta_star = r.Positive(n["eta_star"], "recovery.eta_star");
     if (n["p_meet_given_good"])
       s.recovery.p_meet_given_good =
-          r.InRange(n["p_meet_given_good"], "recovery.p_meet_given_good", 0.0, 1.0);
+          r.InRange(n["p_meet_given_good"], "recovery.p_meet_given_good", 0.001, 0.999);
     if (n["p_meet_given_bad"])
       s.recovery.p_meet_given_bad =
-          r.InRange(n["p_meet_given_bad"], "recovery.p_meet_given_bad", 0.0, 1.0);
+          r.InRange(n["p_meet_given_bad"], "recovery.p_meet_given_bad", 0.001, 0.999);
     if (n["neighbors"])
       s.recovery.neighbors = r.Integer(n["neighbors"], "recovery.neighbors", 1, 100000);
+    if (n["deviation_steps"]) {
+      s.recovery.deviation_steps =
+          r.Integer(n["deviation_steps"], "recovery.deviation_steps", 1, 1000);
+    }
+    if (n["boundary_radius"]) {
+      s.recovery.boundary_radius = r.NonNegative(n["boundary_radius"], "recovery.boundary_radius");
+    }
+    if (!(s.recovery.p_meet_given_good > s.recovery.p_meet_given_bad)) {
+      r.Fail(n, "recovery.p_meet_given_good", "must exceed p_meet_given_bad");
+    }
   }
   if (root["training"]) {
     const YAML::Node n = root["training"];

@@ -47,6 +47,11 @@ struct RecoverySpec {
   double p_meet_given_good = 0.8;  // Pr(eta < eta* | controller is right)
   double p_meet_given_bad = 0.3;   // Pr(eta < eta* | controller is wrong)
   int neighbors = 10;              // N_s of the perturbation scheme
+  // alpha(t) compares the observation at t with the prediction made deviation_steps periods
+  // earlier: one-period deviations are at the noise level, a second's worth shows the failure.
+  int deviation_steps = 10;
+  // Radius of the boundary-distance scheme in the tree's metric (0: the model's median delta).
+  double boundary_radius = 0.0;
 };
 
 struct TrainingSpec {

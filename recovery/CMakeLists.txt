@@ -1,0 +1,5 @@
+# recovery/: the training pipeline and the run-time monitor-and-recover loop.
+dtmr_add_library(NAME recovery
+  SOURCES confidence.cpp selection.cpp training.cpp model.cpp recovery_loop.cpp
+  PUBLIC_DEPS dtmr::trees dtmr::reach dtmr::sim dtmr::mpc
+  PRIVATE_DEPS nlohmann_json::nlohmann_json)

@@ -1,0 +1,87 @@
+#include "recovery/model.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include "common/atomic_file.hpp"
+#include "common/input_error.hpp"
+
+namespace dtmr::recovery {
+
+Model::Model(trees::DecisionTree tree, trees::SampleSet samples, reach::DeviationBounds bounds,
+             int neighbors, int deviation_steps, double median_delta)
+    : tree_(std::move(tree)),
+      samples_(std::move(samples)),
+      bounds_(std::move(bounds)),
+      deviation_steps_(deviation_steps),
+      median_delta_(median_delta) {
+  trees::KnnOptions knn;
+  knn.neighbors = neighbors;
+  knn.metric.weights = tree_.metric_weights();
+  knn_ = std::make_unique<trees::KnnPerturbation>(samples_, knn);
+  trees::Metric metric;
+  metric.weights = tree_.metric_weights();
+  boundary_ = std::make_unique<trees::BoundaryDistanceQuery>(tree_, metric);
+}
+
+int Model::ControllerCode(const std::string& name) const {
+  const auto& n = tree_.controller_names();
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    if (n[i] == name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+int Model::LabelCode(const std::string& name) const {
+  const auto& n = tree_.label_names();
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    if (n[i] == name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+std::unique_ptr<Model> Model::Load(const std::filesystem::path& dir,
+                                   const sim::Scenario& scenario) {
+  const auto manifest_path = (dir / "manifest.json").string();
+  nlohmann::json m;
+  try {
+    m = nlohmann::json::parse(ReadFileToString(manifest_path));
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(manifest_path, 0, "", std::string("not valid JSON: ") + e.what());
+  }
+  auto get_int = [&](const char* key) {
+    if (!m.contains(key) || !m[key].is_number_integer()) {
+      throw InputError(manifest_path, 0, key, "missing or not an integer");
+    }
+    return m[key].get<int>();
+  };
+  if (!m.contains("median_delta") || !m["median_delta"].is_number()) {
+    throw InputError(manifest_path, 0, "median_delta", "missing or not a number");
+  }
+  const int neighbors = get_int("neighbors");
+  const int lag = get_int("deviation_steps");
+  trees::DecisionTree tree = trees::DecisionTree::Load(dir / "tree.json");
+  trees::SampleReadOptions read;
+  read.controller_names = tree.controller_names();
+  read.label_names = tree.label_names();
+  trees::SampleSet samples = trees::ReadSamples((dir / "samples.csv").string(), read);
+  reach::DeviationBounds bounds = reach::DeviationBounds::Load((dir / "bounds.json").string());
+  for (const auto& c : scenario.controllers) {
+    bool found = false;
+    for (const auto& n : tree.controller_names()) found = found || n == c.name;
+    if (!found) {
+      throw InputError((dir / "tree.json").string(), 0, "controller_names",
+                       "the model was not trained with controller '" + c.name +
+                           "' of scenario " + scenario.file);
+    }
+  }
+  if (bounds.horizon_steps() != scenario.HorizonSteps()) {
+    throw InputError((dir / "bounds.json").string(), 0, "horizon_steps",
+                     "bounds have " + std::to_string(bounds.horizon_steps()) +
+                         " steps but the scenario's horizon has " +
+                         std::to_string(scenario.HorizonSteps()));
+  }
+  return std::make_unique<Model>(std::move(tree), std::move(samples), std::move(bounds), neighbors,
+                                 lag, m["median_delta"].get<double>());
+}
+
+}  // namespace dtmr::recovery

@@ -1,0 +1,305 @@
+#include "recovery/recovery_loop.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "common/exact_double.hpp"
+#include "common/input_error.hpp"
+#include "reach/reachable_set.hpp"
+#include "recovery/training.hpp"
+#include "sim/controller_factory.hpp"
+#include "trees/samples.hpp"
+
+namespace dtmr::recovery {
+
+namespace {
+
+std::string JoinNames(const std::vector<std::string>& names) {
+  std::string out;
+  for (const auto& n : names) out += (out.empty() ? "" : ";") + n;
+  return out;
+}
+
+}  // namespace
+
+RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
+                           RecoveryOptions options)
+    : scenario_(scenario),
+      model_(model),
+      options_(std::move(options)),
+      confidence_(static_cast<int>(scenario.controllers.size()),
+                  {scenario.recovery.p_meet_given_good, scenario.recovery.p_meet_given_bad}) {
+  controller_of_label_.assign(model.tree().num_labels(), -1);
+  for (const auto& spec : scenario.controllers) {
+    const int id = static_cast<int>(controller_names_.size());
+    controller_names_.push_back(spec.name);
+    controller_code_.push_back(model.ControllerCode(spec.name));
+    if (controller_code_.back() < 0) {
+      throw InputError(scenario.file, spec.line, "controllers." + spec.name,
+                       "controller is not in the model");
+    }
+    controllers_.push_back(sim::MakeController(scenario, spec));
+    const int label = model.LabelCode(spec.model);
+    if (label >= 0 && controller_of_label_[label] < 0) controller_of_label_[label] = id;
+    if (spec.name == scenario.nominal_controller) nominal_ = id;
+  }
+  for (const auto& f : options_.add_failures) {
+    if (model.LabelCode(f) < 0) {
+      throw InputError("", 0, "--add-failure", "the model has no failure '" + f + "'");
+    }
+  }
+  free_space_ = std::make_unique<reach::ExactFreeSpace>(scenario.map);
+  // Chord margin bounds over every failure of the scenario (the true one is unknown).
+  double wind = 0, spin = 0, steer = 1, traction = 1;
+  for (const auto& f : scenario.failures) {
+    wind = std::max(wind, std::hypot(f.model.wind_x(), f.model.wind_y()));
+    spin = std::max(spin, std::abs(f.model.yaw_drift()));
+    steer = std::max(steer, f.model.steering());
+    traction = std::max(traction, f.model.traction());
+  }
+  chord_margin_speed_ = scenario.robot.v_max * traction + wind;
+  chord_margin_turn_ = scenario.robot.omega_max * steer + spin;
+  boundary_radius_ = options_.boundary_radius > 0         ? options_.boundary_radius
+                     : scenario.recovery.boundary_radius > 0 ? scenario.recovery.boundary_radius
+                                                            : model.median_delta();
+}
+
+RecoveryLoop::~RecoveryLoop() = default;
+
+std::string RecoveryLoop::name() const {
+  if (options_.mode == Mode::kDtOnly) return "dt-only";
+  return options_.uncertainty == Uncertainty::kKnn ? "full-knn" : "full-boundary";
+}
+
+std::uint64_t RecoveryLoop::PlausibleMask(const double* alpha, int code, int detection) const {
+  std::uint64_t mask = std::uint64_t{1} << detection;
+  if (!options_.trust_detection) {
+    if (options_.uncertainty == Uncertainty::kKnn) {
+      trees::KnnResult r;
+      model_.knn().Query(alpha, code, &r);
+      mask |= r.plausible;
+    } else {
+      trees::BoundaryResult r;
+      model_.boundary().Query(alpha, code, &r);
+      mask |= model_.boundary().LabelsWithin(r, boundary_radius_);
+    }
+  }
+  for (const auto& f : options_.add_failures) mask |= std::uint64_t{1} << model_.LabelCode(f);
+  return mask;
+}
+
+bool RecoveryLoop::IsSafe(int controller, const std::vector<mpc::State>& predicted,
+                          int failure_label) const {
+  const reach::PairBounds* b =
+      model_.bounds().Find(controller_names_[controller], model_.tree().label_names()[failure_label]);
+  if (!b || !b->Bounded() || predicted.size() != b->sigma_x.size()) return false;
+  std::vector<geometry::Point2> pts;
+  pts.reserve(predicted.size());
+  for (const auto& x : predicted) pts.push_back({x[0], x[1]});
+  const auto set = reach::ReachableSet::Build(
+      pts, b->sigma_x, b->sigma_y, scenario_.robot.radius,
+      reach::ChordMargin(scenario_.dt, chord_margin_speed_, chord_margin_turn_));
+  return reach::CheckReachableSet(set, *free_space_).verdict == reach::Verdict::kSafe;
+}
+
+std::string RecoveryLoop::FailSafeVerdict(const mpc::State& observed,
+                                          std::uint64_t plausible) const {
+  // The stop holds the observed position; under a plausible failure the robot can still drift
+  // with the wind (|wind| k dt), plus the noise (3 standard deviations of the process noise
+  // accumulated over k dt, and of the measurement).
+  const int n = scenario_.HorizonSteps();
+  double wind = 0;
+  for (std::uint64_t m = plausible; m; m &= m - 1) {
+    const int label = std::countr_zero(m);
+    const auto model = scenario_.ModelOf(model_.tree().label_names()[label]);
+    wind = std::max(wind, std::hypot(model.wind_x(), model.wind_y()));
+  }
+  std::vector<geometry::Point2> pts(n + 1, {observed[0], observed[1]});
+  std::vector<double> sigma(n + 1);
+  for (int k = 0; k <= n; ++k) {
+    const double t = k * scenario_.dt;
+    sigma[k] = wind * t + 3 * scenario_.noise.process_xy * std::sqrt(t) +
+               3 * scenario_.noise.measurement_xy;
+  }
+  const auto set = reach::ReachableSet::Build(pts, sigma, sigma, scenario_.robot.radius,
+                                              reach::FT(0));
+  return reach::ToString(reach::CheckReachableSet(set, *free_space_).verdict);
+}
+
+sim::Action RecoveryLoop::Act(const mpc::State& observed, double t) {
+  const auto start = std::chrono::steady_clock::now();
+  const double gamma = scenario_.recovery.gamma;
+  const double eta_star = scenario_.recovery.eta_star;
+  const int lag = model_.deviation_steps();
+  const int k = static_cast<int>(history_.size());
+  DecisionRecord rec;
+  rec.t = t;
+  sim::Action action;
+
+  const Deployed* past = k >= lag ? &history_[k - lag] : nullptr;
+  if (!past || past->controller < 0 || past->predicted.size() <= static_cast<std::size_t>(lag)) {
+    // Warm-up (or right after a fail-safe stop): no prediction to compare with yet.
+    rec.warmup = true;
+    const int c = past && past->controller < 0 ? -1 : nominal_;
+    if (c >= 0) {
+      action.plan = controllers_[c]->Solve(observed, t);
+      action.controller = controller_names_[c];
+      if (mpc::IsUsable(action.plan.status) && !action.plan.inputs.empty()) {
+        action.input = action.plan.inputs.front();
+      } else {
+        action.fail_safe = true;
+      }
+    }
+    if (c < 0 || action.fail_safe) {
+      action.fail_safe = true;
+      action.controller = "fail-safe";
+      action.input = mpc::Input::Zero();
+      action.plan.states.assign(scenario_.HorizonSteps() + 1, observed);
+      action.plan.status = mpc::SolveStatus::kConverged;
+    }
+    rec.chosen = action.controller;
+    rec.fail_safe = action.fail_safe;
+    history_.push_back({action.fail_safe ? -1 : c, action.plan.states});
+    rec.confidences = confidence_.values();
+    rec.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    decisions_.push_back(std::move(rec));
+    return action;
+  }
+
+  // 1. alpha(t), eta, confidence update of the controller that made the prediction.
+  const mpc::State& predicted = past->predicted[lag];
+  std::array<double, 3> alpha{observed[0] - predicted[0], observed[1] - predicted[1],
+                              trees::WrapAngle(observed[2] - predicted[2])};
+  const int made_by = past->controller;
+  const int code = controller_code_[made_by];
+  rec.alpha = alpha;
+  rec.alpha_controller = controller_names_[made_by];
+  rec.eta = std::sqrt(alpha[0] * alpha[0] + alpha[1] * alpha[1] + alpha[2] * alpha[2]);
+  latest_eta_.resize(controllers_.size());
+  latest_eta_[made_by] = rec.eta;
+  if (options_.mode == Mode::kFull) confidence_.Update(made_by, rec.eta < eta_star);
+
+  // 2. Detection and explanation.
+  const int detection = model_.tree().Predict(alpha.data(), code);
+  rec.detection = model_.tree().label_names()[detection];
+  rec.explanation = model_.tree().ExplanationText(model_.tree().Explain(alpha.data(), code));
+
+  int chosen = -1;
+  if (options_.mode == Mode::kDtOnly) {
+    chosen = controller_of_label_[detection] >= 0 ? controller_of_label_[detection] : nominal_;
+    rec.plausible = {rec.detection};
+    rec.rule = SelectionRule::kLowestWorstCase;
+    action.plan = controllers_[chosen]->Solve(observed, t);
+  } else {
+    // 3. Plausible set.
+    const std::uint64_t plausible = PlausibleMask(alpha.data(), code, detection);
+    for (std::uint64_t m = plausible; m; m &= m - 1) {
+      rec.plausible.push_back(model_.tree().label_names()[std::countr_zero(m)]);
+    }
+    // 4. Candidates, their plans and exact safety for every plausible failure.
+    std::vector<int> candidates;
+    for (std::uint64_t m = plausible; m; m &= m - 1) {
+      const int c = controller_of_label_[std::countr_zero(m)];
+      if (c >= 0) candidates.push_back(c);
+    }
+    for (int c = 0; c < static_cast<int>(controllers_.size()); ++c) {
+      if (confidence_[c] >= gamma) candidates.push_back(c);
+    }
+    std::sort(candidates.begin(), candidates.end());
+    candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
+    std::vector<CandidateState> states;
+    std::vector<mpc::Plan> plans;
+    for (int c : candidates) {
+      CandidateState s;
+      s.controller = c;
+      s.confidence = confidence_[c];
+      s.latest_eta = latest_eta_[c];
+      mpc::Plan plan = controllers_[c]->Solve(observed, t);
+      s.safe = mpc::IsUsable(plan.status) && !plan.states.empty();
+      for (std::uint64_t m = plausible; m && s.safe; m &= m - 1) {
+        const int label = std::countr_zero(m);
+        s.safe = IsSafe(c, plan.states, label);
+        const auto* b = model_.bounds().Find(controller_names_[c], model_.tree().label_names()[label]);
+        if (b) {
+          for (std::size_t j = 0; j < b->sigma_x.size(); ++j) {
+            s.worst_case_deviation =
+                std::max(s.worst_case_deviation, std::hypot(b->sigma_x[j], b->sigma_y[j]));
+          }
+        }
+      }
+      rec.candidates.push_back(controller_names_[c]);
+      if (s.safe) rec.safe.push_back(controller_names_[c]);
+      rec.worst_case.push_back(s.worst_case_deviation);
+      rec.latest_eta.push_back(s.latest_eta);
+      states.push_back(s);
+      plans.push_back(std::move(plan));
+    }
+    // 5. Selection.
+    const Selection sel = SelectController(states, gamma, eta_star);
+    rec.rule = sel.rule;
+    rec.reset = sel.reset_confidences;
+    if (sel.reset_confidences) confidence_.Reset();
+    chosen = sel.controller;
+    if (chosen >= 0) {
+      const auto it = std::find(candidates.begin(), candidates.end(), chosen);
+      action.plan = std::move(plans[it - candidates.begin()]);
+    } else {
+      rec.fail_safe_verdict = FailSafeVerdict(observed, plausible);
+    }
+  }
+
+  // 6. Apply.
+  if (chosen >= 0 && mpc::IsUsable(action.plan.status) && !action.plan.inputs.empty()) {
+    action.controller = controller_names_[chosen];
+    action.input = action.plan.inputs.front();
+  } else {
+    chosen = -1;
+    action.fail_safe = true;
+    action.controller = "fail-safe";
+    action.input = mpc::Input::Zero();
+    action.plan = mpc::Plan{};
+    action.plan.status = mpc::SolveStatus::kConverged;
+    action.plan.states.assign(scenario_.HorizonSteps() + 1, observed);
+  }
+  rec.chosen = action.controller;
+  rec.fail_safe = action.fail_safe;
+  history_.push_back({chosen, action.plan.states});
+  rec.confidences = confidence_.values();
+  rec.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  decisions_.push_back(std::move(rec));
+  return action;
+}
+
+std::string DecisionsCsv(const std::vector<DecisionRecord>& decisions,
+                         const std::vector<std::string>& controller_names) {
+  std::ostringstream os;
+  os << "t,warmup,alpha_dx,alpha_dy,alpha_dtheta,alpha_controller,eta,detection,explanation,"
+        "plausible,candidates,safe,worst_case,latest_eta,rule,reset,chosen,fail_safe,"
+        "fail_safe_verdict,seconds";
+  for (const auto& c : controller_names) os << ",conf_" << c;
+  os << "\n";
+  for (const auto& d : decisions) {
+    std::string wc, le;
+    for (std::size_t i = 0; i < d.worst_case.size(); ++i) {
+      wc += (i ? ";" : "") + FormatDouble(d.worst_case[i]);
+      le += (i ? ";" : "") + (d.latest_eta[i] ? FormatDouble(*d.latest_eta[i]) : std::string("-"));
+    }
+    std::string explanation = d.explanation;
+    std::replace(explanation.begin(), explanation.end(), ',', ' ');
+    os << FormatDouble(d.t) << ',' << (d.warmup ? 1 : 0) << ',' << FormatDouble(d.alpha[0]) << ','
+       << FormatDouble(d.alpha[1]) << ',' << FormatDouble(d.alpha[2]) << ',' << d.alpha_controller
+       << ',' << FormatDouble(d.eta) << ',' << d.detection << ',' << explanation << ','
+       << JoinNames(d.plausible) << ',' << JoinNames(d.candidates) << ',' << JoinNames(d.safe)
+       << ',' << wc << ',' << le << ',' << (d.warmup ? "warmup" : ToString(d.rule)) << ','
+       << (d.reset ? 1 : 0) << ',' << d.chosen << ',' << (d.fail_safe ? 1 : 0) << ','
+       << d.fail_safe_verdict << ',' << FormatDouble(d.seconds);
+    for (double c : d.confidences) os << ',' << FormatDouble(c);
+    os << "\n";
+  }
+  return os.str();
+}
+
+}  // namespace dtmr::recovery
