@@ -10,6 +10,7 @@
 #include "common/input_error.hpp"
 #include "trees/boundary_distance.hpp"
 #include "trees/decision_tree.hpp"
+#include "trees/knn_perturbation.hpp"
 #include "trees/samples.hpp"
 
 namespace dtmr::cli {
@@ -131,6 +132,39 @@ int RunTreeMargin(const MarginOptions& o) {
   return 0;
 }
 
+struct KnnCommandOptions {
+  std::string samples, queries, out, metric = "l2";
+  int neighbors = 10;
+  std::vector<double> weights;  // empty: 1 / training std
+};
+
+int RunTreeKnn(const KnnCommandOptions& o) {
+  if (o.neighbors < 1)
+    throw InputError("", 0, "--neighbors", "must be >= 1, got " + std::to_string(o.neighbors));
+  const trees::SampleSet train = trees::ReadSamples(o.samples);
+  trees::KnnOptions options;
+  options.neighbors = o.neighbors;
+  options.metric = ParseMetric(o.metric, o.weights, trees::InverseStdWeights(train));
+  trees::SampleReadOptions read;
+  read.require_label = false;
+  read.controller_names = train.controller_names;
+  const trees::SampleSet q = trees::ReadSamples(o.queries, read);
+  const trees::KnnPerturbation knn(train, options);
+  std::ostringstream os;
+  os << "delta,plausible,radius\n";
+  trees::KnnResult r;
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    knn.Query(q.x[i].data(), q.controller[i], &r);
+    os << FormatDouble(r.delta) << "," << LabelSet(r.plausible, train.label_names) << ","
+       << FormatDouble(r.radius) << "\n";
+  }
+  if (o.out.empty())
+    std::cout << os.str();
+  else
+    WriteFileAtomically(o.out, os.str());
+  return 0;
+}
+
 }  // namespace
 
 void AddTreeCommands(CLI::App& app, Context& context) {
@@ -176,6 +210,19 @@ void AddTreeCommands(CLI::App& app, Context& context) {
   margin->add_option("--out", margin_options->out, "output CSV (default: stdout)");
   margin->callback(
       [margin_options, &context] { context.exit_code = RunTreeMargin(*margin_options); });
+  auto knn_options = std::make_shared<KnnCommandOptions>();
+  CLI::App* knn = tree->add_subcommand(
+      "knn", "the paper's kNN perturbation scheme: delta* and the plausible set per query");
+  knn->add_option("--samples", knn_options->samples, "training CSV dx,dy,dtheta,controller,failure")
+      ->required();
+  knn->add_option("--queries", knn_options->queries, "CSV dx,dy,dtheta,controller")->required();
+  knn->add_option("--neighbors", knn_options->neighbors, "N_s (default 10)");
+  knn->add_option("--metric", knn_options->metric, "l2 (default) or linf");
+  knn->add_option("--weights", knn_options->weights,
+                  "per-axis weights WDX,WDY,WDTHETA (default: 1 / training std)")
+      ->delimiter(',');
+  knn->add_option("--out", knn_options->out, "output CSV (default: stdout)");
+  knn->callback([knn_options, &context] { context.exit_code = RunTreeKnn(*knn_options); });
 }
 
 }  // namespace dtmr::cli

@@ -5,3 +5,5 @@ dtmr_add_test(NAME trees_boundary_distance_test SOURCES boundary_distance_test.c
               DEPS dtmr::trees rapidcheck rapidcheck_gtest)
 dtmr_add_test(NAME trees_tree_command_test SOURCES tree_command_test.cpp DEPS dtmr::trees)
 add_dependencies(trees_tree_command_test dtmr)
+dtmr_add_test(NAME trees_knn_perturbation_test SOURCES knn_perturbation_test.cpp
+              DEPS dtmr::trees rapidcheck rapidcheck_gtest)

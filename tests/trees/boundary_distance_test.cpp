@@ -32,8 +32,10 @@ RandomCase GenerateCase() {
   const int num_labels = *rc::gen::inRange(2, 5);
   const int n = *rc::gen::inRange(5, 160);
   SampleSet s;
-  for (int c = 0; c < num_controllers; ++c) s.controller_names.push_back("c" + std::to_string(c));
-  for (int l = 0; l < num_labels; ++l) s.label_names.push_back("f" + std::to_string(l));
+  // (std::string += avoids a GCC 12 -Wrestrict false positive on "c" + std::to_string.)
+  for (int c = 0; c < num_controllers; ++c)
+    s.controller_names.emplace_back("c") += std::to_string(c);
+  for (int l = 0; l < num_labels; ++l) s.label_names.emplace_back("f") += std::to_string(l);
   for (int i = 0; i < n; ++i) {
     const int ix = *rc::gen::inRange(-8, 9), iy = *rc::gen::inRange(-8, 9);
     const int it = *rc::gen::inRange(-7, 9);  // (-pi, pi]
