@@ -12,5 +12,6 @@ struct Context {
 
 void AddSimulateCommands(CLI::App& app, Context& context);  // simulate, demo
 void AddTreeCommands(CLI::App& app, Context& context);      // tree fit|predict|margin|knn
+void AddRecoveryCommands(CLI::App& app, Context& context);  // train, run, explain, campaign
 
 }  // namespace dtmr::cli

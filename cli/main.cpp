@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   dtmr::cli::Context context;
   dtmr::cli::AddSimulateCommands(app, context);
   dtmr::cli::AddTreeCommands(app, context);
+  dtmr::cli::AddRecoveryCommands(app, context);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -57,16 +57,27 @@ SvgCanvas::SvgCanvas(double xmin, double xmax, double ymin, double ymax, double 
     : xmin_(xmin), xmax_(xmax), ymin_(ymin), ymax_(ymax) {
   DTMR_THROW_UNLESS(xmax > xmin && ymax > ymin, "empty SVG window [" << xmin << "," << xmax << "]x["
                                                                      << ymin << "," << ymax << "]");
-  scale_ = width_px / (xmax - xmin);
+  scale_x_ = scale_y_ = width_px / (xmax - xmin);
   width_ = width_px;
-  height_ = scale_ * (ymax - ymin);
+  height_ = scale_y_ * (ymax - ymin);
+}
+
+SvgCanvas::SvgCanvas(double xmin, double xmax, double ymin, double ymax, double width_px,
+                     double height_px)
+    : xmin_(xmin), xmax_(xmax), ymin_(ymin), ymax_(ymax) {
+  DTMR_THROW_UNLESS(xmax > xmin && ymax > ymin && width_px > 0 && height_px > 0,
+                    "empty SVG chart window");
+  scale_x_ = width_px / (xmax - xmin);
+  scale_y_ = height_px / (ymax - ymin);
+  width_ = width_px;
+  height_ = height_px;
 }
 
 double SvgCanvas::Px(double x) const {
-  return margin_left_ + (x - xmin_) * scale_;
+  return margin_left_ + (x - xmin_) * scale_x_;
 }
 double SvgCanvas::Py(double y) const {
-  return margin_top_ + (ymax_ - y) * scale_;
+  return margin_top_ + (ymax_ - y) * scale_y_;
 }
 
 void SvgCanvas::Polygon(const std::vector<std::pair<double, double>>& points,
@@ -90,7 +101,7 @@ void SvgCanvas::Polyline(const std::vector<std::pair<double, double>>& points,
 
 void SvgCanvas::Circle(double x, double y, double radius_world, const SvgStyle& style) {
   std::ostringstream os;
-  os << "<circle cx=\"" << Px(x) << "\" cy=\"" << Py(y) << "\" r=\"" << radius_world * scale_
+  os << "<circle cx=\"" << Px(x) << "\" cy=\"" << Py(y) << "\" r=\"" << radius_world * scale_x_
      << "\" " << Attr(style) << "/>";
   body_.push_back(os.str());
 }
@@ -129,13 +140,16 @@ std::string SvgCanvas::ToString() const {
   os << "<rect x=\"0\" y=\"0\" width=\"" << total_w << "\" height=\"" << total_h
      << "\" fill=\"white\"/>\n";
   // Grid and ticks.
-  const double step = NiceStep(std::max(xmax_ - xmin_, ymax_ - ymin_));
+  const bool chart = scale_x_ != scale_y_;
+  const double step =
+      chart ? NiceStep(xmax_ - xmin_) : NiceStep(std::max(xmax_ - xmin_, ymax_ - ymin_));
+  const double ystep = !row_labels_.empty() ? 1.0 : chart ? NiceStep(ymax_ - ymin_) : step;
   os << "<g stroke=\"#e4e4e4\" stroke-width=\"1\">\n";
   for (double x = std::ceil(xmin_ / step) * step; x <= xmax_ + 1e-9; x += step) {
     os << "<line x1=\"" << Px(x) << "\" y1=\"" << Py(ymin_) << "\" x2=\"" << Px(x) << "\" y2=\""
        << Py(ymax_) << "\"/>\n";
   }
-  for (double y = std::ceil(ymin_ / step) * step; y <= ymax_ + 1e-9; y += step) {
+  for (double y = std::ceil(ymin_ / ystep) * ystep; y <= ymax_ + 1e-9; y += ystep) {
     os << "<line x1=\"" << Px(xmin_) << "\" y1=\"" << Py(y) << "\" x2=\"" << Px(xmax_) << "\" y2=\""
        << Py(y) << "\"/>\n";
   }
@@ -146,10 +160,15 @@ std::string SvgCanvas::ToString() const {
     os << "<text x=\"" << Px(x) << "\" y=\"" << Py(ymin_) + 16 << "\" text-anchor=\"middle\">"
        << label << "</text>\n";
   }
-  for (double y = std::ceil(ymin_ / step) * step; y <= ymax_ + 1e-9; y += step) {
+  for (double y = std::ceil(ymin_ / ystep) * ystep; y <= ymax_ + 1e-9; y += ystep) {
     std::snprintf(label, sizeof(label), "%g", std::abs(y) < 1e-12 ? 0.0 : y);
+    std::string text = label;
+    if (!row_labels_.empty()) {
+      const long row = std::lround(y);
+      text = row >= 0 && row < static_cast<long>(row_labels_.size()) ? row_labels_[row] : "";
+    }
     os << "<text x=\"" << Px(xmin_) - 6 << "\" y=\"" << Py(y) + 4 << "\" text-anchor=\"end\">"
-       << label << "</text>\n";
+       << Escape(text) << "</text>\n";
   }
   os << "</g>\n";
   for (const auto& element : body_) os << element << "\n";

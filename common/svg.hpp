@@ -21,6 +21,10 @@ class SvgCanvas {
   // World window [xmin,xmax] x [ymin,ymax] mapped onto a drawing area of `width_px` pixels,
   // keeping the aspect ratio; margins leave room for ticks, a title and the legend.
   SvgCanvas(double xmin, double xmax, double ymin, double ymax, double width_px = 900);
+  // A chart: independent scales, the window fills width_px x height_px.
+  SvgCanvas(double xmin, double xmax, double ymin, double ymax, double width_px, double height_px);
+  // Replaces the numeric y tick labels by names at integer rows (row i at y = i).
+  void RowLabels(std::vector<std::string> labels) { row_labels_ = std::move(labels); }
 
   void Polygon(const std::vector<std::pair<double, double>>& points, const SvgStyle& style);
   void Polyline(const std::vector<std::pair<double, double>>& points, const SvgStyle& style);
@@ -39,7 +43,8 @@ class SvgCanvas {
   double Py(double y) const;
 
   double xmin_, xmax_, ymin_, ymax_;
-  double scale_;
+  double scale_x_, scale_y_;
+  std::vector<std::string> row_labels_;
   double width_, height_;
   double margin_left_ = 60, margin_right_ = 240, margin_top_ = 40, margin_bottom_ = 50;
   std::string title_, x_label_ = "x [m]", y_label_ = "y [m]";

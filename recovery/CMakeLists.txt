@@ -1,5 +1,5 @@
 # recovery/: the training pipeline and the run-time monitor-and-recover loop.
 dtmr_add_library(NAME recovery
-  SOURCES confidence.cpp selection.cpp training.cpp model.cpp recovery_loop.cpp
+  SOURCES confidence.cpp selection.cpp training.cpp model.cpp recovery_loop.cpp run_io.cpp
   PUBLIC_DEPS dtmr::trees dtmr::reach dtmr::sim dtmr::mpc
   PRIVATE_DEPS nlohmann_json::nlohmann_json)

@@ -40,7 +40,10 @@ int Model::LabelCode(const std::string& name) const {
 }
 
 std::unique_ptr<Model> Model::Load(const std::filesystem::path& dir,
-                                   const sim::Scenario& scenario) {
+                                   const sim::Scenario* scenario) {
+  if (!std::filesystem::is_directory(dir)) {
+    throw InputError(dir.string(), 0, "", "model directory not found");
+  }
   const auto manifest_path = (dir / "manifest.json").string();
   nlohmann::json m;
   try {
@@ -65,20 +68,24 @@ std::unique_ptr<Model> Model::Load(const std::filesystem::path& dir,
   read.label_names = tree.label_names();
   trees::SampleSet samples = trees::ReadSamples((dir / "samples.csv").string(), read);
   reach::DeviationBounds bounds = reach::DeviationBounds::Load((dir / "bounds.json").string());
-  for (const auto& c : scenario.controllers) {
+  if (!scenario) {
+    return std::make_unique<Model>(std::move(tree), std::move(samples), std::move(bounds),
+                                   neighbors, lag, m["median_delta"].get<double>());
+  }
+  for (const auto& c : scenario->controllers) {
     bool found = false;
     for (const auto& n : tree.controller_names()) found = found || n == c.name;
     if (!found) {
       throw InputError((dir / "tree.json").string(), 0, "controller_names",
                        "the model was not trained with controller '" + c.name +
-                           "' of scenario " + scenario.file);
+                           "' of scenario " + scenario->file);
     }
   }
-  if (bounds.horizon_steps() != scenario.HorizonSteps()) {
+  if (bounds.horizon_steps() != scenario->HorizonSteps()) {
     throw InputError((dir / "bounds.json").string(), 0, "horizon_steps",
                      "bounds have " + std::to_string(bounds.horizon_steps()) +
                          " steps but the scenario's horizon has " +
-                         std::to_string(scenario.HorizonSteps()));
+                         std::to_string(scenario->HorizonSteps()));
   }
   return std::make_unique<Model>(std::move(tree), std::move(samples), std::move(bounds), neighbors,
                                  lag, m["median_delta"].get<double>());

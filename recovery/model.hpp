@@ -19,8 +19,9 @@ namespace dtmr::recovery {
 
 class Model {
  public:
+  // `scenario` may be null (e.g. `dtmr explain`): then only the files' own consistency is checked.
   static std::unique_ptr<Model> Load(const std::filesystem::path& dir,
-                                     const sim::Scenario& scenario);
+                                     const sim::Scenario* scenario);
   // From parts already in memory (the training pipeline, tests).
   Model(trees::DecisionTree tree, trees::SampleSet samples, reach::DeviationBounds bounds,
         int neighbors, int deviation_steps, double median_delta);

@@ -62,6 +62,7 @@ RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
   }
   chord_margin_speed_ = scenario.robot.v_max * traction + wind;
   chord_margin_turn_ = scenario.robot.omega_max * steer + spin;
+  latest_eta_.resize(controllers_.size());
   boundary_radius_ = options_.boundary_radius > 0         ? options_.boundary_radius
                      : scenario.recovery.boundary_radius > 0 ? scenario.recovery.boundary_radius
                                                             : model.median_delta();
@@ -129,6 +130,15 @@ std::string RecoveryLoop::FailSafeVerdict(const mpc::State& observed,
   return reach::ToString(reach::CheckReachableSet(set, *free_space_).verdict);
 }
 
+void RecoveryLoop::StopAction(const mpc::State& observed, sim::Action* action) const {
+  action->fail_safe = true;
+  action->controller = "fail-safe";
+  action->input = mpc::Input::Zero();
+  action->plan = mpc::Plan{};
+  action->plan.status = mpc::SolveStatus::kConverged;
+  action->plan.states.assign(scenario_.HorizonSteps() + 1, observed);
+}
+
 sim::Action RecoveryLoop::Act(const mpc::State& observed, double t) {
   const auto start = std::chrono::steady_clock::now();
   const double gamma = scenario_.recovery.gamma;
@@ -140,52 +150,56 @@ sim::Action RecoveryLoop::Act(const mpc::State& observed, double t) {
   sim::Action action;
 
   const Deployed* past = k >= lag ? &history_[k - lag] : nullptr;
-  if (!past || past->controller < 0 || past->predicted.size() <= static_cast<std::size_t>(lag)) {
-    // Warm-up (or right after a fail-safe stop): no prediction to compare with yet.
+  // A deviation is evidence only if the robot was driven (no fail-safe stop) since the
+  // prediction was made: a stopped robot deviates from any moving plan.
+  const bool have_alpha = past && past->controller >= 0 &&
+                          past->predicted.size() > static_cast<std::size_t>(lag) &&
+                          last_stop_period_ < k - lag;
+  if (!have_alpha && last_detection_ < 0) {
+    // Warm-up: no prediction deviation_steps old yet; the nominal controller runs.
     rec.warmup = true;
-    const int c = past && past->controller < 0 ? -1 : nominal_;
-    if (c >= 0) {
-      action.plan = controllers_[c]->Solve(observed, t);
-      action.controller = controller_names_[c];
-      if (mpc::IsUsable(action.plan.status) && !action.plan.inputs.empty()) {
-        action.input = action.plan.inputs.front();
-      } else {
-        action.fail_safe = true;
-      }
-    }
-    if (c < 0 || action.fail_safe) {
-      action.fail_safe = true;
-      action.controller = "fail-safe";
-      action.input = mpc::Input::Zero();
-      action.plan.states.assign(scenario_.HorizonSteps() + 1, observed);
-      action.plan.status = mpc::SolveStatus::kConverged;
+    action.plan = controllers_[nominal_]->Solve(observed, t);
+    if (mpc::IsUsable(action.plan.status) && !action.plan.inputs.empty()) {
+      action.controller = controller_names_[nominal_];
+      action.input = action.plan.inputs.front();
+      history_.push_back({nominal_, action.plan.states});
+    } else {
+      StopAction(observed, &action);
+      last_stop_period_ = k;
+      history_.push_back({-1, action.plan.states});
     }
     rec.chosen = action.controller;
     rec.fail_safe = action.fail_safe;
-    history_.push_back({action.fail_safe ? -1 : c, action.plan.states});
     rec.confidences = confidence_.values();
     rec.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     decisions_.push_back(std::move(rec));
     return action;
   }
 
-  // 1. alpha(t), eta, confidence update of the controller that made the prediction.
-  const mpc::State& predicted = past->predicted[lag];
-  std::array<double, 3> alpha{observed[0] - predicted[0], observed[1] - predicted[1],
-                              trees::WrapAngle(observed[2] - predicted[2])};
-  const int made_by = past->controller;
-  const int code = controller_code_[made_by];
-  rec.alpha = alpha;
-  rec.alpha_controller = controller_names_[made_by];
-  rec.eta = std::sqrt(alpha[0] * alpha[0] + alpha[1] * alpha[1] + alpha[2] * alpha[2]);
-  latest_eta_.resize(controllers_.size());
-  latest_eta_[made_by] = rec.eta;
-  if (options_.mode == Mode::kFull) confidence_.Update(made_by, rec.eta < eta_star);
-
-  // 2. Detection and explanation.
-  const int detection = model_.tree().Predict(alpha.data(), code);
+  int detection = last_detection_;
+  if (have_alpha) {
+    // 1. alpha(t), eta, confidence update of the controller that made the prediction.
+    const mpc::State& predicted = past->predicted[lag];
+    const std::array<double, 3> alpha{observed[0] - predicted[0], observed[1] - predicted[1],
+                                      trees::WrapAngle(observed[2] - predicted[2])};
+    const int made_by = past->controller;
+    const int code = controller_code_[made_by];
+    rec.alpha = alpha;
+    rec.alpha_controller = controller_names_[made_by];
+    rec.eta = std::sqrt(alpha[0] * alpha[0] + alpha[1] * alpha[1] + alpha[2] * alpha[2]);
+    latest_eta_[made_by] = rec.eta;
+    if (options_.mode == Mode::kFull) confidence_.Update(made_by, rec.eta < eta_star);
+    // 2. Detection and explanation.
+    detection = model_.tree().Predict(alpha.data(), code);
+    rec.explanation = model_.tree().ExplanationText(model_.tree().Explain(alpha.data(), code));
+    last_detection_ = detection;
+    if (options_.mode == Mode::kFull) last_plausible_ = PlausibleMask(alpha.data(), code, detection);
+  } else {
+    // The prediction deviation_steps ago was the fail-safe stop: no new evidence, so the last
+    // detection and plausible set stand while the candidates are re-examined from here.
+    rec.explanation = "held: no controller prediction to compare with";
+  }
   rec.detection = model_.tree().label_names()[detection];
-  rec.explanation = model_.tree().ExplanationText(model_.tree().Explain(alpha.data(), code));
 
   int chosen = -1;
   if (options_.mode == Mode::kDtOnly) {
@@ -195,7 +209,7 @@ sim::Action RecoveryLoop::Act(const mpc::State& observed, double t) {
     action.plan = controllers_[chosen]->Solve(observed, t);
   } else {
     // 3. Plausible set.
-    const std::uint64_t plausible = PlausibleMask(alpha.data(), code, detection);
+    const std::uint64_t plausible = last_plausible_;
     for (std::uint64_t m = plausible; m; m &= m - 1) {
       rec.plausible.push_back(model_.tree().label_names()[std::countr_zero(m)]);
     }
@@ -257,15 +271,11 @@ sim::Action RecoveryLoop::Act(const mpc::State& observed, double t) {
     action.input = action.plan.inputs.front();
   } else {
     chosen = -1;
-    action.fail_safe = true;
-    action.controller = "fail-safe";
-    action.input = mpc::Input::Zero();
-    action.plan = mpc::Plan{};
-    action.plan.status = mpc::SolveStatus::kConverged;
-    action.plan.states.assign(scenario_.HorizonSteps() + 1, observed);
+    StopAction(observed, &action);
   }
   rec.chosen = action.controller;
   rec.fail_safe = action.fail_safe;
+  if (action.fail_safe) last_stop_period_ = k;
   history_.push_back({chosen, action.plan.states});
   rec.confidences = confidence_.values();
   rec.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

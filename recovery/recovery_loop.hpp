@@ -85,6 +85,7 @@ class RecoveryLoop final : public sim::Policy {
   // Exact verdict for a plan under one plausible failure; false if no bound is known.
   bool IsSafe(int controller, const std::vector<mpc::State>& predicted, int failure_label) const;
   std::string FailSafeVerdict(const mpc::State& observed, std::uint64_t plausible) const;
+  void StopAction(const mpc::State& observed, sim::Action* action) const;
 
   const sim::Scenario& scenario_;
   const Model& model_;
@@ -99,6 +100,9 @@ class RecoveryLoop final : public sim::Policy {
   int nominal_ = 0;
   BayesianConfidence confidence_;
   std::vector<std::optional<double>> latest_eta_;
+  int last_detection_ = -1;          // label code; -1 before the first detection
+  std::uint64_t last_plausible_ = 0;
+  int last_stop_period_ = -1;        // the latest period with a fail-safe stop
   std::vector<Deployed> history_;  // per period
   std::vector<DecisionRecord> decisions_;
 };

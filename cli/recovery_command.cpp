@@ -1,0 +1,420 @@
+// dtmr train, run, explain, campaign: the monitor-and-recover pipeline.
+#include <atomic>
+#include <bit>
+#include <cmath>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+#include "cli/commands.hpp"
+#include "cli/progress.hpp"
+#include "common/atomic_file.hpp"
+#include "common/exact_double.hpp"
+#include "common/input_error.hpp"
+#include "recovery/model.hpp"
+#include "recovery/recovery_loop.hpp"
+#include "recovery/run_io.hpp"
+#include "recovery/training.hpp"
+#include "sim/controller_factory.hpp"
+#include "sim/episode_io.hpp"
+#include "sim/random.hpp"
+#include "trees/knn_perturbation.hpp"
+
+namespace dtmr::cli {
+
+namespace fs = std::filesystem;
+
+recovery::TrainingResult TrainModel(const sim::Scenario& scenario, const std::string& scenario_text,
+                                    recovery::TrainingOptions options, const std::string& out) {
+  Progress progress("train");
+  options.progress = [&](int done, int total) {
+    progress.Update(done, total, std::to_string(done) + "/" + std::to_string(total) + " episodes");
+  };
+  auto result = recovery::Train(scenario, options);
+  progress.Done();
+  recovery::WriteModel(out, scenario, scenario_text, options, result);
+  return result;
+}
+
+// One episode under a policy: "none", "dt-only", "full" (with the uncertainty scheme).
+struct RunSpec {
+  std::string failure = "nominal", policy = "full", uncertainty = "knn";
+  std::uint64_t seed = 1;
+  double onset = -1;
+  bool trust_detection = false;
+  std::vector<std::string> add_failures;
+};
+
+struct RunOutcome {
+  sim::EpisodeResult episode;
+  std::unique_ptr<recovery::RecoveryLoop> loop;  // null for policy none
+};
+
+recovery::Uncertainty ParseUncertainty(const std::string& u) {
+  if (u == "knn") return recovery::Uncertainty::kKnn;
+  if (u == "boundary") return recovery::Uncertainty::kBoundary;
+  throw InputError("", 0, "--uncertainty", "expected knn or boundary, got '" + u + "'");
+}
+
+RunOutcome RunPolicy(const sim::Scenario& scenario, const recovery::Model* model, const RunSpec& spec,
+                     const std::function<void(double)>& on_step) {
+  scenario.ModelOf(spec.failure);
+  sim::EpisodeOptions o;
+  o.failure = spec.failure;
+  o.seed = spec.seed;
+  o.onset = spec.onset >= 0 ? spec.onset : scenario.failure_onset;
+  o.on_step = on_step;
+  RunOutcome out;
+  if (spec.policy == "none") {
+    auto c = sim::MakeController(scenario, scenario.nominal_controller);
+    sim::FixedControllerPolicy policy(*c, "none");
+    out.episode = sim::RunEpisode(scenario, policy, o);
+    return out;
+  }
+  if (spec.policy != "dt-only" && spec.policy != "full") {
+    throw InputError("", 0, "--policy", "expected none, dt-only or full, got '" + spec.policy + "'");
+  }
+  recovery::RecoveryOptions ro;
+  ro.mode = spec.policy == "full" ? recovery::Mode::kFull : recovery::Mode::kDtOnly;
+  ro.uncertainty = ParseUncertainty(spec.uncertainty);
+  ro.trust_detection = spec.trust_detection;
+  ro.add_failures = spec.add_failures;
+  out.loop = std::make_unique<recovery::RecoveryLoop>(scenario, *model, ro);
+  out.episode = sim::RunEpisode(scenario, *out.loop, o);
+  return out;
+}
+
+void WriteRun(const fs::path& dir, const sim::Scenario& scenario, const recovery::Model* model,
+              const RunOutcome& run, const std::string& title) {
+  sim::WriteEpisode(dir, scenario, run.episode, title);
+  if (run.loop) recovery::WriteDecisions(dir, scenario, *run.loop, model->tree().label_names(), title);
+}
+
+namespace {
+
+struct TrainArgs {
+  std::string scenario, out, bounds = "max";
+  int episodes = 0, threads = 0, max_depth = 12, min_leaf = 5;
+  double alpha = 0.1;
+  std::uint64_t seed = 1;
+};
+
+int RunTrain(const TrainArgs& a) {
+  const std::string text = ReadFileToString(a.scenario);
+  const sim::Scenario scenario = sim::ParseScenario(text, a.scenario);
+  recovery::TrainingOptions o;
+  o.episodes = a.episodes;
+  o.seed = a.seed;
+  o.threads = a.threads;
+  if (a.bounds == "max") {
+    o.bounds.estimator = reach::Estimator::kMax;
+  } else if (a.bounds == "conformal") {
+    o.bounds.estimator = reach::Estimator::kConformal;
+  } else {
+    throw InputError("", 0, "--bounds", "expected max or conformal, got '" + a.bounds + "'");
+  }
+  o.bounds.alpha = a.alpha;
+  std::string why;
+  if (!o.bounds.IsValid(&why)) throw InputError("", 0, "--alpha", why);
+  o.tree.max_depth = a.max_depth;
+  o.tree.min_samples_leaf = a.min_leaf;
+  const auto r = TrainModel(scenario, text, o, a.out);
+  std::cout << "trained on " << r.episodes_run << " episodes (" << r.episodes_collided
+            << " collided), " << r.samples.size() << " samples; tree: " << r.tree.num_leaves()
+            << " leaves, depth " << r.tree.depth() << "; " << r.seconds << " s; wrote " << a.out
+            << "/{samples.csv,tree.json,bounds.json,manifest.json}\n";
+  return 0;
+}
+
+struct RunArgs {
+  std::string scenario, model, out;
+  RunSpec spec;
+};
+
+int RunRun(const RunArgs& a) {
+  const sim::Scenario scenario = sim::LoadScenario(a.scenario);
+  std::unique_ptr<recovery::Model> model;
+  if (a.spec.policy != "none") model = recovery::Model::Load(a.model, &scenario);
+  Progress progress("run");
+  const auto run = RunPolicy(scenario, model.get(), a.spec, [&](double t) {
+    progress.Update(t, scenario.duration, "t = " + FormatDouble(t) + " s");
+  });
+  progress.Done();
+  WriteRun(a.out, scenario, model.get(), run,
+           scenario.name + ": " + a.spec.policy + " under " + a.spec.failure);
+  const auto& r = run.episode;
+  std::cout << a.spec.policy << " under " << a.spec.failure << ": "
+            << (r.collided ? "collided" : r.reached_goal ? "reached the goal" : "did not reach the goal")
+            << (r.reached_goal ? " at t = " + FormatDouble(r.time_to_goal) + " s" : "")
+            << ", min clearance " << r.min_clearance << " m, fail-safe steps " << r.fail_safe_steps
+            << "; wrote " << a.out << "\n";
+  return 0;
+}
+
+struct ExplainArgs {
+  std::string model, controller, obs;
+  bool json = false;
+};
+
+int RunExplain(const ExplainArgs& a) {
+  const auto model = recovery::Model::Load(a.model, nullptr);
+  const int code = model->ControllerCode(a.controller);
+  if (code < 0) throw InputError("", 0, "--controller", "the model has no controller '" + a.controller + "'");
+  std::array<double, 3> x{};
+  std::istringstream is(a.obs);
+  std::string cell;
+  int n = 0;
+  while (std::getline(is, cell, ',')) {
+    if (n >= 3 || !ParseFiniteDouble(cell, &x[n])) {
+      throw InputError("", 0, "--obs", "expected DX,DY,DTHETA (three finite numbers), got '" + a.obs + "'");
+    }
+    ++n;
+  }
+  if (n != 3) throw InputError("", 0, "--obs", "expected DX,DY,DTHETA, got '" + a.obs + "'");
+  x[2] = trees::WrapAngle(x[2]);
+  const auto& tree = model->tree();
+  const auto& labels = tree.label_names();
+  const int label = tree.Predict(x.data(), code);
+  const std::string explanation = tree.ExplanationText(tree.Explain(x.data(), code));
+  trees::KnnResult knn;
+  model->knn().Query(x.data(), code, &knn);
+  trees::BoundaryResult margin;
+  model->boundary().Query(x.data(), code, &margin);
+  const std::uint64_t within = model->boundary().LabelsWithin(margin, model->median_delta());
+  auto names = [&](std::uint64_t mask) {
+    std::vector<std::string> out;
+    for (; mask; mask &= mask - 1) out.push_back(labels[std::countr_zero(mask)]);
+    return out;
+  };
+  nlohmann::json j;
+  j["controller"] = a.controller;
+  j["obs"] = {x[0], x[1], x[2]};
+  j["detection"] = labels[label];
+  j["explanation"] = explanation;
+  j["knn"] = {{"delta", knn.delta}, {"radius", knn.radius}, {"plausible", names(knn.plausible | (std::uint64_t{1} << label))}};
+  j["boundary"] = {{"radius", model->median_delta()}, {"plausible", names(within)}};
+  nlohmann::json margins = nlohmann::json::object();
+  for (std::size_t l = 0; l < labels.size(); ++l) {
+    if (static_cast<int>(l) == label) continue;
+    margins[labels[l]] = std::isfinite(margin.label_distance[l]) ? nlohmann::json(margin.label_distance[l])
+                                                                 : nlohmann::json(nullptr);
+  }
+  j["margins"] = margins;
+  if (a.json) {
+    std::cout << j.dump(2) << "\n";
+    return 0;
+  }
+  std::cout << "detection: " << labels[label] << "\nexplanation: " << explanation
+            << "\nplausible (knn, delta* = " << knn.delta << "): ";
+  for (const auto& s : j["knn"]["plausible"]) std::cout << s.get<std::string>() << " ";
+  std::cout << "\nplausible (boundary, r = " << model->median_delta() << "): ";
+  for (const auto& s : j["boundary"]["plausible"]) std::cout << s.get<std::string>() << " ";
+  std::cout << "\nmargin to each other failure (tree metric):\n";
+  for (auto it = margins.begin(); it != margins.end(); ++it) {
+    std::cout << "  " << it.key() << ": " << (it->is_null() ? std::string("none (no region)") : FormatDouble(it->get<double>())) << "\n";
+  }
+  return 0;
+}
+
+struct CampaignArgs {
+  std::string scenario, model, out;
+  int seeds = 10, threads = 0;
+  std::uint64_t seed = 1000;
+  std::vector<std::string> failures, policies{"none", "dt-only", "full-knn", "full-boundary"};
+};
+
+struct Interval {
+  double value = 0, lo = 0, hi = 0;
+};
+
+// Wilson score interval for a proportion (95%).
+Interval Wilson(int k, int n) {
+  if (n == 0) return {};
+  const double z = 1.959963984540054, p = static_cast<double>(k) / n;
+  const double d = 1 + z * z / n;
+  const double c = (p + z * z / (2 * n)) / d;
+  const double h = z * std::sqrt(p * (1 - p) / n + z * z / (4.0 * n * n)) / d;
+  return {p, std::max(0.0, c - h), std::min(1.0, c + h)};
+}
+
+// Mean with a normal-approximation 95% interval.
+Interval Mean(const std::vector<double>& v) {
+  if (v.empty()) return {NAN, NAN, NAN};
+  double s = 0, s2 = 0;
+  for (double x : v) s += x;
+  const double m = s / v.size();
+  for (double x : v) s2 += (x - m) * (x - m);
+  const double h = v.size() > 1 ? 1.959963984540054 * std::sqrt(s2 / (v.size() - 1) / v.size()) : 0;
+  return {m, m - h, m + h};
+}
+
+std::string Fmt(const Interval& i, int digits) {
+  if (std::isnan(i.value)) return "-";
+  std::ostringstream os;
+  os << std::fixed << std::setprecision(digits) << i.value << " [" << i.lo << ", " << i.hi << "]";
+  return os.str();
+}
+
+}  // namespace
+
+int RunCampaign(const CampaignArgs& a) {
+  const sim::Scenario scenario = sim::LoadScenario(a.scenario);
+  const auto model = recovery::Model::Load(a.model, &scenario);
+  std::vector<std::string> failures = a.failures;
+  if (failures.empty()) {
+    for (const auto& f : scenario.failures) failures.push_back(f.name);
+  }
+  for (const auto& f : failures) scenario.ModelOf(f);
+  struct Cell {
+    std::string failure, policy;
+    int seed_index;
+  };
+  std::vector<Cell> cells;
+  for (const auto& f : failures) {
+    for (const auto& p : a.policies) {
+      if (p != "none" && p != "dt-only" && p != "full-knn" && p != "full-boundary") {
+        throw InputError("", 0, "--policies", "unknown policy '" + p + "' (none, dt-only, full-knn, full-boundary)");
+      }
+      for (int s = 0; s < a.seeds; ++s) cells.push_back({f, p, s});
+    }
+  }
+  std::vector<sim::EpisodeResult> results(cells.size());
+  std::atomic<std::size_t> next{0};
+  std::atomic<int> done{0};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  const int threads = std::max(1, a.threads > 0 ? a.threads : static_cast<int>(std::thread::hardware_concurrency()));
+  auto worker = [&] {
+    for (std::size_t i = next++; i < cells.size(); i = next++) {
+      try {
+        RunSpec spec;
+        spec.failure = cells[i].failure;
+        spec.policy = cells[i].policy.rfind("full", 0) == 0 ? "full" : cells[i].policy;
+        spec.uncertainty = cells[i].policy == "full-boundary" ? "boundary" : "knn";
+        spec.seed = sim::DeriveSeed(a.seed, cells[i].seed_index);  // same seeds for every policy
+        results[i] = RunPolicy(scenario, model.get(), spec, nullptr).episode;
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(error_mutex);
+        if (!error) error = std::current_exception();
+        next = cells.size();
+      }
+      ++done;
+    }
+  };
+  Progress progress("campaign");
+  std::vector<std::thread> pool;
+  for (int i = 0; i < threads; ++i) pool.emplace_back(worker);
+  while (done.load() < static_cast<int>(cells.size()) && !error) {
+    progress.Update(done.load(), cells.size(), std::to_string(done.load()) + "/" + std::to_string(cells.size()) + " episodes");
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+  for (auto& t : pool) t.join();
+  progress.Done();
+  if (error) std::rethrow_exception(error);
+
+  EnsureDirectory(a.out);
+  std::ostringstream csv, md;
+  csv << "failure,policy,episodes,collision_rate,collision_lo,collision_hi,goal_rate,goal_lo,goal_hi,"
+         "time_to_goal,time_lo,time_hi,tracking_error,tracking_lo,tracking_hi,fail_safe_rate,"
+         "fail_safe_lo,fail_safe_hi\n";
+  md << "# Campaign: " << scenario.name << "\n\n" << a.seeds << " seeds per failure and policy (the same "
+     << "seeds for every policy), failure onset " << scenario.failure_onset
+     << " s. Rates and means with 95% intervals (Wilson for rates, normal approximation for means).\n\n"
+     << "| failure | policy | collision rate | goal-reached rate | time to goal [s] | mean tracking error [m] | fail-safe stops |\n"
+     << "|---|---|---|---|---|---|---|\n";
+  std::ostringstream runs;
+  runs << "failure,policy,seed,collided,reached_goal,time_to_goal,min_clearance,mean_tracking_error,fail_safe_steps\n";
+  for (const auto& f : failures) {
+    for (const auto& p : a.policies) {
+      int n = 0, collided = 0, reached = 0, fail_safe = 0;
+      std::vector<double> times, errors;
+      for (std::size_t i = 0; i < cells.size(); ++i) {
+        if (cells[i].failure != f || cells[i].policy != p) continue;
+        const auto& r = results[i];
+        ++n;
+        collided += r.collided;
+        reached += r.reached_goal;
+        fail_safe += r.fail_safe_steps > 0;
+        if (r.reached_goal) times.push_back(r.time_to_goal);
+        errors.push_back(r.mean_tracking_error);
+        runs << f << ',' << p << ',' << r.seed << ',' << r.collided << ',' << r.reached_goal << ','
+             << (r.reached_goal ? FormatDouble(r.time_to_goal) : "") << ',' << FormatDouble(r.min_clearance)
+             << ',' << FormatDouble(r.mean_tracking_error) << ',' << r.fail_safe_steps << '\n';
+      }
+      const Interval c = Wilson(collided, n), g = Wilson(reached, n), s = Wilson(fail_safe, n);
+      const Interval t = Mean(times), e = Mean(errors);
+      csv << f << ',' << p << ',' << n;
+      for (const Interval& i : {c, g, t, e, s}) {
+        csv << ',' << FormatDouble(i.value) << ',' << FormatDouble(i.lo) << ',' << FormatDouble(i.hi);
+      }
+      csv << '\n';
+      md << "| " << f << " | " << p << " | " << Fmt(c, 2) << " | " << Fmt(g, 2) << " | " << Fmt(t, 1) << " | "
+         << Fmt(e, 3) << " | " << Fmt(s, 2) << " |\n";
+    }
+  }
+  WriteFileAtomically(fs::path(a.out) / "campaign.csv", csv.str());
+  WriteFileAtomically(fs::path(a.out) / "campaign.md", md.str());
+  WriteFileAtomically(fs::path(a.out) / "runs.csv", runs.str());
+  std::cout << md.str() << "\nwrote " << a.out << "/{campaign.csv,campaign.md,runs.csv}\n";
+  return 0;
+}
+
+void AddRecoveryCommands(CLI::App& app, Context& context) {
+  auto t = std::make_shared<TrainArgs>();
+  CLI::App* train = app.add_subcommand("train", "Train the monitor: episodes of every controller on every failure, the tree, delta and sigma");
+  train->add_option("--scenario", t->scenario, "Scenario YAML")->required();
+  train->add_option("--out", t->out, "Model directory")->required();
+  train->add_option("--episodes", t->episodes, "Episodes per controller-failure pair (default: the scenario's)");
+  train->add_option("--seed", t->seed, "Base seed");
+  train->add_option("--threads", t->threads, "Worker threads (default: all cores)");
+  train->add_option("--bounds", t->bounds, "Deviation-bound estimator: max or conformal")->capture_default_str();
+  train->add_option("--alpha", t->alpha, "Conformal miscoverage (level 1 - alpha)")->capture_default_str();
+  train->add_option("--max-depth", t->max_depth, "Tree depth limit (<0: none)")->capture_default_str();
+  train->add_option("--min-samples-leaf", t->min_leaf, "Tree leaf size")->capture_default_str();
+  train->callback([t, &context] { context.exit_code = RunTrain(*t); });
+
+  auto r = std::make_shared<RunArgs>();
+  CLI::App* run = app.add_subcommand("run", "One episode under a failure with a recovery policy");
+  run->add_option("--scenario", r->scenario, "Scenario YAML")->required();
+  run->add_option("--model", r->model, "Model directory (from dtmr train); not needed for --policy none");
+  run->add_option("--failure", r->spec.failure, "Failure to inject")->required();
+  run->add_option("--policy", r->spec.policy, "none | dt-only | full")->required();
+  run->add_option("--uncertainty", r->spec.uncertainty, "knn | boundary")->capture_default_str();
+  run->add_option("--seed", r->spec.seed, "Episode seed");
+  run->add_option("--onset", r->spec.onset, "Failure onset [s] (default: the scenario's)");
+  run->add_flag("--trust-detection", r->spec.trust_detection, "Operator: the plausible set is the detection alone");
+  run->add_option("--add-failure", r->spec.add_failures, "Operator: a failure that is always plausible (repeatable)");
+  run->add_option("--out", r->out, "Run directory")->required();
+  run->callback([r, &context] {
+    if (r->spec.policy != "none" && r->model.empty()) {
+      throw InputError("", 0, "--model", "required for --policy " + r->spec.policy);
+    }
+    context.exit_code = RunRun(*r);
+  });
+
+  auto e = std::make_shared<ExplainArgs>();
+  CLI::App* explain = app.add_subcommand("explain", "Detection, explanation, plausible sets and margins for one observation");
+  explain->add_option("--model", e->model, "Model directory")->required();
+  explain->add_option("--controller", e->controller, "Controller deployed")->required();
+  explain->add_option("--obs", e->obs, "DX,DY,DTHETA")->required()->allow_extra_args(false);
+  explain->add_flag("--json", e->json, "JSON output");
+  explain->callback([e, &context] { context.exit_code = RunExplain(*e); });
+
+  auto c = std::make_shared<CampaignArgs>();
+  CLI::App* campaign = app.add_subcommand("campaign", "Monte Carlo over seeds x failures x policies");
+  campaign->add_option("--scenario", c->scenario, "Scenario YAML")->required();
+  campaign->add_option("--model", c->model, "Model directory")->required();
+  campaign->add_option("--seeds", c->seeds, "Seeds per failure and policy")->capture_default_str();
+  campaign->add_option("--seed", c->seed, "Base seed");
+  campaign->add_option("--failures", c->failures, "Failures (default: all listed)");
+  campaign->add_option("--policies", c->policies, "none dt-only full-knn full-boundary")->capture_default_str();
+  campaign->add_option("--threads", c->threads, "Worker threads (default: all cores)");
+  campaign->add_option("--out", c->out, "Output directory")->required();
+  campaign->callback([c, &context] { context.exit_code = RunCampaign(*c); });
+}
+
+}  // namespace dtmr::cli
