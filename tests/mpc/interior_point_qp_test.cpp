@@ -1,0 +1,90 @@
+#include "mpc/interior_point_qp.hpp"
+
+#include <random>
+
+#include <gtest/gtest.h>
+
+namespace dtmr::mpc::internal {
+namespace {
+
+TEST(InteriorPointQpTest, BoundActiveOneDimensional) {
+  // min (d - 1)^2 s.t. d <= 0.5: d = 0.5, z_u = 1.
+  InteriorPointQp qp(1, {0}, {0}, 0, {}, {}, 0, {}, {}, {false}, {true});
+  const double hv = 2.0, g = -2.0, u = 0.5;
+  ASSERT_EQ(qp.Solve(&hv, &g, nullptr, nullptr, nullptr, nullptr, nullptr, &u), QpStatus::kSolved);
+  EXPECT_NEAR(qp.primal()[0], 0.5, 1e-8);
+  EXPECT_NEAR(qp.upper_multipliers()[0], 1.0, 1e-7);
+}
+
+TEST(InteriorPointQpTest, RandomQpsSatisfyKkt) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> nd;
+  const int n = 12, me = 4, mi = 6;
+  // Dense patterns (lower triangle for H).
+  std::vector<int> hr, hc, ar, ac, gr, gc;
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j <= i; ++j) hr.push_back(i), hc.push_back(j);
+  }
+  for (int i = 0; i < me; ++i) {
+    for (int j = 0; j < n; ++j) ar.push_back(i), ac.push_back(j);
+  }
+  for (int i = 0; i < mi; ++i) {
+    for (int j = 0; j < n; ++j) gr.push_back(i), gc.push_back(j);
+  }
+  std::vector<bool> has_l(n), has_u(n);
+  for (int i = 0; i < n; ++i) has_l[i] = i % 2 == 0, has_u[i] = i % 3 == 0;
+  InteriorPointQp qp(n, hr, hc, me, ar, ac, mi, gr, gc, has_l, has_u);
+  for (int trial = 0; trial < 20; ++trial) {
+    Eigen::MatrixXd m = Eigen::MatrixXd::NullaryExpr(n, n, [&] { return nd(rng); });
+    Eigen::MatrixXd h = m * m.transpose() / n;
+    if (trial % 2) h.topLeftCorner(3, 3).setZero();  // only semidefinite
+    Eigen::MatrixXd a = Eigen::MatrixXd::NullaryExpr(me, n, [&] { return nd(rng); });
+    Eigen::MatrixXd gm = Eigen::MatrixXd::NullaryExpr(mi, n, [&] { return nd(rng); });
+    Eigen::VectorXd g = Eigen::VectorXd::NullaryExpr(n, [&] { return nd(rng); });
+    // A feasible point d0 inside the box makes the QP feasible.
+    Eigen::VectorXd d0 = 0.1 * Eigen::VectorXd::NullaryExpr(n, [&] { return nd(rng); });
+    Eigen::VectorXd b = a * d0, hv_in = gm * d0 - Eigen::VectorXd::Constant(mi, 0.2);
+    Eigen::VectorXd l = d0 - Eigen::VectorXd::Constant(n, 0.5),
+                    u = d0 + Eigen::VectorXd::Constant(n, 0.5);
+    std::vector<double> hv, av, gv;
+    for (std::size_t e = 0; e < hr.size(); ++e) hv.push_back(h(hr[e], hc[e]));
+    for (std::size_t e = 0; e < ar.size(); ++e) av.push_back(a(ar[e], ac[e]));
+    for (std::size_t e = 0; e < gr.size(); ++e) gv.push_back(gm(gr[e], gc[e]));
+    ASSERT_EQ(qp.Solve(hv.data(), g.data(), av.data(), b.data(), gv.data(), hv_in.data(), l.data(),
+                       u.data()),
+              QpStatus::kSolved);
+    const Eigen::VectorXd& d = qp.primal();
+    const Eigen::VectorXd r = h * d + g - a.transpose() * qp.lambda() -
+                              gm.transpose() * qp.inequality_multipliers() -
+                              qp.lower_multipliers() + qp.upper_multipliers();
+    EXPECT_LT(r.cwiseAbs().maxCoeff(), 1e-7);
+    EXPECT_LT((a * d - b).cwiseAbs().maxCoeff(), 1e-8);
+    const Eigen::VectorXd slack = gm * d - hv_in;
+    EXPECT_GT(slack.minCoeff(), -1e-8);
+    EXPECT_LT(slack.cwiseProduct(qp.inequality_multipliers()).cwiseAbs().maxCoeff(), 1e-7);
+    EXPECT_GE(qp.inequality_multipliers().minCoeff(), 0.0);
+    for (int i = 0; i < n; ++i) {
+      if (has_l[i]) {
+        EXPECT_GE(d[i], l[i] - 1e-8);
+      } else {
+        EXPECT_EQ(qp.lower_multipliers()[i], 0.0);
+      }
+      if (has_u[i]) {
+        EXPECT_LE(d[i], u[i] + 1e-8);
+      }
+    }
+    EXPECT_LT(qp.iterations(), 40);
+  }
+}
+
+TEST(InteriorPointQpTest, IterationCapIsReported) {
+  QpOptions o;
+  o.max_iterations = 1;
+  InteriorPointQp qp(2, {0, 1}, {0, 1}, 0, {}, {}, 1, {0, 0}, {0, 1}, {true, true}, {false, false},
+                     o);
+  const double hv[] = {1, 1}, g[] = {-3, -3}, gv[] = {-1, -1}, h[] = {-2}, l[] = {0, 0};
+  EXPECT_EQ(qp.Solve(hv, g, nullptr, nullptr, gv, h, l, nullptr), QpStatus::kMaxIterations);
+}
+
+}  // namespace
+}  // namespace dtmr::mpc::internal
