@@ -257,12 +257,18 @@ QpStatus InteriorPointQp::Solve(const double* hv, const double* g, const double*
   const double scale_d = 1.0 + MaxAbs(gvec), scale_p = 1.0 + MaxAbs(bvec);
   const double scale_g = 1.0 + MaxAbs(hrow_);
 
-  // Start: d = 0, slacks pushed to at least 1, unit duals.
+  // Start: d = 0, slacks pushed to at least 1, unit duals except for bounds whose variable's
+  // gradient pushes against them (the slacks' l1 weight): there the dual starts at that gradient,
+  // which saves the iterations that would grow it from 1.
   d_.setZero();
   lambda_.setZero();
   for (int r = 0; r < m_rows_; ++r) {
     t_[r] = std::max(-hrow_[r], 1.0);
     y_[r] = 1.0;
+  }
+  for (std::size_t k = 0; k < bound_var_.size(); ++k) {
+    const int r = m_in_ + static_cast<int>(k);
+    y_[r] = std::max(1.0, bound_sign_[k] * g[bound_var_[k]]);
   }
   const double m_rows = std::max(1, m_rows_);
   for (iterations_ = 0; iterations_ < options_.max_iterations; ++iterations_) {

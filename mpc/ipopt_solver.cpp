@@ -138,6 +138,8 @@ class IpoptSolver final : public NlpSolver {
     o->SetIntegerValue("max_iter", options.max_iterations);
     o->SetNumericValue("tol", options.tolerance);
     o->SetStringValue("mu_strategy", "monotone");
+    // Exact bounds: no relaxation, so the returned inputs and slacks satisfy them as given.
+    o->SetNumericValue("bound_relax_factor", 0.0);
     const Ipopt::ApplicationReturnStatus st = app_->Initialize();
     DTMR_THROW_UNLESS(st == Ipopt::Solve_Succeeded, "Ipopt failed to initialise: " << st);
   }

@@ -5,6 +5,10 @@
 //
 //   grad f - J_eq' lambda_eq - J_in' lambda_in - z_lower + z_upper = 0,
 //   lambda_in, z_lower, z_upper >= 0 (inequalities c_in >= 0, bounds l <= z <= u).
+//
+// The SQP uses the exact Lagrangian Hessian with each stage block projected onto the PSD cone
+// (see TrackingProblem::ConvexifiedHessianValues), the Gauss-Newton Hessian when it has no
+// multipliers yet.
 #include <memory>
 #include <string>
 
@@ -20,6 +24,8 @@ struct SqpOptions {
   bool rti = false;            // real-time iteration: one QP per control period, full step
   int qp_max_iterations = 60;  // interior-point iterations per QP
   double qp_tolerance = 1e-9;
+  // Floor of the eigenvalues of each stage's Hessian block (convexified exact Hessian).
+  double min_eigenvalue = 1e-6;
   bool IsValid(std::string* why) const;
 };
 

@@ -29,6 +29,7 @@ class SqpSolver final : public NlpSolver {
         qp_(MakeQp(p, options)) {
     for (Eigen::VectorXd* v : {&z_, &grad_, &lower_, &upper_, &l_, &u_, &trial_}) v->setZero(n_);
     c_.setZero(m_eq_ + m_in_);
+    neg_lambda_.setZero(m_eq_);
     c_trial_.setZero(m_eq_ + m_in_);
     jac_.setZero(p.jacobian_nonzeros());
     hess_.setZero(p.hessian_nonzeros());
@@ -43,13 +44,21 @@ class SqpSolver final : public NlpSolver {
         "problem structure differs from the one the SQP was built for");
     NlpResult result;
     z_ = s->z.cwiseMax(lower_).cwiseMin(upper_);
-    p.HessianValues(z_.data(), 1.0, nullptr, hess_.data());
+    // Multipliers for the curvature: the given ones, else none (Gauss-Newton first step).
+    if (s->has_multipliers) {
+      neg_lambda_ = -s->lambda_eq;
+    } else {
+      neg_lambda_.setZero();
+    }
     double nu = 0.0;  // merit penalty, non-decreasing within a solve
     const int max_it = options_.rti ? 1 : options_.max_iterations;
     for (result.iterations = 0; result.iterations < max_it;) {
       p.ObjectiveGradient(z_.data(), grad_.data());
       p.Constraints(z_.data(), c_.data());
       p.JacobianValues(z_.data(), jac_.data());
+      // Lagrangian f - lambda' c: HessianValues takes the coefficients of +c, hence -lambda.
+      p.ConvexifiedHessianValues(z_.data(), neg_lambda_.data(), options_.min_eigenvalue,
+                                 hess_.data());
       b_ = -c_.head(m_eq_);
       h_ = -c_.tail(m_in_);
       l_ = lower_ - z_;
@@ -82,6 +91,7 @@ class SqpSolver final : public NlpSolver {
         }
       }
       z_ += alpha * d;
+      neg_lambda_ = -qp_.lambda();
       z_ = z_.cwiseMax(lower_).cwiseMin(upper_);  // removes round-off beyond the bounds
       const double step = alpha * MaxAbs(d);
       p.Constraints(z_.data(), c_.data());
@@ -147,7 +157,8 @@ class SqpSolver final : public NlpSolver {
   int n_, m_eq_, m_in_;
   int split_ = 0;
   InteriorPointQp qp_;
-  Eigen::VectorXd z_, grad_, lower_, upper_, l_, u_, trial_, c_, c_trial_, jac_, hess_, b_, h_;
+  Eigen::VectorXd z_, grad_, lower_, upper_, l_, u_, trial_, c_, c_trial_, jac_, hess_, b_, h_,
+      neg_lambda_;
   long qp_iterations_ = 0;
 };
 

@@ -5,6 +5,8 @@
 #include <map>
 #include <utility>
 
+#include <Eigen/Eigenvalues>
+
 #include "common/throw.hpp"
 
 namespace dtmr::mpc {
@@ -348,6 +350,32 @@ void TrackingProblem::HessianValues(const double* z, double sigma, const double*
   v[term_yy_] += sigma * 2 * o.q_terminal;
   v[term_tt_] += sigma * 2 * o.q_terminal_theta;
   for (int k = 1; k <= n_; ++k) v[slack_hess_[k - 1]] += sigma * 2 * o.slack_l2;
+}
+
+void TrackingProblem::ConvexifiedHessianValues(const double* z, const double* lambda,
+                                               double min_eigenvalue, double* v) const {
+  const TrackingOptions& o = options_;
+  HessianValues(z, 1.0, nullptr, v);
+  for (int k = 0; k < n_; ++k) {
+    const StageHessian& s = stage_hess_[k];
+    const State x(z[StateIndex(k)], z[StateIndex(k) + 1], z[StateIndex(k) + 2]);
+    const Input u(z[InputIndex(k)], z[InputIndex(k) + 1]);
+    const DiscreteStep d = EvaluateDiscreteStep(model_, x, u, dt_, true);
+    const double* l = lambda + 3 + 3 * k;
+    Eigen::Matrix3d b = -(l[0] * d.hessian[0] + l[1] * d.hessian[1] + l[2] * d.hessian[2]);
+    const Eigen::Vector3d diag(2 * o.q_theta, 2 * o.r_v, 2 * o.r_omega);
+    b.diagonal() += diag;
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(b);
+    const Eigen::Vector3d ev = eig.eigenvalues().cwiseMax(min_eigenvalue);
+    // Replace the block's diagonal cost part by the projected block.
+    const Eigen::Matrix3d p = eig.eigenvectors() * ev.asDiagonal() * eig.eigenvectors().transpose();
+    v[s.tt] += p(0, 0) - diag[0];
+    v[s.vt] += p(1, 0);
+    v[s.vv] += p(1, 1) - diag[1];
+    v[s.wt] += p(2, 0);
+    v[s.wv] += p(2, 1);
+    v[s.ww] += p(2, 2) - diag[2];
+  }
 }
 
 std::vector<State> TrackingProblem::Rollout(const std::vector<Input>& inputs) const {

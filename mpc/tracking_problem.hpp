@@ -119,6 +119,12 @@ class TrackingProblem {
   const std::vector<int>& hessian_rows() const { return hess_rows_; }
   const std::vector<int>& hessian_cols() const { return hess_cols_; }
   void HessianValues(const double* z, double sigma, const double* lambda_eq, double* values) const;
+  // The same Hessian (sigma = 1) made positive semidefinite for the SQP: the objective's rate
+  // terms are PSD as they stand, and each stage's block in (theta_k, v_k, omega_k) (its diagonal
+  // cost terms plus the dynamics curvature) is projected onto eigenvalues >= min_eigenvalue.
+  // Where every block is already PSD this is the exact Hessian.
+  void ConvexifiedHessianValues(const double* z, const double* lambda_eq, double min_eigenvalue,
+                                double* values) const;
 
   // The states the model predicts for `inputs` from the initial state (the closed form above).
   std::vector<State> Rollout(const std::vector<Input>& inputs) const;

@@ -4,6 +4,7 @@
 #include <random>
 
 #include <gtest/gtest.h>
+#include <Eigen/Eigenvalues>
 
 #include "geometry/map.hpp"
 #include "mpc/obstacle_halfplanes.hpp"
@@ -155,6 +156,31 @@ TEST_F(ProblemTest, JacobianAndHessianMatchFiniteDifferences) {
     zp[i] += 1e-6, zm[i] -= 1e-6;
     const Eigen::VectorXd fd = (lagrangian_gradient(zp) - lagrangian_gradient(zm)) / 2e-6;
     EXPECT_LT((fd - hess.col(i)).cwiseAbs().maxCoeff(), 1e-5) << "column " << i;
+  }
+}
+
+TEST_F(ProblemTest, ConvexifiedHessianIsExactWhereBlocksArePsdAndPsdOtherwise) {
+  const int n = problem_.num_variables(), nnz = problem_.hessian_nonzeros();
+  auto dense = [&](const std::vector<double>& v) {
+    Eigen::MatrixXd h = Eigen::MatrixXd::Zero(n, n);
+    for (int e = 0; e < nnz; ++e) {
+      const int r = problem_.hessian_rows()[e], c = problem_.hessian_cols()[e];
+      h(r, c) += v[e];
+      if (r != c) h(c, r) += v[e];
+    }
+    return h;
+  };
+  for (double scale : {0.01, 100.0}) {
+    std::vector<double> lambda(problem_.num_equalities());
+    for (std::size_t i = 0; i < lambda.size(); ++i) lambda[i] = scale * std::sin(1.0 + i);
+    std::vector<double> exact(nnz), convex(nnz);
+    problem_.HessianValues(z_.data(), 1.0, lambda.data(), exact.data());
+    problem_.ConvexifiedHessianValues(z_.data(), lambda.data(), 1e-9, convex.data());
+    const Eigen::MatrixXd he = dense(exact), hc = dense(convex);
+    if (scale < 1) EXPECT_LT((he - hc).cwiseAbs().maxCoeff(), 1e-9);
+    if (scale > 1) EXPECT_GT((he - hc).cwiseAbs().maxCoeff(), 1e-3);
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(hc);
+    EXPECT_GT(eig.eigenvalues().minCoeff(), -1e-9) << "scale " << scale;
   }
 }
 
