@@ -41,12 +41,14 @@ failures:
   f5: {type: steering_loss, fraction: 0.1}
   unknown: {type: steering_loss, fraction: 0.2, train: false}
 controllers:
-  c0: {type: pure_pursuit, model: nominal}
-  c1: {type: pure_pursuit, model: f1}
-  c2: {type: pure_pursuit, model: f2}
-  c3: {type: pure_pursuit, model: f3}
-  c4: {type: pure_pursuit, model: f4}
-  c5: {type: pure_pursuit, model: f5}
+  # One NMPC per failure model (docs/mpc.md); params map 1:1 to mpc::TrackingOptions/SqpOptions.
+  c0: {type: mpc, model: nominal, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5}}
+  c1: {type: mpc, model: f1, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5}}
+  c2: {type: mpc, model: f2, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5}}
+  c3: {type: mpc, model: f3, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5}}
+  c4: {type: mpc, model: f4, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5}}
+  c5: {type: mpc, model: f5, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5}}
+  pp: {type: pure_pursuit, model: nominal}
 nominal_controller: c0
 noise: {process_xy: 0.01, process_theta: 0.005, measurement_xy: 0.01, measurement_theta: 0.005}
 recovery: {gamma: 0.75, eta_star: 0.25, p_meet_given_good: 0.8, p_meet_given_bad: 0.3, neighbors: 10}

@@ -1,6 +1,7 @@
 #include "sim/controller_factory.hpp"
 
 #include "common/input_error.hpp"
+#include "mpc/mpc_controller.hpp"
 #include "mpc/pure_pursuit.hpp"
 
 namespace dtmr::sim {
@@ -62,6 +63,46 @@ std::unique_ptr<mpc::Controller> MakeController(const Scenario& scenario,
     }
     return std::make_unique<mpc::PurePursuit>(spec.name, scenario.reference, scenario.robot, model,
                                               o);
+  }
+  if (spec.type == "mpc") {
+    // Parameter names map 1:1 to the option fields (docs/mpc.md).
+    mpc::MpcOptions o;
+    o.backend = spec.backend == "ipopt" ? mpc::MpcBackend::kIpopt : mpc::MpcBackend::kSqp;
+    o.horizon_steps = scenario.HorizonSteps();
+    o.dt = scenario.dt;
+    mpc::TrackingOptions& t = o.tracking;
+    params.Take("q_pos", &t.q_pos);
+    params.Take("q_theta", &t.q_theta);
+    params.Take("q_terminal", &t.q_terminal);
+    params.Take("q_terminal_theta", &t.q_terminal_theta);
+    params.Take("r_v", &t.r_v);
+    params.Take("r_omega", &t.r_omega);
+    params.Take("rd_v", &t.rd_v);
+    params.Take("rd_omega", &t.rd_omega);
+    params.Take("slack_l1", &t.slack_l1);
+    params.Take("slack_l2", &t.slack_l2);
+    params.Take("safety_margin", &t.safety_margin);
+    params.Take("max_obstacles", &t.max_obstacles);
+    params.Take("slack_tolerance", &o.slack_tolerance);
+    if (o.backend == mpc::MpcBackend::kSqp) {
+      int rti = o.sqp.rti ? 1 : 0;
+      params.Take("rti", &rti);
+      if (rti != 0 && rti != 1) params.Fail("rti", "must be 0 or 1");
+      o.sqp.rti = rti == 1;
+      params.Take("max_iterations", &o.sqp.max_iterations);
+      params.Take("tolerance", &o.sqp.tolerance);
+      params.Take("qp_max_iterations", &o.sqp.qp_max_iterations);
+    } else {
+      params.Take("max_iterations", &o.ipopt.max_iterations);
+      params.Take("tolerance", &o.ipopt.tolerance);
+    }
+    params.Finish();
+    std::string why;
+    if (!o.IsValid(&why)) {
+      throw InputError(scenario.file, spec.line, "controllers." + spec.name, why);
+    }
+    return std::make_unique<mpc::MpcController>(spec.name, scenario.reference, scenario.map,
+                                                scenario.robot, model, o);
   }
   throw InputError(scenario.file, spec.line, "controllers." + spec.name + ".type",
                    "controller type '" + spec.type + "' is not available in this build");

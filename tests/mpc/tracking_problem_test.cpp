@@ -177,8 +177,11 @@ TEST_F(ProblemTest, ConvexifiedHessianIsExactWhereBlocksArePsdAndPsdOtherwise) {
     problem_.HessianValues(z_.data(), 1.0, lambda.data(), exact.data());
     problem_.ConvexifiedHessianValues(z_.data(), lambda.data(), 1e-9, convex.data());
     const Eigen::MatrixXd he = dense(exact), hc = dense(convex);
-    if (scale < 1) EXPECT_LT((he - hc).cwiseAbs().maxCoeff(), 1e-9);
-    if (scale > 1) EXPECT_GT((he - hc).cwiseAbs().maxCoeff(), 1e-3);
+    if (scale < 1) {
+      EXPECT_LT((he - hc).cwiseAbs().maxCoeff(), 1e-9);
+    } else {
+      EXPECT_GT((he - hc).cwiseAbs().maxCoeff(), 1e-3);
+    }
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(hc);
     EXPECT_GT(eig.eigenvalues().minCoeff(), -1e-9) << "scale " << scale;
   }
