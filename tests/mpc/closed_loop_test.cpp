@@ -1,0 +1,115 @@
+// Closed loop of the NMPC on the paper's scenario, through the simulator (noise, RK4 plant,
+// continuous collision check).
+#include <cmath>
+#include <cstdio>
+
+#include <gtest/gtest.h>
+
+#include "common/input_error.hpp"
+#include "mpc/mpc_controller.hpp"
+#include "sim/controller_factory.hpp"
+#include "sim/runner.hpp"
+#include "sim/scenario.hpp"
+
+namespace dtmr::sim {
+namespace {
+
+const std::string kPaperSim = std::string(DTMR_SOURCE_DIR) + "/scenarios/paper_sim.yaml";
+
+struct EpisodeRun {
+  EpisodeResult result;
+  double max_rollout_gap = 0;  // predicted x_p(1) vs the controller model's own step
+};
+
+EpisodeRun RunController(const Scenario& s, const std::string& controller,
+                         const std::string& failure) {
+  auto c = MakeController(s, controller);
+  FixedControllerPolicy policy(*c, "none");
+  EpisodeOptions o;
+  o.failure = failure;
+  o.onset = s.failure_onset;
+  o.seed = 7;
+  EpisodeRun run{RunEpisode(s, policy, o)};
+  for (const StepRecord& r : run.result.steps) {
+    if (r.predicted.size() < 2) continue;
+    // The plan's predictions are the rollout of its inputs under the controller's model.
+    const mpc::State next = c->model().Integrate(r.predicted[0], r.input, s.dt, 100);
+    run.max_rollout_gap = std::max(run.max_rollout_gap, (next - r.predicted[1]).norm());
+  }
+  std::printf(
+      "%s under %s: goal %d at %.1f s, collided %d, min clearance %.3f m, mean tracking "
+      "error %.3f m, mean path error %.3f m, unusable plans %d\n",
+      controller.c_str(), failure.c_str(), run.result.reached_goal, run.result.time_to_goal,
+      run.result.collided, run.result.min_clearance, run.result.mean_tracking_error,
+      run.result.mean_path_error, run.result.unusable_plans);
+  return run;
+}
+
+TEST(ClosedLoopTest, NominalMpcReachesTheGoalOnPaperSim) {
+  const Scenario s = LoadScenario(kPaperSim);
+  ASSERT_EQ(s.FindController(s.nominal_controller)->type, "mpc");
+  const EpisodeRun run = RunController(s, s.nominal_controller, "nominal");
+  EXPECT_TRUE(run.result.reached_goal);
+  EXPECT_FALSE(run.result.collided);
+  EXPECT_GT(run.result.min_clearance, 0.0);
+  EXPECT_EQ(run.result.unusable_plans, 0);
+  EXPECT_LT(run.result.mean_path_error, 0.1);
+  EXPECT_LT(run.result.mean_tracking_error, 0.3);
+  // The plant applies the commanded input (inside the limits) and the predictions are the
+  // model rollout of the plan's inputs. The applied input may differ from plan.inputs[0] only
+  // where the plant clamps, which it never needs to here.
+  for (const StepRecord& r : run.result.steps) {
+    EXPECT_GE(r.input[0], 0.0);
+    EXPECT_LE(r.input[0], s.robot.v_max);
+    EXPECT_LE(std::abs(r.input[1]), s.robot.omega_max);
+  }
+  EXPECT_LT(run.max_rollout_gap, 1e-9);
+}
+
+TEST(ClosedLoopTest, MatchedControllersTrackBetterThanTheNominalOne) {
+  const Scenario s = LoadScenario(kPaperSim);
+  for (const auto& [controller, failure] :
+       std::vector<std::pair<std::string, std::string>>{{"c1", "f1"}, {"c2", "f2"}, {"c4", "f4"}}) {
+    const EpisodeRun matched = RunController(s, controller, failure);
+    const EpisodeRun nominal = RunController(s, s.nominal_controller, failure);
+    EXPECT_TRUE(matched.result.reached_goal) << controller;
+    EXPECT_FALSE(matched.result.collided) << controller;
+    EXPECT_LT(matched.result.mean_path_error, nominal.result.mean_path_error) << controller;
+  }
+}
+
+TEST(ControllerFactoryTest, MpcParamsAreCheckedWithFileAndLine) {
+  Scenario s = LoadScenario(kPaperSim);
+  ControllerSpec spec = *s.FindController("c2");
+  spec.params["q_poss"] = 1.0;
+  spec.param_lines["q_poss"] = 42;
+  try {
+    MakeController(s, spec);
+    FAIL() << "unknown parameter accepted";
+  } catch (const dtmr::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("q_poss"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("42"), std::string::npos) << e.what();
+  }
+  spec = *s.FindController("c2");
+  spec.params["r_v"] = -1.0;
+  EXPECT_THROW(MakeController(s, spec), dtmr::InputError);
+  spec = *s.FindController("c2");
+  spec.params["rti"] = 2.0;
+  EXPECT_THROW(MakeController(s, spec), dtmr::InputError);
+  spec = *s.FindController("c2");
+  spec.backend = "ipopt";
+  spec.params["rti"] = 1.0;  // RTI is an SQP mode
+  EXPECT_THROW(MakeController(s, spec), dtmr::InputError);
+  spec = *s.FindController("c2");
+  spec.backend = "ipopt";
+  spec.params["max_iterations"] = 50;
+  auto c = MakeController(s, spec);
+  auto* m = dynamic_cast<mpc::MpcController*>(c.get());
+  ASSERT_NE(m, nullptr);
+  EXPECT_EQ(m->options().backend, mpc::MpcBackend::kIpopt);
+  EXPECT_EQ(m->options().ipopt.max_iterations, 50);
+  EXPECT_EQ(m->options().horizon_steps, 50);
+}
+
+}  // namespace
+}  // namespace dtmr::sim
