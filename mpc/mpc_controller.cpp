@@ -173,6 +173,7 @@ Plan MpcController::Solve(const State& observed, double t) {
 
   Plan plan;
   plan.iterations = r.iterations;
+  last_inner_iterations_ = r.inner_iterations;
   const RobotLimits& lim = problem_.limits();
   plan.inputs.resize(n);
   bool finite = true;

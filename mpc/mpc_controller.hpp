@@ -50,6 +50,8 @@ class MpcController final : public Controller {
   const internal::NlpSolution& last_solution() const { return solution_; }
   // Whether the next Solve starts from a shifted previous solution.
   bool warm() const { return warm_; }
+  // Interior-point iterations of the last SQP solve (0 for Ipopt).
+  int last_inner_iterations() const { return last_inner_iterations_; }
 
  private:
   void SetUpStages(const State& observed, double t);
@@ -64,6 +66,7 @@ class MpcController final : public Controller {
   std::unique_ptr<internal::NlpSolver> solver_;
   internal::NlpSolution solution_, previous_;
   bool warm_ = false;
+  int last_inner_iterations_ = 0;
   bool has_previous_input_ = false;
   Input previous_input_ = Input::Zero();
   std::vector<HalfPlane> stage_planes_;

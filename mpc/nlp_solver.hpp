@@ -19,11 +19,13 @@
 namespace dtmr::mpc {
 
 struct SqpOptions {
-  int max_iterations = 10;     // SQP iterations per solve (RTI: always one)
-  double tolerance = 1e-6;     // on the step (inf-norm) and the equality residual
+  int max_iterations = 10;  // SQP iterations per solve (RTI: always one)
+  // KKT tolerance: primal infeasibility, and stationarity and complementarity relative to
+  // 1 + the largest multiplier.
+  double tolerance = 1e-6;
   bool rti = false;            // real-time iteration: one QP per control period, full step
   int qp_max_iterations = 60;  // interior-point iterations per QP
-  double qp_tolerance = 1e-9;
+  double qp_tolerance = 1e-8;
   // Floor of the eigenvalues of each stage's Hessian block (convexified exact Hessian).
   double min_eigenvalue = 1e-6;
   bool IsValid(std::string* why) const;
@@ -48,6 +50,7 @@ enum class NlpStatus { kConverged, kMaxIterations, kFailed };
 struct NlpResult {
   NlpStatus status = NlpStatus::kFailed;
   int iterations = 0;
+  int inner_iterations = 0;  // SQP: interior-point iterations over all its QPs
   std::string message;
 };
 

@@ -26,8 +26,12 @@ class SqpSolver final : public NlpSolver {
         n_(p.num_variables()),
         m_eq_(p.num_equalities()),
         m_in_(p.num_inequalities()),
-        qp_(MakeQp(p, options)) {
-    for (Eigen::VectorXd* v : {&z_, &grad_, &lower_, &upper_, &l_, &u_, &trial_}) v->setZero(n_);
+        qp_(MakeQp(p, options)),
+        jac_rows_(p.jacobian_rows()),
+        jac_cols_(p.jacobian_cols()) {
+    for (Eigen::VectorXd* v : {&z_, &grad_, &lower_, &upper_, &l_, &u_, &trial_, &residual_}) {
+      v->setZero(n_);
+    }
     c_.setZero(m_eq_ + m_in_);
     neg_lambda_.setZero(m_eq_);
     c_trial_.setZero(m_eq_ + m_in_);
@@ -52,10 +56,10 @@ class SqpSolver final : public NlpSolver {
     }
     double nu = 0.0;  // merit penalty, non-decreasing within a solve
     const int max_it = options_.rti ? 1 : options_.max_iterations;
+    p.ObjectiveGradient(z_.data(), grad_.data());
+    p.Constraints(z_.data(), c_.data());
+    p.JacobianValues(z_.data(), jac_.data());
     for (result.iterations = 0; result.iterations < max_it;) {
-      p.ObjectiveGradient(z_.data(), grad_.data());
-      p.Constraints(z_.data(), c_.data());
-      p.JacobianValues(z_.data(), jac_.data());
       // Lagrangian f - lambda' c: HessianValues takes the coefficients of +c, hence -lambda.
       p.ConvexifiedHessianValues(z_.data(), neg_lambda_.data(), options_.min_eigenvalue,
                                  hess_.data());
@@ -65,7 +69,7 @@ class SqpSolver final : public NlpSolver {
       u_ = upper_ - z_;
       const QpStatus qs = qp_.Solve(hess_.data(), grad_.data(), jac_.data(), b_.data(),
                                     jac_.data() + split_, h_.data(), l_.data(), u_.data());
-      qp_iterations_ += qp_.iterations();
+      result.inner_iterations += qp_.iterations();
       ++result.iterations;
       if (qs != QpStatus::kSolved) {
         result.status = NlpStatus::kFailed;
@@ -93,14 +97,16 @@ class SqpSolver final : public NlpSolver {
       z_ += alpha * d;
       neg_lambda_ = -qp_.lambda();
       z_ = z_.cwiseMax(lower_).cwiseMin(upper_);  // removes round-off beyond the bounds
-      const double step = alpha * MaxAbs(d);
-      p.Constraints(z_.data(), c_.data());
       if (!z_.allFinite()) {
         result.status = NlpStatus::kFailed;
         result.message = "non-finite iterate";
         return result;
       }
-      if (step <= options_.tolerance && MaxAbs(c_.head(m_eq_)) <= options_.tolerance) {
+      // Derivatives at the new point serve the KKT test and the next QP.
+      p.ObjectiveGradient(z_.data(), grad_.data());
+      p.Constraints(z_.data(), c_.data());
+      p.JacobianValues(z_.data(), jac_.data());
+      if (KktSatisfied()) {
         result.status = NlpStatus::kConverged;
         break;
       }
@@ -115,9 +121,42 @@ class SqpSolver final : public NlpSolver {
     return result;
   }
 
-  long qp_iterations() const { return qp_iterations_; }
-
  private:
+  // KKT test at z_ with the last QP's multipliers: primal infeasibility <= tol, stationarity
+  // and complementarity <= tol (1 + largest multiplier), the scaling Ipopt applies too.
+  bool KktSatisfied() {
+    const double tol = options_.tolerance;
+    if (MaxAbs(c_.head(m_eq_)) > tol) return false;
+    for (int i = 0; i < m_in_; ++i) {
+      if (c_[m_eq_ + i] < -tol) return false;
+    }
+    const Eigen::VectorXd& lam = qp_.lambda();
+    const Eigen::VectorXd& y = qp_.inequality_multipliers();
+    const Eigen::VectorXd& zl = qp_.lower_multipliers();
+    const Eigen::VectorXd& zu = qp_.upper_multipliers();
+    const double scale = 1.0 + std::max({MaxAbs(lam), MaxAbs(y), MaxAbs(zl), MaxAbs(zu)});
+    residual_ = grad_ - zl + zu;
+    const auto& rows = jac_rows_;
+    const auto& cols = jac_cols_;
+    for (std::size_t e = 0; e < rows.size(); ++e) {
+      const int r = rows[e];
+      residual_[cols[e]] -= jac_[e] * (r < m_eq_ ? lam[r] : y[r - m_eq_]);
+    }
+    if (MaxAbs(residual_) > tol * scale) return false;
+    for (int i = 0; i < m_in_; ++i) {
+      if (std::abs(y[i] * c_[m_eq_ + i]) > tol * scale) return false;
+    }
+    for (int i = 0; i < n_; ++i) {
+      if (lower_[i] > -kBoundInf && std::abs(zl[i] * (z_[i] - lower_[i])) > tol * scale) {
+        return false;
+      }
+      if (upper_[i] < kBoundInf && std::abs(zu[i] * (upper_[i] - z_[i])) > tol * scale) {
+        return false;
+      }
+    }
+    return true;
+  }
+
   static double MaxAbs(const Eigen::VectorXd& v) {
     return v.size() == 0 ? 0.0 : v.cwiseAbs().maxCoeff();
   }
@@ -157,9 +196,9 @@ class SqpSolver final : public NlpSolver {
   int n_, m_eq_, m_in_;
   int split_ = 0;
   InteriorPointQp qp_;
+  std::vector<int> jac_rows_, jac_cols_;
   Eigen::VectorXd z_, grad_, lower_, upper_, l_, u_, trial_, c_, c_trial_, jac_, hess_, b_, h_,
-      neg_lambda_;
-  long qp_iterations_ = 0;
+      neg_lambda_, residual_;
 };
 
 }  // namespace

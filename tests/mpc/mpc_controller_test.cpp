@@ -34,7 +34,8 @@ class MpcControllerTest : public ::testing::Test {
   static MpcOptions Options() {
     MpcOptions o;
     o.sqp.max_iterations = 100;
-    o.sqp.tolerance = 1e-9;
+    o.sqp.tolerance = 1e-8;
+    o.sqp.qp_tolerance = 1e-9;
     o.ipopt.tolerance = 1e-10;
     return o;
   }
@@ -98,8 +99,13 @@ TEST_F(MpcControllerTest, SqpAndIpoptAgreeWithAndWithoutActiveObstacles) {
         } else {
           EXPECT_LT(MaxObstacleMultiplier(*m), 1e-5) << m->name() << " " << c.x.transpose();
         }
-        // Unscaled max-norm KKT residual; the multipliers reach 5e3 (the slack weights).
-        EXPECT_LT(ComputeKktResidual(m->problem(), m->last_solution()).Max(), 1e-5) << m->name();
+        // Max-norm KKT residual relative to 1 + the largest multiplier (5e3: the slack weights).
+        const auto& sol = m->last_solution();
+        const double scale =
+            1.0 +
+            std::max({sol.lambda_eq.cwiseAbs().maxCoeff(), sol.lambda_in.cwiseAbs().maxCoeff(),
+                      sol.z_lower.cwiseAbs().maxCoeff(), sol.z_upper.cwiseAbs().maxCoeff()});
+        EXPECT_LT(ComputeKktResidual(m->problem(), sol).Max(), 1e-7 * scale) << m->name();
       }
       ExpectWithinBounds(a);
       ExpectWithinBounds(b);

@@ -1,0 +1,2 @@
+dtmr_add_benchmark(mpc_solve_benchmark solve_benchmark.cpp)
+target_link_libraries(mpc_solve_benchmark PRIVATE dtmr::mpc)
