@@ -63,6 +63,10 @@ RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
   chord_margin_speed_ = scenario.robot.v_max * traction + wind;
   chord_margin_turn_ = scenario.robot.omega_max * steer + spin;
   latest_eta_.resize(controllers_.size());
+  safety_steps_ = scenario.recovery.safety_horizon > 0
+                      ? std::max(1, static_cast<int>(std::lround(scenario.recovery.safety_horizon /
+                                                                 scenario.dt)))
+                      : scenario.HorizonSteps();
   boundary_radius_ = options_.boundary_radius > 0         ? options_.boundary_radius
                      : scenario.recovery.boundary_radius > 0 ? scenario.recovery.boundary_radius
                                                             : model.median_delta();
@@ -92,18 +96,30 @@ std::uint64_t RecoveryLoop::PlausibleMask(const double* alpha, int code, int det
   return mask;
 }
 
-bool RecoveryLoop::IsSafe(int controller, const std::vector<mpc::State>& predicted,
-                          int failure_label) const {
+std::string RecoveryLoop::Unsafety(int controller, const std::vector<mpc::State>& predicted,
+                                   int failure_label) const {
   const reach::PairBounds* b =
       model_.bounds().Find(controller_names_[controller], model_.tree().label_names()[failure_label]);
-  if (!b || !b->Bounded() || predicted.size() != b->sigma_x.size()) return false;
+  if (!b) return "no bound";
+  if (!b->Bounded()) return "unbounded";
+  if (predicted.size() != b->sigma_x.size()) return "plan length";
+  const std::size_t n = std::min<std::size_t>(predicted.size(), safety_steps_ + 1);
   std::vector<geometry::Point2> pts;
-  pts.reserve(predicted.size());
-  for (const auto& x : predicted) pts.push_back({x[0], x[1]});
+  pts.reserve(n);
+  for (std::size_t k = 0; k < n; ++k) pts.push_back({predicted[k][0], predicted[k][1]});
+  const std::vector<double> sx(b->sigma_x.begin(), b->sigma_x.begin() + n);
+  const std::vector<double> sy(b->sigma_y.begin(), b->sigma_y.begin() + n);
   const auto set = reach::ReachableSet::Build(
-      pts, b->sigma_x, b->sigma_y, scenario_.robot.radius,
+      pts, sx, sy, scenario_.robot.radius,
       reach::ChordMargin(scenario_.dt, chord_margin_speed_, chord_margin_turn_));
-  return reach::CheckReachableSet(set, *free_space_).verdict == reach::Verdict::kSafe;
+  const auto result = reach::CheckReachableSet(set, *free_space_);
+  if (result.verdict == reach::Verdict::kSafe) return "";
+  if (result.collision) {
+    const auto& w = *result.collision;
+    return (w.part < 0 ? std::string("leaves workspace") : "hits " + scenario_.obstacle_names[free_space_->parts()[w.part].obstacle]) +
+           " at step " + std::to_string(w.piece);
+  }
+  return reach::ToString(result.verdict);
 }
 
 std::string RecoveryLoop::FailSafeVerdict(const mpc::State& observed,
@@ -235,10 +251,15 @@ sim::Action RecoveryLoop::Act(const mpc::State& observed, double t) {
       s.safe = mpc::IsUsable(plan.status) && !plan.states.empty();
       for (std::uint64_t m = plausible; m && s.safe; m &= m - 1) {
         const int label = std::countr_zero(m);
-        s.safe = IsSafe(c, plan.states, label);
+        const std::string why = Unsafety(c, plan.states, label);
+        s.safe = why.empty();
+        if (!s.safe) {
+          rec.unsafe.push_back(controller_names_[c] + "|" + model_.tree().label_names()[label] +
+                               ": " + why);
+        }
         const auto* b = model_.bounds().Find(controller_names_[c], model_.tree().label_names()[label]);
         if (b) {
-          for (std::size_t j = 0; j < b->sigma_x.size(); ++j) {
+          for (std::size_t j = 0; j < b->sigma_x.size() && j <= static_cast<std::size_t>(safety_steps_); ++j) {
             s.worst_case_deviation =
                 std::max(s.worst_case_deviation, std::hypot(b->sigma_x[j], b->sigma_y[j]));
           }
@@ -287,7 +308,7 @@ std::string DecisionsCsv(const std::vector<DecisionRecord>& decisions,
                          const std::vector<std::string>& controller_names) {
   std::ostringstream os;
   os << "t,warmup,alpha_dx,alpha_dy,alpha_dtheta,alpha_controller,eta,detection,explanation,"
-        "plausible,candidates,safe,worst_case,latest_eta,rule,reset,chosen,fail_safe,"
+        "plausible,candidates,safe,unsafe_why,worst_case,latest_eta,rule,reset,chosen,fail_safe,"
         "fail_safe_verdict,seconds";
   for (const auto& c : controller_names) os << ",conf_" << c;
   os << "\n";
@@ -303,7 +324,7 @@ std::string DecisionsCsv(const std::vector<DecisionRecord>& decisions,
        << FormatDouble(d.alpha[1]) << ',' << FormatDouble(d.alpha[2]) << ',' << d.alpha_controller
        << ',' << FormatDouble(d.eta) << ',' << d.detection << ',' << explanation << ','
        << JoinNames(d.plausible) << ',' << JoinNames(d.candidates) << ',' << JoinNames(d.safe)
-       << ',' << wc << ',' << le << ',' << (d.warmup ? "warmup" : ToString(d.rule)) << ','
+       << ',' << JoinNames(d.unsafe) << ',' << wc << ',' << le << ',' << (d.warmup ? "warmup" : ToString(d.rule)) << ','
        << (d.reset ? 1 : 0) << ',' << d.chosen << ',' << (d.fail_safe ? 1 : 0) << ','
        << d.fail_safe_verdict << ',' << FormatDouble(d.seconds);
     for (double c : d.confidences) os << ',' << FormatDouble(c);

@@ -53,6 +53,7 @@ struct DecisionRecord {
   double eta = 0;
   std::string detection, explanation;
   std::vector<std::string> plausible, candidates, safe;
+  std::vector<std::string> unsafe;  // "controller|failure: why" for each unsafe pair
   std::string chosen;
   SelectionRule rule = SelectionRule::kLowestWorstCase;
   bool reset = false;
@@ -82,8 +83,10 @@ class RecoveryLoop final : public sim::Policy {
     std::vector<mpc::State> predicted;
   };
   std::uint64_t PlausibleMask(const double* alpha, int controller_code, int detection) const;
-  // Exact verdict for a plan under one plausible failure; false if no bound is known.
-  bool IsSafe(int controller, const std::vector<mpc::State>& predicted, int failure_label) const;
+  // Empty if the plan's exact reachable polygon under the failure lies in free space, else why
+  // not (the obstacle hit and the step, or a missing bound).
+  std::string Unsafety(int controller, const std::vector<mpc::State>& predicted,
+                       int failure_label) const;
   std::string FailSafeVerdict(const mpc::State& observed, std::uint64_t plausible) const;
   void StopAction(const mpc::State& observed, sim::Action* action) const;
 
@@ -97,6 +100,7 @@ class RecoveryLoop final : public sim::Policy {
   std::unique_ptr<reach::ExactFreeSpace> free_space_;
   double chord_margin_speed_ = 0, chord_margin_turn_ = 0;
   double boundary_radius_ = 0;
+  int safety_steps_ = 0;  // horizon steps whose reachable pieces are checked
   int nominal_ = 0;
   BayesianConfidence confidence_;
   std::vector<std::optional<double>> latest_eta_;

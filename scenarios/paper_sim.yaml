@@ -22,10 +22,10 @@ workspace: [[-2.0, -5.0], [27.0, -5.0], [27.0, 5.0], [-2.0, 5.0]]
 obstacles:
   - name: upper block
     purpose: hangs from the top wall and forces the route down into the first bend
-    polygon: [[7.0, -1.0], [12.5, -1.0], [12.5, 5.0], [7.0, 5.0]]
+    polygon: [[7.5, -1.0], [11.5, -1.0], [11.5, 5.0], [7.5, 5.0]]
   - name: lower block
     purpose: rises from the bottom wall; a robot that runs wide out of the climb hits its face
-    polygon: [[15.0, -5.0], [19.5, -5.0], [19.5, 1.3], [15.0, 1.3]]
+    polygon: [[15.5, -5.0], [19.5, -5.0], [19.5, 1.2], [15.5, 1.2]]
   - name: pillar
     purpose: narrows the bottom of the first bend; a robot pushed or drifting down hits it
     polygon: [[8.5, -5.0], [11.5, -5.0], [11.5, -3.2], [8.5, -3.2]]
@@ -34,22 +34,22 @@ obstacles:
     polygon: [[22.5, 1.6], [23.5, 1.6], [23.5, 2.6], [22.5, 2.6]]
 failure_onset: 2.0
 failures:
-  f1: {type: speed_steering_loss, gain: 0.5}     # omega_e = omega (1 - 0.5 v)
+  f1: {type: speed_steering_loss, gain: 0.6}     # omega_e = omega (1 - 0.6 v)
   f2: {type: steering_loss, fraction: 0.3}
-  f3: {type: ice, spin_rate: -0.15, traction: 0.85}
-  f4: {type: wind, velocity: [0.0, -0.3]}
+  f3: {type: ice, spin_rate: -0.3, traction: 0.8}
+  f4: {type: wind, velocity: [0.0, -0.45]}
   f5: {type: steering_loss, fraction: 0.1}
   unknown: {type: steering_loss, fraction: 0.2, train: false}
 controllers:
   # One NMPC per failure model (docs/mpc.md); params map 1:1 to mpc::TrackingOptions/SqpOptions.
-  c0: {type: mpc, model: nominal, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5}}
-  c1: {type: mpc, model: f1, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5}}
-  c2: {type: mpc, model: f2, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5}}
-  c3: {type: mpc, model: f3, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5}}
-  c4: {type: mpc, model: f4, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5}}
-  c5: {type: mpc, model: f5, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5}}
+  c0: {type: mpc, model: nominal, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5, safety_margin: 0.05}}
+  c1: {type: mpc, model: f1, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5, safety_margin: 0.3}}
+  c2: {type: mpc, model: f2, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5, safety_margin: 0.3}}
+  c3: {type: mpc, model: f3, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5, safety_margin: 0.3}}
+  c4: {type: mpc, model: f4, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5, safety_margin: 0.3}}
+  c5: {type: mpc, model: f5, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5, safety_margin: 0.3}}
   pp: {type: pure_pursuit, model: nominal}
 nominal_controller: c0
 noise: {process_xy: 0.01, process_theta: 0.005, measurement_xy: 0.01, measurement_theta: 0.005}
-recovery: {gamma: 0.75, eta_star: 0.25, p_meet_given_good: 0.8, p_meet_given_bad: 0.3, neighbors: 10}
+recovery: {gamma: 0.75, eta_star: 0.25, p_meet_given_good: 0.8, p_meet_given_bad: 0.3, neighbors: 10, safety_horizon: 2.5}
 training: {episodes: 4, start_jitter_xy: 0.1, start_jitter_theta: 0.05}

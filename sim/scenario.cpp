@@ -495,7 +495,7 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& file) {
     const YAML::Node n = root["recovery"];
     r.ExpectMap(n, "recovery",
                 {"gamma", "eta_star", "p_meet_given_good", "p_meet_given_bad", "neighbors",
-                     "deviation_steps", "boundary_radius"});
+                     "deviation_steps", "boundary_radius", "safety_horizon"});
     if (n["gamma"]) s.recovery.gamma = r.InRange(n["gamma"], "recovery.gamma", 0.0, 1.0);
     if (n["eta_star"]) s.recovery.eta_star = r.Positive(n["eta_star"], "recovery.eta_star");
     if (n["p_meet_given_good"])
@@ -512,6 +512,12 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& file) {
     }
     if (n["boundary_radius"]) {
       s.recovery.boundary_radius = r.NonNegative(n["boundary_radius"], "recovery.boundary_radius");
+    }
+    if (n["safety_horizon"]) {
+      s.recovery.safety_horizon = r.NonNegative(n["safety_horizon"], "recovery.safety_horizon");
+      if (s.recovery.safety_horizon > s.horizon) {
+        r.Fail(n["safety_horizon"], "recovery.safety_horizon", "must not exceed the horizon");
+      }
     }
     if (!(s.recovery.p_meet_given_good > s.recovery.p_meet_given_bad)) {
       r.Fail(n, "recovery.p_meet_given_good", "must exceed p_meet_given_bad");

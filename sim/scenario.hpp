@@ -52,6 +52,10 @@ struct RecoverySpec {
   int deviation_steps = 10;
   // Radius of the boundary-distance scheme in the tree's metric (0: the model's median delta).
   double boundary_radius = 0.0;
+  // Reachable sets are checked over [t, t + safety_horizon] (0: the whole MPC horizon, as in the
+  // paper). Deviation bounds grow with the horizon step; a shorter check keeps the loop from
+  // rejecting every controller because of where a plan ends seconds later (docs/recovery.md).
+  double safety_horizon = 0.0;
 };
 
 struct TrainingSpec {
