@@ -283,6 +283,22 @@ sim::Action RecoveryLoop::Act(const mpc::State& observed, double t) {
       action.plan = std::move(plans[it - candidates.begin()]);
     } else {
       rec.fail_safe_verdict = FailSafeVerdict(observed, plausible);
+      if (rec.fail_safe_verdict != "safe") {
+        // Stopping is not safe either (a plausible wind drifts a stopped robot into an obstacle):
+        // the best effort is the usable candidate with the lowest worst-case deviation.
+        int best = -1;
+        for (std::size_t i = 0; i < candidates.size(); ++i) {
+          if (!mpc::IsUsable(plans[i].status) || plans[i].inputs.empty()) continue;
+          if (best < 0 || states[i].worst_case_deviation < states[best].worst_case_deviation) {
+            best = static_cast<int>(i);
+          }
+        }
+        if (best >= 0) {
+          chosen = candidates[best];
+          action.plan = std::move(plans[best]);
+          rec.best_effort = true;
+        }
+      }
     }
   }
 
@@ -297,6 +313,7 @@ sim::Action RecoveryLoop::Act(const mpc::State& observed, double t) {
   rec.chosen = action.controller;
   rec.fail_safe = action.fail_safe;
   if (action.fail_safe) last_stop_period_ = k;
+  rec.fail_safe = rec.fail_safe || rec.best_effort;
   history_.push_back({chosen, action.plan.states});
   rec.confidences = confidence_.values();
   rec.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -309,7 +326,7 @@ std::string DecisionsCsv(const std::vector<DecisionRecord>& decisions,
   std::ostringstream os;
   os << "t,warmup,alpha_dx,alpha_dy,alpha_dtheta,alpha_controller,eta,detection,explanation,"
         "plausible,candidates,safe,unsafe_why,worst_case,latest_eta,rule,reset,chosen,fail_safe,"
-        "fail_safe_verdict,seconds";
+        "fail_safe_verdict,best_effort,seconds";
   for (const auto& c : controller_names) os << ",conf_" << c;
   os << "\n";
   for (const auto& d : decisions) {
@@ -326,7 +343,7 @@ std::string DecisionsCsv(const std::vector<DecisionRecord>& decisions,
        << JoinNames(d.plausible) << ',' << JoinNames(d.candidates) << ',' << JoinNames(d.safe)
        << ',' << JoinNames(d.unsafe) << ',' << wc << ',' << le << ',' << (d.warmup ? "warmup" : ToString(d.rule)) << ','
        << (d.reset ? 1 : 0) << ',' << d.chosen << ',' << (d.fail_safe ? 1 : 0) << ','
-       << d.fail_safe_verdict << ',' << FormatDouble(d.seconds);
+       << d.fail_safe_verdict << ',' << (d.best_effort ? 1 : 0) << ',' << FormatDouble(d.seconds);
     for (double c : d.confidences) os << ',' << FormatDouble(c);
     os << "\n";
   }

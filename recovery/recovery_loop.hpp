@@ -11,7 +11,9 @@
 //     solve their MPCs; each is safe iff its exact reachable polygon for every plausible failure
 //     lies in free space;
 //  5. selection by the paper's rule (recovery/selection.hpp); the fail-safe stop when no candidate
-//     is safe, itself checked with a reachable set;
+//     is safe, itself checked with a reachable set; if the stop is not safe either (a plausible
+//     wind drifts a stopped robot), the candidate with the lowest worst-case deviation (best
+//     effort, logged as such);
 //  6. the chosen controller's first input is applied.
 // Policy kDtOnly deploys the controller of the single detection: no uncertainty, no reachability,
 // no validation (the paper's magenta path).
@@ -59,6 +61,8 @@ struct DecisionRecord {
   bool reset = false;
   bool fail_safe = false;
   std::string fail_safe_verdict;        // the stop's own reachable-set verdict
+  // No candidate safe and the stop unsafe too: the most robust candidate was deployed.
+  bool best_effort = false;
   std::vector<double> confidences;      // after this period's update, per controller
   std::vector<double> worst_case;       // per candidate (same order as candidates)
   std::vector<std::optional<double>> latest_eta;  // per candidate
