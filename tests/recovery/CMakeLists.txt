@@ -1,0 +1,7 @@
+dtmr_add_test(NAME recovery_test
+  SOURCES confidence_test.cpp selection_test.cpp
+  DEPS dtmr::recovery rapidcheck)
+# Trains a small model on paper_sim (a minute on two cores) and runs the loop end to end.
+dtmr_add_test(NAME recovery_integration_test
+  SOURCES recovery_integration_test.cpp
+  DEPS dtmr::recovery)
