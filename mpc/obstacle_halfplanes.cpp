@@ -26,12 +26,12 @@ HalfPlane ObstacleHalfPlanes::ForPiece(int piece, double px, double py, double* 
   const auto& v = pc.vertices;
   HalfPlane h;
   if (pc.workspace_edge) {
-    const double dx = v[1].x - v[0].x, dy = v[1].y - v[0].y, len = std::hypot(dx, dy);
+    const double dx = v[1].x - v[0].x, dy = v[1].y - v[0].y, len = std::sqrt(dx * dx + dy * dy);
     const double nx = -dy / len, ny = dx / len;  // inward (left of a CCW edge)
     const double t = ((px - v[0].x) * dx + (py - v[0].y) * dy) / (len * len);
     const double signed_dist = nx * (px - v[0].x) + ny * (py - v[0].y);
     const geometry::Point2& e = t < 0.0 ? v[0] : v[1];
-    const double ex = px - e.x, ey = py - e.y, d = std::hypot(ex, ey);
+    const double ex = px - e.x, ey = py - e.y, d = std::sqrt(ex * ex + ey * ey);
     if ((t >= 0.0 && t <= 1.0) || signed_dist < 0.0 || d < 1e-9) {
       h.nx = nx, h.ny = ny, h.lb = nx * v[0].x + ny * v[0].y + padding_;
       *distance = signed_dist;
@@ -51,13 +51,14 @@ HalfPlane ObstacleHalfPlanes::ForPiece(int piece, double px, double py, double* 
     const double dx = b.x - a.x, dy = b.y - a.y, len2 = dx * dx + dy * dy;
     const double t = std::clamp(((px - a.x) * dx + (py - a.y) * dy) / len2, 0.0, 1.0);
     const double qx = a.x + t * dx, qy = a.y + t * dy;
-    const double d = std::hypot(px - qx, py - qy);
-    if (d < best) best = d, cx = qx, cy = qy;
+    const double d2 = (px - qx) * (px - qx) + (py - qy) * (py - qy);
+    if (d2 < best) best = d2, cx = qx, cy = qy;
     const double len = std::sqrt(len2);
     const double onx = dy / len, ony = -dx / len;  // outward normal
     const double sd = onx * (px - a.x) + ony * (py - a.y);
     if (sd > max_edge) max_edge = sd, ex_n = onx, ey_n = ony, e_off = onx * a.x + ony * a.y;
   }
+  best = std::sqrt(best);
   if (max_edge > 0.0 && best > 1e-9) {
     h.nx = (px - cx) / best, h.ny = (py - cy) / best;
     h.lb = h.nx * cx + h.ny * cy + padding_;

@@ -5,6 +5,7 @@
 #include <map>
 #include <utility>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
 #include "common/throw.hpp"
@@ -365,10 +366,13 @@ void TrackingProblem::ConvexifiedHessianValues(const double* z, const double* la
     Eigen::Matrix3d b = -(l[0] * d.hessian[0] + l[1] * d.hessian[1] + l[2] * d.hessian[2]);
     const Eigen::Vector3d diag(2 * o.q_theta, 2 * o.r_v, 2 * o.r_omega);
     b.diagonal() += diag;
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(b);
-    const Eigen::Vector3d ev = eig.eigenvalues().cwiseMax(min_eigenvalue);
-    // Replace the block's diagonal cost part by the projected block.
-    const Eigen::Matrix3d p = eig.eigenvectors() * ev.asDiagonal() * eig.eigenvectors().transpose();
+    // Positive definite blocks (the common case) stay exact; the others are projected.
+    Eigen::Matrix3d p = b;
+    if (Eigen::LLT<Eigen::Matrix3d> llt(b); llt.info() != Eigen::Success) {
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(b);
+      const Eigen::Vector3d ev = eig.eigenvalues().cwiseMax(min_eigenvalue);
+      p = eig.eigenvectors() * ev.asDiagonal() * eig.eigenvectors().transpose();
+    }
     v[s.tt] += p(0, 0) - diag[0];
     v[s.vt] += p(1, 0);
     v[s.vv] += p(1, 1) - diag[1];

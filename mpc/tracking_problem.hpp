@@ -121,7 +121,8 @@ class TrackingProblem {
   void HessianValues(const double* z, double sigma, const double* lambda_eq, double* values) const;
   // The same Hessian (sigma = 1) made positive semidefinite for the SQP: the objective's rate
   // terms are PSD as they stand, and each stage's block in (theta_k, v_k, omega_k) (its diagonal
-  // cost terms plus the dynamics curvature) is projected onto eigenvalues >= min_eigenvalue.
+  // cost terms plus the dynamics curvature), unless positive definite, is projected onto
+  // eigenvalues >= min_eigenvalue.
   // Where every block is already PSD this is the exact Hessian.
   void ConvexifiedHessianValues(const double* z, const double* lambda_eq, double min_eigenvalue,
                                 double* values) const;

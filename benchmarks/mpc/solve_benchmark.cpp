@@ -8,6 +8,7 @@
 // end.
 #include <algorithm>
 #include <cstdio>
+#include <ctime>
 #include <map>
 #include <random>
 #include <string>
@@ -34,9 +35,16 @@ geometry::Map CorridorMap() {
 }
 
 struct Stats {
-  double median = 0, p99 = 0, max = 0, mean_iterations = 0;
+  double median = 0, p99 = 0, max = 0, mean_iterations = 0, cpu_median = 0, cpu_p99 = 0;
   int unusable = 0, soft = 0;
 };
+// CPU time of this thread: on the shared machine the wall clock also counts time descheduled.
+double ThreadCpuSeconds() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
 std::map<std::string, Stats>& Results() {
   static std::map<std::string, Stats> r;
   return r;
@@ -67,7 +75,7 @@ void BM_WarmSolve(benchmark::State& state, const char* key, MpcBackend backend, 
     next[2] += 0.5 * noise(rng);
     return next;
   };
-  std::vector<double> seconds;
+  std::vector<double> seconds, cpu;  // wall (Plan::solve_seconds) and thread CPU time
   long iterations = 0, inner = 0;
   int max_iterations = 0;
   int unusable = 0, soft = 0;
@@ -88,7 +96,9 @@ void BM_WarmSolve(benchmark::State& state, const char* key, MpcBackend backend, 
       step = 1;
     }
     state.ResumeTiming();
+    const double cpu0 = ThreadCpuSeconds();
     plan = controller.Solve(x, 0.1 * step);
+    cpu.push_back(ThreadCpuSeconds() - cpu0);
     seconds.push_back(plan.solve_seconds);
     iterations += plan.iterations;
     inner += controller.last_inner_iterations();
@@ -97,16 +107,21 @@ void BM_WarmSolve(benchmark::State& state, const char* key, MpcBackend backend, 
     if (plan.status == SolveStatus::kInfeasibleSoft) ++soft;
   }
   std::sort(seconds.begin(), seconds.end());
+  std::sort(cpu.begin(), cpu.end());
   Stats s;
   s.median = seconds[seconds.size() / 2];
   s.p99 = seconds[std::min(seconds.size() - 1, seconds.size() * 99 / 100)];
   s.max = seconds.back();
+  s.cpu_median = cpu[cpu.size() / 2];
+  s.cpu_p99 = cpu[std::min(cpu.size() - 1, cpu.size() * 99 / 100)];
   s.mean_iterations = static_cast<double>(iterations) / seconds.size();
   s.unusable = unusable;
   s.soft = soft;
   state.counters["median_ms"] = s.median * 1e3;
   state.counters["p99_ms"] = s.p99 * 1e3;
   state.counters["max_ms"] = s.max * 1e3;
+  state.counters["cpu_median_ms"] = s.cpu_median * 1e3;
+  state.counters["cpu_p99_ms"] = s.cpu_p99 * 1e3;
   state.counters["iterations"] = s.mean_iterations;
   state.counters["unusable"] = unusable;
   state.counters["max_iterations"] = max_iterations;
@@ -140,14 +155,15 @@ int main(int argc, char** argv) {
   const auto* sqp = find("sqp");
   const auto* rti = find("rti");
   const auto* ipopt = find("ipopt");
-  if (sqp && ipopt) {
-    std::printf("ratio ipopt/sqp median: %.1f (ipopt %.3f ms, sqp %.3f ms, sqp p99 %.3f ms)\n",
-                ipopt->median / sqp->median, ipopt->median * 1e3, sqp->median * 1e3,
-                sqp->p99 * 1e3);
-  }
-  if (rti && ipopt) {
-    std::printf("ratio ipopt/rti median: %.1f (rti %.3f ms, p99 %.3f ms)\n",
-                ipopt->median / rti->median, rti->median * 1e3, rti->p99 * 1e3);
-  }
+  auto line = [](const char* what, const dtmr::mpc::Stats& a, const dtmr::mpc::Stats& b) {
+    std::printf(
+        "%s: wall median %.3f ms vs %.3f ms (ratio %.1f), p99 %.3f vs %.3f; "
+        "cpu median %.3f vs %.3f (ratio %.1f), p99 %.3f vs %.3f\n",
+        what, a.median * 1e3, b.median * 1e3, a.median / b.median, a.p99 * 1e3, b.p99 * 1e3,
+        a.cpu_median * 1e3, b.cpu_median * 1e3, a.cpu_median / b.cpu_median, a.cpu_p99 * 1e3,
+        b.cpu_p99 * 1e3);
+  };
+  if (sqp && ipopt) line("ipopt vs sqp", *ipopt, *sqp);
+  if (rti && ipopt) line("ipopt vs rti", *ipopt, *rti);
   return 0;
 }
