@@ -1,6 +1,7 @@
 // Closed loop of the NMPC on the paper's scenario, through the simulator (noise, RK4 plant,
 // continuous collision check).
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 
 #include <gtest/gtest.h>
@@ -22,13 +23,13 @@ struct EpisodeRun {
 };
 
 EpisodeRun RunController(const Scenario& s, const std::string& controller,
-                         const std::string& failure) {
+                         const std::string& failure, std::uint64_t seed = 7) {
   auto c = MakeController(s, controller);
   FixedControllerPolicy policy(*c, "none");
   EpisodeOptions o;
   o.failure = failure;
   o.onset = s.failure_onset;
-  o.seed = 7;
+  o.seed = seed;
   EpisodeRun run{RunEpisode(s, policy, o)};
   for (const StepRecord& r : run.result.steps) {
     if (r.predicted.size() < 2) continue;
@@ -76,6 +77,25 @@ TEST(ClosedLoopTest, MatchedControllersTrackBetterThanTheNominalOne) {
     EXPECT_FALSE(matched.result.collided) << controller;
     EXPECT_LT(matched.result.mean_path_error, nominal.result.mean_path_error) << controller;
   }
+}
+
+// On a narrowed copy of the map (tests/mpc/data/narrow_sim.yaml) running wide is fatal: the
+// nominal NMPC, which does not model the wind, is pushed into the pillar at the first bend; the
+// wind-matched one reaches the goal. (On paper_sim.yaml itself the nominal NMPC reaches the goal
+// under every failure: feedback and the obstacle constraints absorb the model error there.)
+TEST(ClosedLoopTest, MatchedControllerReachesTheGoalWhereTheNominalOneCollides) {
+  const Scenario s = LoadScenario(std::string(DTMR_SOURCE_DIR) + "/tests/mpc/data/narrow_sim.yaml");
+  for (std::uint64_t seed : {1, 2, 3}) {
+    const EpisodeRun nominal = RunController(s, "c0", "f4", seed);
+    const EpisodeRun matched = RunController(s, "c4", "f4", seed);
+    EXPECT_TRUE(nominal.result.collided) << seed;
+    EXPECT_FALSE(nominal.result.reached_goal) << seed;
+    EXPECT_TRUE(matched.result.reached_goal) << seed;
+    EXPECT_FALSE(matched.result.collided) << seed;
+  }
+  const EpisodeRun nominal = RunController(s, "c0", "nominal");
+  EXPECT_TRUE(nominal.result.reached_goal);
+  EXPECT_FALSE(nominal.result.collided);
 }
 
 TEST(ControllerFactoryTest, MpcParamsAreCheckedWithFileAndLine) {
