@@ -1,8 +1,30 @@
 #include "mpc/interior_point_qp.hpp"
 
+#include <atomic>
+#include <cstdlib>
+#include <new>
 #include <random>
 
 #include <gtest/gtest.h>
+
+#include "mpc/nlp_solver.hpp"
+#include "mpc/tracking_problem.hpp"
+
+// Counts heap allocations of this test binary (to check that the solve loops allocate nothing).
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+void* operator new(std::size_t size) {
+  ++g_allocations;
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
 
 namespace dtmr::mpc::internal {
 namespace {
@@ -84,6 +106,37 @@ TEST(InteriorPointQpTest, IterationCapIsReported) {
                      o);
   const double hv[] = {1, 1}, g[] = {-3, -3}, gv[] = {-1, -1}, h[] = {-2}, l[] = {0, 0};
   EXPECT_EQ(qp.Solve(hv, g, nullptr, nullptr, gv, h, l, nullptr), QpStatus::kMaxIterations);
+}
+
+TEST(InteriorPointQpTest, SqpSolveAllocatesNothing) {
+  // A full SQP solve (its QPs, evaluations and line search) on an N = 50 problem.
+  TrackingProblem p(50, 0.1, RobotLimits{}, FailureModel{}, TrackingOptions{}, 3);
+  for (int k = 0; k <= 50; ++k) {
+    ReferenceSample r;
+    r.x = 0.1 * k, r.v = 1.0;
+    p.SetReference(k, r);
+  }
+  for (int k = 1; k <= 50; ++k) {
+    p.SetHalfPlane(k, 0, HalfPlane{0.0, -1.0, -0.3});    // y <= 0.3 ...
+    p.SetHalfPlane(k, 1, HalfPlane{0.0, 1.0, -2.0});     // y >= -2
+    p.SetHalfPlane(k, 2, HalfPlane{-1.0, 0.0, -100.0});  // far
+  }
+  p.SetInitialState(State(0.0, 0.5, 0.0));  // ... violated at the start: slacks are used
+  SqpOptions o;
+  auto solver = MakeSqpSolver(p, o);
+  NlpSolution s;
+  s.Resize(p);
+  std::vector<Input> inputs(50, Input(1.0, 0.0));
+  p.FillFromInputs(inputs, s.z.data());
+  const long before = g_allocations.load();
+  const NlpResult r = solver->Solve(p, &s);
+  const long after = g_allocations.load();
+  EXPECT_NE(r.status, NlpStatus::kFailed);
+  EXPECT_GT(r.inner_iterations, 0);
+  EXPECT_EQ(after - before, 0);
+  // The counter does see allocations.
+  const std::vector<double> probe(8);
+  EXPECT_GT(g_allocations.load(), after);
 }
 
 }  // namespace
