@@ -14,6 +14,9 @@
 namespace {
 std::atomic<long> g_allocations{0};
 }  // namespace
+// GCC cannot see that the replaced new/delete pair both use malloc/free.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 void* operator new(std::size_t size) {
   ++g_allocations;
   if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
