@@ -98,6 +98,42 @@ TEST(ClosedLoopTest, MatchedControllerReachesTheGoalWhereTheNominalOneCollides) 
   EXPECT_FALSE(nominal.result.collided);
 }
 
+// The same closed loop (same seed, so the same noise) with the SQP, its RTI mode and Ipopt: the
+// trajectories agree, since the back ends solve the same problems.
+TEST(ClosedLoopTest, BackEndsGiveTheSameClosedLoop) {
+  const Scenario s = LoadScenario(kPaperSim);
+  std::vector<std::vector<mpc::State>> paths;
+  for (const auto& [backend, rti] :
+       std::vector<std::pair<std::string, double>>{{"sqp", 0.0}, {"ipopt", 0.0}, {"sqp", 1.0}}) {
+    ControllerSpec spec = *s.FindController("c2");
+    spec.backend = backend;
+    if (rti > 0) spec.params["rti"] = rti;
+    auto c = MakeController(s, spec);
+    FixedControllerPolicy policy(*c, "none");
+    EpisodeOptions o;
+    o.failure = "f2";
+    o.onset = s.failure_onset;
+    o.duration = 12.0;  // through the first bend
+    o.seed = 3;
+    const EpisodeResult r = RunEpisode(s, policy, o);
+    EXPECT_FALSE(r.collided) << backend;
+    EXPECT_EQ(r.unusable_plans, 0) << backend;
+    std::vector<mpc::State> path;
+    for (const StepRecord& step : r.steps) path.push_back(step.state);
+    paths.push_back(path);
+  }
+  for (std::size_t i = 1; i < paths.size(); ++i) {
+    ASSERT_EQ(paths[i].size(), paths[0].size());
+    double gap = 0;
+    for (std::size_t k = 0; k < paths[0].size(); ++k) {
+      gap = std::max(gap, (paths[i][k].head<2>() - paths[0][k].head<2>()).norm());
+    }
+    // Ipopt: the solvers' tolerances; RTI: one QP per period lags the converged SQP slightly.
+    EXPECT_LT(gap, i == 1 ? 1e-5 : 2e-3) << "back end " << i;
+    std::printf("closed-loop position gap to the SQP: %s %.2e m\n", i == 1 ? "ipopt" : "rti", gap);
+  }
+}
+
 TEST(ControllerFactoryTest, MpcParamsAreCheckedWithFileAndLine) {
   Scenario s = LoadScenario(kPaperSim);
   ControllerSpec spec = *s.FindController("c2");
