@@ -41,6 +41,10 @@ class Controller {
   virtual Plan Solve(const State& observed, double t) = 0;
   // Forgets warm-start state (a new episode).
   virtual void Reset() {}
+  // The input actually applied over the last period, when it was not this controller's own first
+  // planned input (another controller was deployed, or a fall-back plan). MPCs use it as
+  // u_{-1} of their input-rate cost; by default they assume their own first input was applied.
+  virtual void NotifyApplied(const Input& applied) { (void)applied; }
 };
 
 }  // namespace dtmr::mpc

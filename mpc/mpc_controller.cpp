@@ -60,6 +60,12 @@ void MpcController::Reset() {
   has_previous_input_ = false;
 }
 
+void MpcController::NotifyApplied(const Input& applied) {
+  DTMR_THROW_UNLESS(applied.allFinite(), "applied input must be finite");
+  previous_input_ = applied;
+  has_previous_input_ = true;
+}
+
 void MpcController::SetUpStages(const State& observed, double t) {
   const int n = problem_.horizon_steps();
   problem_.SetInitialState(observed);

@@ -43,6 +43,7 @@ class MpcController final : public Controller {
   const FailureModel& model() const override { return problem_.model(); }
   Plan Solve(const State& observed, double t) override;
   void Reset() override;
+  void NotifyApplied(const Input& applied) override;
 
   const MpcOptions& options() const { return options_; }
   // The problem of the last Solve (its references and half-planes), and its primal-dual solution.

@@ -186,6 +186,18 @@ TEST_F(MpcControllerTest, StatusPaths) {
   EXPECT_TRUE(fail.inputs.empty());
 }
 
+TEST_F(MpcControllerTest, AppliedInputEntersTheRateCost) {
+  // Same state and time; only u_{-1} differs. A stopped robot (u_{-1} = 0) plans a gentler start.
+  auto a = Make(MpcBackend::kSqp);
+  auto b = Make(MpcBackend::kSqp);
+  a->NotifyApplied(Input(1.0, 0.0));
+  b->NotifyApplied(Input(0.0, 0.0));
+  const Plan pa = a->Solve(State(12.0, -1.5, 0.0), 12.0);
+  const Plan pb = b->Solve(State(12.0, -1.5, 0.0), 12.0);
+  ASSERT_TRUE(IsUsable(pa.status) && IsUsable(pb.status));
+  EXPECT_LT(pb.inputs[0][0], pa.inputs[0][0] - 0.05);
+}
+
 TEST_F(MpcControllerTest, InvalidOptionsThrow) {
   MpcOptions o = Options();
   o.tracking.slack_l2 = 0;
