@@ -261,17 +261,29 @@ QpStatus InteriorPointQp::Solve(const double* hv, const double* g, const double*
   // gradient pushes against them (the slacks' l1 weight): there the dual starts at that gradient,
   // which saves the iterations that would grow it from 1.
   d_.setZero();
-  lambda_.setZero();
-  for (int r = 0; r < m_rows_; ++r) {
-    t_[r] = std::max(-hrow_[r], 1.0);
-    y_[r] = 1.0;
+  if (warm_start_ && solved_) {
+    // Warm: the previous QP's multipliers (a nearby QP of the same SQP solve); slacks and duals
+    // are only kept off zero by warm_floor.
+    const double floor = options_.warm_floor;
+    for (int r = 0; r < m_rows_; ++r) {
+      t_[r] = std::max(-hrow_[r], floor);
+      y_[r] = std::max(y_[r], floor);
+    }
+  } else {
+    lambda_.setZero();
+    for (int r = 0; r < m_rows_; ++r) {
+      t_[r] = std::max(-hrow_[r], 1.0);
+      y_[r] = 1.0;
+    }
+    for (std::size_t k = 0; k < bound_var_.size(); ++k) {
+      const int r = m_in_ + static_cast<int>(k);
+      y_[r] = std::max(1.0, bound_sign_[k] * g[bound_var_[k]]);
+    }
   }
-  for (std::size_t k = 0; k < bound_var_.size(); ++k) {
-    const int r = m_in_ + static_cast<int>(k);
-    y_[r] = std::max(1.0, bound_sign_[k] * g[bound_var_[k]]);
-  }
+  solved_ = false;
   const double m_rows = std::max(1, m_rows_);
-  for (iterations_ = 0; iterations_ < options_.max_iterations; ++iterations_) {
+  const int max_iterations = iteration_limit_ > 0 ? iteration_limit_ : options_.max_iterations;
+  for (iterations_ = 0; iterations_ < max_iterations; ++iterations_) {
     // Residuals.
     rd_ = gvec;
     for (std::size_t e = 0; e < h_rows_.size(); ++e) {
@@ -326,7 +338,8 @@ QpStatus InteriorPointQp::Solve(const double* hv, const double* g, const double*
     z_lower_[i] = lower_row_[i] >= 0 ? y_[lower_row_[i]] : 0.0;
     z_upper_[i] = upper_row_[i] >= 0 ? y_[upper_row_[i]] : 0.0;
   }
-  return iterations_ < options_.max_iterations ? QpStatus::kSolved : QpStatus::kMaxIterations;
+  solved_ = iterations_ < max_iterations;
+  return solved_ ? QpStatus::kSolved : QpStatus::kMaxIterations;
 }
 
 }  // namespace dtmr::mpc::internal

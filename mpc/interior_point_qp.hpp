@@ -24,6 +24,7 @@ struct QpOptions {
   double tolerance = 1e-9;       // residuals (scaled) and complementarity
   double regularization = 1e-9;  // rho and delta of the quasi-definite matrix
   double step_fraction = 0.995;  // fraction of the step to the boundary
+  double warm_floor = 1e-6;      // warm start: least slack and dual
   bool IsValid() const {
     return max_iterations > 0 && tolerance > 0 && regularization > 0 && step_fraction > 0 &&
            step_fraction < 1;
@@ -46,6 +47,12 @@ class InteriorPointQp {
   QpStatus Solve(const double* h_values, const double* g, const double* a_values, const double* b,
                  const double* g_values, const double* h, const double* l, const double* u);
 
+  // Whether the next Solve starts from the last solved QP's duals (for a sequence of nearby QPs).
+  // Warm starts of interior points pay off only for nearly identical QPs: callers cap them with
+  // set_iteration_limit and fall back on a cold start.
+  void set_warm_start(bool warm) { warm_start_ = warm; }
+  // Iteration budget of the next solves (0: options.max_iterations).
+  void set_iteration_limit(int limit) { iteration_limit_ = limit; }
   int iterations() const { return iterations_; }
   const Eigen::VectorXd& primal() const { return d_; }
   // Multipliers with H d + g - A' lambda - G' y - z_l + z_u = 0, y, z_l, z_u >= 0.
@@ -92,6 +99,8 @@ class InteriorPointQp {
   Eigen::VectorXd rd_, rp_, rg_, rhs_, dd_, dlam_, dt_, dy_, dt_aff_, dy_aff_, rc_, gd_, hrow_;
   Eigen::VectorXd y_general_, z_lower_, z_upper_;
   int iterations_ = 0;
+  bool warm_start_ = false, solved_ = false;
+  int iteration_limit_ = 0;
 };
 
 }  // namespace dtmr::mpc::internal

@@ -55,6 +55,7 @@ class SqpSolver final : public NlpSolver {
       neg_lambda_.setZero();
     }
     double nu = 0.0;  // merit penalty, non-decreasing within a solve
+    int first_qp_iterations = 0;
     const int max_it = options_.rti ? 1 : options_.max_iterations;
     p.ObjectiveGradient(z_.data(), grad_.data());
     p.Constraints(z_.data(), c_.data());
@@ -67,9 +68,22 @@ class SqpSolver final : public NlpSolver {
       h_ = -c_.tail(m_in_);
       l_ = lower_ - z_;
       u_ = upper_ - z_;
-      const QpStatus qs = qp_.Solve(hess_.data(), grad_.data(), jac_.data(), b_.data(),
-                                    jac_.data() + split_, h_.data(), l_.data(), u_.data());
+      // From the second iteration on, the QP starts from the previous QP's multipliers, with a
+      // budget of the first QP's iterations; should that not suffice, it is solved cold.
+      const bool warm_qp = result.iterations > 0;
+      qp_.set_warm_start(warm_qp);
+      qp_.set_iteration_limit(warm_qp ? first_qp_iterations : 0);
+      QpStatus qs = qp_.Solve(hess_.data(), grad_.data(), jac_.data(), b_.data(),
+                              jac_.data() + split_, h_.data(), l_.data(), u_.data());
       result.inner_iterations += qp_.iterations();
+      if (qs != QpStatus::kSolved && warm_qp) {
+        qp_.set_warm_start(false);
+        qp_.set_iteration_limit(0);
+        qs = qp_.Solve(hess_.data(), grad_.data(), jac_.data(), b_.data(), jac_.data() + split_,
+                       h_.data(), l_.data(), u_.data());
+        result.inner_iterations += qp_.iterations();
+      }
+      if (!warm_qp) first_qp_iterations = std::max(4, qp_.iterations());
       ++result.iterations;
       if (qs != QpStatus::kSolved) {
         result.status = NlpStatus::kFailed;

@@ -111,6 +111,33 @@ TEST(InteriorPointQpTest, IterationCapIsReported) {
   EXPECT_EQ(qp.Solve(hv, g, nullptr, nullptr, gv, h, l, nullptr), QpStatus::kMaxIterations);
 }
 
+TEST(InteriorPointQpTest, WarmStartOnANearbyQpGivesTheSameSolutionInFewerIterations) {
+  // min 1/2 |x - c|^2 s.t. x0 + x1 >= 1, x >= 0. As in the SQP, the second QP is written in the
+  // step d = x - x1 from the first solution x1 (so d = 0 is where the warm duals belong), and c
+  // has moved slightly.
+  auto make = [] {
+    return InteriorPointQp(2, {0, 1}, {0, 1}, 0, {}, {}, 1, {0, 0}, {0, 1}, {true, true},
+                           {false, false});
+  };
+  InteriorPointQp warm = make(), cold = make();
+  const double hv[] = {1, 1}, gv[] = {1, 1};
+  const double g1[] = {-0.2, -0.3}, h1[] = {1}, l1[] = {0, 0};
+  ASSERT_EQ(warm.Solve(hv, g1, nullptr, nullptr, gv, h1, l1, nullptr), QpStatus::kSolved);
+  const Eigen::Vector2d x1 = warm.primal();
+  const Eigen::Vector2d c2(0.2001, 0.2999);
+  const Eigen::Vector2d g2 = x1 - c2;
+  const double h2[] = {1 - x1.sum()}, l2[] = {-x1[0], -x1[1]};
+  warm.set_warm_start(true);
+  ASSERT_EQ(warm.Solve(hv, g2.data(), nullptr, nullptr, gv, h2, l2, nullptr), QpStatus::kSolved);
+  ASSERT_EQ(cold.Solve(hv, g2.data(), nullptr, nullptr, gv, h2, l2, nullptr), QpStatus::kSolved);
+  EXPECT_LT((warm.primal() - cold.primal()).cwiseAbs().maxCoeff(), 1e-8);
+  EXPECT_NEAR(x1[0] + warm.primal()[0], 0.4501, 1e-8);  // projection of c2 onto x0 + x1 = 1
+  EXPECT_LT(warm.iterations(), cold.iterations());
+  // An iteration limit is honoured and reported.
+  cold.set_iteration_limit(2);
+  EXPECT_EQ(cold.Solve(hv, g1, nullptr, nullptr, gv, h1, l1, nullptr), QpStatus::kMaxIterations);
+}
+
 TEST(InteriorPointQpTest, SqpSolveAllocatesNothing) {
   // A full SQP solve (its QPs, evaluations and line search) on an N = 50 problem.
   TrackingProblem p(50, 0.1, RobotLimits{}, FailureModel{}, TrackingOptions{}, 3);
