@@ -173,27 +173,38 @@ InteriorPointQp::InteriorPointQp(int n, const std::vector<int>& h_rows,
 }
 
 bool InteriorPointQp::Factorize() {
-  std::copy(kbase_.begin(), kbase_.end(), kx_.begin());
-  for (std::size_t b = 0; b < bound_var_.size(); ++b) {
-    kx_[pos_diag_[bound_var_[b]]] += w_[m_in_ + static_cast<int>(b)];
-  }
-  for (int r = 0; r < m_in_; ++r) {
-    const double w = w_[r];
-    for (int p = pair_begin_[r]; p < pair_begin_[r + 1]; ++p) {
-      kx_[pair_pos_[p]] += w * gv_[pair_a_[p]] * gv_[pair_b_[p]];
+  // Late iterations make W span many decades; should the factorisation lose the quasi-definite
+  // inertia, it is repeated with a larger regularisation. Only the search direction changes: the
+  // residuals are always computed with the true matrices.
+  for (const double extra : {0.0, 1e-8, 1e-6, 1e-4}) {
+    std::copy(kbase_.begin(), kbase_.end(), kx_.begin());
+    if (extra > 0) {
+      for (int i = 0; i < dim_; ++i) kx_[pos_diag_[i]] += i < n_ ? extra : -extra;
     }
+    for (std::size_t b = 0; b < bound_var_.size(); ++b) {
+      kx_[pos_diag_[bound_var_[b]]] += w_[m_in_ + static_cast<int>(b)];
+    }
+    for (int r = 0; r < m_in_; ++r) {
+      const double w = w_[r];
+      for (int p = pair_begin_[r]; p < pair_begin_[r + 1]; ++p) {
+        kx_[pair_pos_[p]] += w * gv_[pair_a_[p]] * gv_[pair_b_[p]];
+      }
+    }
+    const int done =
+        ldl_numeric(dim_, kp_.data(), ki_.data(), kx_.data(), lp_.data(), parent_.data(),
+                    lnz_.data(), li_.data(), lx_.data(), dfac_.data(), ywork_.data(),
+                    pattern_.data(), flag_.data(), perm_.data(), pinv_.data());
+    if (done != dim_) continue;
+    // Quasi-definite inertia: n positive pivots, m_eq negative ones.
+    int positive = 0;
+    bool finite = true;
+    for (int i = 0; i < dim_; ++i) {
+      finite = finite && std::isfinite(dfac_[i]);
+      if (dfac_[i] > 0) ++positive;
+    }
+    if (finite && positive == n_) return true;
   }
-  const int done = ldl_numeric(dim_, kp_.data(), ki_.data(), kx_.data(), lp_.data(), parent_.data(),
-                               lnz_.data(), li_.data(), lx_.data(), dfac_.data(), ywork_.data(),
-                               pattern_.data(), flag_.data(), perm_.data(), pinv_.data());
-  if (done != dim_) return false;
-  // Quasi-definite inertia: n positive pivots, m_eq negative ones.
-  int positive = 0;
-  for (int i = 0; i < dim_; ++i) {
-    if (!std::isfinite(dfac_[i])) return false;
-    if (dfac_[i] > 0) ++positive;
-  }
-  return positive == n_;
+  return false;
 }
 
 void InteriorPointQp::SolveKkt(Eigen::VectorXd& x) {
@@ -308,13 +319,17 @@ QpStatus InteriorPointQp::Solve(const double* hv, const double* g, const double*
     }
     const double mu = t_.dot(y_) / m_rows;
     if (!std::isfinite(mu) || !rd_.allFinite()) return QpStatus::kNotFinite;
-    if (MaxAbs(rd_) <= options_.tolerance * scale_d &&
-        MaxAbs(rp_) <= options_.tolerance * scale_p &&
-        MaxAbs(rg_) <= options_.tolerance * scale_g && mu <= options_.tolerance) {
-      break;
-    }
+    // Relative residuals; complementarity relative to the gradient's scale like stationarity.
+    const double error = std::max(
+        {MaxAbs(rd_) / scale_d, MaxAbs(rp_) / scale_p, MaxAbs(rg_) / scale_g, mu / scale_d});
+    if (error <= options_.tolerance) break;
     w_ = y_.cwiseQuotient(t_);
-    if (!Factorize()) return QpStatus::kFactorizationFailed;
+    if (!Factorize()) {
+      // At the very end W spans too many decades to factorise; an iterate within 100 times the
+      // tolerance is accepted then (as Ipopt's acceptable level), else the QP failed.
+      if (error <= 100.0 * options_.tolerance) break;
+      return QpStatus::kFactorizationFailed;
+    }
     // Predictor (affine scaling).
     rc_ = t_.cwiseProduct(y_);
     if (!Direction(rc_)) return QpStatus::kNotFinite;
