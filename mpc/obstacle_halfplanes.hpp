@@ -13,6 +13,7 @@
 // endpoint (a reflex corner of the workspace is locally a convex obstacle).
 //
 // Double precision: these constraints shape the plan; they are not a safety verdict.
+// Nearest() uses scratch space: one instance must not be queried from two threads at once.
 #include <vector>
 
 #include "geometry/map.hpp"

@@ -198,6 +198,20 @@ TEST_F(MpcControllerTest, AppliedInputEntersTheRateCost) {
   EXPECT_LT(pb.inputs[0][0], pa.inputs[0][0] - 0.05);
 }
 
+TEST_F(MpcControllerTest, ShorterHorizonOfTheJackalScenarios) {
+  MpcOptions o = Options();
+  o.horizon_steps = 30;  // 3 s at dt = 0.1
+  auto sqp = Make(MpcBackend::kSqp, {}, o);
+  auto ipopt = Make(MpcBackend::kIpopt, {}, o);
+  const Plan a = sqp->Solve(State(5.0, 0.1, -0.2), 5.0);
+  const Plan b = ipopt->Solve(State(5.0, 0.1, -0.2), 5.0);
+  ASSERT_EQ(a.status, SolveStatus::kConverged);
+  ASSERT_EQ(b.status, SolveStatus::kConverged);
+  EXPECT_EQ(a.inputs.size(), 30u);
+  EXPECT_EQ(a.states.size(), 31u);
+  EXPECT_LT(MaxInputDifference(a, b), 1e-4);
+}
+
 TEST_F(MpcControllerTest, InvalidOptionsThrow) {
   MpcOptions o = Options();
   o.tracking.slack_l2 = 0;
