@@ -19,6 +19,7 @@ ObstacleHalfPlanes::ObstacleHalfPlanes(const geometry::Map& map, double padding)
   }
   distance_.resize(pieces_.size());
   scratch_.resize(pieces_.size());
+  taken_.resize(pieces_.size());
 }
 
 HalfPlane ObstacleHalfPlanes::ForPiece(int piece, double px, double py, double* distance) const {
@@ -73,16 +74,20 @@ HalfPlane ObstacleHalfPlanes::ForPiece(int piece, double px, double py, double* 
 void ObstacleHalfPlanes::Nearest(double px, double py, int count, HalfPlane* out) const {
   DTMR_THROW_UNLESS(count >= 0 && count <= num_pieces(),
                     "count must be in [0, " << num_pieces() << "], got " << count);
-  for (int i = 0; i < num_pieces(); ++i) scratch_[i] = ForPiece(i, px, py, &distance_[i]);
-  // Partial selection sort: count is small (a handful of pieces).
+  for (int i = 0; i < num_pieces(); ++i) {
+    scratch_[i] = ForPiece(i, px, py, &distance_[i]);
+    taken_[i] = 0;
+  }
+  // Partial selection sort: count is small (a handful of pieces). Any distance (even a non-finite
+  // one from a non-finite point) yields `count` pieces.
   for (int j = 0; j < count; ++j) {
     int best = -1;
     for (int i = 0; i < num_pieces(); ++i) {
-      if (distance_[i] == std::numeric_limits<double>::infinity()) continue;
+      if (taken_[i]) continue;
       if (best < 0 || distance_[i] < distance_[best]) best = i;
     }
     out[j] = scratch_[best];
-    distance_[best] = std::numeric_limits<double>::infinity();
+    taken_[best] = 1;
   }
 }
 

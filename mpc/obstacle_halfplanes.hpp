@@ -42,6 +42,7 @@ class ObstacleHalfPlanes {
   double padding_;
   mutable std::vector<double> distance_;  // scratch of Nearest
   mutable std::vector<HalfPlane> scratch_;
+  mutable std::vector<char> taken_;
 };
 
 }  // namespace dtmr::mpc

@@ -184,6 +184,14 @@ TEST_F(MpcControllerTest, StatusPaths) {
   EXPECT_EQ(fail.status, SolveStatus::kNumericalFailure);
   EXPECT_FALSE(IsUsable(fail.status));
   EXPECT_TRUE(fail.inputs.empty());
+  // Numerical failure of both back ends: a state so far out that the objective overflows.
+  for (MpcBackend b : {MpcBackend::kSqp, MpcBackend::kIpopt}) {
+    auto c = Make(b);
+    const Plan p = c->Solve(State(1e200, 0.0, 0.0), 1.0);
+    EXPECT_EQ(p.status, SolveStatus::kNumericalFailure) << ToString(b);
+    EXPECT_TRUE(p.inputs.empty());
+    EXPECT_FALSE(c->warm());  // the next period starts cold
+  }
 }
 
 TEST_F(MpcControllerTest, AppliedInputEntersTheRateCost) {
