@@ -1,6 +1,7 @@
 // Closed loop of the NMPC on the paper's scenario, through the simulator (noise, RK4 plant,
 // continuous collision check).
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 
 #include <gtest/gtest.h>
@@ -22,13 +23,13 @@ struct EpisodeRun {
 };
 
 EpisodeRun RunController(const Scenario& s, const std::string& controller,
-                         const std::string& failure) {
+                         const std::string& failure, std::uint64_t seed = 7) {
   auto c = MakeController(s, controller);
   FixedControllerPolicy policy(*c, "none");
   EpisodeOptions o;
   o.failure = failure;
   o.onset = s.failure_onset;
-  o.seed = 7;
+  o.seed = seed;
   EpisodeRun run{RunEpisode(s, policy, o)};
   for (const StepRecord& r : run.result.steps) {
     if (r.predicted.size() < 2) continue;
@@ -75,6 +76,61 @@ TEST(ClosedLoopTest, MatchedControllersTrackBetterThanTheNominalOne) {
     EXPECT_TRUE(matched.result.reached_goal) << controller;
     EXPECT_FALSE(matched.result.collided) << controller;
     EXPECT_LT(matched.result.mean_path_error, nominal.result.mean_path_error) << controller;
+  }
+}
+
+// On a narrowed copy of the map (tests/mpc/data/narrow_sim.yaml) running wide is fatal: the
+// nominal NMPC, which does not model the wind, is pushed into the pillar at the first bend; the
+// wind-matched one reaches the goal. (On paper_sim.yaml itself the nominal NMPC reaches the goal
+// under every failure: feedback and the obstacle constraints absorb the model error there.)
+TEST(ClosedLoopTest, MatchedControllerReachesTheGoalWhereTheNominalOneCollides) {
+  const Scenario s = LoadScenario(std::string(DTMR_SOURCE_DIR) + "/tests/mpc/data/narrow_sim.yaml");
+  for (std::uint64_t seed : {1, 2, 3}) {
+    const EpisodeRun nominal = RunController(s, "c0", "f4", seed);
+    const EpisodeRun matched = RunController(s, "c4", "f4", seed);
+    EXPECT_TRUE(nominal.result.collided) << seed;
+    EXPECT_FALSE(nominal.result.reached_goal) << seed;
+    EXPECT_TRUE(matched.result.reached_goal) << seed;
+    EXPECT_FALSE(matched.result.collided) << seed;
+  }
+  const EpisodeRun nominal = RunController(s, "c0", "nominal");
+  EXPECT_TRUE(nominal.result.reached_goal);
+  EXPECT_FALSE(nominal.result.collided);
+}
+
+// The same closed loop (same seed, so the same noise) with the SQP, its RTI mode and Ipopt: the
+// trajectories agree, since the back ends solve the same problems.
+TEST(ClosedLoopTest, BackEndsGiveTheSameClosedLoop) {
+  const Scenario s = LoadScenario(kPaperSim);
+  std::vector<std::vector<mpc::State>> paths;
+  for (const auto& [backend, rti] :
+       std::vector<std::pair<std::string, double>>{{"sqp", 0.0}, {"ipopt", 0.0}, {"sqp", 1.0}}) {
+    ControllerSpec spec = *s.FindController("c2");
+    spec.backend = backend;
+    if (rti > 0) spec.params["rti"] = rti;
+    auto c = MakeController(s, spec);
+    FixedControllerPolicy policy(*c, "none");
+    EpisodeOptions o;
+    o.failure = "f2";
+    o.onset = s.failure_onset;
+    o.duration = 12.0;  // through the first bend
+    o.seed = 3;
+    const EpisodeResult r = RunEpisode(s, policy, o);
+    EXPECT_FALSE(r.collided) << backend;
+    EXPECT_EQ(r.unusable_plans, 0) << backend;
+    std::vector<mpc::State> path;
+    for (const StepRecord& step : r.steps) path.push_back(step.state);
+    paths.push_back(path);
+  }
+  for (std::size_t i = 1; i < paths.size(); ++i) {
+    ASSERT_EQ(paths[i].size(), paths[0].size());
+    double gap = 0;
+    for (std::size_t k = 0; k < paths[0].size(); ++k) {
+      gap = std::max(gap, (paths[i][k].head<2>() - paths[0][k].head<2>()).norm());
+    }
+    // Ipopt: the solvers' tolerances; RTI: one QP per period lags the converged SQP slightly.
+    EXPECT_LT(gap, i == 1 ? 1e-5 : 2e-3) << "back end " << i;
+    std::printf("closed-loop position gap to the SQP: %s %.2e m\n", i == 1 ? "ipopt" : "rti", gap);
   }
 }
 

@@ -1,8 +1,33 @@
 #include "mpc/interior_point_qp.hpp"
 
+#include <atomic>
+#include <cstdlib>
+#include <new>
 #include <random>
 
 #include <gtest/gtest.h>
+
+#include "mpc/nlp_solver.hpp"
+#include "mpc/tracking_problem.hpp"
+
+// Counts heap allocations of this test binary (to check that the solve loops allocate nothing).
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+// GCC cannot see that the replaced new/delete pair both use malloc/free.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+void* operator new(std::size_t size) {
+  ++g_allocations;
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
 
 namespace dtmr::mpc::internal {
 namespace {
@@ -84,6 +109,64 @@ TEST(InteriorPointQpTest, IterationCapIsReported) {
                      o);
   const double hv[] = {1, 1}, g[] = {-3, -3}, gv[] = {-1, -1}, h[] = {-2}, l[] = {0, 0};
   EXPECT_EQ(qp.Solve(hv, g, nullptr, nullptr, gv, h, l, nullptr), QpStatus::kMaxIterations);
+}
+
+TEST(InteriorPointQpTest, WarmStartOnANearbyQpGivesTheSameSolutionInFewerIterations) {
+  // min 1/2 |x - c|^2 s.t. x0 + x1 >= 1, x >= 0. As in the SQP, the second QP is written in the
+  // step d = x - x1 from the first solution x1 (so d = 0 is where the warm duals belong), and c
+  // has moved slightly.
+  auto make = [] {
+    return InteriorPointQp(2, {0, 1}, {0, 1}, 0, {}, {}, 1, {0, 0}, {0, 1}, {true, true},
+                           {false, false});
+  };
+  InteriorPointQp warm = make(), cold = make();
+  const double hv[] = {1, 1}, gv[] = {1, 1};
+  const double g1[] = {-0.2, -0.3}, h1[] = {1}, l1[] = {0, 0};
+  ASSERT_EQ(warm.Solve(hv, g1, nullptr, nullptr, gv, h1, l1, nullptr), QpStatus::kSolved);
+  const Eigen::Vector2d x1 = warm.primal();
+  const Eigen::Vector2d c2(0.2001, 0.2999);
+  const Eigen::Vector2d g2 = x1 - c2;
+  const double h2[] = {1 - x1.sum()}, l2[] = {-x1[0], -x1[1]};
+  warm.set_warm_start(true);
+  ASSERT_EQ(warm.Solve(hv, g2.data(), nullptr, nullptr, gv, h2, l2, nullptr), QpStatus::kSolved);
+  ASSERT_EQ(cold.Solve(hv, g2.data(), nullptr, nullptr, gv, h2, l2, nullptr), QpStatus::kSolved);
+  EXPECT_LT((warm.primal() - cold.primal()).cwiseAbs().maxCoeff(), 1e-8);
+  EXPECT_NEAR(x1[0] + warm.primal()[0], 0.4501, 1e-8);  // projection of c2 onto x0 + x1 = 1
+  EXPECT_LT(warm.iterations(), cold.iterations());
+  // An iteration limit is honoured and reported.
+  cold.set_iteration_limit(2);
+  EXPECT_EQ(cold.Solve(hv, g1, nullptr, nullptr, gv, h1, l1, nullptr), QpStatus::kMaxIterations);
+}
+
+TEST(InteriorPointQpTest, SqpSolveAllocatesNothing) {
+  // A full SQP solve (its QPs, evaluations and line search) on an N = 50 problem.
+  TrackingProblem p(50, 0.1, RobotLimits{}, FailureModel{}, TrackingOptions{}, 3);
+  for (int k = 0; k <= 50; ++k) {
+    ReferenceSample r;
+    r.x = 0.1 * k, r.v = 1.0;
+    p.SetReference(k, r);
+  }
+  for (int k = 1; k <= 50; ++k) {
+    p.SetHalfPlane(k, 0, HalfPlane{0.0, -1.0, -0.3});    // y <= 0.3 ...
+    p.SetHalfPlane(k, 1, HalfPlane{0.0, 1.0, -2.0});     // y >= -2
+    p.SetHalfPlane(k, 2, HalfPlane{-1.0, 0.0, -100.0});  // far
+  }
+  p.SetInitialState(State(0.0, 0.5, 0.0));  // ... violated at the start: slacks are used
+  SqpOptions o;
+  auto solver = MakeSqpSolver(p, o);
+  NlpSolution s;
+  s.Resize(p);
+  std::vector<Input> inputs(50, Input(1.0, 0.0));
+  p.FillFromInputs(inputs, s.z.data());
+  const long before = g_allocations.load();
+  const NlpResult r = solver->Solve(p, &s);
+  const long after = g_allocations.load();
+  EXPECT_NE(r.status, NlpStatus::kFailed);
+  EXPECT_GT(r.inner_iterations, 0);
+  EXPECT_EQ(after - before, 0);
+  // The counter does see allocations.
+  const std::vector<double> probe(8);
+  EXPECT_GT(g_allocations.load(), after);
 }
 
 }  // namespace

@@ -184,6 +184,40 @@ TEST_F(MpcControllerTest, StatusPaths) {
   EXPECT_EQ(fail.status, SolveStatus::kNumericalFailure);
   EXPECT_FALSE(IsUsable(fail.status));
   EXPECT_TRUE(fail.inputs.empty());
+  // Numerical failure of both back ends: a state so far out that the objective overflows.
+  for (MpcBackend b : {MpcBackend::kSqp, MpcBackend::kIpopt}) {
+    auto c = Make(b);
+    const Plan p = c->Solve(State(1e200, 0.0, 0.0), 1.0);
+    EXPECT_EQ(p.status, SolveStatus::kNumericalFailure) << ToString(b);
+    EXPECT_TRUE(p.inputs.empty());
+    EXPECT_FALSE(c->warm());  // the next period starts cold
+  }
+}
+
+TEST_F(MpcControllerTest, AppliedInputEntersTheRateCost) {
+  // Same state and time; only u_{-1} differs. A stopped robot (u_{-1} = 0) plans a gentler start.
+  auto a = Make(MpcBackend::kSqp);
+  auto b = Make(MpcBackend::kSqp);
+  a->NotifyApplied(Input(1.0, 0.0));
+  b->NotifyApplied(Input(0.0, 0.0));
+  const Plan pa = a->Solve(State(12.0, -1.5, 0.0), 12.0);
+  const Plan pb = b->Solve(State(12.0, -1.5, 0.0), 12.0);
+  ASSERT_TRUE(IsUsable(pa.status) && IsUsable(pb.status));
+  EXPECT_LT(pb.inputs[0][0], pa.inputs[0][0] - 0.05);
+}
+
+TEST_F(MpcControllerTest, ShorterHorizonOfTheJackalScenarios) {
+  MpcOptions o = Options();
+  o.horizon_steps = 30;  // 3 s at dt = 0.1
+  auto sqp = Make(MpcBackend::kSqp, {}, o);
+  auto ipopt = Make(MpcBackend::kIpopt, {}, o);
+  const Plan a = sqp->Solve(State(5.0, 0.1, -0.2), 5.0);
+  const Plan b = ipopt->Solve(State(5.0, 0.1, -0.2), 5.0);
+  ASSERT_EQ(a.status, SolveStatus::kConverged);
+  ASSERT_EQ(b.status, SolveStatus::kConverged);
+  EXPECT_EQ(a.inputs.size(), 30u);
+  EXPECT_EQ(a.states.size(), 31u);
+  EXPECT_LT(MaxInputDifference(a, b), 1e-4);
 }
 
 TEST_F(MpcControllerTest, InvalidOptionsThrow) {
