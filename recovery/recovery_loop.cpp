@@ -63,6 +63,7 @@ RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
   chord_margin_speed_ = scenario.robot.v_max * traction + wind;
   chord_margin_turn_ = scenario.robot.omega_max * steer + spin;
   latest_eta_.resize(controllers_.size());
+  last_solved_.assign(controllers_.size(), -2);
   safety_steps_ = scenario.recovery.safety_horizon > 0
                       ? std::max(1, static_cast<int>(std::lround(scenario.recovery.safety_horizon /
                                                                  scenario.dt)))
@@ -155,6 +156,22 @@ void RecoveryLoop::StopAction(const mpc::State& observed, sim::Action* action) c
   action->plan.states.assign(scenario_.HorizonSteps() + 1, observed);
 }
 
+mpc::Plan RecoveryLoop::SolveController(int c, const mpc::State& observed, double t) {
+  // A warm start shifted by one period is only meaningful if the controller solved in the
+  // previous period; after a gap it would start from a stale trajectory.
+  const int k = static_cast<int>(history_.size());
+  if (last_solved_[c] != k - 1) controllers_[c]->Reset();
+  last_solved_[c] = k;
+  return controllers_[c]->Solve(observed, t);
+}
+
+void RecoveryLoop::NotifyApplied(const sim::Action& action) {
+  const int k = static_cast<int>(history_.size()) - 1;  // the period just decided
+  for (std::size_t c = 0; c < controllers_.size(); ++c) {
+    if (last_solved_[c] == k) controllers_[c]->NotifyApplied(action.input);
+  }
+}
+
 sim::Action RecoveryLoop::Act(const mpc::State& observed, double t) {
   const auto start = std::chrono::steady_clock::now();
   const double gamma = scenario_.recovery.gamma;
@@ -174,7 +191,7 @@ sim::Action RecoveryLoop::Act(const mpc::State& observed, double t) {
   if (!have_alpha && last_detection_ < 0) {
     // Warm-up: no prediction deviation_steps old yet; the nominal controller runs.
     rec.warmup = true;
-    action.plan = controllers_[nominal_]->Solve(observed, t);
+    action.plan = SolveController(nominal_, observed, t);
     if (mpc::IsUsable(action.plan.status) && !action.plan.inputs.empty()) {
       action.controller = controller_names_[nominal_];
       action.input = action.plan.inputs.front();
@@ -187,6 +204,7 @@ sim::Action RecoveryLoop::Act(const mpc::State& observed, double t) {
     rec.chosen = action.controller;
     rec.fail_safe = action.fail_safe;
     rec.confidences = confidence_.values();
+    NotifyApplied(action);
     rec.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     decisions_.push_back(std::move(rec));
     return action;
@@ -222,7 +240,7 @@ sim::Action RecoveryLoop::Act(const mpc::State& observed, double t) {
     chosen = controller_of_label_[detection] >= 0 ? controller_of_label_[detection] : nominal_;
     rec.plausible = {rec.detection};
     rec.rule = SelectionRule::kLowestWorstCase;
-    action.plan = controllers_[chosen]->Solve(observed, t);
+    action.plan = SolveController(chosen, observed, t);
   } else {
     // 3. Plausible set.
     const std::uint64_t plausible = last_plausible_;
@@ -247,7 +265,7 @@ sim::Action RecoveryLoop::Act(const mpc::State& observed, double t) {
       s.controller = c;
       s.confidence = confidence_[c];
       s.latest_eta = latest_eta_[c];
-      mpc::Plan plan = controllers_[c]->Solve(observed, t);
+      mpc::Plan plan = SolveController(c, observed, t);
       s.safe = mpc::IsUsable(plan.status) && !plan.states.empty();
       for (std::uint64_t m = plausible; m && s.safe; m &= m - 1) {
         const int label = std::countr_zero(m);
@@ -316,6 +334,7 @@ sim::Action RecoveryLoop::Act(const mpc::State& observed, double t) {
   rec.fail_safe = rec.fail_safe || rec.best_effort;
   history_.push_back({chosen, action.plan.states});
   rec.confidences = confidence_.values();
+  NotifyApplied(action);
   rec.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   decisions_.push_back(std::move(rec));
   return action;

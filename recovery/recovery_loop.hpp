@@ -93,6 +93,10 @@ class RecoveryLoop final : public sim::Policy {
                        int failure_label) const;
   std::string FailSafeVerdict(const mpc::State& observed, std::uint64_t plausible) const;
   void StopAction(const mpc::State& observed, sim::Action* action) const;
+  // Solves controller c, cold if it did not solve in the previous period.
+  mpc::Plan SolveController(int c, const mpc::State& observed, double t);
+  // Tells every controller solved this period which input was applied.
+  void NotifyApplied(const sim::Action& action);
 
   const sim::Scenario& scenario_;
   const Model& model_;
@@ -111,6 +115,7 @@ class RecoveryLoop final : public sim::Policy {
   int last_detection_ = -1;          // label code; -1 before the first detection
   std::uint64_t last_plausible_ = 0;
   int last_stop_period_ = -1;        // the latest period with a fail-safe stop
+  std::vector<int> last_solved_;     // per controller, the latest period it solved in
   std::vector<Deployed> history_;  // per period
   std::vector<DecisionRecord> decisions_;
 };
