@@ -340,11 +340,16 @@ void DecisionTree::set_metric_weights(const std::array<double, kNumAxes>& w) {
 }
 
 int DecisionTree::depth() const {
-  std::vector<int> d(nodes_.size(), 0);
   int best = 0;
-  for (std::size_t n = 0; n < nodes_.size(); ++n) {  // parents precede children (preorder)
-    best = std::max(best, d[n]);
-    if (!nodes_[n].is_leaf()) d[nodes_[n].left] = d[nodes_[n].right] = d[n] + 1;
+  std::vector<std::pair<int, int>> stack{{0, 0}};  // (node, depth); ids need not be preorder
+  while (!stack.empty()) {
+    const auto [n, d] = stack.back();
+    stack.pop_back();
+    best = std::max(best, d);
+    if (!nodes_[n].is_leaf()) {
+      stack.push_back({nodes_[n].left, d + 1});
+      stack.push_back({nodes_[n].right, d + 1});
+    }
   }
   return best;
 }
