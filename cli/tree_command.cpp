@@ -112,7 +112,7 @@ int RunTreeMargin(const MarginOptions& o) {
   os << "label,distance,nearest_other_label,witness_dx,witness_dy,witness_dtheta,"
         "labels_within_radius\n";
   for (std::size_t i = 0; i < q.size(); ++i) {
-    query.Query(q.x[i].data(), q.controller[i], &r);
+    query.Query(q.x[i].data(), q.controller[i], o.radius, &r);
     os << tree.label_names()[r.label] << ",";
     if (r.nearest_other_label < 0) {
       os << "inf,,,,";
@@ -123,7 +123,7 @@ int RunTreeMargin(const MarginOptions& o) {
          << FormatDouble(r.witness[0]) << "," << FormatDouble(r.witness[1]) << ","
          << FormatDouble(r.witness[2]) << ",";
     }
-    os << LabelSet(query.LabelsWithin(r, o.radius), tree.label_names()) << "\n";
+    os << LabelSet(r.within_radius, tree.label_names()) << "\n";
   }
   if (o.out.empty())
     std::cout << os.str();

@@ -113,7 +113,98 @@ void BoundaryDistanceQuery::Visit(const Specialised& s, const std::vector<LeafBo
   }
 }
 
-void BoundaryDistanceQuery::Query(const double* x, int controller, BoundaryResult* out) const {
+struct BoundaryDistanceQuery::Search {
+  const double* x;
+  std::uint64_t own_bit;
+  double limit;  // raw (squared for L2) conservative radius
+  double best = std::numeric_limits<double>::infinity();  // raw, nearest other label
+  int best_label = -1;
+  int best_box = -1;
+  std::uint64_t within;
+  bool Useful(std::uint64_t labels, double bound) const;
+};
+
+// Whether a region with this bound may improve the search: a nearer other label (or an equally
+// near one with a lower code), or a label not yet known to be within the radius.
+inline bool BoundaryDistanceQuery::Search::Useful(std::uint64_t labels, double bound) const {
+  const std::uint64_t others = labels & ~own_bit;
+  if (others == 0) return false;
+  if (bound < best) return true;
+  if (bound == best && best_label >= 0 && (others & ((std::uint64_t{1} << best_label) - 1)))
+    return true;
+  return (others & ~within) != 0 && bound <= limit;
+}
+
+// Depth-first, near child first; lo/hi/terms describe node n's region and are restored on return.
+// The caller has checked that node n is useful. At a leaf the region is the leaf's box, so the
+// bound is its distance (the same operations as BoxRaw, bit for bit).
+void BoundaryDistanceQuery::VisitNearest(const Specialised& s, int n, double* lo, double* hi,
+                                         double* terms, Search* q) const {
+  const Node& node = s.nodes[n];
+  const MetricKind kind = metric_.kind;
+  if (node.axis < 0) {
+    const double d = internal::Combine(kind, terms[0], terms[1], terms[2]);
+    const int label = __builtin_ctzll(node.labels);
+    if (d <= q->limit) q->within |= node.labels;
+    if (d < q->best || (d == q->best && label < q->best_label)) {
+      q->best = d;
+      q->best_label = label;
+      q->best_box = node.box;
+    }
+    return;
+  }
+  const int a = node.axis;
+  const double t = node.threshold, p = q->x[a];
+  const double old_lo = lo[a], old_hi = hi[a], old_term = terms[a], w = metric_.weights[a];
+  const bool near_left = p <= t;
+  for (int side = 0; side < 2; ++side) {
+    const bool left = (side == 0) == near_left;
+    if (left)
+      hi[a] = std::min(old_hi, t), lo[a] = old_lo;
+    else
+      lo[a] = std::max(old_lo, t), hi[a] = old_hi;
+    terms[a] = internal::AxisTerm(kind, w, internal::AxisGap(a, p, lo[a], hi[a]));
+    const int child = left ? node.left : node.right;
+    if (q->Useful(s.nodes[child].labels, internal::Combine(kind, terms[0], terms[1], terms[2])))
+      VisitNearest(s, child, lo, hi, terms, q);
+  }
+  lo[a] = old_lo;
+  hi[a] = old_hi;
+  terms[a] = old_term;
+}
+
+void BoundaryDistanceQuery::Query(const double* x, int controller, double radius,
+                                  BoundaryResult* out) const {
+  DTMR_THROW_UNLESS(controller >= 0 && controller < tree_.num_controllers(),
+                    "controller code " << controller);
+  const double inf = std::numeric_limits<double>::infinity();
+  out->leaf = tree_.Leaf(x, controller);
+  out->label = tree_.nodes()[out->leaf].label;
+  out->label_distance.clear();
+  out->nearest_box.clear();
+  Search q;
+  q.x = x;
+  q.own_bit = std::uint64_t{1} << out->label;
+  const double limit = radius * (1 + 16 * std::numeric_limits<double>::epsilon());
+  q.limit = metric_.kind == MetricKind::kL2
+                ? limit * limit * (1 + 4 * std::numeric_limits<double>::epsilon())
+                : limit;
+  q.within = q.own_bit;
+  const Specialised& s = specialised_[controller];
+  double lo[kNumAxes] = {-inf, -inf, -std::numbers::pi};
+  double hi[kNumAxes] = {inf, inf, std::numbers::pi};
+  double terms[kNumAxes] = {0.0, 0.0, 0.0};
+  if (q.Useful(s.nodes[s.root].labels, 0.0)) VisitNearest(s, s.root, lo, hi, terms, &q);
+  out->within_radius = q.within;
+  out->nearest_other_label = q.best_label;
+  out->distance = q.best_label < 0 ? inf : internal::Finish(metric_.kind, q.best);
+  out->witness = {x[0], x[1], x[2]};
+  out->witness_verified = false;
+  if (q.best_label >= 0) SetWitness(x, controller, q.best_box, out);
+}
+
+void BoundaryDistanceQuery::QueryAllLabels(const double* x, int controller,
+                                           BoundaryResult* out) const {
   DTMR_THROW_UNLESS(controller >= 0 && controller < tree_.num_controllers(),
                     "controller code " << controller);
   const double inf = std::numeric_limits<double>::infinity();
@@ -158,8 +249,15 @@ void BoundaryDistanceQuery::Finish(const double* x, int controller, BoundaryResu
     }
   }
   out->witness = {x[0], x[1], x[2]};
-  if (out->nearest_other_label < 0) return;
-  const LeafBox& box = partition_.Boxes(controller)[out->nearest_box[out->nearest_other_label]];
+  out->within_radius = 0;
+  if (out->nearest_other_label >= 0)
+    SetWitness(x, controller, out->nearest_box[out->nearest_other_label], out);
+}
+
+void BoundaryDistanceQuery::SetWitness(const double* x, int controller, int box_index,
+                                       BoundaryResult* out) const {
+  const double inf = std::numeric_limits<double>::infinity();
+  const LeafBox& box = partition_.Boxes(controller)[box_index];
   for (int a = 0; a < kNumAxes; ++a) {
     const double p = x[a];
     double w;

@@ -24,11 +24,15 @@
 namespace dtmr::trees {
 
 struct BoundaryResult {
-  int label = -1;                          // predicted label at x
-  int leaf = -1;                           // tree node of x
-  std::vector<double> label_distance;      // per label code; +inf if the label has no box here
+  int label = -1;  // predicted label at x
+  int leaf = -1;   // tree node of x
+  // Per label code (QueryAllLabels and QueryBruteForce only; empty after Query): distance to the
+  // nearest box of that label, 0 for the predicted label, +inf if the label has no box here.
+  std::vector<double> label_distance;
+  // Query only: labels within the radius (bit = label code), the predicted label always included.
+  std::uint64_t within_radius = 0;
   double distance = 0;                     // to the nearest other label (+inf if none)
-  int nearest_other_label = -1;            // -1 if none
+  int nearest_other_label = -1;            // -1 if none; ties between labels: the lowest label code
   std::array<double, kNumAxes> witness{};  // inside the nearest other label's box
   bool witness_verified = false;           // tree.Predict(witness) == nearest_other_label
   std::vector<int> nearest_box;            // internal: per label, index into Boxes(controller)
@@ -39,12 +43,17 @@ class BoundaryDistanceQuery {
   // Keeps a reference to `tree`, which must outlive the query object.
   BoundaryDistanceQuery(const DecisionTree& tree, const Metric& metric);
 
-  // x[2] (dtheta) must be in (-pi, pi]; controller a valid code.
-  void Query(const double* x, int controller, BoundaryResult* out) const;
+  // The per-control-period query: the nearest other label, its distance and witness, and the
+  // labels within `radius`. Prunes a subtree unless it may hold a nearer other label or a label
+  // not yet known to be within the radius. x[2] (dtheta) in (-pi, pi]; controller a valid code.
+  // Labels within the radius are counted conservatively for rounding: a computed distance up to
+  // radius (1 + 16 eps) counts, so no label whose exact distance is <= radius is left out.
+  void Query(const double* x, int controller, double radius, BoundaryResult* out) const;
 
-  // Labels whose distance is <= r, as a bit mask (bit = label code). Conservative for rounding:
-  // a computed distance up to r (1 + 16 eps) counts, so that no label whose exact distance is
-  // <= r is left out; the predicted label is always in.
+  // The distance to every label (slower: a label far away must still be found).
+  void QueryAllLabels(const double* x, int controller, BoundaryResult* out) const;
+
+  // Labels whose label_distance is <= r (same conservative rule), from QueryAllLabels.
   std::uint64_t LabelsWithin(const BoundaryResult& result, double r) const;
 
   // Brute force over all boxes of the controller (for tests and benchmarks); same formula.
@@ -67,9 +76,13 @@ class BoundaryDistanceQuery {
     int root = -1;
   };
   double BoxRaw(const double* x, const LeafBox& box) const;
+  struct Search;  // state of one Query
   void Visit(const Specialised& s, const std::vector<LeafBox>& boxes, int n, const double* x,
              std::array<double, kNumAxes> lo, std::array<double, kNumAxes> hi,
              std::array<double, kNumAxes> terms, BoundaryResult* out) const;
+  void VisitNearest(const Specialised& s, int n, double* lo, double* hi, double* terms,
+                    Search* search) const;
+  void SetWitness(const double* x, int controller, int box, BoundaryResult* out) const;
   void Finish(const double* x, int controller, BoundaryResult* out) const;
 
   const DecisionTree& tree_;

@@ -204,18 +204,28 @@ void KnnPerturbation::Query(const double* x, int controller, KnnResult* out) con
   g.index->findNeighbors(rs, q, nanoflann::SearchParams());
   int nearest = g.sample[nn];
   double nearest_raw = nn_sq;
-  if (linf) {
+  // Ties for the nearest sample (common on gridded data) take the largest delta: the rule is
+  // then a function of the data, not of the kd-tree's visiting order, and errs towards larger
+  // plausible sets.
+  const auto consider = [&](double d, std::uint32_t p) {
+    const int sample = g.sample[p];
+    if (d < nearest_raw || (d == nearest_raw && deltas_raw_[sample] > deltas_raw_[nearest])) {
+      nearest_raw = d;
+      nearest = sample;
+    }
+  };
+  if (!linf) {
+    auto cb = MakeCallback(std::nextafter(nn_sq, inf), [&](double d, std::uint32_t p) {
+      if (d <= nn_sq) consider(d, p);
+    });
+    g.index->findNeighbors(cb, q, nanoflann::SearchParams());
+  } else {
     // The L-infinity nearest is within L2 sqrt(3) m of the query, m = L-infinity of the L2 nearest.
     const double m = LinfScaled(q, g.cloud.p[nn]);
     nearest_raw = m;
     auto cb =
-        MakeCallback(std::nextafter(3 * m * m * (1 + 1e-12), inf), [&](double, std::uint32_t p) {
-          const double d = LinfScaled(q, g.cloud.p[p]);
-          if (d < nearest_raw || (d == nearest_raw && g.sample[p] < nearest)) {
-            nearest_raw = d;
-            nearest = g.sample[p];
-          }
-        });
+        MakeCallback(std::nextafter(3 * m * m * (1 + 1e-12), inf),
+                     [&](double, std::uint32_t p) { consider(LinfScaled(q, g.cloud.p[p]), p); });
     g.index->findNeighbors(cb, q, nanoflann::SearchParams());
   }
   const double delta_raw = deltas_raw_[nearest];

@@ -15,6 +15,7 @@
 // answered exactly from an L2 search of radius sqrt(3) r filtered by the L-infinity distance; and
 // inclusive radii are obtained by passing the next double above the squared radius.
 //
+// Ties for the nearest sample take the one with the largest delta (deterministic, conservative).
 // Empty sets cannot occur: the radius used is max(delta*, distance to the nearest sample), so the
 // nearest sample's label is always plausible (when the observation is farther from every sample
 // than that sample's own delta, the paper's rule would return nothing).

@@ -96,7 +96,7 @@ RC_GTEST_PROP(BoundaryDistanceProperty, PrunedSearchEqualsBruteForceAndWitnessFl
   for (std::size_t q = 0; q < r.queries.size(); ++q) {
     const double* x = r.queries[q].data();
     const int c = r.query_controllers[q];
-    query.Query(x, c, &fast);
+    query.QueryAllLabels(x, c, &fast);
     query.QueryBruteForce(x, c, &brute);
     RC_ASSERT(fast.label == r.tree.Predict(x, c));
     RC_ASSERT(fast.label_distance[fast.label] == 0.0);
@@ -124,7 +124,7 @@ RC_GTEST_PROP(BoundaryDistanceProperty, NoOtherLabelCloserThanTheDistance, ()) {
   for (std::size_t q = 0; q < r.queries.size(); ++q) {
     const double* x = r.queries[q].data();
     const int c = r.query_controllers[q];
-    query.Query(x, c, &res);
+    query.QueryAllLabels(x, c, &res);
     for (int k = 0; k < 10; ++k) {
       std::array<double, 3> y;
       for (int a = 0; a < 3; ++a) {
@@ -135,6 +135,29 @@ RC_GTEST_PROP(BoundaryDistanceProperty, NoOtherLabelCloserThanTheDistance, ()) {
       const double d = PointDistance(m, x, y.data());
       RC_ASSERT(res.label_distance[l] <= d * (1 + 1e-12) + 1e-15);
     }
+  }
+}
+
+RC_GTEST_PROP(BoundaryDistanceProperty, FastQueryEqualsBruteForce, ()) {
+  const RandomCase r = GenerateCase();
+  const BoundaryDistanceQuery query(r.tree, RandomMetric());
+  BoundaryResult fast, brute;
+  for (std::size_t q = 0; q < r.queries.size(); ++q) {
+    const double* x = r.queries[q].data();
+    const int c = r.query_controllers[q];
+    // Radii on the grid's scale (ties with face distances happen) and arbitrary ones.
+    const double radius = *rc::gen::element(0.0, 0.125, 0.25, 0.5, 1.0, 2.0, 0.3337, 1.7);
+    query.Query(x, c, radius, &fast);
+    query.QueryBruteForce(x, c, &brute);
+    RC_ASSERT(fast.label == brute.label);
+    RC_ASSERT(std::bit_cast<std::uint64_t>(fast.distance) ==
+              std::bit_cast<std::uint64_t>(brute.distance));
+    RC_ASSERT(fast.nearest_other_label == brute.nearest_other_label);  // ties: lowest code
+    if (fast.nearest_other_label >= 0) RC_ASSERT(fast.witness_verified);
+    const std::uint64_t inner = query.LabelsWithin(brute, radius);
+    const std::uint64_t outer = query.LabelsWithin(brute, radius * (1 + 1e-12));
+    RC_ASSERT((inner & ~fast.within_radius) == 0u);
+    RC_ASSERT((fast.within_radius & ~outer) == 0u);
   }
 }
 
@@ -161,8 +184,8 @@ RC_GTEST_PROP(BoundaryDistanceProperty, InvariantUnderRescalingAFeatureWithItsWe
   for (std::size_t q = 0; q < r.queries.size(); ++q) {
     std::array<double, 3> x = r.queries[q], xs = x;
     xs[axis] *= s;
-    q1.Query(x.data(), r.query_controllers[q], &a);
-    q2.Query(xs.data(), r.query_controllers[q], &b);
+    q1.QueryAllLabels(x.data(), r.query_controllers[q], &a);
+    q2.QueryAllLabels(xs.data(), r.query_controllers[q], &b);
     RC_ASSERT(a.label == b.label);
     RC_ASSERT(a.label_distance == b.label_distance);
   }
@@ -194,8 +217,8 @@ RC_GTEST_PROP(BoundaryDistanceProperty, InvariantUnderRelabellingControllers, ()
   BoundaryResult a, b;
   for (std::size_t q = 0; q < r.queries.size(); ++q) {
     const int c = r.query_controllers[q];
-    q1.Query(r.queries[q].data(), c, &a);
-    q2.Query(r.queries[q].data(), perm[c], &b);
+    q1.QueryAllLabels(r.queries[q].data(), c, &a);
+    q2.QueryAllLabels(r.queries[q].data(), perm[c], &b);
     RC_ASSERT(a.label == b.label);
     RC_ASSERT(a.label_distance == b.label_distance);
     RC_ASSERT(a.witness == b.witness);
@@ -216,23 +239,29 @@ TEST(BoundaryDistanceTest, HandComputedDistancesWithAngleWrap) {
   const BoundaryDistanceQuery q(t, m);
   BoundaryResult r;
   const double near_pi[3] = {0, 0, 3.0};  // pos; the neg side is 0.14159 away across the wrap
-  q.Query(near_pi, 0, &r);
+  q.QueryAllLabels(near_pi, 0, &r);
   EXPECT_EQ(r.label, 1);
   EXPECT_NEAR(r.distance, 2 * (kPi - 3.0), 1e-15);
   EXPECT_TRUE(r.witness_verified);
   EXPECT_NEAR(r.witness[2], -kPi, 1e-15);      // just inside (-pi, 0]
   const double on_threshold[3] = {5, 5, 0.0};  // neg (0 goes left), pos at distance 0
-  q.Query(on_threshold, 0, &r);
+  q.QueryAllLabels(on_threshold, 0, &r);
   EXPECT_EQ(r.label, 0);
   EXPECT_EQ(r.distance, 0.0);
   EXPECT_EQ(r.witness[2], std::nextafter(0.0, 1.0));
   EXPECT_TRUE(r.witness_verified);
   EXPECT_EQ(q.LabelsWithin(r, 0.0), 0b11u);
   const double mid[3] = {0, 0, -1.5};
-  q.Query(mid, 0, &r);
+  q.QueryAllLabels(mid, 0, &r);
   EXPECT_NEAR(r.distance, 3.0, 1e-15);
   EXPECT_EQ(q.LabelsWithin(r, 2.9), 0b01u);
   EXPECT_EQ(q.LabelsWithin(r, 3.0), 0b11u);
+  q.Query(mid, 0, 2.9, &r);
+  EXPECT_NEAR(r.distance, 3.0, 1e-15);
+  EXPECT_EQ(r.within_radius, 0b01u);
+  q.Query(mid, 0, 3.0, &r);
+  EXPECT_EQ(r.within_radius, 0b11u);
+  EXPECT_TRUE(r.witness_verified);
 }
 
 }  // namespace

@@ -45,11 +45,11 @@ struct BruteForce {
     KnnResult r;
     double nn = std::numeric_limits<double>::infinity();
     for (std::size_t j = 0; j < s.size(); ++j)
-      if (s.controller[j] == c && Raw(x, s.x[j]) < nn) {
-        nn = Raw(x, s.x[j]);
-        r.nearest_sample = static_cast<int>(j);
-      }
-    const double radius = std::max(nn, Delta(r.nearest_sample, ns));
+      if (s.controller[j] == c && Raw(x, s.x[j]) < nn) nn = Raw(x, s.x[j]);
+    double delta = 0;  // ties for the nearest sample: the largest delta
+    for (std::size_t j = 0; j < s.size(); ++j)
+      if (s.controller[j] == c && Raw(x, s.x[j]) == nn) delta = std::max(delta, Delta(j, ns));
+    const double radius = std::max(nn, delta);
     for (std::size_t j = 0; j < s.size(); ++j)
       if (s.controller[j] == c && Raw(x, s.x[j]) <= radius) {
         r.plausible |= std::uint64_t{1} << s.label[j];

@@ -1,0 +1,179 @@
+// trees/ micro-benchmarks: fit time (same CSV data as scikit-learn when DTMR_TREES_BENCH_DATA is
+// set, see compare_with_sklearn.py), predict, boundary-distance query (pruned vs brute force)
+// and the kNN-scheme query on the same tree and data.
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <vector>
+
+#include "benchmarks/trees/synthetic_data.hpp"
+#include "trees/boundary_distance.hpp"
+#include "trees/decision_tree.hpp"
+#include "trees/knn_perturbation.hpp"
+
+namespace dtmr::trees {
+namespace {
+
+const SampleSet& FitData(std::size_t n) {
+  static std::map<std::size_t, SampleSet> cache;
+  auto it = cache.find(n);
+  if (it != cache.end()) return it->second;
+  const char* dir = std::getenv("DTMR_TREES_BENCH_DATA");
+  const std::filesystem::path file =
+      dir ? std::filesystem::path(dir) / ("fit_" + std::to_string(n) + ".csv") : "";
+  SampleSet s = dir && std::filesystem::exists(file) ? ReadSamples(file.string())
+                                                     : bench::SyntheticSamples(n, 7);
+  return cache.emplace(n, std::move(s)).first->second;
+}
+
+void BM_Fit(benchmark::State& state) {
+  const SampleSet& s = FitData(static_cast<std::size_t>(state.range(0)));
+  int leaves = 0;
+  for (auto _ : state) {
+    DecisionTree t = DecisionTree::Fit(s);  // unpruned, gini: scikit-learn's defaults
+    leaves = t.num_leaves();
+    benchmark::DoNotOptimize(t);
+  }
+  state.counters["leaves"] = leaves;
+}
+BENCHMARK(BM_Fit)
+    ->Arg(10000)
+    ->Arg(100000)
+    ->Arg(1000000)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1)
+    ->Repetitions(3)
+    ->ReportAggregatesOnly(false);
+
+// The query workload: a tree of <= 1024 leaves on 20k training samples; held-out queries.
+struct Workload {
+  SampleSet train, queries;
+  DecisionTree tree;
+  std::unique_ptr<BoundaryDistanceQuery> l2, linf;
+  std::unique_ptr<KnnPerturbation> knn_l2, knn_linf;
+};
+
+const Workload& GetWorkload() {
+  static const std::unique_ptr<Workload> w = [] {
+    auto w = std::make_unique<Workload>();
+    w->train = bench::SyntheticSamples(20000, 11);
+    w->queries = bench::SyntheticSamples(4096, 12);
+    TreeOptions o;
+    o.max_depth = 10;
+    w->tree = DecisionTree::Fit(w->train, o);
+    Metric m;
+    m.weights = w->tree.metric_weights();
+    w->l2 = std::make_unique<BoundaryDistanceQuery>(w->tree, m);
+    KnnOptions k;
+    k.neighbors = 10;
+    k.metric = m;
+    w->knn_l2 = std::make_unique<KnnPerturbation>(w->train, k);
+    m.kind = MetricKind::kLinf;
+    k.metric = m;
+    w->linf = std::make_unique<BoundaryDistanceQuery>(w->tree, m);
+    w->knn_linf = std::make_unique<KnnPerturbation>(w->train, k);
+    return w;
+  }();
+  return *w;
+}
+
+// Radius of the plausible set in the boundary query: 0.5 training standard deviations.
+constexpr double kRadius = 0.5;
+
+// Times every call separately so that the median and the 99th percentile can be reported
+// (includes ~20 ns of steady_clock overhead per call).
+template <class F>
+void Percentiles(benchmark::State& state, F&& call) {
+  const Workload& w = GetWorkload();
+  std::vector<double> ns;
+  ns.reserve(1 << 20);
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const std::size_t q = i++ & 4095;
+    const auto t0 = std::chrono::steady_clock::now();
+    call(w, q);
+    const auto t1 = std::chrono::steady_clock::now();
+    ns.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
+  }
+  std::sort(ns.begin(), ns.end());
+  state.counters["p50_ns"] = ns[ns.size() / 2];
+  state.counters["p99_ns"] = ns[ns.size() * 99 / 100];
+  state.counters["leaves"] = w.tree.num_leaves();
+}
+
+void BM_Predict(benchmark::State& state) {
+  const Workload& w = GetWorkload();
+  std::size_t i = 0;
+  int sum = 0;
+  for (auto _ : state) {
+    const std::size_t q = i++ & 4095;
+    sum += w.tree.Predict(w.queries.x[q].data(), w.queries.controller[q]);
+  }
+  benchmark::DoNotOptimize(sum);
+  state.counters["leaves"] = w.tree.num_leaves();
+}
+BENCHMARK(BM_Predict);
+
+void BM_Explain(benchmark::State& state) {
+  const Workload& w = GetWorkload();
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const std::size_t q = i++ & 4095;
+    benchmark::DoNotOptimize(w.tree.Explain(w.queries.x[q].data(), w.queries.controller[q]));
+  }
+}
+BENCHMARK(BM_Explain);
+
+void BM_BoundaryQuery(benchmark::State& state) {
+  const bool linf = state.range(0) == 1;
+  BoundaryResult r;
+  Percentiles(state, [&](const Workload& w, std::size_t q) {
+    (linf ? *w.linf : *w.l2).Query(w.queries.x[q].data(), w.queries.controller[q], kRadius, &r);
+    benchmark::DoNotOptimize(r.distance);
+  });
+  state.SetLabel(linf ? "linf" : "l2");
+}
+BENCHMARK(BM_BoundaryQuery)->Arg(0)->Arg(1);
+
+void BM_BoundaryAllLabels(benchmark::State& state) {
+  const bool linf = state.range(0) == 1;
+  BoundaryResult r;
+  Percentiles(state, [&](const Workload& w, std::size_t q) {
+    (linf ? *w.linf : *w.l2).QueryAllLabels(w.queries.x[q].data(), w.queries.controller[q], &r);
+    benchmark::DoNotOptimize(r.distance);
+  });
+  state.SetLabel(linf ? "linf" : "l2");
+}
+BENCHMARK(BM_BoundaryAllLabels)->Arg(0)->Arg(1);
+
+void BM_BoundaryBruteForce(benchmark::State& state) {
+  const bool linf = state.range(0) == 1;
+  BoundaryResult r;
+  Percentiles(state, [&](const Workload& w, std::size_t q) {
+    (linf ? *w.linf : *w.l2).QueryBruteForce(w.queries.x[q].data(), w.queries.controller[q], &r);
+    benchmark::DoNotOptimize(r.distance);
+  });
+  state.SetLabel(linf ? "linf" : "l2");
+}
+BENCHMARK(BM_BoundaryBruteForce)->Arg(0)->Arg(1);
+
+void BM_KnnQuery(benchmark::State& state) {
+  const bool linf = state.range(0) == 1;
+  KnnResult r;
+  Percentiles(state, [&](const Workload& w, std::size_t q) {
+    (linf ? *w.knn_linf : *w.knn_l2).Query(w.queries.x[q].data(), w.queries.controller[q], &r);
+    benchmark::DoNotOptimize(r.plausible);
+  });
+  state.SetLabel(linf ? "linf" : "l2");
+}
+BENCHMARK(BM_KnnQuery)->Arg(0)->Arg(1);
+
+}  // namespace
+}  // namespace dtmr::trees
+
+BENCHMARK_MAIN();
