@@ -82,9 +82,6 @@ const Workload& GetWorkload() {
   return *w;
 }
 
-// Radius of the plausible set in the boundary query: 0.5 training standard deviations.
-constexpr double kRadius = 0.5;
-
 // Times every call separately so that the median and the 99th percentile can be reported
 // (includes ~20 ns of steady_clock overhead per call).
 template <class F>
@@ -104,6 +101,10 @@ void Percentiles(benchmark::State& state, F&& call) {
   state.counters["p50_ns"] = ns[ns.size() / 2];
   state.counters["p99_ns"] = ns[ns.size() * 99 / 100];
   state.counters["leaves"] = w.tree.num_leaves();
+  double boxes = 0;
+  for (int c = 0; c < w.tree.num_controllers(); ++c)
+    boxes += static_cast<double>(w.l2->partition().Boxes(c).size());
+  state.counters["boxes_per_controller"] = boxes / w.tree.num_controllers();
 }
 
 void BM_Predict(benchmark::State& state) {
@@ -129,16 +130,18 @@ void BM_Explain(benchmark::State& state) {
 }
 BENCHMARK(BM_Explain);
 
+// Args: metric (0 l2, 1 linf), radius in hundredths of a training standard deviation.
 void BM_BoundaryQuery(benchmark::State& state) {
   const bool linf = state.range(0) == 1;
+  const double radius = static_cast<double>(state.range(1)) / 100.0;
   BoundaryResult r;
   Percentiles(state, [&](const Workload& w, std::size_t q) {
-    (linf ? *w.linf : *w.l2).Query(w.queries.x[q].data(), w.queries.controller[q], kRadius, &r);
+    (linf ? *w.linf : *w.l2).Query(w.queries.x[q].data(), w.queries.controller[q], radius, &r);
     benchmark::DoNotOptimize(r.distance);
   });
   state.SetLabel(linf ? "linf" : "l2");
 }
-BENCHMARK(BM_BoundaryQuery)->Arg(0)->Arg(1);
+BENCHMARK(BM_BoundaryQuery)->ArgsProduct({{0, 1}, {0, 25, 50}});
 
 void BM_BoundaryAllLabels(benchmark::State& state) {
   const bool linf = state.range(0) == 1;
