@@ -178,8 +178,16 @@ void BoundaryDistanceQuery::Query(const double* x, int controller, double radius
   DTMR_THROW_UNLESS(controller >= 0 && controller < tree_.num_controllers(),
                     "controller code " << controller);
   const double inf = std::numeric_limits<double>::infinity();
-  out->leaf = tree_.Leaf(x, controller);
-  out->label = tree_.nodes()[out->leaf].label;
+  const Specialised& s = specialised_[controller];
+  // x's leaf and label, from the specialised tree (same thresholds, same path as Leaf()).
+  int n = s.root;
+  while (s.nodes[n].axis >= 0) {
+    const Node& node = s.nodes[n];
+    n = x[node.axis] <= node.threshold ? node.left : node.right;
+  }
+  const LeafBox& own = partition_.Boxes(controller)[s.nodes[n].box];
+  out->leaf = own.leaf;
+  out->label = own.label;
   out->label_distance.clear();
   out->nearest_box.clear();
   Search q;
@@ -190,11 +198,55 @@ void BoundaryDistanceQuery::Query(const double* x, int controller, double radius
                 ? limit * limit * (1 + 4 * std::numeric_limits<double>::epsilon())
                 : limit;
   q.within = q.own_bit;
-  const Specialised& s = specialised_[controller];
+  // Descend to x's leaf as Predict does (x stays inside the region, so every term on the path is
+  // 0), setting aside each far sibling with its region and bound; then search the siblings from
+  // the deepest (usually nearest) up, pruning with the bounds found so far.
+  struct Pending {
+    int node;
+    double bound;
+    double lo[kNumAxes], hi[kNumAxes], terms[kNumAxes];
+  };
+  constexpr int kMaxPending = 256;
+  Pending pending[kMaxPending];
+  int top = 0;
   double lo[kNumAxes] = {-inf, -inf, -std::numbers::pi};
   double hi[kNumAxes] = {inf, inf, std::numbers::pi};
-  double terms[kNumAxes] = {0.0, 0.0, 0.0};
-  if (q.Useful(s.nodes[s.root].labels, 0.0)) VisitNearest(s, s.root, lo, hi, terms, &q);
+  n = s.root;
+  while (s.nodes[n].axis >= 0 && top < kMaxPending) {
+    const Node& node = s.nodes[n];
+    const int a = node.axis;
+    const double t = node.threshold;
+    Pending& f = pending[top++];
+    for (int i = 0; i < kNumAxes; ++i) f.lo[i] = lo[i], f.hi[i] = hi[i], f.terms[i] = 0.0;
+    if (x[a] <= t) {
+      f.node = node.right;
+      f.lo[a] = std::max(lo[a], t);
+      hi[a] = std::min(hi[a], t);
+      n = node.left;
+    } else {
+      f.node = node.left;
+      f.hi[a] = std::min(hi[a], t);
+      lo[a] = std::max(lo[a], t);
+      n = node.right;
+    }
+    f.terms[a] = internal::AxisTerm(metric_.kind, metric_.weights[a],
+                                    internal::AxisGap(a, x[a], f.lo[a], f.hi[a]));
+    f.bound = f.terms[a];  // the other terms are 0 (for L2 and L-infinity alike)
+  }
+  if (s.nodes[n].axis >= 0) {
+    // Deeper than the fixed stack (not for trees of sane depth): plain search from the root.
+    double rlo[kNumAxes] = {-inf, -inf, -std::numbers::pi};
+    double rhi[kNumAxes] = {inf, inf, std::numbers::pi};
+    double terms[kNumAxes] = {0.0, 0.0, 0.0};
+    if (q.Useful(s.nodes[s.root].labels, 0.0)) VisitNearest(s, s.root, rlo, rhi, terms, &q);
+  } else {
+    // n is x's own leaf: its label is the predicted one, nothing to record.
+    while (top > 0) {
+      Pending& f = pending[--top];
+      if (q.Useful(s.nodes[f.node].labels, f.bound))
+        VisitNearest(s, f.node, f.lo, f.hi, f.terms, &q);
+    }
+  }
   out->within_radius = q.within;
   out->nearest_other_label = q.best_label;
   out->distance = q.best_label < 0 ? inf : internal::Finish(metric_.kind, q.best);
