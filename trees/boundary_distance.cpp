@@ -308,7 +308,6 @@ void BoundaryDistanceQuery::Finish(const double* x, int controller, BoundaryResu
 
 void BoundaryDistanceQuery::SetWitness(const double* x, int controller, int box_index,
                                        BoundaryResult* out) const {
-  const double inf = std::numeric_limits<double>::infinity();
   const LeafBox& box = partition_.Boxes(controller)[box_index];
   for (int a = 0; a < kNumAxes; ++a) {
     const double p = x[a];
@@ -322,7 +321,7 @@ void BoundaryDistanceQuery::SetWitness(const double* x, int controller, int box_
       else
         to_lo = internal::AngleGap(p, box.lo[a]) <= internal::AngleGap(p, box.hi[a]);
       // The lower face is open: step one ulp inside (the interval is non-empty, lo < hi).
-      w = to_lo ? std::nextafter(box.lo[a], inf) : box.hi[a];
+      w = to_lo ? internal::NextUp(box.lo[a]) : box.hi[a];
     }
     out->witness[a] = w;
   }

@@ -5,7 +5,10 @@
 // 2 pi - |a - b|, whichever is smaller). The controller is matched exactly (it selects the
 // partition / the sample group), it is not part of the distance.
 #include <array>
+#include <bit>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <numbers>
 #include <string>
 
@@ -39,6 +42,13 @@ inline double AxisGap(int axis, double p, double lo, double hi) {
   if (lo <= p && p <= hi) return 0.0;
   if (axis != 2) return p < lo ? lo - p : p - hi;
   return std::min(AngleGap(p, lo), AngleGap(p, hi));
+}
+
+// The next double above a finite x (std::nextafter(x, +inf) without the library call).
+inline double NextUp(double x) {
+  if (x == 0) return std::numeric_limits<double>::denorm_min();
+  const auto bits = std::bit_cast<std::uint64_t>(x);
+  return std::bit_cast<double>(x > 0 ? bits + 1 : bits - 1);
 }
 
 // Per-axis term: squared weighted gap for L2, weighted gap for L-infinity.

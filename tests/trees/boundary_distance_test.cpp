@@ -225,6 +225,11 @@ RC_GTEST_PROP(BoundaryDistanceProperty, InvariantUnderRelabellingControllers, ()
   }
 }
 
+TEST(BoundaryDistanceTest, NextUpIsNextafter) {
+  for (double v : {0.0, -0.0, 1.0, -1.0, 1e-310, -1e-310, -kPi, 0.1, -5e300})
+    EXPECT_EQ(internal::NextUp(v), std::nextafter(v, std::numeric_limits<double>::infinity())) << v;
+}
+
 TEST(BoundaryDistanceTest, HandComputedDistancesWithAngleWrap) {
   // One split on dtheta at 0: label 0 for dtheta <= 0, label 1 above.
   SampleSet s;
