@@ -58,14 +58,19 @@ struct Workload {
   std::unique_ptr<KnnPerturbation> knn_l2, knn_linf;
 };
 
-const Workload& GetWorkload() {
-  static const std::unique_ptr<Workload> w = [] {
-    auto w = std::make_unique<Workload>();
-    w->train = bench::SyntheticSamples(20000, 11);
-    w->queries = bench::SyntheticSamples(4096, 12);
-    TreeOptions o;
+// Workload 0: max depth 10 (515 leaves); workload 1: unlimited depth, min_samples_leaf 6
+// (about 1000 leaves, the size the targets are stated for).
+std::unique_ptr<Workload> MakeWorkload(int which) {
+  auto w = std::make_unique<Workload>();
+  w->train = bench::SyntheticSamples(20000, 11);
+  w->queries = bench::SyntheticSamples(4096, 12);
+  TreeOptions o;
+  if (which == 0)
     o.max_depth = 10;
-    w->tree = DecisionTree::Fit(w->train, o);
+  else
+    o.min_samples_leaf = 6;
+  w->tree = DecisionTree::Fit(w->train, o);
+  {
     Metric m;
     m.weights = w->tree.metric_weights();
     w->l2 = std::make_unique<BoundaryDistanceQuery>(w->tree, m);
@@ -77,16 +82,21 @@ const Workload& GetWorkload() {
     k.metric = m;
     w->linf = std::make_unique<BoundaryDistanceQuery>(w->tree, m);
     w->knn_linf = std::make_unique<KnnPerturbation>(w->train, k);
-    return w;
-  }();
-  return *w;
+  }
+  return w;
+}
+
+const Workload& GetWorkload(int which = 0) {
+  static const std::unique_ptr<Workload> small = MakeWorkload(0);
+  static const std::unique_ptr<Workload> large = MakeWorkload(1);
+  return which == 0 ? *small : *large;
 }
 
 // Times every call separately so that the median and the 99th percentile can be reported
 // (includes ~20 ns of steady_clock overhead per call).
 template <class F>
-void Percentiles(benchmark::State& state, F&& call) {
-  const Workload& w = GetWorkload();
+void Percentiles(benchmark::State& state, F&& call, int which = 0) {
+  const Workload& w = GetWorkload(which);
   std::vector<double> ns;
   ns.reserve(1 << 20);
   std::size_t i = 0;
@@ -142,6 +152,44 @@ void BM_BoundaryQuery(benchmark::State& state) {
   state.SetLabel(linf ? "linf" : "l2");
 }
 BENCHMARK(BM_BoundaryQuery)->ArgsProduct({{0, 1}, {0, 25, 50}});
+
+// The same on the ~1000-leaf tree, with the brute-force scan for the ratio. Args: radius/100.
+void BM_BoundaryQueryLargeTree(benchmark::State& state) {
+  const double radius = static_cast<double>(state.range(0)) / 100.0;
+  BoundaryResult r;
+  Percentiles(
+      state,
+      [&](const Workload& w, std::size_t q) {
+        w.l2->Query(w.queries.x[q].data(), w.queries.controller[q], radius, &r);
+        benchmark::DoNotOptimize(r.distance);
+      },
+      1);
+}
+BENCHMARK(BM_BoundaryQueryLargeTree)->Arg(0)->Arg(50);
+
+void BM_BoundaryBruteForceLargeTree(benchmark::State& state) {
+  BoundaryResult r;
+  Percentiles(
+      state,
+      [&](const Workload& w, std::size_t q) {
+        w.l2->QueryBruteForce(w.queries.x[q].data(), w.queries.controller[q], &r);
+        benchmark::DoNotOptimize(r.distance);
+      },
+      1);
+}
+BENCHMARK(BM_BoundaryBruteForceLargeTree);
+
+void BM_KnnQueryLargeTree(benchmark::State& state) {
+  KnnResult r;
+  Percentiles(
+      state,
+      [&](const Workload& w, std::size_t q) {
+        w.knn_l2->Query(w.queries.x[q].data(), w.queries.controller[q], &r);
+        benchmark::DoNotOptimize(r.plausible);
+      },
+      1);
+}
+BENCHMARK(BM_KnnQueryLargeTree);
 
 void BM_BoundaryAllLabels(benchmark::State& state) {
   const bool linf = state.range(0) == 1;
