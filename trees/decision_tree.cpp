@@ -324,7 +324,7 @@ std::string DecisionTree::ExplanationText(const Explanation& e) const {
       parts.push_back("controller = " + names[0]);
     } else {
       std::string set;
-      for (const auto& nm : names) set += (set.empty() ? "" : ", ") + nm;
+      for (const auto& nm : names) set += (set.empty() ? "" : "; ") + nm;
       parts.push_back("controller in {" + set + "}");
     }
   }
@@ -431,6 +431,7 @@ std::vector<std::string> Names(const nlohmann::json& j, const std::string& file,
   for (std::size_t i = 0; i < j.size(); ++i) {
     const std::string k = key + "[" + std::to_string(i) + "]";
     if (!j[i].is_string() || j[i].get<std::string>().empty()) Bad(file, k, "must be a name");
+    if (j[i].get<std::string>().find(';') != std::string::npos) Bad(file, k, "name contains ';'");
     if (!seen.insert(j[i].get<std::string>()).second) Bad(file, k, "duplicate name");
     names.push_back(j[i].get<std::string>());
   }

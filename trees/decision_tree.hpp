@@ -91,7 +91,7 @@ class DecisionTree {
   }
   int Predict(const double* x, int controller) const { return nodes_[Leaf(x, controller)].label; }
   Explanation Explain(const double* x, int controller) const;
-  // "dx <= 0.25 and dy > -1 and controller in {a, b}" with round-trip digits; "true" at a root
+  // "dx <= 0.25 and dy > -1 and controller in {a; b}" with round-trip digits; "true" at a root
   // leaf.
   std::string ExplanationText(const Explanation& e) const;
 

@@ -69,6 +69,10 @@ std::vector<int> Encode(const CsvTable& table, std::size_t column,
     if (name.empty())
       throw InputError(table.file(), table.Line(r), table.header()[column],
                        std::string("empty ") + what + " name");
+    if (name.find(';') != std::string::npos)
+      throw InputError(table.file(), table.Line(r), table.header()[column],
+                       std::string(what) + " name '" + name +
+                           "' contains ';' (the separator of label sets in outputs)");
     auto it = index.find(name);
     if (it == index.end()) {
       std::string known;

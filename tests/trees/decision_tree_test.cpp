@@ -61,7 +61,7 @@ TEST(DecisionTreeTest, ControllerIsASubsetSplit) {
   const std::uint64_t left = t.nodes()[0].left_controllers;
   EXPECT_TRUE(left == 0b0101u || left == 0b1010u) << left;
   const double x[3] = {0, 0, 0};
-  EXPECT_EQ(t.ExplanationText(t.Explain(x, 0)), "controller in {a, c}");
+  EXPECT_EQ(t.ExplanationText(t.Explain(x, 0)), "controller in {a; c}");
   for (int c = 0; c < 4; ++c) EXPECT_EQ(t.Predict(x, c), (c == 0 || c == 2) ? 1 : 0);
 }
 

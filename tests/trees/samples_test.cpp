@@ -40,6 +40,7 @@ TEST(SamplesTest, BadInputNamesFileLineAndColumn) {
   EXPECT_NE(ErrorOf("").find("s.csv"), std::string::npos);
   EXPECT_NE(ErrorOf(h + "1,2,3.5,a,x\n").find("(-pi, pi]"), std::string::npos);
   EXPECT_NE(ErrorOf(h + "1,2,0,,x\n").find("empty controller"), std::string::npos);
+  EXPECT_NE(ErrorOf(h + "1,2,0,a;b,x\n").find("s.csv:2"), std::string::npos);
   SampleReadOptions known;
   known.controller_names = {"a"};
   EXPECT_NE(ErrorOf(h + "1,2,0,a,x\n1,2,0,q,x\n", known)

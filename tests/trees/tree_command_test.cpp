@@ -61,6 +61,16 @@ TEST_F(TreeCommandTest, FitPredictMarginKnn) {
   EXPECT_EQ(pred.Cell(0, pred.Column("label")), "nominal");
   EXPECT_EQ(pred.Cell(0, pred.Column("explanation")), "dx <= 0.45");
   EXPECT_EQ(pred.Cell(9, pred.Column("label")), "motor");
+  // A tree whose explanation holds a controller subset still writes one cell per column.
+  Write("subset.csv",
+        "dx,dy,dtheta,controller,failure\n0,0,0,a,p\n0,0,0,b,q\n0,0,0,c,p\n0,0,0,d,q\n");
+  ASSERT_EQ(Dtmr("tree fit --samples " + Path("subset.csv") + " --out " + Path("subset.json")).code,
+            0);
+  r = Dtmr("tree predict --tree " + Path("subset.json") + " --samples " + Path("subset.csv") +
+           " --out " + Path("subset_pred.csv"));
+  ASSERT_EQ(r.code, 0) << r.output;
+  const dtmr::CsvTable sp = dtmr::CsvTable::Read(Path("subset_pred.csv"));
+  EXPECT_EQ(sp.Cell(0, sp.Column("explanation")), "controller in {a; c}");
   r = Dtmr("tree margin --tree " + Path("tree.json") + " --samples " + Path("train.csv") +
            " --metric linf --weights 1,1,1 --radius 0.2 --out " + Path("margin.csv"));
   ASSERT_EQ(r.code, 0) << r.output;
