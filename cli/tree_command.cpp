@@ -1,4 +1,5 @@
 // dtmr tree fit | predict | margin | knn: the trees/ library from the command line.
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <memory>
@@ -18,6 +19,7 @@ namespace {
 
 struct TreeFitOptions {
   std::string samples, out, criterion = "gini";
+  std::vector<std::string> class_weights;  // NAME=WEIGHT
   int max_depth = -1, min_samples_leaf = 1, min_samples_split = 2;
 };
 
@@ -33,6 +35,22 @@ int RunTreeFit(const TreeFitOptions& o) {
   options.min_samples_leaf = o.min_samples_leaf;
   options.min_samples_split = o.min_samples_split;
   const trees::SampleSet samples = trees::ReadSamples(o.samples);
+  if (!o.class_weights.empty()) {
+    options.class_weights.assign(samples.label_names.size(), 1.0);
+    for (const std::string& item : o.class_weights) {
+      const auto eq = item.find('=');
+      double w = 0;
+      if (eq == std::string::npos || !ParseFiniteDouble(item.substr(eq + 1), &w) || !(w > 0))
+        throw InputError("", 0, "--class-weights",
+                         "expected NAME=WEIGHT with a positive weight, got '" + item + "'");
+      const std::string name = item.substr(0, eq);
+      const auto it = std::find(samples.label_names.begin(), samples.label_names.end(), name);
+      if (it == samples.label_names.end())
+        throw InputError(o.samples, 0, "--class-weights",
+                         "label '" + name + "' does not occur in the samples");
+      options.class_weights[it - samples.label_names.begin()] = w;
+    }
+  }
   const std::string why = options.Validate(static_cast<int>(samples.label_names.size()));
   if (!why.empty()) throw InputError("", 0, "options", why);
   if (samples.controller_names.size() > trees::TreeOptions::kMaxControllersForSubsetSearch)
@@ -181,6 +199,9 @@ void AddTreeCommands(CLI::App& app, Context& context) {
   fit->add_option("--min-samples-split", fit_options->min_samples_split,
                   "minimum samples to split a node");
   fit->add_option("--criterion", fit_options->criterion, "gini or entropy");
+  fit->add_option("--class-weights", fit_options->class_weights,
+                  "per-label weights NAME=W,NAME=W (others 1)")
+      ->delimiter(',');
   fit->callback([fit_options, &context] { context.exit_code = RunTreeFit(*fit_options); });
 
   auto predict_options = std::make_shared<std::array<std::string, 3>>();

@@ -112,7 +112,15 @@ TEST_F(TreeCommandTest, BadInputExitsWithCode2AndNamesFileAndLine) {
   r = Dtmr("tree knn --samples " + Path("train.csv") + " --queries " + Path("train.csv") +
            " --neighbors 0");
   EXPECT_EQ(r.code, 2) << r.output;
+  r = Dtmr("tree fit --samples " + Path("train.csv") + " --out " + Path("t2.json") +
+           " --class-weights nosuch=2");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("nosuch"), std::string::npos) << r.output;
   EXPECT_FALSE(std::filesystem::exists(Path("t2.json")));
+  EXPECT_EQ(Dtmr("tree fit --samples " + Path("train.csv") + " --out " + Path("t4.json") +
+                 " --class-weights motor=2.5,nominal=1")
+                .code,
+            0);
 }
 
 }  // namespace
