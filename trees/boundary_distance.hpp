@@ -52,6 +52,11 @@ class BoundaryDistanceQuery {
 
   // The distance to every label (slower: a label far away must still be found).
   void QueryAllLabels(const double* x, int controller, BoundaryResult* out) const;
+  // The first API (callers in recovery/ use it): same as QueryAllLabels. For a plausible set per
+  // control period prefer Query(x, controller, radius, out) and out->within_radius.
+  void Query(const double* x, int controller, BoundaryResult* out) const {
+    QueryAllLabels(x, controller, out);
+  }
 
   // Labels whose label_distance is <= r (same conservative rule), from QueryAllLabels.
   std::uint64_t LabelsWithin(const BoundaryResult& result, double r) const;

@@ -261,6 +261,9 @@ TEST(BoundaryDistanceTest, HandComputedDistancesWithAngleWrap) {
   EXPECT_NEAR(r.distance, 3.0, 1e-15);
   EXPECT_EQ(q.LabelsWithin(r, 2.9), 0b01u);
   EXPECT_EQ(q.LabelsWithin(r, 3.0), 0b11u);
+  BoundaryResult same;
+  q.Query(mid, 0, &same);  // the three-argument form is QueryAllLabels
+  EXPECT_EQ(same.label_distance, r.label_distance);
   q.Query(mid, 0, 2.9, &r);
   EXPECT_NEAR(r.distance, 3.0, 1e-15);
   EXPECT_EQ(r.within_radius, 0b01u);
