@@ -179,28 +179,10 @@ void BoundaryDistanceQuery::Query(const double* x, int controller, double radius
                     "controller code " << controller);
   const double inf = std::numeric_limits<double>::infinity();
   const Specialised& s = specialised_[controller];
-  // x's leaf and label, from the specialised tree (same thresholds, same path as Leaf()).
-  int n = s.root;
-  while (s.nodes[n].axis >= 0) {
-    const Node& node = s.nodes[n];
-    n = x[node.axis] <= node.threshold ? node.left : node.right;
-  }
-  const LeafBox& own = partition_.Boxes(controller)[s.nodes[n].box];
-  out->leaf = own.leaf;
-  out->label = own.label;
-  out->label_distance.clear();
-  out->nearest_box.clear();
-  Search q;
-  q.x = x;
-  q.own_bit = std::uint64_t{1} << out->label;
-  const double limit = radius * (1 + 16 * std::numeric_limits<double>::epsilon());
-  q.limit = metric_.kind == MetricKind::kL2
-                ? limit * limit * (1 + 4 * std::numeric_limits<double>::epsilon())
-                : limit;
-  q.within = q.own_bit;
-  // Descend to x's leaf as Predict does (x stays inside the region, so every term on the path is
-  // 0), setting aside each far sibling with its region and bound; then search the siblings from
-  // the deepest (usually nearest) up, pruning with the bounds found so far.
+  // Descend to x's leaf as Predict does (same thresholds, same path as Leaf(); x stays inside the
+  // region, so every term on the path is 0), setting aside each far sibling with its region and
+  // bound; then search the siblings from the deepest (usually nearest) up, pruning with the
+  // bounds found so far.
   struct Pending {
     int node;
     double bound;
@@ -211,29 +193,42 @@ void BoundaryDistanceQuery::Query(const double* x, int controller, double radius
   int top = 0;
   double lo[kNumAxes] = {-inf, -inf, -std::numbers::pi};
   double hi[kNumAxes] = {inf, inf, std::numbers::pi};
-  n = s.root;
-  while (s.nodes[n].axis >= 0 && top < kMaxPending) {
+  int n = s.root;
+  while (s.nodes[n].axis >= 0) {
     const Node& node = s.nodes[n];
     const int a = node.axis;
     const double t = node.threshold;
-    Pending& f = pending[top++];
-    for (int i = 0; i < kNumAxes; ++i) f.lo[i] = lo[i], f.hi[i] = hi[i], f.terms[i] = 0.0;
-    if (x[a] <= t) {
-      f.node = node.right;
-      f.lo[a] = std::max(lo[a], t);
-      hi[a] = std::min(hi[a], t);
-      n = node.left;
-    } else {
-      f.node = node.left;
-      f.hi[a] = std::min(hi[a], t);
-      lo[a] = std::max(lo[a], t);
-      n = node.right;
+    const bool left = x[a] <= t;
+    if (top < kMaxPending) {
+      Pending& f = pending[top++];
+      for (int i = 0; i < kNumAxes; ++i) f.lo[i] = lo[i], f.hi[i] = hi[i], f.terms[i] = 0.0;
+      if (left)
+        f.node = node.right, f.lo[a] = std::max(lo[a], t);
+      else
+        f.node = node.left, f.hi[a] = std::min(hi[a], t);
+      f.terms[a] = internal::AxisTerm(metric_.kind, metric_.weights[a],
+                                      internal::AxisGap(a, x[a], f.lo[a], f.hi[a]));
+      f.bound = f.terms[a];  // the other terms are 0 (for L2 and L-infinity alike)
     }
-    f.terms[a] = internal::AxisTerm(metric_.kind, metric_.weights[a],
-                                    internal::AxisGap(a, x[a], f.lo[a], f.hi[a]));
-    f.bound = f.terms[a];  // the other terms are 0 (for L2 and L-infinity alike)
+    if (left)
+      hi[a] = std::min(hi[a], t), n = node.left;
+    else
+      lo[a] = std::max(lo[a], t), n = node.right;
   }
-  if (s.nodes[n].axis >= 0) {
+  const LeafBox& own = partition_.Boxes(controller)[s.nodes[n].box];
+  out->leaf = own.leaf;
+  out->label = own.label;
+  out->label_distance.clear();
+  out->nearest_box.clear();
+  Search q;
+  q.x = x;
+  q.own_bit = std::uint64_t{1} << own.label;
+  const double limit = radius * (1 + 16 * std::numeric_limits<double>::epsilon());
+  q.limit = metric_.kind == MetricKind::kL2
+                ? limit * limit * (1 + 4 * std::numeric_limits<double>::epsilon())
+                : limit;
+  q.within = q.own_bit;
+  if (top == kMaxPending) {
     // Deeper than the fixed stack (not for trees of sane depth): plain search from the root.
     double rlo[kNumAxes] = {-inf, -inf, -std::numbers::pi};
     double rhi[kNumAxes] = {inf, inf, std::numbers::pi};
