@@ -113,7 +113,145 @@ void BoundaryDistanceQuery::Visit(const Specialised& s, const std::vector<LeafBo
   }
 }
 
-void BoundaryDistanceQuery::Query(const double* x, int controller, BoundaryResult* out) const {
+struct BoundaryDistanceQuery::Search {
+  const double* x;
+  std::uint64_t own_bit;
+  double limit;  // raw (squared for L2) conservative radius
+  double best = std::numeric_limits<double>::infinity();  // raw, nearest other label
+  int best_label = -1;
+  int best_box = -1;
+  std::uint64_t within;
+  bool Useful(std::uint64_t labels, double bound) const;
+};
+
+// Whether a region with this bound may improve the search: a nearer other label (or an equally
+// near one with a lower code), or a label not yet known to be within the radius.
+inline bool BoundaryDistanceQuery::Search::Useful(std::uint64_t labels, double bound) const {
+  const std::uint64_t others = labels & ~own_bit;
+  if (others == 0) return false;
+  if (bound < best) return true;
+  if (bound == best && best_label >= 0 && (others & ((std::uint64_t{1} << best_label) - 1)))
+    return true;
+  return (others & ~within) != 0 && bound <= limit;
+}
+
+// Depth-first, near child first; lo/hi/terms describe node n's region and are restored on return.
+// The caller has checked that node n is useful. At a leaf the region is the leaf's box, so the
+// bound is its distance (the same operations as BoxRaw, bit for bit).
+void BoundaryDistanceQuery::VisitNearest(const Specialised& s, int n, double* lo, double* hi,
+                                         double* terms, Search* q) const {
+  const Node& node = s.nodes[n];
+  const MetricKind kind = metric_.kind;
+  if (node.axis < 0) {
+    const double d = internal::Combine(kind, terms[0], terms[1], terms[2]);
+    const int label = __builtin_ctzll(node.labels);
+    if (d <= q->limit) q->within |= node.labels;
+    if (d < q->best || (d == q->best && label < q->best_label)) {
+      q->best = d;
+      q->best_label = label;
+      q->best_box = node.box;
+    }
+    return;
+  }
+  const int a = node.axis;
+  const double t = node.threshold, p = q->x[a];
+  const double old_lo = lo[a], old_hi = hi[a], old_term = terms[a], w = metric_.weights[a];
+  const bool near_left = p <= t;
+  for (int side = 0; side < 2; ++side) {
+    const bool left = (side == 0) == near_left;
+    if (left)
+      hi[a] = std::min(old_hi, t), lo[a] = old_lo;
+    else
+      lo[a] = std::max(old_lo, t), hi[a] = old_hi;
+    terms[a] = internal::AxisTerm(kind, w, internal::AxisGap(a, p, lo[a], hi[a]));
+    const int child = left ? node.left : node.right;
+    if (q->Useful(s.nodes[child].labels, internal::Combine(kind, terms[0], terms[1], terms[2])))
+      VisitNearest(s, child, lo, hi, terms, q);
+  }
+  lo[a] = old_lo;
+  hi[a] = old_hi;
+  terms[a] = old_term;
+}
+
+void BoundaryDistanceQuery::Query(const double* x, int controller, double radius,
+                                  BoundaryResult* out) const {
+  DTMR_THROW_UNLESS(controller >= 0 && controller < tree_.num_controllers(),
+                    "controller code " << controller);
+  const double inf = std::numeric_limits<double>::infinity();
+  const Specialised& s = specialised_[controller];
+  // Descend to x's leaf as Predict does (same thresholds, same path as Leaf(); x stays inside the
+  // region, so every term on the path is 0), setting aside each far sibling with its region and
+  // bound; then search the siblings from the deepest (usually nearest) up, pruning with the
+  // bounds found so far.
+  struct Pending {
+    int node;
+    double bound;
+    double lo[kNumAxes], hi[kNumAxes], terms[kNumAxes];
+  };
+  constexpr int kMaxPending = 256;
+  Pending pending[kMaxPending];
+  int top = 0;
+  double lo[kNumAxes] = {-inf, -inf, -std::numbers::pi};
+  double hi[kNumAxes] = {inf, inf, std::numbers::pi};
+  int n = s.root;
+  while (s.nodes[n].axis >= 0) {
+    const Node& node = s.nodes[n];
+    const int a = node.axis;
+    const double t = node.threshold;
+    const bool left = x[a] <= t;
+    if (top < kMaxPending) {
+      Pending& f = pending[top++];
+      for (int i = 0; i < kNumAxes; ++i) f.lo[i] = lo[i], f.hi[i] = hi[i], f.terms[i] = 0.0;
+      if (left)
+        f.node = node.right, f.lo[a] = std::max(lo[a], t);
+      else
+        f.node = node.left, f.hi[a] = std::min(hi[a], t);
+      f.terms[a] = internal::AxisTerm(metric_.kind, metric_.weights[a],
+                                      internal::AxisGap(a, x[a], f.lo[a], f.hi[a]));
+      f.bound = f.terms[a];  // the other terms are 0 (for L2 and L-infinity alike)
+    }
+    if (left)
+      hi[a] = std::min(hi[a], t), n = node.left;
+    else
+      lo[a] = std::max(lo[a], t), n = node.right;
+  }
+  const LeafBox& own = partition_.Boxes(controller)[s.nodes[n].box];
+  out->leaf = own.leaf;
+  out->label = own.label;
+  out->label_distance.clear();
+  out->nearest_box.clear();
+  Search q;
+  q.x = x;
+  q.own_bit = std::uint64_t{1} << own.label;
+  const double limit = radius * (1 + 16 * std::numeric_limits<double>::epsilon());
+  q.limit = metric_.kind == MetricKind::kL2
+                ? limit * limit * (1 + 4 * std::numeric_limits<double>::epsilon())
+                : limit;
+  q.within = q.own_bit;
+  if (top == kMaxPending) {
+    // Deeper than the fixed stack (not for trees of sane depth): plain search from the root.
+    double rlo[kNumAxes] = {-inf, -inf, -std::numbers::pi};
+    double rhi[kNumAxes] = {inf, inf, std::numbers::pi};
+    double terms[kNumAxes] = {0.0, 0.0, 0.0};
+    if (q.Useful(s.nodes[s.root].labels, 0.0)) VisitNearest(s, s.root, rlo, rhi, terms, &q);
+  } else {
+    // n is x's own leaf: its label is the predicted one, nothing to record.
+    while (top > 0) {
+      Pending& f = pending[--top];
+      if (q.Useful(s.nodes[f.node].labels, f.bound))
+        VisitNearest(s, f.node, f.lo, f.hi, f.terms, &q);
+    }
+  }
+  out->within_radius = q.within;
+  out->nearest_other_label = q.best_label;
+  out->distance = q.best_label < 0 ? inf : internal::Finish(metric_.kind, q.best);
+  out->witness = {x[0], x[1], x[2]};
+  out->witness_verified = false;
+  if (q.best_label >= 0) SetWitness(x, controller, q.best_box, out);
+}
+
+void BoundaryDistanceQuery::QueryAllLabels(const double* x, int controller,
+                                           BoundaryResult* out) const {
   DTMR_THROW_UNLESS(controller >= 0 && controller < tree_.num_controllers(),
                     "controller code " << controller);
   const double inf = std::numeric_limits<double>::infinity();
@@ -158,8 +296,14 @@ void BoundaryDistanceQuery::Finish(const double* x, int controller, BoundaryResu
     }
   }
   out->witness = {x[0], x[1], x[2]};
-  if (out->nearest_other_label < 0) return;
-  const LeafBox& box = partition_.Boxes(controller)[out->nearest_box[out->nearest_other_label]];
+  out->within_radius = 0;
+  if (out->nearest_other_label >= 0)
+    SetWitness(x, controller, out->nearest_box[out->nearest_other_label], out);
+}
+
+void BoundaryDistanceQuery::SetWitness(const double* x, int controller, int box_index,
+                                       BoundaryResult* out) const {
+  const LeafBox& box = partition_.Boxes(controller)[box_index];
   for (int a = 0; a < kNumAxes; ++a) {
     const double p = x[a];
     double w;
@@ -172,7 +316,7 @@ void BoundaryDistanceQuery::Finish(const double* x, int controller, BoundaryResu
       else
         to_lo = internal::AngleGap(p, box.lo[a]) <= internal::AngleGap(p, box.hi[a]);
       // The lower face is open: step one ulp inside (the interval is non-empty, lo < hi).
-      w = to_lo ? std::nextafter(box.lo[a], inf) : box.hi[a];
+      w = to_lo ? internal::NextUp(box.lo[a]) : box.hi[a];
     }
     out->witness[a] = w;
   }

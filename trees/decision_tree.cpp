@@ -324,7 +324,7 @@ std::string DecisionTree::ExplanationText(const Explanation& e) const {
       parts.push_back("controller = " + names[0]);
     } else {
       std::string set;
-      for (const auto& nm : names) set += (set.empty() ? "" : ", ") + nm;
+      for (const auto& nm : names) set += (set.empty() ? "" : "; ") + nm;
       parts.push_back("controller in {" + set + "}");
     }
   }
@@ -340,11 +340,16 @@ void DecisionTree::set_metric_weights(const std::array<double, kNumAxes>& w) {
 }
 
 int DecisionTree::depth() const {
-  std::vector<int> d(nodes_.size(), 0);
   int best = 0;
-  for (std::size_t n = 0; n < nodes_.size(); ++n) {  // parents precede children (preorder)
-    best = std::max(best, d[n]);
-    if (!nodes_[n].is_leaf()) d[nodes_[n].left] = d[nodes_[n].right] = d[n] + 1;
+  std::vector<std::pair<int, int>> stack{{0, 0}};  // (node, depth); ids need not be preorder
+  while (!stack.empty()) {
+    const auto [n, d] = stack.back();
+    stack.pop_back();
+    best = std::max(best, d);
+    if (!nodes_[n].is_leaf()) {
+      stack.push_back({nodes_[n].left, d + 1});
+      stack.push_back({nodes_[n].right, d + 1});
+    }
   }
   return best;
 }
@@ -426,6 +431,7 @@ std::vector<std::string> Names(const nlohmann::json& j, const std::string& file,
   for (std::size_t i = 0; i < j.size(); ++i) {
     const std::string k = key + "[" + std::to_string(i) + "]";
     if (!j[i].is_string() || j[i].get<std::string>().empty()) Bad(file, k, "must be a name");
+    if (j[i].get<std::string>().find(';') != std::string::npos) Bad(file, k, "name contains ';'");
     if (!seen.insert(j[i].get<std::string>()).second) Bad(file, k, "duplicate name");
     names.push_back(j[i].get<std::string>());
   }
