@@ -11,5 +11,7 @@ struct Context {
 };
 
 void AddSimulateCommands(CLI::App& app, Context& context);  // simulate, demo
+void AddCertifyCommands(CLI::App& app, Context& context);   // bounds, certify
+void AddCheckCommands(CLI::App& app, Context& context);     // check
 
 }  // namespace dtmr::cli

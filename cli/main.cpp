@@ -12,6 +12,8 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "dtmr 0.1.0");
   dtmr::cli::Context context;
   dtmr::cli::AddSimulateCommands(app, context);
+  dtmr::cli::AddCertifyCommands(app, context);
+  dtmr::cli::AddCheckCommands(app, context);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,0 +1,123 @@
+// dtmr bounds, dtmr certify: deviation bounds from simulated episodes, and exact verdicts with
+// certificates for every controller-failure pair along the reference task.
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+#include "cli/commands.hpp"
+#include "cli/progress.hpp"
+#include "common/atomic_file.hpp"
+#include "common/input_error.hpp"
+#include "reach/deviation_bounds.hpp"
+#include "sim/scenario.hpp"
+#include "verify/certifier.hpp"
+
+namespace dtmr::cli {
+namespace {
+
+struct BoundsCommandOptions {
+  std::string scenario, out, estimator = "max";
+  int episodes = 0;
+  double alpha = 0.1;
+  std::uint64_t seed = 1;
+};
+
+int RunBounds(const BoundsCommandOptions& o) {
+  const sim::Scenario scenario = sim::LoadScenario(o.scenario);
+  reach::BoundsOptions bo;
+  if (o.estimator == "max") {
+    bo.estimator = reach::Estimator::kMax;
+  } else if (o.estimator == "conformal") {
+    bo.estimator = reach::Estimator::kConformal;
+  } else {
+    throw InputError("", 0, "--estimator", "must be max or conformal, got " + o.estimator);
+  }
+  bo.alpha = o.alpha;
+  std::string why;
+  if (!bo.IsValid(&why)) throw InputError("", 0, "--alpha", why);
+  verify::CampaignOptions co;
+  co.episodes = o.episodes;
+  co.seed = o.seed;
+  if (!co.IsValid(&why)) throw InputError("", 0, "--episodes", why);
+  Progress progress("bounds");
+  const auto recorder = verify::CollectDeviations(scenario, co, [&](int done, int total) {
+    progress.Update(done, total, std::to_string(done) + "/" + std::to_string(total) + " episodes");
+  });
+  const auto bounds = reach::DeviationBounds::Estimate(recorder, bo);
+  WriteFileAtomically(o.out, bounds.ToJson());
+  int unbounded = 0;
+  for (const auto& p : bounds.pairs()) unbounded += p.Bounded() ? 0 : 1;
+  std::cout << "wrote " << o.out << ": " << bounds.pairs().size() << " pairs, estimator "
+            << o.estimator << ", " << unbounded << " pairs unbounded\n";
+  return 0;
+}
+
+struct CertifyCommandOptions {
+  std::string scenario, model, bounds, out;
+  int stride = 10;
+  std::uint64_t seed = 1;
+};
+
+int RunCertify(const CertifyCommandOptions& o) {
+  const sim::Scenario scenario = sim::LoadScenario(o.scenario);
+  if (o.model.empty() == o.bounds.empty())
+    throw InputError("", 0, "--model/--bounds", "give exactly one of --model DIR or --bounds FILE");
+  const std::string bounds_file =
+      o.bounds.empty() ? (std::filesystem::path(o.model) / "bounds.json").string() : o.bounds;
+  const auto bounds = reach::DeviationBounds::Load(bounds_file);
+  if (bounds.horizon_steps() != scenario.HorizonSteps()) {
+    throw InputError(bounds_file, 0, "horizon_steps",
+                     "is " + std::to_string(bounds.horizon_steps()) + ", the scenario's is " +
+                         std::to_string(scenario.HorizonSteps()));
+  }
+  verify::CertifyOptions co;
+  co.stride = o.stride;
+  co.seed = o.seed;
+  std::string why;
+  if (!co.IsValid(&why)) throw InputError("", 0, "--stride", why);
+  Progress progress("certify");
+  const auto report = verify::Certify(scenario, bounds, co, o.out, [&](int done, int total) {
+    progress.Update(done, total, std::to_string(done) + "/" + std::to_string(total) + " pairs");
+  });
+  int safe = 0, unsafe = 0, other = 0;
+  for (const auto& p : report.pairs) {
+    safe += p.safe;
+    unsafe += p.unsafe;
+    other += p.unknown + p.numerical_failure;
+  }
+  std::cout << "certified " << report.pairs.size() << " pairs, " << report.steps.size()
+            << " steps: " << safe << " safe, " << unsafe << " unsafe, " << other << " undecided\n";
+  if (!report.note.empty()) std::cout << report.note << "\n";
+  std::cout << "wrote " << o.out
+            << "/{summary.md,summary.csv,verdicts.csv,trusted_inputs.json,bounds.json"
+            << (report.certificates_written ? ",certificates/" : "") << "}\n";
+  return 0;
+}
+
+}  // namespace
+
+void AddCertifyCommands(CLI::App& app, Context& context) {
+  auto bo = std::make_shared<BoundsCommandOptions>();
+  auto* bounds = app.add_subcommand(
+      "bounds", "Deviation bounds sigma[c][f][k] from simulated episodes (bounds.json)");
+  bounds->add_option("--scenario", bo->scenario, "scenario YAML")->required();
+  bounds->add_option("--out", bo->out, "bounds.json to write")->required();
+  bounds->add_option("--episodes", bo->episodes, "episodes per pair (default: training.episodes)");
+  bounds->add_option("--estimator", bo->estimator, "max | conformal");
+  bounds->add_option("--alpha", bo->alpha, "conformal miscoverage (level 1 - alpha)");
+  bounds->add_option("--seed", bo->seed, "base seed");
+  bounds->callback([bo, &context] { context.exit_code = RunBounds(*bo); });
+
+  auto co = std::make_shared<CertifyCommandOptions>();
+  auto* certify = app.add_subcommand(
+      "certify", "Exact safe/unsafe verdicts with certificates for every controller-failure pair");
+  certify->add_option("--scenario", co->scenario, "scenario YAML")->required();
+  certify->add_option("--model", co->model, "model directory (reads MODEL_DIR/bounds.json)");
+  certify->add_option("--bounds", co->bounds, "bounds.json (instead of --model)");
+  certify->add_option("--out", co->out, "certificate directory")->required();
+  certify->add_option("--stride", co->stride, "certify every stride-th control period");
+  certify->add_option("--seed", co->seed, "seed of the reference runs");
+  certify->callback([co, &context] { context.exit_code = RunCertify(*co); });
+}
+
+}  // namespace dtmr::cli

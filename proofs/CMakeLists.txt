@@ -1,0 +1,18 @@
+# proofs/: the independent checker. dtmr::proofs and dtmr-check link ONLY GMP (gmpxx) and
+# nlohmann-json: no dtmr::common, no CGAL, nothing else of dtmr (see SOUNDNESS.md).
+add_library(dtmr_proofs checker.cpp)
+add_library(dtmr::proofs ALIAS dtmr_proofs)
+set_target_properties(dtmr_proofs PROPERTIES EXPORT_NAME proofs OUTPUT_NAME dtmr_proofs)
+target_include_directories(dtmr_proofs PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/dtmr>)
+target_compile_features(dtmr_proofs PUBLIC cxx_std_20)
+target_link_libraries(dtmr_proofs PUBLIC dtmr_dep::gmp PRIVATE nlohmann_json::nlohmann_json)
+dtmr_set_warnings(dtmr_proofs)
+
+add_executable(dtmr-check check_main.cpp)
+target_link_libraries(dtmr-check PRIVATE dtmr_proofs)
+dtmr_set_warnings(dtmr-check)
+install(TARGETS dtmr_proofs dtmr-check EXPORT dtmrTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES checker.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/dtmr/proofs)

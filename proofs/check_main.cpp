@@ -1,0 +1,9 @@
+// dtmr-check: the standalone certificate checker (links only GMP and nlohmann-json).
+#include <string>
+#include <vector>
+
+#include "proofs/checker.hpp"
+
+int main(int argc, char** argv) {
+  return dtmr::proofs::CheckMain(std::vector<std::string>(argv + 1, argv + argc));
+}
