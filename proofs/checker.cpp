@@ -4,6 +4,7 @@
 #include "proofs/checker.hpp"
 
 #include <algorithm>
+#include <array>
 #include <fstream>
 #include <iostream>
 #include <set>
@@ -336,18 +337,31 @@ CheckResult CheckCertificate(const std::string& text, const TrustedInputs* trust
     const Q grow = radius + margin;
     std::vector<Box> boxes;
     for (std::size_t k = 0; k < n1; ++k) boxes.push_back({pred[k], sx[k] + grow, sy[k] + grow});
-    auto corners = [&](std::size_t k) {
+    // Corners in the order SW, SE, NE, NW, computed once.
+    std::vector<std::array<QPoint, 4>> box_corners(n1);
+    for (std::size_t k = 0; k < n1; ++k) {
       const Box& b = boxes[k];
-      return std::vector<QPoint>{{b.c.x - b.hx, b.c.y - b.hy},
-                                 {b.c.x + b.hx, b.c.y - b.hy},
-                                 {b.c.x + b.hx, b.c.y + b.hy},
-                                 {b.c.x - b.hx, b.c.y + b.hy}};
-    };
+      const Q x0 = b.c.x - b.hx, x1 = b.c.x + b.hx, y0 = b.c.y - b.hy, y1 = b.c.y + b.hy;
+      box_corners[k] = {QPoint{x0, y0}, QPoint{x1, y0}, QPoint{x1, y1}, QPoint{x0, y1}};
+    }
+    auto corners = [&](std::size_t k) -> const std::array<QPoint, 4>& { return box_corners[k]; };
 
     if (verdict == "safe") {
       // 6. Every box corner is in the closed convex workspace, hence every piece (the hull of
-      //    two boxes) is.
-      for (std::size_t k = 0; k < n1; ++k) {
+      //    two boxes) is. Shortcut: the bounding box of all corners inside the workspace (it is
+      //    convex) implies every corner is; otherwise every corner is tested.
+      Q xmin = box_corners[0][0].x, xmax = box_corners[0][2].x;
+      Q ymin = box_corners[0][0].y, ymax = box_corners[0][2].y;
+      for (const auto& c : box_corners) {
+        if (c[0].x < xmin) xmin = c[0].x;
+        if (c[2].x > xmax) xmax = c[2].x;
+        if (c[0].y < ymin) ymin = c[0].y;
+        if (c[2].y > ymax) ymax = c[2].y;
+      }
+      const bool all_inside =
+          InsideClosed(workspace, {xmin, ymin}) && InsideClosed(workspace, {xmax, ymin}) &&
+          InsideClosed(workspace, {xmax, ymax}) && InsideClosed(workspace, {xmin, ymax});
+      for (std::size_t k = 0; k < n1 && !all_inside; ++k) {
         for (const auto& c : corners(k)) {
           if (!InsideClosed(workspace, c))
             throw Invalid("box " + std::to_string(k) + " leaves the workspace");
@@ -388,24 +402,30 @@ CheckResult CheckCertificate(const std::string& text, const TrustedInputs* trust
       }
       // 8. Nothing left out: every piece-obstacle pair without a witness has disjoint bounding
       //    boxes, recomputed here.
+      struct Bounds {
+        const Q *xmin, *ymin, *xmax, *ymax;
+      };
+      auto lesser = [](const Q& a, const Q& b) { return a < b ? &a : &b; };
+      auto greater = [](const Q& a, const Q& b) { return a > b ? &a : &b; };
+      std::vector<Bounds> obstacle_bounds;
+      for (const auto& o : obstacles) {
+        Bounds b{&o[0].x, &o[0].y, &o[0].x, &o[0].y};
+        for (const auto& v : o) {
+          b = {lesser(*b.xmin, v.x), lesser(*b.ymin, v.y), greater(*b.xmax, v.x),
+               greater(*b.ymax, v.y)};
+        }
+        obstacle_bounds.push_back(b);
+      }
       for (std::size_t k = 0; k + 1 < n1; ++k) {
-        Q pxmin = boxes[k].c.x - boxes[k].hx, pxmax = boxes[k].c.x + boxes[k].hx;
-        Q pymin = boxes[k].c.y - boxes[k].hy, pymax = boxes[k].c.y + boxes[k].hy;
-        const Box& n = boxes[k + 1];
-        pxmin = std::min(pxmin, Q(n.c.x - n.hx));
-        pxmax = std::max(pxmax, Q(n.c.x + n.hx));
-        pymin = std::min(pymin, Q(n.c.y - n.hy));
-        pymax = std::max(pymax, Q(n.c.y + n.hy));
+        const auto& c0 = box_corners[k];
+        const auto& c1 = box_corners[k + 1];  // [0] is SW, [2] is NE
+        const Bounds p{lesser(c0[0].x, c1[0].x), lesser(c0[0].y, c1[0].y),
+                       greater(c0[2].x, c1[2].x), greater(c0[2].y, c1[2].y)};
         for (std::size_t i = 0; i < obstacles.size(); ++i) {
-          if (covered.count({static_cast<long>(k), static_cast<long>(i)})) continue;
-          Q oxmin = obstacles[i][0].x, oxmax = oxmin, oymin = obstacles[i][0].y, oymax = oymin;
-          for (const auto& v : obstacles[i]) {
-            oxmin = std::min(oxmin, v.x);
-            oxmax = std::max(oxmax, v.x);
-            oymin = std::min(oymin, v.y);
-            oymax = std::max(oymax, v.y);
-          }
-          if (!(pxmax < oxmin || oxmax < pxmin || pymax < oymin || oymax < pymin))
+          const Bounds& o = obstacle_bounds[i];
+          if (*p.xmax < *o.xmin || *o.xmax < *p.xmin || *p.ymax < *o.ymin || *o.ymax < *p.ymin)
+            continue;
+          if (!covered.count({static_cast<long>(k), static_cast<long>(i)}))
             throw Invalid("piece " + std::to_string(k) + " and obstacle " + std::to_string(i) +
                           " have meeting bounding boxes and no separating line");
         }

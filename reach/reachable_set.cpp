@@ -1,6 +1,5 @@
 #include "reach/reachable_set.hpp"
 
-#include <CGAL/convex_hull_2.h>
 #include <CGAL/intersections.h>
 
 #include <algorithm>
@@ -52,15 +51,17 @@ bool ExactBoxesMeet(const A& a, const B& b) {
 
 // True iff every vertex of `poly` is strictly right of the directed line p -> q.
 bool AllStrictlyRight(const ExactPoint& p, const ExactPoint& q, const ExactPolygon& poly) {
-  for (auto v = poly.vertices_begin(); v != poly.vertices_end(); ++v) {
-    if (CGAL::orientation(p, q, *v) != CGAL::RIGHT_TURN) return false;
+  for (const auto& v : poly.vertices()) {
+    if (CGAL::orientation(p, q, v) != CGAL::RIGHT_TURN) return false;
   }
   return true;
 }
 
+// Vertices are read directly: iterating edges would construct a lazy segment per edge.
 bool InsideConvex(const ExactPolygon& convex, const ExactPoint& v) {
-  for (auto e = convex.edges_begin(); e != convex.edges_end(); ++e) {
-    if (CGAL::orientation(e->source(), e->target(), v) == CGAL::RIGHT_TURN) return false;
+  const std::size_t n = convex.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (CGAL::orientation(convex[i], convex[(i + 1) % n], v) == CGAL::RIGHT_TURN) return false;
   }
   return true;
 }
@@ -80,13 +81,15 @@ std::optional<SeparationWitness> Separate(const ExactPolygon& piece, const Exact
     }
     return w;
   };
-  for (auto e = piece.edges_begin(); e != piece.edges_end(); ++e) {
-    if (AllStrictlyRight(e->source(), e->target(), part))
-      return line(e->source(), e->target(), true);
+  for (std::size_t i = 0, n = piece.size(); i < n; ++i) {
+    if (AllStrictlyRight(piece[i], piece[(i + 1) % n], part)) {
+      return line(piece[i], piece[(i + 1) % n], true);
+    }
   }
-  for (auto e = part.edges_begin(); e != part.edges_end(); ++e) {
-    if (AllStrictlyRight(e->source(), e->target(), piece))
-      return line(e->source(), e->target(), false);
+  for (std::size_t i = 0, n = part.size(); i < n; ++i) {
+    if (AllStrictlyRight(part[i], part[(i + 1) % n], piece)) {
+      return line(part[i], part[(i + 1) % n], false);
+    }
   }
   return std::nullopt;
 }
@@ -175,27 +178,65 @@ ReachableSet ReachableSet::Build(const std::vector<geometry::Point2>& prediction
                                << sigma_y[k] << ")");
     set.boxes_.push_back({geometry::ToExact(p), FT(sigma_x[k]) + grow, FT(sigma_y[k]) + grow});
   }
+  // Corner types in counter-clockwise order of their outward directions: SE, NE, NW, SW.
   std::vector<std::array<ExactPoint, 4>> corners(n1);
   for (std::size_t k = 0; k < n1; ++k) {
     const auto& b = set.boxes_[k];
     const FT x0 = b.center.x() - b.half_x, x1 = b.center.x() + b.half_x;
     const FT y0 = b.center.y() - b.half_y, y1 = b.center.y() + b.half_y;
-    corners[k] = {ExactPoint(x0, y0), ExactPoint(x1, y0), ExactPoint(x1, y1), ExactPoint(x0, y1)};
+    corners[k] = {ExactPoint(x1, y0), ExactPoint(x1, y1), ExactPoint(x0, y1), ExactPoint(x0, y0)};
   }
+  const bool may_degenerate = robot_radius == 0 && CGAL::is_zero(chord_margin);
   set.pieces_.reserve(n1 - 1);
   for (std::size_t k = 0; k + 1 < n1; ++k) {
+    // Which box reaches farther along each axis direction. The common growth r + m cancels, so
+    // the exact comparison is of (centre +- sigma) of the two boxes, decided on the doubles'
+    // exact values; equal inputs are recognised without any arithmetic.
+    auto further = [&](int axis, int sign) {  // 0: box k, 1: box k+1, -1: tie
+      const auto& a = prediction[k];
+      const auto& b = prediction[k + 1];
+      const double ca = axis == 0 ? a.x : a.y, cb = axis == 0 ? b.x : b.y;
+      const double sa = axis == 0 ? sigma_x[k] : sigma_y[k];
+      const double sb = axis == 0 ? sigma_x[k + 1] : sigma_y[k + 1];
+      if (ca == cb && sa == sb) return -1;
+      const auto c = sign > 0 ? CGAL::compare(FT(ca) + FT(sa), FT(cb) + FT(sb))
+                              : CGAL::compare(FT(cb) - FT(sb), FT(ca) - FT(sa));
+      return c == CGAL::EQUAL ? -1 : (c == CGAL::LARGER ? 0 : 1);
+    };
+    // Extreme box in the directions -y, +x, +y, -x (the starts of the quadrants SE, NE, NW, SW).
+    const std::array<int, 4> extreme{further(1, -1), further(0, +1), further(1, +1),
+                                     further(0, -1)};
+    // The support point in a quadrant is that quadrant's corner of one of the two boxes; it
+    // switches at most once (from the box extreme at the quadrant's start to the one extreme at
+    // its end), so the hull is at most two corners per quadrant.
     ReachablePiece piece;
     piece.step = static_cast<int>(k);
-    std::array<ExactPoint, 8> pts;
-    std::copy(corners[k].begin(), corners[k].end(), pts.begin());
-    std::copy(corners[k + 1].begin(), corners[k + 1].end(), pts.begin() + 4);
     std::vector<ExactPoint> hull;
-    CGAL::convex_hull_2(pts.begin(), pts.end(), std::back_inserter(hull));  // counter-clockwise
-    piece.hull = ExactPolygon(hull.begin(), hull.end());
-    piece.xmin = std::min(corners[k][0].x(), corners[k + 1][0].x());
-    piece.ymin = std::min(corners[k][0].y(), corners[k + 1][0].y());
-    piece.xmax = std::max(corners[k][2].x(), corners[k + 1][2].x());
-    piece.ymax = std::max(corners[k][2].y(), corners[k + 1][2].y());
+    for (int q = 0; q < 4; ++q) {
+      int first = extreme[q], last = extreme[(q + 1) % 4];
+      if (first < 0) first = last < 0 ? 0 : last;
+      if (last < 0) last = first;
+      hull.push_back(corners[k + first][q]);
+      if (last != first) hull.push_back(corners[k + last][q]);
+    }
+    // Consecutive corners are distinct unless a box has a zero half-width, which needs r + m = 0
+    // and a zero sigma; only then compare (point equality on corners that share a coordinate
+    // would defeat the interval filter and force exact arithmetic).
+    std::vector<ExactPoint> unique;
+    if (may_degenerate) {
+      for (const auto& p : hull) {
+        if (unique.empty() || !(unique.back() == p)) unique.push_back(p);
+      }
+      while (unique.size() > 1 && unique.front() == unique.back()) unique.pop_back();
+    } else {
+      unique = std::move(hull);
+    }
+    piece.hull = ExactPolygon(unique.begin(), unique.end());
+    auto pick = [&](int e) { return e < 0 ? 0 : e; };
+    piece.ymin = corners[k + pick(extreme[0])][0].y();
+    piece.xmax = corners[k + pick(extreme[1])][0].x();
+    piece.ymax = corners[k + pick(extreme[2])][1].y();
+    piece.xmin = corners[k + pick(extreme[3])][2].x();
     piece.bbox = IntervalBox(piece.xmin, piece.ymin, piece.xmax, piece.ymax);
     set.pieces_.push_back(std::move(piece));
   }

@@ -1,0 +1,112 @@
+// Reachable-set construction + exact safety decision (N = 50, 10 obstacles), and checking one
+// certificate with the independent checker. Run:
+//   build/benchmarks/reach/reach_benchmark --benchmark_repetitions=5
+//   --benchmark_report_aggregates_only=true
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+
+#include "proofs/checker.hpp"
+#include "reach/reachable_set.hpp"
+#include "verify/certificate.hpp"
+
+namespace {
+
+using namespace dtmr;
+
+// A gentle S-curve of 51 samples through a corridor with 10 obstacles on both sides: half of
+// them diamonds (their bounding boxes overlap the pieces, so separating axes are needed).
+struct Scene {
+  std::vector<geometry::Point2> prediction;
+  std::vector<double> sigma_x, sigma_y;
+  geometry::Map map = geometry::Map::Create({{-5, -10}, {20, -10}, {20, 10}, {-5, 10}}, {});
+  reach::FT margin = reach::ChordMargin(0.1, 1.5, 1.0);
+};
+
+Scene MakeScene() {
+  Scene s;
+  for (int k = 0; k <= 50; ++k) {
+    const double t = 0.1 * k;
+    s.prediction.push_back({3.0 * t, std::sin(0.6 * t)});
+    s.sigma_x.push_back(0.02 + 0.004 * k);
+    s.sigma_y.push_back(0.03 + 0.005 * k);
+  }
+  // Ten diamonds alternating above and below the path, each pushed as close as the exact test
+  // allows (bisection on its offset) plus 1 mm: their boxes overlap the pieces, so most pairs
+  // need the separating-axis test, as near a narrow passage.
+  const geometry::Polygon2 workspace{{-5, -10}, {20, -10}, {20, 10}, {-5, 10}};
+  const auto set = reach::ReachableSet::Build(s.prediction, s.sigma_x, s.sigma_y, 0.3, s.margin);
+  auto diamond = [](double cx, double cy) {
+    return geometry::Polygon2{{cx, cy - 0.5}, {cx + 0.5, cy}, {cx, cy + 0.5}, {cx - 0.5, cy}};
+  };
+  std::vector<geometry::Polygon2> obstacles;
+  for (int i = 0; i < 10; ++i) {
+    const double cx = 0.75 + 1.4 * i, side = i % 2 ? 1.0 : -1.0;
+    const double cy = std::sin(0.6 * cx / 3.0);
+    double lo = 0.0, hi = 3.0;  // unsafe at lo, safe at hi
+    for (int it = 0; it < 30; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      const reach::ExactFreeSpace one(
+          geometry::Map::Create(workspace, {diamond(cx, cy + side * mid)}));
+      (reach::CheckReachableSet(set, one).verdict == reach::Verdict::kSafe ? hi : lo) = mid;
+    }
+    obstacles.push_back(diamond(cx, cy + side * (hi + 1e-3)));
+  }
+  s.map = geometry::Map::Create(workspace, obstacles);
+  return s;
+}
+
+void BM_BuildAndDecide(benchmark::State& state) {
+  const Scene s = MakeScene();
+  const reach::ExactFreeSpace free_space(s.map);
+  reach::SafetyOptions options;
+  options.collect_witnesses = state.range(0) != 0;
+  for (auto _ : state) {
+    const auto set = reach::ReachableSet::Build(s.prediction, s.sigma_x, s.sigma_y, 0.3, s.margin);
+    const auto result = reach::CheckReachableSet(set, free_space, options);
+    if (result.verdict != reach::Verdict::kSafe) state.SkipWithError("scene should be safe");
+    benchmark::DoNotOptimize(result.exact_tests);
+  }
+  const auto set = reach::ReachableSet::Build(s.prediction, s.sigma_x, s.sigma_y, 0.3, s.margin);
+  const auto r = reach::CheckReachableSet(set, free_space, options);
+  state.counters["box_rejections"] = r.box_rejections;
+  state.counters["sat_tests"] = r.exact_tests;
+}
+BENCHMARK(BM_BuildAndDecide)->Arg(0)->Arg(1)->ArgName("witnesses")->Unit(benchmark::kMicrosecond);
+
+void BM_BuildOnly(benchmark::State& state) {
+  const Scene s = MakeScene();
+  for (auto _ : state) {
+    auto set = reach::ReachableSet::Build(s.prediction, s.sigma_x, s.sigma_y, 0.3, s.margin);
+    benchmark::DoNotOptimize(set);
+  }
+}
+BENCHMARK(BM_BuildOnly)->Unit(benchmark::kMicrosecond);
+
+std::string CertificateText(const Scene& s) {
+  const reach::ExactFreeSpace free_space(s.map);
+  reach::SafetyOptions options;
+  options.collect_witnesses = true;
+  const auto set = reach::ReachableSet::Build(s.prediction, s.sigma_x, s.sigma_y, 0.3, s.margin);
+  const auto result = reach::CheckReachableSet(set, free_space, options);
+  verify::MotionBounds motion{reach::FT(0.1), reach::FT(1.5), reach::FT(1.0), s.margin};
+  return verify::MakeCertificate({"bench", "c", "f", 0, 0.0}, s.map, {}, s.prediction, s.sigma_x,
+                                 s.sigma_y, 0.3, motion, result)
+      .dump();
+}
+
+void BM_CheckCertificate(benchmark::State& state) {
+  const Scene s = MakeScene();
+  const std::string text = CertificateText(s);
+  for (auto _ : state) {
+    const auto r = proofs::CheckCertificate(text, nullptr, nullptr);
+    if (r.status != proofs::CheckStatus::kValid) state.SkipWithError(r.reason.c_str());
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["bytes"] = static_cast<double>(text.size());
+}
+BENCHMARK(BM_CheckCertificate)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
