@@ -4,6 +4,9 @@
 //   --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
+#include <CGAL/Boolean_set_operations_2.h>
+#include <CGAL/convex_hull_2.h>
+
 #include <cmath>
 
 #include "proofs/checker.hpp"
@@ -82,6 +85,49 @@ void BM_BuildOnly(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_BuildOnly)->Unit(benchmark::kMicrosecond);
+
+// Reference, same inputs: the generic CGAL hull of the 8 corners per piece (what Build did first).
+// Corners of one box share coordinates, so Epeck's interval filter fails on many comparisons.
+void BM_BuildWithGenericHull(benchmark::State& state) {
+  const Scene s = MakeScene();
+  const reach::FT grow = reach::FT(0.3) + s.margin;
+  for (auto _ : state) {
+    std::vector<std::array<reach::ExactPoint, 4>> corners;
+    for (std::size_t k = 0; k < s.prediction.size(); ++k) {
+      const reach::FT cx(s.prediction[k].x), cy(s.prediction[k].y);
+      const reach::FT hx = reach::FT(s.sigma_x[k]) + grow, hy = reach::FT(s.sigma_y[k]) + grow;
+      corners.push_back({reach::ExactPoint(cx - hx, cy - hy), reach::ExactPoint(cx + hx, cy - hy),
+                         reach::ExactPoint(cx + hx, cy + hy), reach::ExactPoint(cx - hx, cy + hy)});
+    }
+    std::size_t total = 0;
+    for (std::size_t k = 0; k + 1 < corners.size(); ++k) {
+      std::vector<reach::ExactPoint> pts(corners[k].begin(), corners[k].end());
+      pts.insert(pts.end(), corners[k + 1].begin(), corners[k + 1].end());
+      std::vector<reach::ExactPoint> hull;
+      CGAL::convex_hull_2(pts.begin(), pts.end(), std::back_inserter(hull));
+      total += hull.size();
+    }
+    benchmark::DoNotOptimize(total);
+  }
+}
+BENCHMARK(BM_BuildWithGenericHull)->Unit(benchmark::kMicrosecond);
+
+// Reference, same pieces and obstacles: CGAL's regularized Boolean do_intersect for every pair
+// (arrangement-based; it also calls touching polygons disjoint, so it cannot decide a verdict).
+void BM_RegularizedBooleanReference(benchmark::State& state) {
+  const Scene s = MakeScene();
+  const reach::ExactFreeSpace free_space(s.map);
+  const auto set = reach::ReachableSet::Build(s.prediction, s.sigma_x, s.sigma_y, 0.3, s.margin);
+  for (auto _ : state) {
+    int hits = 0;
+    for (const auto& piece : set.pieces()) {
+      for (const auto& part : free_space.parts())
+        hits += CGAL::do_intersect(piece.hull, part.polygon);
+    }
+    benchmark::DoNotOptimize(hits);
+  }
+}
+BENCHMARK(BM_RegularizedBooleanReference)->Unit(benchmark::kMicrosecond);
 
 std::string CertificateText(const Scene& s) {
   const reach::ExactFreeSpace free_space(s.map);

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -40,7 +41,9 @@ Source Certified(const std::string& name, const sim::Scenario& scenario, int str
   verify::CampaignOptions co;
   co.episodes = 4;
   const auto bounds = reach::DeviationBounds::Estimate(verify::CollectDeviations(scenario, co), {});
-  const fs::path dir = fs::path(DTMR_BINARY_DIR) / "tests" / "proofs" / ("corpus_" + name);
+  // Per process: ctest runs each test of this file as its own process, possibly in parallel.
+  const fs::path dir =
+      fs::temp_directory_path() / ("dtmr_corpus_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   verify::CertifyOptions opt;
   opt.stride = stride;
@@ -54,18 +57,23 @@ Source Certified(const std::string& name, const sim::Scenario& scenario, int str
   std::string error;
   EXPECT_TRUE(ParseTrustedInputs(c.trusted_text, &c.trusted, &error)) << error;
   EXPECT_TRUE(ParseTrustedBounds(c.bounds_text, &c.bounds, &error)) << error;
+  fs::remove_all(dir);
   return c;
 }
 
 // The shipped scenario, and a variant whose obstacles are diamonds next to the route: with
 // axis-aligned blocks nearly every safe pair is decided by bounding boxes, with diamonds many
 // need a separating line, so the witnesses are exercised too.
-const std::vector<Source>& GetCorpus() {
-  static const std::vector<Source> corpus = [] {
-    const std::string path = std::string(DTMR_SOURCE_DIR) + "/scenarios/paper_sim.yaml";
-    std::vector<Source> out;
-    out.push_back(Certified("paper_sim", sim::LoadScenario(path), 20));
-    std::string yaml = ReadFileToString(path);
+const Source& Shipped() {
+  static const Source source =
+      Certified("paper_sim",
+                sim::LoadScenario(std::string(DTMR_SOURCE_DIR) + "/scenarios/paper_sim.yaml"), 20);
+  return source;
+}
+
+const Source& Diamonds() {
+  static const Source source = [] {
+    std::string yaml = ReadFileToString(std::string(DTMR_SOURCE_DIR) + "/scenarios/paper_sim.yaml");
     const auto begin = yaml.find("obstacles:");
     const auto end = yaml.find("failure_onset:");
     yaml.replace(begin, end - begin, R"(obstacles:
@@ -75,14 +83,21 @@ const std::vector<Source>& GetCorpus() {
   - {name: d4, polygon: [[20.5, 3.3], [21.3, 4.1], [20.5, 4.9], [19.7, 4.1]]}
   - {name: tri, polygon: [[6.0, -4.5], [8.0, -4.5], [7.0, -3.6]]}
 )");
-    out.push_back(Certified("diamonds", sim::ParseScenario(yaml, "diamonds.yaml"), 10));
-    return out;
+    return Certified("diamonds", sim::ParseScenario(yaml, "diamonds.yaml"), 10);
   }();
-  return corpus;
+  return source;
+}
+
+// The shipped scenario, and a variant whose obstacles are diamonds next to the route: with
+// axis-aligned blocks nearly every safe pair is decided by bounding boxes, with diamonds many
+// need a separating line, so the witnesses are exercised too.
+std::vector<const Source*> GetCorpus() {
+  return {&Shipped(), &Diamonds()};
 }
 
 TEST(Checker, EveryCertificateOfTheShippedScenarioIsValid) {
-  for (const Source& c : GetCorpus()) {
+  for (const Source* source : GetCorpus()) {
+    const Source& c = *source;
     ASSERT_GT(c.certificates.size(), 50u);
     int safe = 0, unsafe = 0, witnessed = 0;
     for (const auto& text : c.certificates) {
@@ -185,8 +200,8 @@ bool Rejected(const CheckResult& r) {
 TEST(Checker, TamperedCertificatesAreRejected) {
   const auto& corpus = GetCorpus();
   std::vector<int> witnessed;  // safe certificates of the diamond map with separating lines
-  for (std::size_t i = 0; i < corpus[1].certificates.size(); ++i) {
-    const json j = json::parse(corpus[1].certificates[i]);
+  for (std::size_t i = 0; i < corpus[1]->certificates.size(); ++i) {
+    const json j = json::parse(corpus[1]->certificates[i]);
     if (j["verdict"] == "safe" && !j["separations"].empty()) witnessed.push_back(int(i));
   }
   ASSERT_FALSE(witnessed.empty());
@@ -198,7 +213,7 @@ TEST(Checker, TamperedCertificatesAreRejected) {
     const int kind_index = m.Int(0, 11);
     const bool wants_witness =
         (kind_index == 5 || kind_index == 6 || kind_index == 7 || kind_index == 10) && m.Int(0, 3);
-    const Source& c = corpus[wants_witness ? 1 : m.Int(0, 1)];
+    const Source& c = *corpus[wants_witness ? 1 : m.Int(0, 1)];
     const std::string& text =
         wants_witness ? c.certificates[witnessed[m.Int(0, static_cast<int>(witnessed.size()) - 1)]]
                       : c.certificates[m.Int(0, static_cast<int>(c.certificates.size()) - 1)];
@@ -368,7 +383,7 @@ TEST(Checker, TamperedCertificatesAreRejected) {
 // Without the trusted inputs a shrunk sigma may still prove its own (weaker) statement; with
 // them it never passes.
 TEST(Checker, ShrunkSigmaIsCaughtOnlyWithTrustedBounds) {
-  const Source& c = GetCorpus()[0];
+  const Source& c = Shipped();
   int caught_without = 0, tried = 0;
   for (const auto& text : c.certificates) {
     json cert = json::parse(text);
@@ -384,7 +399,7 @@ TEST(Checker, ShrunkSigmaIsCaughtOnlyWithTrustedBounds) {
 }
 
 TEST(Checker, MalformedInputIsUnreadableNotACrash) {
-  const Source& c = GetCorpus()[0];
+  const Source& c = Shipped();
   const std::string good = c.certificates.front();
   json base = json::parse(good);
   std::vector<std::pair<std::string, std::string>> cases;
@@ -444,8 +459,9 @@ int RunCheck(const std::string& args) {
 }
 
 TEST(Checker, ExitCodesOfTheStandaloneProgram) {
-  const Source& c = GetCorpus()[0];
-  const fs::path dir = fs::path(DTMR_BINARY_DIR) / "tests" / "proofs" / "exit_codes";
+  const Source& c = Shipped();
+  const fs::path dir =
+      fs::temp_directory_path() / ("dtmr_exit_codes_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   json cert = json::parse(c.certificates.front());
   WriteFileAtomically(dir / "good.json", cert.dump());
@@ -466,6 +482,7 @@ TEST(Checker, ExitCodesOfTheStandaloneProgram) {
                      (dir / "good.json").string()),
             2);
   EXPECT_EQ(RunCheck(""), 2);
+  fs::remove_all(dir);
 }
 
 }  // namespace
