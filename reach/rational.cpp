@@ -1,6 +1,7 @@
 #include "reach/rational.hpp"
 
 #include <cmath>
+#include <limits>
 
 #include "common/throw.hpp"
 
@@ -21,7 +22,7 @@ bool ParseRational(const std::string& text, mpq_class* value) {
   const std::size_t slash = text.find('/');
   auto digits = [](const std::string& s, bool allow_sign) {
     std::size_t i = allow_sign && !s.empty() && s[0] == '-' ? 1 : 0;
-    if (i >= s.size() || s.size() > 100000) return false;
+    if (i >= s.size() || s.size() > 2000) return false;  // more digits: not a bound we take
     for (; i < s.size(); ++i) {
       if (s[i] < '0' || s[i] > '9') return false;
     }
@@ -38,7 +39,8 @@ bool ParseRational(const std::string& text, mpq_class* value) {
 }
 
 double RoundUpToDouble(const mpq_class& value) {
-  double d = value.get_d();  // truncates towards zero
+  double d = value.get_d();  // truncates towards zero; +-inf beyond the double range
+  if (!std::isfinite(d)) return value > 0 ? INFINITY : -std::numeric_limits<double>::max();
   if (mpq_class(d) < value) d = std::nextafter(d, INFINITY);
   return d;
 }

@@ -10,9 +10,10 @@ namespace dtmr::reach {
 // "p/q" in lowest terms ("p" when q = 1). Precondition: finite.
 std::string ExactRationalString(double value);
 std::string RationalString(const mpq_class& value);
-// Strict "p/q" or "p" (optional '-', decimal digits, q > 0). Returns false otherwise.
+// Strict "p/q" or "p" (optional '-', at most 2000 decimal digits each, q > 0). Returns false
+// otherwise.
 bool ParseRational(const std::string& text, mpq_class* value);
-// The smallest double >= value.
+// The smallest double >= value (+infinity above the double range).
 double RoundUpToDouble(const mpq_class& value);
 
 }  // namespace dtmr::reach

@@ -108,6 +108,10 @@ TEST(Rational, ExactTextOfDoubles) {
   }
   EXPECT_GT(mpq_class(RoundUpToDouble(mpq_class(1, 3))), mpq_class(1, 3));  // 1/3 is no double
   EXPECT_EQ(RoundUpToDouble(mpq_class(0.1)), 0.1);
+  mpz_class huge;
+  mpz_ui_pow_ui(huge.get_mpz_t(), 10, 400);
+  EXPECT_EQ(RoundUpToDouble(mpq_class(huge)), INFINITY);  // beyond doubles: unbounded
+  EXPECT_FALSE(ParseRational(std::string(3000, '9'), &q));
   EXPECT_GE(mpq_class(RoundUpToDouble(mpq_class(-1, 3))), mpq_class(-1, 3));
 }
 

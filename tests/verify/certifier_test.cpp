@@ -106,6 +106,37 @@ TEST(Certifier, CertifiesEveryPairAndWritesTheTables) {
   for (const auto& v : unknown.steps) EXPECT_EQ(v.verdict, "unknown") << v.summary;
 }
 
+// A non-convex obstacle: verdicts are still exact (through its convex partition), but the checker
+// takes convex polygons only, so no certificates are written and the report says why.
+TEST(Certifier, NonConvexMapGetsVerdictsButNoCertificates) {
+  std::string yaml = ReadFileToString(std::string(DTMR_SOURCE_DIR) + "/scenarios/paper_sim.yaml");
+  const auto begin = yaml.find("obstacles:");
+  const auto end = yaml.find("failure_onset:");
+  yaml.replace(begin, end - begin, R"(obstacles:
+  - {name: ell, polygon: [[9.0, 1.0], [12.0, 1.0], [12.0, 2.0], [10.0, 2.0], [10.0, 4.0], [9.0, 4.0]]}
+)");
+  const auto s = sim::ParseScenario(yaml, "ell.yaml");
+  ASSERT_EQ(s.map.obstacle_parts().size(), 2u);
+  CampaignOptions co;
+  co.episodes = 1;
+  co.duration = 10;
+  const auto bounds = reach::DeviationBounds::Estimate(CollectDeviations(s, co), {});
+  CertifyOptions opt;
+  opt.stride = 50;
+  const fs::path dir = fs::path(DTMR_BINARY_DIR) / "tests" / "verify" / "nonconvex_out";
+  fs::remove_all(dir);
+  const auto report = Certify(s, bounds, opt, dir.string());
+  EXPECT_FALSE(report.certificates_written);
+  EXPECT_NE(report.note.find("not convex"), std::string::npos) << report.note;
+  EXPECT_FALSE(fs::exists(dir / "certificates"));
+  int decided = 0;
+  for (const auto& v : report.steps) {
+    decided += v.verdict == "safe" || v.verdict == "unsafe";
+    EXPECT_TRUE(v.certificate.empty());
+  }
+  EXPECT_GT(decided, 0);
+}
+
 TEST(Certifier, RejectsBadOptions) {
   CertifyOptions o;
   o.stride = 0;
