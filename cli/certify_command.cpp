@@ -30,15 +30,15 @@ int RunBounds(const BoundsCommandOptions& o) {
   } else if (o.estimator == "conformal") {
     bo.estimator = reach::Estimator::kConformal;
   } else {
-    throw InputError("", 0, "--estimator", "must be max or conformal, got " + o.estimator);
+    throw InputError("command line", 0, "--estimator", "must be max or conformal, got " + o.estimator);
   }
   bo.alpha = o.alpha;
   std::string why;
-  if (!bo.IsValid(&why)) throw InputError("", 0, "--alpha", why);
+  if (!bo.IsValid(&why)) throw InputError("command line", 0, "--alpha", why);
   verify::CampaignOptions co;
   co.episodes = o.episodes;
   co.seed = o.seed;
-  if (!co.IsValid(&why)) throw InputError("", 0, "--episodes", why);
+  if (!co.IsValid(&why)) throw InputError("command line", 0, "--episodes", why);
   Progress progress("bounds");
   const auto recorder = verify::CollectDeviations(scenario, co, [&](int done, int total) {
     progress.Update(done, total, std::to_string(done) + "/" + std::to_string(total) + " episodes");
@@ -61,7 +61,7 @@ struct CertifyCommandOptions {
 int RunCertify(const CertifyCommandOptions& o) {
   const sim::Scenario scenario = sim::LoadScenario(o.scenario);
   if (o.model.empty() == o.bounds.empty())
-    throw InputError("", 0, "--model/--bounds", "give exactly one of --model DIR or --bounds FILE");
+    throw InputError("command line", 0, "--model/--bounds", "give exactly one of --model DIR or --bounds FILE");
   const std::string bounds_file =
       o.bounds.empty() ? (std::filesystem::path(o.model) / "bounds.json").string() : o.bounds;
   const auto bounds = reach::DeviationBounds::Load(bounds_file);
@@ -74,7 +74,7 @@ int RunCertify(const CertifyCommandOptions& o) {
   co.stride = o.stride;
   co.seed = o.seed;
   std::string why;
-  if (!co.IsValid(&why)) throw InputError("", 0, "--stride", why);
+  if (!co.IsValid(&why)) throw InputError("command line", 0, "--stride", why);
   Progress progress("certify");
   const auto report = verify::Certify(scenario, bounds, co, o.out, [&](int done, int total) {
     progress.Update(done, total, std::to_string(done) + "/" + std::to_string(total) + " pairs");

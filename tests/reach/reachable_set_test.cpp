@@ -94,6 +94,34 @@ RC_GTEST_PROP(ReachableSetProperty, WorstCaseArcNeedsTheChordMargin, ()) {
   RC_ASSERT(!InAnyPiece(without, p));
 }
 
+// LambdaOf is exact: a point of the piece gets a lambda whose box holds it; points of the
+// inflated bounding box outside the hull get none.
+RC_GTEST_PROP(ReachableSetProperty, LambdaWitnessesMembership, ()) {
+  auto coord = [] { return *rc::gen::inRange(-5000, 5000) / 1000.0; };
+  auto width = [] { return *rc::gen::inRange(0, 1000) / 1000.0; };
+  const std::vector<Point2> pred{{coord(), coord()}, {coord(), coord()}};
+  const std::vector<double> sx{width(), width()}, sy{width(), width()};
+  const auto set = ReachableSet::Build(pred, sx, sy, 0.1, ChordMargin(0.1, 1, 1));
+  const auto& piece = set.pieces()[0];
+  for (int i = 0; i < 20; ++i) {
+    const double u = *rc::gen::inRange(0, 1001) / 1000.0, v = *rc::gen::inRange(0, 1001) / 1000.0;
+    const double x = CGAL::to_double(piece.xmin) * (1 - u) + CGAL::to_double(piece.xmax) * u;
+    const double y = CGAL::to_double(piece.ymin) * (1 - v) + CGAL::to_double(piece.ymax) * v;
+    const ExactPoint q(x, y);
+    const auto lambda = set.LambdaOf(0, q);
+    RC_ASSERT(lambda.has_value() == geometry::ClosedContains(piece.hull, q));
+    if (lambda) {
+      const auto& b0 = set.boxes()[0];
+      const auto& b1 = set.boxes()[1];
+      const FT l = *lambda;
+      const FT cx = (1 - l) * b0.center.x() + l * b1.center.x();
+      const FT cy = (1 - l) * b0.center.y() + l * b1.center.y();
+      RC_ASSERT(CGAL::abs(q.x() - cx) <= (1 - l) * b0.half_x + l * b1.half_x);
+      RC_ASSERT(CGAL::abs(q.y() - cy) <= (1 - l) * b0.half_y + l * b1.half_y);
+    }
+  }
+}
+
 geometry::Map BigMap(std::vector<Polygon2> obstacles) {
   return geometry::Map::Create({{-100, -100}, {100, -100}, {100, 100}, {-100, 100}},
                                std::move(obstacles));
