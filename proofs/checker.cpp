@@ -188,6 +188,9 @@ bool ParseTrustedInputs(const std::string& text, TrustedInputs* out, std::string
   } catch (const Malformed& e) {
     *error = e.what();
     return false;
+  } catch (const json::exception& e) {
+    *error = std::string("malformed: ") + e.what();
+    return false;
   }
 }
 
@@ -224,6 +227,9 @@ bool ParseTrustedBounds(const std::string& text, TrustedBounds* out, std::string
     return true;
   } catch (const Malformed& e) {
     *error = e.what();
+    return false;
+  } catch (const json::exception& e) {
+    *error = std::string("malformed: ") + e.what();
     return false;
   }
 }
@@ -467,6 +473,9 @@ CheckResult CheckCertificate(const std::string& text, const TrustedInputs* trust
   } catch (const json::exception& e) {
     result.status = CheckStatus::kUnreadable;
     result.reason = std::string("malformed: ") + e.what();
+  } catch (const std::exception& e) {  // never valid; reported, never a crash
+    result.status = CheckStatus::kUnreadable;
+    result.reason = std::string("cannot check: ") + e.what();
   }
   return result;
 }

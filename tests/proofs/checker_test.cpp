@@ -451,6 +451,26 @@ TEST(Checker, MalformedInputIsUnreadableNotACrash) {
   }
 }
 
+TEST(Checker, MalformedTrustedFilesAreErrorsNotCrashes) {
+  const Source& c = Shipped();
+  TrustedInputs t;
+  TrustedBounds b;
+  std::string error;
+  for (const std::string& text :
+       {std::string("[]"), std::string("{\"format\": 3}"), c.trusted_text.substr(0, 50),
+        std::string("{\"format\": \"dtmr-trusted-inputs\", \"version\": 1, \"failures\": []}")}) {
+    EXPECT_FALSE(ParseTrustedInputs(text, &t, &error)) << text;
+    EXPECT_FALSE(error.empty());
+    EXPECT_FALSE(ParseTrustedBounds(text, &b, &error)) << text;
+  }
+  json bad = json::parse(c.bounds_text);
+  bad["pairs"][0]["sigma_x"][3] = "1/0";
+  EXPECT_FALSE(ParseTrustedBounds(bad.dump(), &b, &error));
+  bad = json::parse(c.trusted_text);
+  bad["obstacles"][0]["polygon"] = {{"0", "0"}, {"2", "2"}, {"2", "0"}, {"0", "2"}};
+  EXPECT_FALSE(ParseTrustedInputs(bad.dump(), &t, &error));
+}
+
 int RunCheck(const std::string& args) {
   const std::string cmd =
       std::string(DTMR_BINARY_DIR) + "/proofs/dtmr-check " + args + " 2>/dev/null >/dev/null";
