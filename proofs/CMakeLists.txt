@@ -16,3 +16,13 @@ install(TARGETS dtmr_proofs dtmr-check EXPORT dtmrTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES checker.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/dtmr/proofs)
+
+# Keep the trusted base small: fail the configure step if anything else gets linked in.
+foreach(t dtmr_proofs dtmr-check)
+  get_target_property(libs ${t} LINK_LIBRARIES)
+  foreach(l IN LISTS libs)
+    if(NOT l MATCHES "^(dtmr_proofs|dtmr_dep::gmp|nlohmann_json::nlohmann_json)$")
+      message(FATAL_ERROR "proofs/: ${t} may link only GMP and nlohmann-json, not '${l}'")
+    endif()
+  endforeach()
+endforeach()
