@@ -4,8 +4,10 @@ file(READ ${PROJECT_SOURCE_DIR}/scenarios/paper_sim.yaml DTMR_PAPER_SIM_YAML)
 configure_file(embedded_scenarios.hpp.in ${DTMR_EMBEDDED_HEADER} @ONLY)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenarios/paper_sim.yaml)
 
-add_executable(dtmr main.cpp simulate_command.cpp tree_command.cpp recovery_command.cpp)
+add_executable(dtmr main.cpp simulate_command.cpp tree_command.cpp recovery_command.cpp
+               certify_command.cpp check_command.cpp)
 target_include_directories(dtmr PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(dtmr PRIVATE dtmr::sim dtmr::trees dtmr::recovery CLI11::CLI11)
+target_link_libraries(dtmr PRIVATE dtmr::sim dtmr::trees dtmr::recovery dtmr::verify dtmr::proofs
+                                   CLI11::CLI11)
 dtmr_set_warnings(dtmr)
 install(TARGETS dtmr EXPORT dtmrTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -13,5 +13,7 @@ struct Context {
 void AddSimulateCommands(CLI::App& app, Context& context);  // simulate, demo
 void AddTreeCommands(CLI::App& app, Context& context);      // tree fit|predict|margin|knn
 void AddRecoveryCommands(CLI::App& app, Context& context);  // train, run, explain, campaign
+void AddCertifyCommands(CLI::App& app, Context& context);   // bounds, certify
+void AddCheckCommands(CLI::App& app, Context& context);     // check
 
 }  // namespace dtmr::cli

@@ -14,6 +14,8 @@ int main(int argc, char** argv) {
   dtmr::cli::AddSimulateCommands(app, context);
   dtmr::cli::AddTreeCommands(app, context);
   dtmr::cli::AddRecoveryCommands(app, context);
+  dtmr::cli::AddCertifyCommands(app, context);
+  dtmr::cli::AddCheckCommands(app, context);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
