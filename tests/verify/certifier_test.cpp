@@ -41,19 +41,20 @@ reach::DeviationRecorder Episodes(const sim::Scenario& s, const std::string& c,
 }
 
 // Split-conformal coverage on fresh episodes: for a fresh episode the per-episode score is
-// <= sigma with probability >= 1 - alpha. Checked averaged over steps and axes on 40 fresh
-// episodes (the average has far less spread than one binomial of 40).
+// <= sigma with probability >= 1 - alpha. Checked averaged over steps and axes on 80 fresh
+// episodes. The steps of one episode are correlated, so the spread is that of ~80 draws plus the
+// calibration's own (coverage ~ Beta(32, 8) for n = 39): about 0.08 in all, hence the 0.12 slack.
 TEST(Certifier, ConformalBoundsCoverFreshEpisodes) {
   const auto s = Shipped();
   reach::BoundsOptions o;
   o.estimator = reach::Estimator::kConformal;
   o.alpha = 0.2;
-  const auto cal = Episodes(s, "c0", "f2", 19, 1000);
+  const auto cal = Episodes(s, "c0", "f2", 39, 1000);
   const auto bounds = reach::DeviationBounds::Estimate(cal, o);
   const auto* b = bounds.Find("c0", "f2");
   ASSERT_NE(b, nullptr);
   ASSERT_TRUE(b->Bounded());
-  const auto fresh = Episodes(s, "c0", "f2", 40, 5000);
+  const auto fresh = Episodes(s, "c0", "f2", 80, 5000);
   const auto& scores = fresh.scores().at({"c0", "f2"});
   long covered = 0, total = 0;
   for (std::size_t j = 0; j < scores.x.size(); ++j) {
@@ -61,8 +62,8 @@ TEST(Certifier, ConformalBoundsCoverFreshEpisodes) {
     for (double v : scores.y[j]) covered += v <= b->sigma_y[j], ++total;
   }
   const double coverage = double(covered) / total;
-  std::cout << "[ coverage ] conformal level 0.8 on 40 fresh episodes: " << coverage << "\n";
-  EXPECT_GE(coverage, 0.8 - 0.1);
+  std::cout << "[ coverage ] conformal level 0.8 on 80 fresh episodes: " << coverage << "\n";
+  EXPECT_GE(coverage, 0.8 - 0.12);
   // The max estimator is never below the conformal one on the same scores.
   const auto max_bounds = reach::DeviationBounds::Estimate(cal, {});
   for (std::size_t j = 0; j < b->sigma_x.size(); ++j) {
