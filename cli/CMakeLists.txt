@@ -1,10 +1,13 @@
 # The default scenarios are embedded so that `dtmr demo` runs from anywhere.
 set(DTMR_EMBEDDED_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/cli/embedded_scenarios.hpp)
-file(READ ${PROJECT_SOURCE_DIR}/scenarios/paper_sim.yaml DTMR_PAPER_SIM_YAML)
+foreach(s paper_sim jackal_lab jackal_ellipse)
+  string(TOUPPER ${s} S)
+  file(READ ${PROJECT_SOURCE_DIR}/scenarios/${s}.yaml DTMR_${S}_YAML)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenarios/${s}.yaml)
+endforeach()
 configure_file(embedded_scenarios.hpp.in ${DTMR_EMBEDDED_HEADER} @ONLY)
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenarios/paper_sim.yaml)
 
-add_executable(dtmr main.cpp simulate_command.cpp tree_command.cpp recovery_command.cpp
+add_executable(dtmr main.cpp simulate_command.cpp demo_command.cpp tree_command.cpp recovery_command.cpp
                certify_command.cpp check_command.cpp)
 target_include_directories(dtmr PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(dtmr PRIVATE dtmr::sim dtmr::trees dtmr::recovery dtmr::verify dtmr::proofs

@@ -30,7 +30,8 @@ int RunBounds(const BoundsCommandOptions& o) {
   } else if (o.estimator == "conformal") {
     bo.estimator = reach::Estimator::kConformal;
   } else {
-    throw InputError("command line", 0, "--estimator", "must be max or conformal, got " + o.estimator);
+    throw InputError("command line", 0, "--estimator",
+                     "must be max or conformal, got " + o.estimator);
   }
   bo.alpha = o.alpha;
   std::string why;
@@ -61,7 +62,8 @@ struct CertifyCommandOptions {
 int RunCertify(const CertifyCommandOptions& o) {
   const sim::Scenario scenario = sim::LoadScenario(o.scenario);
   if (o.model.empty() == o.bounds.empty())
-    throw InputError("command line", 0, "--model/--bounds", "give exactly one of --model DIR or --bounds FILE");
+    throw InputError("command line", 0, "--model/--bounds",
+                     "give exactly one of --model DIR or --bounds FILE");
   const std::string bounds_file =
       o.bounds.empty() ? (std::filesystem::path(o.model) / "bounds.json").string() : o.bounds;
   const auto bounds = reach::DeviationBounds::Load(bounds_file);

@@ -10,7 +10,8 @@ struct Context {
   int exit_code = 0;
 };
 
-void AddSimulateCommands(CLI::App& app, Context& context);  // simulate, demo
+void AddSimulateCommands(CLI::App& app, Context& context);  // simulate
+void AddDemoCommand(CLI::App& app, Context& context);       // demo
 void AddTreeCommands(CLI::App& app, Context& context);      // tree fit|predict|margin|knn
 void AddRecoveryCommands(CLI::App& app, Context& context);  // train, run, explain, campaign
 void AddCertifyCommands(CLI::App& app, Context& context);   // bounds, certify

@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "dtmr 0.1.0");
   dtmr::cli::Context context;
   dtmr::cli::AddSimulateCommands(app, context);
+  dtmr::cli::AddDemoCommand(app, context);
   dtmr::cli::AddTreeCommands(app, context);
   dtmr::cli::AddRecoveryCommands(app, context);
   dtmr::cli::AddCertifyCommands(app, context);

@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "cli/commands.hpp"
+#include "cli/pipeline.hpp"
 #include "cli/progress.hpp"
 #include "common/atomic_file.hpp"
 #include "common/exact_double.hpp"
@@ -40,28 +41,14 @@ recovery::TrainingResult TrainModel(const sim::Scenario& scenario, const std::st
   return result;
 }
 
-// One episode under a policy: "none", "dt-only", "full" (with the uncertainty scheme).
-struct RunSpec {
-  std::string failure = "nominal", policy = "full", uncertainty = "knn";
-  std::uint64_t seed = 1;
-  double onset = -1;
-  bool trust_detection = false;
-  std::vector<std::string> add_failures;
-};
-
-struct RunOutcome {
-  sim::EpisodeResult episode;
-  std::unique_ptr<recovery::RecoveryLoop> loop;  // null for policy none
-};
-
 recovery::Uncertainty ParseUncertainty(const std::string& u) {
   if (u == "knn") return recovery::Uncertainty::kKnn;
   if (u == "boundary") return recovery::Uncertainty::kBoundary;
   throw InputError("", 0, "--uncertainty", "expected knn or boundary, got '" + u + "'");
 }
 
-RunOutcome RunPolicy(const sim::Scenario& scenario, const recovery::Model* model, const RunSpec& spec,
-                     const std::function<void(double)>& on_step) {
+RunOutcome RunPolicy(const sim::Scenario& scenario, const recovery::Model* model,
+                     const RunSpec& spec, const std::function<void(double)>& on_step) {
   scenario.ModelOf(spec.failure);
   sim::EpisodeOptions o;
   o.failure = spec.failure;
@@ -76,7 +63,8 @@ RunOutcome RunPolicy(const sim::Scenario& scenario, const recovery::Model* model
     return out;
   }
   if (spec.policy != "dt-only" && spec.policy != "full") {
-    throw InputError("", 0, "--policy", "expected none, dt-only or full, got '" + spec.policy + "'");
+    throw InputError("", 0, "--policy",
+                     "expected none, dt-only or full, got '" + spec.policy + "'");
   }
   recovery::RecoveryOptions ro;
   ro.mode = spec.policy == "full" ? recovery::Mode::kFull : recovery::Mode::kDtOnly;
@@ -91,7 +79,8 @@ RunOutcome RunPolicy(const sim::Scenario& scenario, const recovery::Model* model
 void WriteRun(const fs::path& dir, const sim::Scenario& scenario, const recovery::Model* model,
               const RunOutcome& run, const std::string& title) {
   sim::WriteEpisode(dir, scenario, run.episode, title);
-  if (run.loop) recovery::WriteDecisions(dir, scenario, *run.loop, model->tree().label_names(), title);
+  if (run.loop)
+    recovery::WriteDecisions(dir, scenario, *run.loop, model->tree().label_names(), title);
 }
 
 namespace {
@@ -148,7 +137,9 @@ int RunRun(const RunArgs& a) {
            scenario.name + ": " + a.spec.policy + " under " + a.spec.failure);
   const auto& r = run.episode;
   std::cout << a.spec.policy << " under " << a.spec.failure << ": "
-            << (r.collided ? "collided" : r.reached_goal ? "reached the goal" : "did not reach the goal")
+            << (r.collided       ? "collided"
+                : r.reached_goal ? "reached the goal"
+                                 : "did not reach the goal")
             << (r.reached_goal ? " at t = " + FormatDouble(r.time_to_goal) + " s" : "")
             << ", min clearance " << r.min_clearance << " m, fail-safe steps " << r.fail_safe_steps
             << "; wrote " << a.out << "\n";
@@ -163,14 +154,16 @@ struct ExplainArgs {
 int RunExplain(const ExplainArgs& a) {
   const auto model = recovery::Model::Load(a.model, nullptr);
   const int code = model->ControllerCode(a.controller);
-  if (code < 0) throw InputError("", 0, "--controller", "the model has no controller '" + a.controller + "'");
+  if (code < 0)
+    throw InputError("", 0, "--controller", "the model has no controller '" + a.controller + "'");
   std::array<double, 3> x{};
   std::istringstream is(a.obs);
   std::string cell;
   int n = 0;
   while (std::getline(is, cell, ',')) {
     if (n >= 3 || !ParseFiniteDouble(cell, &x[n])) {
-      throw InputError("", 0, "--obs", "expected DX,DY,DTHETA (three finite numbers), got '" + a.obs + "'");
+      throw InputError("", 0, "--obs",
+                       "expected DX,DY,DTHETA (three finite numbers), got '" + a.obs + "'");
     }
     ++n;
   }
@@ -195,13 +188,16 @@ int RunExplain(const ExplainArgs& a) {
   j["obs"] = {x[0], x[1], x[2]};
   j["detection"] = labels[label];
   j["explanation"] = explanation;
-  j["knn"] = {{"delta", knn.delta}, {"radius", knn.radius}, {"plausible", names(knn.plausible | (std::uint64_t{1} << label))}};
+  j["knn"] = {{"delta", knn.delta},
+              {"radius", knn.radius},
+              {"plausible", names(knn.plausible | (std::uint64_t{1} << label))}};
   j["boundary"] = {{"radius", model->median_delta()}, {"plausible", names(within)}};
   nlohmann::json margins = nlohmann::json::object();
   for (std::size_t l = 0; l < labels.size(); ++l) {
     if (static_cast<int>(l) == label) continue;
-    margins[labels[l]] = std::isfinite(margin.label_distance[l]) ? nlohmann::json(margin.label_distance[l])
-                                                                 : nlohmann::json(nullptr);
+    margins[labels[l]] = std::isfinite(margin.label_distance[l])
+                             ? nlohmann::json(margin.label_distance[l])
+                             : nlohmann::json(nullptr);
   }
   j["margins"] = margins;
   if (a.json) {
@@ -215,7 +211,9 @@ int RunExplain(const ExplainArgs& a) {
   for (const auto& s : j["boundary"]["plausible"]) std::cout << s.get<std::string>() << " ";
   std::cout << "\nmargin to each other failure (tree metric):\n";
   for (auto it = margins.begin(); it != margins.end(); ++it) {
-    std::cout << "  " << it.key() << ": " << (it->is_null() ? std::string("none (no region)") : FormatDouble(it->get<double>())) << "\n";
+    std::cout << "  " << it.key() << ": "
+              << (it->is_null() ? std::string("none (no region)") : FormatDouble(it->get<double>()))
+              << "\n";
   }
   return 0;
 }
@@ -277,7 +275,8 @@ int RunCampaign(const CampaignArgs& a) {
   for (const auto& f : failures) {
     for (const auto& p : a.policies) {
       if (p != "none" && p != "dt-only" && p != "full-knn" && p != "full-boundary") {
-        throw InputError("", 0, "--policies", "unknown policy '" + p + "' (none, dt-only, full-knn, full-boundary)");
+        throw InputError("", 0, "--policies",
+                         "unknown policy '" + p + "' (none, dt-only, full-knn, full-boundary)");
       }
       for (int s = 0; s < a.seeds; ++s) cells.push_back({f, p, s});
     }
@@ -287,7 +286,8 @@ int RunCampaign(const CampaignArgs& a) {
   std::atomic<int> done{0};
   std::exception_ptr error;
   std::mutex error_mutex;
-  const int threads = std::max(1, a.threads > 0 ? a.threads : static_cast<int>(std::thread::hardware_concurrency()));
+  const int threads = std::max(
+      1, a.threads > 0 ? a.threads : static_cast<int>(std::thread::hardware_concurrency()));
   auto worker = [&] {
     for (std::size_t i = next++; i < cells.size(); i = next++) {
       try {
@@ -309,7 +309,8 @@ int RunCampaign(const CampaignArgs& a) {
   std::vector<std::thread> pool;
   for (int i = 0; i < threads; ++i) pool.emplace_back(worker);
   while (done.load() < static_cast<int>(cells.size()) && !error) {
-    progress.Update(done.load(), cells.size(), std::to_string(done.load()) + "/" + std::to_string(cells.size()) + " episodes");
+    progress.Update(done.load(), cells.size(),
+                    std::to_string(done.load()) + "/" + std::to_string(cells.size()) + " episodes");
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
   }
   for (auto& t : pool) t.join();
@@ -318,16 +319,21 @@ int RunCampaign(const CampaignArgs& a) {
 
   EnsureDirectory(a.out);
   std::ostringstream csv, md;
-  csv << "failure,policy,episodes,collision_rate,collision_lo,collision_hi,goal_rate,goal_lo,goal_hi,"
+  csv << "failure,policy,episodes,collision_rate,collision_lo,collision_hi,goal_rate,goal_lo,goal_"
+         "hi,"
          "time_to_goal,time_lo,time_hi,tracking_error,tracking_lo,tracking_hi,fail_safe_rate,"
          "fail_safe_lo,fail_safe_hi\n";
-  md << "# Campaign: " << scenario.name << "\n\n" << a.seeds << " seeds per failure and policy (the same "
+  md << "# Campaign: " << scenario.name << "\n\n"
+     << a.seeds << " seeds per failure and policy (the same "
      << "seeds for every policy), failure onset " << scenario.failure_onset
-     << " s. Rates and means with 95% intervals (Wilson for rates, normal approximation for means).\n\n"
-     << "| failure | policy | collision rate | goal-reached rate | time to goal [s] | mean tracking error [m] | fail-safe stops |\n"
+     << " s. Rates and means with 95% intervals (Wilson for rates, normal approximation for "
+        "means).\n\n"
+     << "| failure | policy | collision rate | goal-reached rate | time to goal [s] | mean "
+        "tracking error [m] | fail-safe stops |\n"
      << "|---|---|---|---|---|---|---|\n";
   std::ostringstream runs;
-  runs << "failure,policy,seed,collided,reached_goal,time_to_goal,min_clearance,mean_tracking_error,fail_safe_steps\n";
+  runs << "failure,policy,seed,collided,reached_goal,time_to_goal,min_clearance,mean_tracking_"
+          "error,fail_safe_steps\n";
   for (const auto& f : failures) {
     for (const auto& p : a.policies) {
       int n = 0, collided = 0, reached = 0, fail_safe = 0;
@@ -342,18 +348,20 @@ int RunCampaign(const CampaignArgs& a) {
         if (r.reached_goal) times.push_back(r.time_to_goal);
         errors.push_back(r.mean_tracking_error);
         runs << f << ',' << p << ',' << r.seed << ',' << r.collided << ',' << r.reached_goal << ','
-             << (r.reached_goal ? FormatDouble(r.time_to_goal) : "") << ',' << FormatDouble(r.min_clearance)
-             << ',' << FormatDouble(r.mean_tracking_error) << ',' << r.fail_safe_steps << '\n';
+             << (r.reached_goal ? FormatDouble(r.time_to_goal) : "") << ','
+             << FormatDouble(r.min_clearance) << ',' << FormatDouble(r.mean_tracking_error) << ','
+             << r.fail_safe_steps << '\n';
       }
       const Interval c = Wilson(collided, n), g = Wilson(reached, n), s = Wilson(fail_safe, n);
       const Interval t = Mean(times), e = Mean(errors);
       csv << f << ',' << p << ',' << n;
       for (const Interval& i : {c, g, t, e, s}) {
-        csv << ',' << FormatDouble(i.value) << ',' << FormatDouble(i.lo) << ',' << FormatDouble(i.hi);
+        csv << ',' << FormatDouble(i.value) << ',' << FormatDouble(i.lo) << ','
+            << FormatDouble(i.hi);
       }
       csv << '\n';
-      md << "| " << f << " | " << p << " | " << Fmt(c, 2) << " | " << Fmt(g, 2) << " | " << Fmt(t, 1) << " | "
-         << Fmt(e, 3) << " | " << Fmt(s, 2) << " |\n";
+      md << "| " << f << " | " << p << " | " << Fmt(c, 2) << " | " << Fmt(g, 2) << " | "
+         << Fmt(t, 1) << " | " << Fmt(e, 3) << " | " << Fmt(s, 2) << " |\n";
     }
   }
   WriteFileAtomically(fs::path(a.out) / "campaign.csv", csv.str());
@@ -365,29 +373,38 @@ int RunCampaign(const CampaignArgs& a) {
 
 void AddRecoveryCommands(CLI::App& app, Context& context) {
   auto t = std::make_shared<TrainArgs>();
-  CLI::App* train = app.add_subcommand("train", "Train the monitor: episodes of every controller on every failure, the tree, delta and sigma");
+  CLI::App* train = app.add_subcommand("train",
+                                       "Train the monitor: episodes of every controller on every "
+                                       "failure, the tree, delta and sigma");
   train->add_option("--scenario", t->scenario, "Scenario YAML")->required();
   train->add_option("--out", t->out, "Model directory")->required();
-  train->add_option("--episodes", t->episodes, "Episodes per controller-failure pair (default: the scenario's)");
+  train->add_option("--episodes", t->episodes,
+                    "Episodes per controller-failure pair (default: the scenario's)");
   train->add_option("--seed", t->seed, "Base seed");
   train->add_option("--threads", t->threads, "Worker threads (default: all cores)");
-  train->add_option("--bounds", t->bounds, "Deviation-bound estimator: max or conformal")->capture_default_str();
-  train->add_option("--alpha", t->alpha, "Conformal miscoverage (level 1 - alpha)")->capture_default_str();
-  train->add_option("--max-depth", t->max_depth, "Tree depth limit (<0: none)")->capture_default_str();
+  train->add_option("--bounds", t->bounds, "Deviation-bound estimator: max or conformal")
+      ->capture_default_str();
+  train->add_option("--alpha", t->alpha, "Conformal miscoverage (level 1 - alpha)")
+      ->capture_default_str();
+  train->add_option("--max-depth", t->max_depth, "Tree depth limit (<0: none)")
+      ->capture_default_str();
   train->add_option("--min-samples-leaf", t->min_leaf, "Tree leaf size")->capture_default_str();
   train->callback([t, &context] { context.exit_code = RunTrain(*t); });
 
   auto r = std::make_shared<RunArgs>();
   CLI::App* run = app.add_subcommand("run", "One episode under a failure with a recovery policy");
   run->add_option("--scenario", r->scenario, "Scenario YAML")->required();
-  run->add_option("--model", r->model, "Model directory (from dtmr train); not needed for --policy none");
+  run->add_option("--model", r->model,
+                  "Model directory (from dtmr train); not needed for --policy none");
   run->add_option("--failure", r->spec.failure, "Failure to inject")->required();
   run->add_option("--policy", r->spec.policy, "none | dt-only | full")->required();
   run->add_option("--uncertainty", r->spec.uncertainty, "knn | boundary")->capture_default_str();
   run->add_option("--seed", r->spec.seed, "Episode seed");
   run->add_option("--onset", r->spec.onset, "Failure onset [s] (default: the scenario's)");
-  run->add_flag("--trust-detection", r->spec.trust_detection, "Operator: the plausible set is the detection alone");
-  run->add_option("--add-failure", r->spec.add_failures, "Operator: a failure that is always plausible (repeatable)");
+  run->add_flag("--trust-detection", r->spec.trust_detection,
+                "Operator: the plausible set is the detection alone");
+  run->add_option("--add-failure", r->spec.add_failures,
+                  "Operator: a failure that is always plausible (repeatable)");
   run->add_option("--out", r->out, "Run directory")->required();
   run->callback([r, &context] {
     if (r->spec.policy != "none" && r->model.empty()) {
@@ -397,7 +414,8 @@ void AddRecoveryCommands(CLI::App& app, Context& context) {
   });
 
   auto e = std::make_shared<ExplainArgs>();
-  CLI::App* explain = app.add_subcommand("explain", "Detection, explanation, plausible sets and margins for one observation");
+  CLI::App* explain = app.add_subcommand(
+      "explain", "Detection, explanation, plausible sets and margins for one observation");
   explain->add_option("--model", e->model, "Model directory")->required();
   explain->add_option("--controller", e->controller, "Controller deployed")->required();
   explain->add_option("--obs", e->obs, "DX,DY,DTHETA")->required()->allow_extra_args(false);
@@ -405,13 +423,15 @@ void AddRecoveryCommands(CLI::App& app, Context& context) {
   explain->callback([e, &context] { context.exit_code = RunExplain(*e); });
 
   auto c = std::make_shared<CampaignArgs>();
-  CLI::App* campaign = app.add_subcommand("campaign", "Monte Carlo over seeds x failures x policies");
+  CLI::App* campaign =
+      app.add_subcommand("campaign", "Monte Carlo over seeds x failures x policies");
   campaign->add_option("--scenario", c->scenario, "Scenario YAML")->required();
   campaign->add_option("--model", c->model, "Model directory")->required();
   campaign->add_option("--seeds", c->seeds, "Seeds per failure and policy")->capture_default_str();
   campaign->add_option("--seed", c->seed, "Base seed");
   campaign->add_option("--failures", c->failures, "Failures (default: all listed)");
-  campaign->add_option("--policies", c->policies, "none dt-only full-knn full-boundary")->capture_default_str();
+  campaign->add_option("--policies", c->policies, "none dt-only full-knn full-boundary")
+      ->capture_default_str();
   campaign->add_option("--threads", c->threads, "Worker threads (default: all cores)");
   campaign->add_option("--out", c->out, "Output directory")->required();
   campaign->callback([c, &context] { context.exit_code = RunCampaign(*c); });

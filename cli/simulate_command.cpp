@@ -1,10 +1,9 @@
-// dtmr simulate, dtmr demo.
+// dtmr simulate.
 #include <filesystem>
 #include <iostream>
 #include <sstream>
 
 #include "cli/commands.hpp"
-#include "cli/embedded_scenarios.hpp"
 #include "cli/progress.hpp"
 #include "common/atomic_file.hpp"
 #include "common/input_error.hpp"
@@ -62,46 +61,6 @@ int RunSimulate(const SimulateOptions& o) {
   return 0;
 }
 
-int RunDemo(const std::string& out, const std::string& scenario_file) {
-  const sim::Scenario scenario =
-      scenario_file.empty() ? sim::ParseScenario(kPaperSimYaml, "<embedded paper_sim.yaml>")
-                            : sim::LoadScenario(scenario_file);
-  EnsureDirectory(out);
-  const std::vector<std::string> colors{"#2ca02c", "#d62728", "#ff7f0e", "#9467bd",
-                                        "#8c564b", "#e377c2", "#17becf", "#bcbd22"};
-  std::vector<sim::PlotPath> paths;
-  std::ostringstream report;
-  report << "# dtmr demo: " << scenario.name << "\n\n"
-         << scenario.description << "\n\n"
-         << "Every run uses the nominal controller `" << scenario.nominal_controller
-         << "` with no correction; the failure starts at t = " << scenario.failure_onset
-         << " s.\n\n![trajectories](trajectories.svg)\n\n"
-         << "| failure | collided | reached goal | time to goal [s] | min clearance [m] | mean "
-            "path error [m] |\n"
-         << "|---|---|---|---|---|---|\n";
-  std::size_t i = 0;
-  for (const auto& failure : scenario.FailureNames(false)) {
-    const auto r =
-        Simulate(scenario, scenario.nominal_controller, failure, 1, -1, "demo " + failure);
-    const auto dir = std::filesystem::path(out) / "runs" / failure;
-    sim::WriteEpisode(dir, scenario, r, scenario.name + ": no correction under " + failure);
-    PrintSummary(r);
-    auto p = sim::ToPlotPath(r, failure == "nominal" ? "nominal" : failure + ", no correction",
-                             colors[i++ % colors.size()]);
-    paths.push_back(std::move(p));
-    report << "| " << failure << " | " << (r.collided ? "yes" : "no") << " | "
-           << (r.reached_goal ? "yes" : "no") << " | "
-           << (r.reached_goal ? std::to_string(r.time_to_goal) : "-") << " | " << r.min_clearance
-           << " | " << r.mean_path_error << " |\n";
-  }
-  WriteFileAtomically(std::filesystem::path(out) / "trajectories.svg",
-                      sim::PlotScenario(scenario, paths, scenario.name + ": no correction"));
-  WriteFileAtomically(std::filesystem::path(out) / "report.md", report.str());
-  std::cout << "wrote " << out << "/report.md, " << out << "/trajectories.svg and " << out
-            << "/runs/<failure>/\n";
-  return 0;
-}
-
 }  // namespace
 
 void AddSimulateCommands(CLI::App& app, Context& context) {
@@ -116,13 +75,6 @@ void AddSimulateCommands(CLI::App& app, Context& context) {
   sim->add_option("--onset", opts->onset, "Failure onset time [s] (default: the scenario's)");
   sim->add_option("--out", opts->out, "Output directory")->required();
   sim->callback([opts, &context] { context.exit_code = RunSimulate(*opts); });
-
-  auto out = std::make_shared<std::string>("dtmr-demo");
-  auto scenario = std::make_shared<std::string>();
-  CLI::App* demo = app.add_subcommand("demo", "The paper's simulation case study end to end");
-  demo->add_option("--out", *out, "Output directory")->capture_default_str();
-  demo->add_option("--scenario", *scenario, "Scenario (default: the embedded paper_sim.yaml)");
-  demo->callback([out, scenario, &context] { context.exit_code = RunDemo(*out, *scenario); });
 }
 
 }  // namespace dtmr::cli

@@ -42,6 +42,8 @@ void BayesianConfidence::Update(int deployed, bool met) {
   for (auto& p : p_) p /= total;
 }
 
-void BayesianConfidence::Reset() { std::fill(p_.begin(), p_.end(), 1.0 / size()); }
+void BayesianConfidence::Reset() {
+  std::fill(p_.begin(), p_.end(), 1.0 / size());
+}
 
 }  // namespace dtmr::recovery

@@ -77,8 +77,8 @@ std::unique_ptr<Model> Model::Load(const std::filesystem::path& dir,
     for (const auto& n : tree.controller_names()) found = found || n == c.name;
     if (!found) {
       throw InputError((dir / "tree.json").string(), 0, "controller_names",
-                       "the model was not trained with controller '" + c.name +
-                           "' of scenario " + scenario->file);
+                       "the model was not trained with controller '" + c.name + "' of scenario " +
+                           scenario->file);
     }
   }
   if (bounds.horizon_steps() != scenario->HorizonSteps()) {

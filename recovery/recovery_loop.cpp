@@ -64,13 +64,14 @@ RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
   chord_margin_turn_ = scenario.robot.omega_max * steer + spin;
   latest_eta_.resize(controllers_.size());
   last_solved_.assign(controllers_.size(), -2);
-  safety_steps_ = scenario.recovery.safety_horizon > 0
-                      ? std::max(1, static_cast<int>(std::lround(scenario.recovery.safety_horizon /
-                                                                 scenario.dt)))
-                      : scenario.HorizonSteps();
-  boundary_radius_ = options_.boundary_radius > 0         ? options_.boundary_radius
+  safety_steps_ =
+      scenario.recovery.safety_horizon > 0
+          ? std::max(1,
+                     static_cast<int>(std::lround(scenario.recovery.safety_horizon / scenario.dt)))
+          : scenario.HorizonSteps();
+  boundary_radius_ = options_.boundary_radius > 0            ? options_.boundary_radius
                      : scenario.recovery.boundary_radius > 0 ? scenario.recovery.boundary_radius
-                                                            : model.median_delta();
+                                                             : model.median_delta();
 }
 
 RecoveryLoop::~RecoveryLoop() = default;
@@ -99,8 +100,8 @@ std::uint64_t RecoveryLoop::PlausibleMask(const double* alpha, int code, int det
 
 std::string RecoveryLoop::Unsafety(int controller, const std::vector<mpc::State>& predicted,
                                    int failure_label) const {
-  const reach::PairBounds* b =
-      model_.bounds().Find(controller_names_[controller], model_.tree().label_names()[failure_label]);
+  const reach::PairBounds* b = model_.bounds().Find(controller_names_[controller],
+                                                    model_.tree().label_names()[failure_label]);
   if (!b) return "no bound";
   if (!b->Bounded()) return "unbounded";
   if (predicted.size() != b->sigma_x.size()) return "plan length";
@@ -117,7 +118,9 @@ std::string RecoveryLoop::Unsafety(int controller, const std::vector<mpc::State>
   if (result.verdict == reach::Verdict::kSafe) return "";
   if (result.collision) {
     const auto& w = *result.collision;
-    return (w.part < 0 ? std::string("leaves workspace") : "hits " + scenario_.obstacle_names[free_space_->parts()[w.part].obstacle]) +
+    return (w.part < 0
+                ? std::string("leaves workspace")
+                : "hits " + scenario_.obstacle_names[free_space_->parts()[w.part].obstacle]) +
            " at step " + std::to_string(w.piece);
   }
   return reach::ToString(result.verdict);
@@ -142,8 +145,8 @@ std::string RecoveryLoop::FailSafeVerdict(const mpc::State& observed,
     sigma[k] = wind * t + 3 * scenario_.noise.process_xy * std::sqrt(t) +
                3 * scenario_.noise.measurement_xy;
   }
-  const auto set = reach::ReachableSet::Build(pts, sigma, sigma, scenario_.robot.radius,
-                                              reach::FT(0));
+  const auto set =
+      reach::ReachableSet::Build(pts, sigma, sigma, scenario_.robot.radius, reach::FT(0));
   return reach::ToString(reach::CheckReachableSet(set, *free_space_).verdict);
 }
 
@@ -227,7 +230,8 @@ sim::Action RecoveryLoop::Act(const mpc::State& observed, double t) {
     detection = model_.tree().Predict(alpha.data(), code);
     rec.explanation = model_.tree().ExplanationText(model_.tree().Explain(alpha.data(), code));
     last_detection_ = detection;
-    if (options_.mode == Mode::kFull) last_plausible_ = PlausibleMask(alpha.data(), code, detection);
+    if (options_.mode == Mode::kFull)
+      last_plausible_ = PlausibleMask(alpha.data(), code, detection);
   } else {
     // The prediction deviation_steps ago was the fail-safe stop: no new evidence, so the last
     // detection and plausible set stand while the candidates are re-examined from here.
@@ -275,9 +279,11 @@ sim::Action RecoveryLoop::Act(const mpc::State& observed, double t) {
           rec.unsafe.push_back(controller_names_[c] + "|" + model_.tree().label_names()[label] +
                                ": " + why);
         }
-        const auto* b = model_.bounds().Find(controller_names_[c], model_.tree().label_names()[label]);
+        const auto* b =
+            model_.bounds().Find(controller_names_[c], model_.tree().label_names()[label]);
         if (b) {
-          for (std::size_t j = 0; j < b->sigma_x.size() && j <= static_cast<std::size_t>(safety_steps_); ++j) {
+          for (std::size_t j = 0;
+               j < b->sigma_x.size() && j <= static_cast<std::size_t>(safety_steps_); ++j) {
             s.worst_case_deviation =
                 std::max(s.worst_case_deviation, std::hypot(b->sigma_x[j], b->sigma_y[j]));
           }
@@ -360,9 +366,10 @@ std::string DecisionsCsv(const std::vector<DecisionRecord>& decisions,
        << FormatDouble(d.alpha[1]) << ',' << FormatDouble(d.alpha[2]) << ',' << d.alpha_controller
        << ',' << FormatDouble(d.eta) << ',' << d.detection << ',' << explanation << ','
        << JoinNames(d.plausible) << ',' << JoinNames(d.candidates) << ',' << JoinNames(d.safe)
-       << ',' << JoinNames(d.unsafe) << ',' << wc << ',' << le << ',' << (d.warmup ? "warmup" : ToString(d.rule)) << ','
-       << (d.reset ? 1 : 0) << ',' << d.chosen << ',' << (d.fail_safe ? 1 : 0) << ','
-       << d.fail_safe_verdict << ',' << (d.best_effort ? 1 : 0) << ',' << FormatDouble(d.seconds);
+       << ',' << JoinNames(d.unsafe) << ',' << wc << ',' << le << ','
+       << (d.warmup ? "warmup" : ToString(d.rule)) << ',' << (d.reset ? 1 : 0) << ',' << d.chosen
+       << ',' << (d.fail_safe ? 1 : 0) << ',' << d.fail_safe_verdict << ','
+       << (d.best_effort ? 1 : 0) << ',' << FormatDouble(d.seconds);
     for (double c : d.confidences) os << ',' << FormatDouble(c);
     os << "\n";
   }

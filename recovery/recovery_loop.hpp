@@ -60,13 +60,13 @@ struct DecisionRecord {
   SelectionRule rule = SelectionRule::kLowestWorstCase;
   bool reset = false;
   bool fail_safe = false;
-  std::string fail_safe_verdict;        // the stop's own reachable-set verdict
+  std::string fail_safe_verdict;  // the stop's own reachable-set verdict
   // No candidate safe and the stop unsafe too: the most robust candidate was deployed.
   bool best_effort = false;
-  std::vector<double> confidences;      // after this period's update, per controller
-  std::vector<double> worst_case;       // per candidate (same order as candidates)
+  std::vector<double> confidences;                // after this period's update, per controller
+  std::vector<double> worst_case;                 // per candidate (same order as candidates)
   std::vector<std::optional<double>> latest_eta;  // per candidate
-  double seconds = 0;                   // wall time of the whole period
+  double seconds = 0;                             // wall time of the whole period
 };
 
 class RecoveryLoop final : public sim::Policy {
@@ -83,7 +83,7 @@ class RecoveryLoop final : public sim::Policy {
 
  private:
   struct Deployed {
-    int controller = -1;               // -1: fail-safe stop
+    int controller = -1;  // -1: fail-safe stop
     std::vector<mpc::State> predicted;
   };
   std::uint64_t PlausibleMask(const double* alpha, int controller_code, int detection) const;
@@ -101,9 +101,9 @@ class RecoveryLoop final : public sim::Policy {
   const sim::Scenario& scenario_;
   const Model& model_;
   RecoveryOptions options_;
-  std::vector<std::string> controller_names_;   // scenario order; index = controller id
-  std::vector<int> controller_code_;            // id -> tree controller code
-  std::vector<int> controller_of_label_;        // tree label code -> controller id (-1: none)
+  std::vector<std::string> controller_names_;  // scenario order; index = controller id
+  std::vector<int> controller_code_;           // id -> tree controller code
+  std::vector<int> controller_of_label_;       // tree label code -> controller id (-1: none)
   std::vector<std::unique_ptr<mpc::Controller>> controllers_;
   std::unique_ptr<reach::ExactFreeSpace> free_space_;
   double chord_margin_speed_ = 0, chord_margin_turn_ = 0;
@@ -112,10 +112,10 @@ class RecoveryLoop final : public sim::Policy {
   int nominal_ = 0;
   BayesianConfidence confidence_;
   std::vector<std::optional<double>> latest_eta_;
-  int last_detection_ = -1;          // label code; -1 before the first detection
+  int last_detection_ = -1;  // label code; -1 before the first detection
   std::uint64_t last_plausible_ = 0;
-  int last_stop_period_ = -1;        // the latest period with a fail-safe stop
-  std::vector<int> last_solved_;     // per controller, the latest period it solved in
+  int last_stop_period_ = -1;      // the latest period with a fail-safe stop
+  std::vector<int> last_solved_;   // per controller, the latest period it solved in
   std::vector<Deployed> history_;  // per period
   std::vector<DecisionRecord> decisions_;
 };

@@ -18,7 +18,8 @@ int RowOf(const std::vector<std::string>& rows, const std::string& name) {
 
 }  // namespace
 
-std::string DecisionsSvg(const sim::Scenario& scenario, const std::vector<DecisionRecord>& decisions,
+std::string DecisionsSvg(const sim::Scenario& scenario,
+                         const std::vector<DecisionRecord>& decisions,
                          const std::vector<std::string>& labels, const std::string& title) {
   std::vector<std::string> rows = labels;
   rows.push_back("fail-safe");
@@ -75,12 +76,13 @@ void WriteDecisions(const std::filesystem::path& dir, const sim::Scenario& scena
                     const RecoveryLoop& loop, const std::vector<std::string>& labels,
                     const std::string& title) {
   EnsureDirectory(dir);
-  WriteFileAtomically(dir / "decisions.csv", DecisionsCsv(loop.decisions(), loop.controller_names()));
+  WriteFileAtomically(dir / "decisions.csv",
+                      DecisionsCsv(loop.decisions(), loop.controller_names()));
   WriteFileAtomically(dir / "decisions.svg",
                       DecisionsSvg(scenario, loop.decisions(), labels, title + ": decisions"));
-  WriteFileAtomically(dir / "confidence.svg",
-                      ConfidenceSvg(loop.decisions(), loop.controller_names(),
-                                    title + ": controller confidence"));
+  WriteFileAtomically(
+      dir / "confidence.svg",
+      ConfidenceSvg(loop.decisions(), loop.controller_names(), title + ": controller confidence"));
 }
 
 }  // namespace dtmr::recovery

@@ -12,7 +12,8 @@ namespace dtmr::recovery {
 
 // Chart of the decisions over time: one row per failure label; detections (blue), plausible
 // failures (cyan) and the chosen controller (red, on the row of the failure it is tuned for).
-std::string DecisionsSvg(const sim::Scenario& scenario, const std::vector<DecisionRecord>& decisions,
+std::string DecisionsSvg(const sim::Scenario& scenario,
+                         const std::vector<DecisionRecord>& decisions,
                          const std::vector<std::string>& labels, const std::string& title);
 // Confidence of each controller over time.
 std::string ConfidenceSvg(const std::vector<DecisionRecord>& decisions,

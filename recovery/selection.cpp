@@ -4,10 +4,14 @@ namespace dtmr::recovery {
 
 const char* ToString(SelectionRule rule) {
   switch (rule) {
-    case SelectionRule::kFailSafe: return "fail_safe";
-    case SelectionRule::kConfident: return "confident";
-    case SelectionRule::kResetLowestEta: return "reset_lowest_eta";
-    case SelectionRule::kLowestWorstCase: return "lowest_worst_case";
+    case SelectionRule::kFailSafe:
+      return "fail_safe";
+    case SelectionRule::kConfident:
+      return "confident";
+    case SelectionRule::kResetLowestEta:
+      return "reset_lowest_eta";
+    case SelectionRule::kLowestWorstCase:
+      return "lowest_worst_case";
   }
   return "unknown";
 }
@@ -49,9 +53,9 @@ Selection SelectController(const std::vector<CandidateState>& candidates, double
     s.reset_confidences = true;
     return s;
   }
-  const auto* c = best(
-      [&](const CandidateState& x) { return !x.latest_eta || *x.latest_eta <= eta_star; },
-      [](const CandidateState& x) { return x.worst_case_deviation; });
+  const auto* c =
+      best([&](const CandidateState& x) { return !x.latest_eta || *x.latest_eta <= eta_star; },
+           [](const CandidateState& x) { return x.worst_case_deviation; });
   s.rule = SelectionRule::kLowestWorstCase;
   s.controller = c->controller;
   return s;

@@ -25,7 +25,7 @@ const char* ToString(SelectionRule rule);
 struct CandidateState {
   int controller = -1;
   bool safe = false;
-  double worst_case_deviation = 0;   // max over plausible failures of the bound's worst step [m]
+  double worst_case_deviation = 0;  // max over plausible failures of the bound's worst step [m]
   double confidence = 0;
   std::optional<double> latest_eta;  // at its latest deployment; empty if never deployed
 };

@@ -187,9 +187,9 @@ void WriteModel(const std::filesystem::path& dir, const sim::Scenario& scenario,
   m["scenario_file"] = scenario.file;
   m["scenario_hash"] = std::to_string(std::hash<std::string>{}(scenario_text));
   m["seed"] = options.seed;
-  m["episodes_per_pair"] = result.episodes_run / std::max<std::size_t>(
-                                                      1, scenario.controllers.size() *
-                                                             result.samples.label_names.size());
+  m["episodes_per_pair"] =
+      result.episodes_run /
+      std::max<std::size_t>(1, scenario.controllers.size() * result.samples.label_names.size());
   m["episodes_run"] = result.episodes_run;
   m["episodes_collided"] = result.episodes_collided;
   m["samples"] = result.samples.size();

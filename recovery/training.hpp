@@ -34,9 +34,9 @@ bool DeviationFeatures(const std::vector<sim::StepRecord>& steps, std::size_t t,
                        std::array<double, 3>* alpha);
 
 struct TrainingResult {
-  trees::SampleSet samples;          // labelled: controller names x failure names
+  trees::SampleSet samples;  // labelled: controller names x failure names
   trees::DecisionTree tree;
-  std::vector<double> deltas;        // per sample (kNN perturbation distance, N_s = neighbors)
+  std::vector<double> deltas;  // per sample (kNN perturbation distance, N_s = neighbors)
   double median_delta = 0;
   reach::DeviationBounds bounds;
   int episodes_run = 0, episodes_collided = 0;

@@ -32,7 +32,8 @@ class RecoveryIntegrationTest : public ::testing::Test {
     o.seed = 11;
     o.tree.max_depth = 12;
     o.tree.min_samples_leaf = 5;
-    dir_ = new fs::path(fs::temp_directory_path() / ("dtmr_recovery_model_" + std::to_string(::getpid())));
+    dir_ = new fs::path(fs::temp_directory_path() /
+                        ("dtmr_recovery_model_" + std::to_string(::getpid())));
     const TrainingResult r = Train(*scenario_, o);
     WriteModel(*dir_, *scenario_, *text_, o, r);
     model_ = Model::Load(*dir_, scenario_).release();
@@ -99,7 +100,8 @@ TEST_F(RecoveryIntegrationTest, NoCorrectionCollidesUnderWindAndTheFullApproachD
       RecoveryOptions ro;
       ro.uncertainty = u;
       const auto r = Run(seed, "f4", ro, nullptr);
-      EXPECT_FALSE(r.collided) << "seed " << seed << (u == Uncertainty::kKnn ? " knn" : " boundary");
+      EXPECT_FALSE(r.collided) << "seed " << seed
+                               << (u == Uncertainty::kKnn ? " knn" : " boundary");
     }
   }
 }
@@ -117,7 +119,8 @@ TEST_F(RecoveryIntegrationTest, DecisionsObeyTheSelectionRule) {
       }
       return -1;
     };
-    std::vector<double> previous(scenario_->controllers.size(), 1.0 / scenario_->controllers.size());
+    std::vector<double> previous(scenario_->controllers.size(),
+                                 1.0 / scenario_->controllers.size());
     int checked = 0;
     for (const auto& d : decisions) {
       if (d.warmup) {
@@ -154,7 +157,8 @@ TEST_F(RecoveryIntegrationTest, DecisionsObeyTheSelectionRule) {
             if (d.candidates[i] == d.chosen) chosen_worst = d.worst_case[i];
           }
           for (std::size_t i = 0; i < d.candidates.size(); ++i) {
-            const bool safe = std::find(d.safe.begin(), d.safe.end(), d.candidates[i]) != d.safe.end();
+            const bool safe =
+                std::find(d.safe.begin(), d.safe.end(), d.candidates[i]) != d.safe.end();
             if (!safe) continue;
             EXPECT_LT(d.confidences[index(d.candidates[i])], gamma) << "t = " << d.t;
             if (!d.latest_eta[i] || *d.latest_eta[i] <= eta_star) {
@@ -183,10 +187,9 @@ TEST_F(RecoveryIntegrationTest, FailSafeEngagesWhenEveryControllerIsUnsafe) {
       }
     }
   }
-  const Model inflated(model_->tree(), model_->samples(),
-                       reach::DeviationBounds::FromJson(j.dump(), "inflated"),
-                       scenario_->recovery.neighbors, model_->deviation_steps(),
-                       model_->median_delta());
+  const Model inflated(
+      model_->tree(), model_->samples(), reach::DeviationBounds::FromJson(j.dump(), "inflated"),
+      scenario_->recovery.neighbors, model_->deviation_steps(), model_->median_delta());
   RecoveryLoop loop(*scenario_, inflated, {});
   sim::EpisodeOptions o;
   o.failure = "f2";
@@ -213,9 +216,11 @@ TEST_F(RecoveryIntegrationTest, DecisionsCsvHasOneRowPerPeriod) {
   o.failure = "f2";
   o.duration = 4.0;
   const auto r = sim::RunEpisode(*scenario_, loop, o);
-  const auto table = CsvTable::Parse(DecisionsCsv(loop.decisions(), loop.controller_names()), "d.csv");
+  const auto table =
+      CsvTable::Parse(DecisionsCsv(loop.decisions(), loop.controller_names()), "d.csv");
   EXPECT_EQ(table.rows(), r.steps.size());
-  for (const char* col : {"t", "detection", "explanation", "plausible", "safe", "chosen", "eta", "conf_c0"}) {
+  for (const char* col :
+       {"t", "detection", "explanation", "plausible", "safe", "chosen", "eta", "conf_c0"}) {
     EXPECT_TRUE(table.HasColumn(col)) << col;
   }
 }

@@ -1,0 +1,41 @@
+#pragma once
+// Pieces of the pipeline shared by `dtmr train/run/campaign` and `dtmr demo`.
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "recovery/model.hpp"
+#include "recovery/recovery_loop.hpp"
+#include "recovery/training.hpp"
+#include "sim/runner.hpp"
+#include "sim/scenario.hpp"
+
+namespace dtmr::cli {
+
+// Trains with a progress display and writes the model directory.
+recovery::TrainingResult TrainModel(const sim::Scenario& scenario, const std::string& scenario_text,
+                                    recovery::TrainingOptions options, const std::string& out);
+
+// One episode under a policy: "none" (the nominal controller), "dt-only" or "full".
+struct RunSpec {
+  std::string failure = "nominal", policy = "full", uncertainty = "knn";
+  std::uint64_t seed = 1;
+  double onset = -1;  // < 0: the scenario's failure_onset
+  bool trust_detection = false;
+  std::vector<std::string> add_failures;
+};
+
+struct RunOutcome {
+  sim::EpisodeResult episode;
+  std::unique_ptr<recovery::RecoveryLoop> loop;  // null for policy none
+};
+
+RunOutcome RunPolicy(const sim::Scenario& scenario, const recovery::Model* model,
+                     const RunSpec& spec, const std::function<void(double)>& on_step);
+// trajectory.csv, summary.json, trajectory.svg, and for the loop decisions.csv + figures.
+void WriteRun(const std::filesystem::path& dir, const sim::Scenario& scenario,
+              const recovery::Model* model, const RunOutcome& run, const std::string& title);
+
+}  // namespace dtmr::cli
