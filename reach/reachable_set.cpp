@@ -21,6 +21,18 @@ FT ChordMargin(double dt, double speed_bound, double turn_rate_bound) {
   return FT(dt) * FT(dt) * FT(speed_bound) * FT(turn_rate_bound) / FT(8);
 }
 
+MotionBounds ComputeMotionBounds(double dt, double v_max, double omega_max, double traction,
+                                 double steering, double speed_loss, double yaw_drift) {
+  MotionBounds b;
+  b.dt = FT(dt);
+  const FT vmax(v_max), wmax(omega_max);
+  b.speed = CGAL::abs(FT(traction)) * vmax;
+  const FT factor = std::max(FT(1), CGAL::abs(FT(1) - FT(speed_loss) * vmax));
+  b.turn_rate = CGAL::abs(FT(steering)) * wmax * factor + CGAL::abs(FT(yaw_drift));
+  b.chord_margin = b.dt * b.dt * b.speed * b.turn_rate / FT(8);
+  return b;
+}
+
 const char* ToString(Verdict verdict) {
   switch (verdict) {
     case Verdict::kSafe:

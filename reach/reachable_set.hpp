@@ -33,6 +33,16 @@ using geometry::FT;
 // <= w (lateral acceleration <= v w) and its chord. Exact on the doubles.
 FT ChordMargin(double dt, double speed_bound, double turn_rate_bound);
 
+// The motion bounds of a failure's effective model over one period, and its chord margin:
+// |a| <= v_e |omega_e| with v_e = traction v <= traction v_max and
+// |omega_e| <= steering omega_max max(1, |1 - speed_loss v_max|) + |yaw_drift| (the factor is
+// linear in v, so its extremes are at v = 0 and v = v_max); wind adds no acceleration. Exact.
+struct MotionBounds {
+  FT dt, speed, turn_rate, chord_margin;
+};
+MotionBounds ComputeMotionBounds(double dt, double v_max, double omega_max, double traction,
+                                 double steering, double speed_loss, double yaw_drift);
+
 struct ReachableBox {
   ExactPoint center;
   FT half_x, half_y;

@@ -1,5 +1,7 @@
 #include "reach/safe_set.hpp"
 
+#include <algorithm>
+
 #include <cmath>
 
 #include "common/throw.hpp"
@@ -10,7 +12,7 @@ SafeSetResult SafeControllerSet(const std::vector<CandidatePlan>& candidates,
                                 const std::vector<std::string>& plausible_failures,
                                 const DeviationBounds& bounds,
                                 const std::map<std::string, FT>& chord_margins, double robot_radius,
-                                const ExactFreeSpace& free_space) {
+                                const ExactFreeSpace& free_space, int check_steps) {
   for (const auto& f : plausible_failures) {
     DTMR_THROW_UNLESS(chord_margins.count(f), "no chord margin for failure " << f);
   }
@@ -52,8 +54,13 @@ SafeSetResult SafeControllerSet(const std::vector<CandidatePlan>& candidates,
                : !b->Bounded() ? "unbounded sigma"
                                : "horizon differs");
       } else {
-        const auto set = ReachableSet::Build(c.prediction, b->sigma_x, b->sigma_y, robot_radius,
-                                             chord_margins.at(f));
+        const std::size_t n = check_steps >= 1
+                                  ? std::min<std::size_t>(c.prediction.size(), check_steps + 1)
+                                  : c.prediction.size();
+        const std::vector<geometry::Point2> points(c.prediction.begin(), c.prediction.begin() + n);
+        const std::vector<double> sx(b->sigma_x.begin(), b->sigma_x.begin() + n);
+        const std::vector<double> sy(b->sigma_y.begin(), b->sigma_y.begin() + n);
+        const auto set = ReachableSet::Build(points, sx, sy, robot_radius, chord_margins.at(f));
         const auto r = CheckReachableSet(set, free_space);
         v = r.verdict;
         why = "under " + f + ": " + r.summary;

@@ -31,11 +31,13 @@ struct SafeSetResult {
 // `chord_margins` maps each plausible failure to its exact chord margin. A controller is
 // kNumericalFailure if its plan is unusable or not finite, kUnsafe if some pair is unsafe,
 // kUnknown if some pair has no (bounded) sigma or the horizon differs, else kSafe.
-// Throws std::invalid_argument if a plausible failure has no chord margin.
+// Throws std::invalid_argument if a plausible failure has no chord margin. With
+// `check_steps` >= 1 only the first check_steps pieces (steps 0..check_steps of the prediction and
+// the bounds) are decided: the run-time loop's safety horizon.
 SafeSetResult SafeControllerSet(const std::vector<CandidatePlan>& candidates,
                                 const std::vector<std::string>& plausible_failures,
                                 const DeviationBounds& bounds,
                                 const std::map<std::string, FT>& chord_margins, double robot_radius,
-                                const ExactFreeSpace& free_space);
+                                const ExactFreeSpace& free_space, int check_steps = -1);
 
 }  // namespace dtmr::reach

@@ -9,6 +9,7 @@
 #include "common/exact_double.hpp"
 #include "common/input_error.hpp"
 #include "reach/reachable_set.hpp"
+#include "reach/safe_set.hpp"
 #include "recovery/training.hpp"
 #include "sim/controller_factory.hpp"
 #include "trees/samples.hpp"
@@ -17,13 +18,24 @@ namespace dtmr::recovery {
 
 namespace {
 
+// A CSV cell: commas (which split cells) become spaces.
+std::string Cell(std::string text) {
+  std::replace(text.begin(), text.end(), ',', ' ');
+  return text;
+}
+
 std::string JoinNames(const std::vector<std::string>& names) {
   std::string out;
-  for (const auto& n : names) out += (out.empty() ? "" : ";") + n;
+  for (const auto& n : names) out += (out.empty() ? "" : ";") + Cell(n);
   return out;
 }
 
 }  // namespace
+
+struct RecoveryLoop::ExactState {
+  reach::ExactFreeSpace free_space;
+  std::map<std::string, reach::FT> chord_margins;  // per failure label
+};
 
 RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
                            RecoveryOptions options)
@@ -51,17 +63,16 @@ RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
       throw InputError("", 0, "--add-failure", "the model has no failure '" + f + "'");
     }
   }
-  free_space_ = std::make_unique<reach::ExactFreeSpace>(scenario.map);
-  // Chord margin bounds over every failure of the scenario (the true one is unknown).
-  double wind = 0, spin = 0, steer = 1, traction = 1;
-  for (const auto& f : scenario.failures) {
-    wind = std::max(wind, std::hypot(f.model.wind_x(), f.model.wind_y()));
-    spin = std::max(spin, std::abs(f.model.yaw_drift()));
-    steer = std::max(steer, f.model.steering());
-    traction = std::max(traction, f.model.traction());
+  // Exact free space and, per failure the model knows, the chord margin of its motion bounds.
+  exact_.reset(new ExactState{reach::ExactFreeSpace(scenario.map), {}});
+  for (const auto& label : model.tree().label_names()) {
+    if (label != "nominal" && !scenario.FindFailure(label)) continue;
+    const mpc::FailureModel m = scenario.ModelOf(label);
+    exact_->chord_margins[label] =
+        reach::ComputeMotionBounds(scenario.dt, scenario.robot.v_max, scenario.robot.omega_max,
+                                   m.traction(), m.steering(), m.speed_loss(), m.yaw_drift())
+            .chord_margin;
   }
-  chord_margin_speed_ = scenario.robot.v_max * traction + wind;
-  chord_margin_turn_ = scenario.robot.omega_max * steer + spin;
   latest_eta_.resize(controllers_.size());
   last_solved_.assign(controllers_.size(), -2);
   safety_steps_ =
@@ -98,34 +109,6 @@ std::uint64_t RecoveryLoop::PlausibleMask(const double* alpha, int code, int det
   return mask;
 }
 
-std::string RecoveryLoop::Unsafety(int controller, const std::vector<mpc::State>& predicted,
-                                   int failure_label) const {
-  const reach::PairBounds* b = model_.bounds().Find(controller_names_[controller],
-                                                    model_.tree().label_names()[failure_label]);
-  if (!b) return "no bound";
-  if (!b->Bounded()) return "unbounded";
-  if (predicted.size() != b->sigma_x.size()) return "plan length";
-  const std::size_t n = std::min<std::size_t>(predicted.size(), safety_steps_ + 1);
-  std::vector<geometry::Point2> pts;
-  pts.reserve(n);
-  for (std::size_t k = 0; k < n; ++k) pts.push_back({predicted[k][0], predicted[k][1]});
-  const std::vector<double> sx(b->sigma_x.begin(), b->sigma_x.begin() + n);
-  const std::vector<double> sy(b->sigma_y.begin(), b->sigma_y.begin() + n);
-  const auto set = reach::ReachableSet::Build(
-      pts, sx, sy, scenario_.robot.radius,
-      reach::ChordMargin(scenario_.dt, chord_margin_speed_, chord_margin_turn_));
-  const auto result = reach::CheckReachableSet(set, *free_space_);
-  if (result.verdict == reach::Verdict::kSafe) return "";
-  if (result.collision) {
-    const auto& w = *result.collision;
-    return (w.part < 0
-                ? std::string("leaves workspace")
-                : "hits " + scenario_.obstacle_names[free_space_->parts()[w.part].obstacle]) +
-           " at step " + std::to_string(w.piece);
-  }
-  return reach::ToString(result.verdict);
-}
-
 std::string RecoveryLoop::FailSafeVerdict(const mpc::State& observed,
                                           std::uint64_t plausible) const {
   // The stop holds the observed position; under a plausible failure the robot can still drift
@@ -147,7 +130,7 @@ std::string RecoveryLoop::FailSafeVerdict(const mpc::State& observed,
   }
   const auto set =
       reach::ReachableSet::Build(pts, sigma, sigma, scenario_.robot.radius, reach::FT(0));
-  return reach::ToString(reach::CheckReachableSet(set, *free_space_).verdict);
+  return reach::ToString(reach::CheckReachableSet(set, exact_->free_space).verdict);
 }
 
 void RecoveryLoop::StopAction(const mpc::State& observed, sim::Action* action) const {
@@ -264,37 +247,45 @@ sim::Action RecoveryLoop::Act(const mpc::State& observed, double t) {
     candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
     std::vector<CandidateState> states;
     std::vector<mpc::Plan> plans;
+    std::vector<reach::CandidatePlan> reach_plans;
     for (int c : candidates) {
       CandidateState s;
       s.controller = c;
       s.confidence = confidence_[c];
       s.latest_eta = latest_eta_[c];
       mpc::Plan plan = SolveController(c, observed, t);
-      s.safe = mpc::IsUsable(plan.status) && !plan.states.empty();
-      for (std::uint64_t m = plausible; m && s.safe; m &= m - 1) {
-        const int label = std::countr_zero(m);
-        const std::string why = Unsafety(c, plan.states, label);
-        s.safe = why.empty();
-        if (!s.safe) {
-          rec.unsafe.push_back(controller_names_[c] + "|" + model_.tree().label_names()[label] +
-                               ": " + why);
-        }
-        const auto* b =
-            model_.bounds().Find(controller_names_[c], model_.tree().label_names()[label]);
-        if (b) {
-          for (std::size_t j = 0;
-               j < b->sigma_x.size() && j <= static_cast<std::size_t>(safety_steps_); ++j) {
-            s.worst_case_deviation =
-                std::max(s.worst_case_deviation, std::hypot(b->sigma_x[j], b->sigma_y[j]));
-          }
+      reach::CandidatePlan rp;
+      rp.controller = controller_names_[c];
+      rp.usable = mpc::IsUsable(plan.status) && !plan.states.empty();
+      for (const auto& x : plan.states) rp.prediction.push_back({x[0], x[1]});
+      // Worst-case deviation over the plausible failures and the checked steps.
+      for (const auto& f : rec.plausible) {
+        const auto* b = model_.bounds().Find(controller_names_[c], f);
+        if (!b) continue;
+        for (std::size_t j = 0;
+             j < b->sigma_x.size() && j <= static_cast<std::size_t>(safety_steps_); ++j) {
+          s.worst_case_deviation =
+              std::max(s.worst_case_deviation, std::hypot(b->sigma_x[j], b->sigma_y[j]));
         }
       }
-      rec.candidates.push_back(controller_names_[c]);
-      if (s.safe) rec.safe.push_back(controller_names_[c]);
-      rec.worst_case.push_back(s.worst_case_deviation);
-      rec.latest_eta.push_back(s.latest_eta);
+      reach_plans.push_back(std::move(rp));
       states.push_back(s);
       plans.push_back(std::move(plan));
+    }
+    const reach::SafeSetResult safety =
+        reach::SafeControllerSet(reach_plans, rec.plausible, model_.bounds(), exact_->chord_margins,
+                                 scenario_.robot.radius, exact_->free_space, safety_steps_);
+    for (std::size_t i = 0; i < candidates.size(); ++i) {
+      const auto& verdict = safety.controllers[i];
+      states[i].safe = verdict.verdict == reach::Verdict::kSafe;
+      rec.candidates.push_back(verdict.controller);
+      if (states[i].safe) {
+        rec.safe.push_back(verdict.controller);
+      } else {
+        rec.unsafe.push_back(verdict.controller + " " + verdict.summary);
+      }
+      rec.worst_case.push_back(states[i].worst_case_deviation);
+      rec.latest_eta.push_back(states[i].latest_eta);
     }
     // 5. Selection.
     const Selection sel = SelectController(states, gamma, eta_star);
@@ -360,8 +351,7 @@ std::string DecisionsCsv(const std::vector<DecisionRecord>& decisions,
       wc += (i ? ";" : "") + FormatDouble(d.worst_case[i]);
       le += (i ? ";" : "") + (d.latest_eta[i] ? FormatDouble(*d.latest_eta[i]) : std::string("-"));
     }
-    std::string explanation = d.explanation;
-    std::replace(explanation.begin(), explanation.end(), ',', ' ');
+    const std::string explanation = Cell(d.explanation);
     os << FormatDouble(d.t) << ',' << (d.warmup ? 1 : 0) << ',' << FormatDouble(d.alpha[0]) << ','
        << FormatDouble(d.alpha[1]) << ',' << FormatDouble(d.alpha[2]) << ',' << d.alpha_controller
        << ',' << FormatDouble(d.eta) << ',' << d.detection << ',' << explanation << ','

@@ -29,10 +29,6 @@
 #include "sim/runner.hpp"
 #include "sim/scenario.hpp"
 
-namespace dtmr::reach {
-class ExactFreeSpace;
-}
-
 namespace dtmr::recovery {
 
 enum class Uncertainty { kKnn, kBoundary };
@@ -55,7 +51,7 @@ struct DecisionRecord {
   double eta = 0;
   std::string detection, explanation;
   std::vector<std::string> plausible, candidates, safe;
-  std::vector<std::string> unsafe;  // "controller|failure: why" for each unsafe pair
+  std::vector<std::string> unsafe;  // "controller why" for each unsafe candidate
   std::string chosen;
   SelectionRule rule = SelectionRule::kLowestWorstCase;
   bool reset = false;
@@ -87,10 +83,6 @@ class RecoveryLoop final : public sim::Policy {
     std::vector<mpc::State> predicted;
   };
   std::uint64_t PlausibleMask(const double* alpha, int controller_code, int detection) const;
-  // Empty if the plan's exact reachable polygon under the failure lies in free space, else why
-  // not (the obstacle hit and the step, or a missing bound).
-  std::string Unsafety(int controller, const std::vector<mpc::State>& predicted,
-                       int failure_label) const;
   std::string FailSafeVerdict(const mpc::State& observed, std::uint64_t plausible) const;
   void StopAction(const mpc::State& observed, sim::Action* action) const;
   // Solves controller c, cold if it did not solve in the previous period.
@@ -105,8 +97,8 @@ class RecoveryLoop final : public sim::Policy {
   std::vector<int> controller_code_;           // id -> tree controller code
   std::vector<int> controller_of_label_;       // tree label code -> controller id (-1: none)
   std::vector<std::unique_ptr<mpc::Controller>> controllers_;
-  std::unique_ptr<reach::ExactFreeSpace> free_space_;
-  double chord_margin_speed_ = 0, chord_margin_turn_ = 0;
+  struct ExactState;  // CGAL types, kept out of this header
+  std::unique_ptr<ExactState> exact_;
   double boundary_radius_ = 0;
   int safety_steps_ = 0;  // horizon steps whose reachable pieces are checked
   int nominal_ = 0;

@@ -21,9 +21,7 @@ struct CertificateStatement {
 };
 
 // Bounds on the effective motion of failure f, and the chord margin dt^2 v w / 8 they give.
-struct MotionBounds {
-  reach::FT dt, speed, turn_rate, chord_margin;
-};
+using MotionBounds = reach::MotionBounds;
 
 // The certificate of a decided verdict (safe or unsafe). `result` must come from
 // CheckReachableSet with collect_witnesses on. The map's polygons must be convex.

@@ -98,19 +98,10 @@ reach::DeviationRecorder CollectDeviations(const sim::Scenario& scenario,
 
 namespace {
 
-// |a_max| <= v_e |omega_e| within a period: v_e = traction v <= traction v_max, and
-// |omega_e| <= steering omega_max max(1, |1 - speed_loss v_max|) + |yaw_drift| (the factor is
-// linear in v, so its extremes are at v = 0 and v = v_max). Wind adds no acceleration.
 MotionBounds ComputeMotionBounds(const sim::Scenario& scenario, const std::string& failure) {
   const mpc::FailureModel m = scenario.ModelOf(failure);
-  MotionBounds b;
-  b.dt = FT(scenario.dt);
-  const FT vmax(scenario.robot.v_max), wmax(scenario.robot.omega_max);
-  b.speed = CGAL::abs(FT(m.traction())) * vmax;
-  const FT factor = std::max(FT(1), CGAL::abs(FT(1) - FT(m.speed_loss()) * vmax));
-  b.turn_rate = CGAL::abs(FT(m.steering())) * wmax * factor + CGAL::abs(FT(m.yaw_drift()));
-  b.chord_margin = b.dt * b.dt * b.speed * b.turn_rate / FT(8);
-  return b;
+  return reach::ComputeMotionBounds(scenario.dt, scenario.robot.v_max, scenario.robot.omega_max,
+                                    m.traction(), m.steering(), m.speed_loss(), m.yaw_drift());
 }
 
 std::string CsvField(const std::string& s) {

@@ -1,0 +1,109 @@
+// One full control period of the recovery loop (RecoveryLoop::Act) on paper_sim with every
+// trained failure made plausible (the operator's add-failure override), so that each period
+// solves the MPC of every candidate and builds and decides its exact reachable polygon for every
+// plausible failure. The model is trained at start-up (1 episode per pair). The plant step is
+// excluded from the timing (manual time). Also: the same period with the plausible set the
+// monitor computes itself (kNN and boundary schemes), and the loop's parts on their own.
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+#include <memory>
+#include <vector>
+
+#include "common/atomic_file.hpp"
+#include "recovery/model.hpp"
+#include "recovery/recovery_loop.hpp"
+#include "recovery/training.hpp"
+#include "sim/plant.hpp"
+#include "sim/scenario.hpp"
+
+namespace {
+
+using namespace dtmr;
+
+struct Fixture {
+  sim::Scenario scenario;
+  std::unique_ptr<recovery::Model> model;
+};
+
+Fixture& Shared() {
+  static Fixture* f = [] {
+    auto* f = new Fixture{
+        sim::LoadScenario(std::string(DTMR_SOURCE_DIR) + "/scenarios/paper_sim.yaml"), nullptr};
+    recovery::TrainingOptions o;
+    o.episodes = 1;
+    o.tree.max_depth = 12;
+    o.tree.min_samples_leaf = 5;
+    auto r = recovery::Train(f->scenario, o);
+    f->model = std::make_unique<recovery::Model>(
+        std::move(r.tree), std::move(r.samples), std::move(r.bounds),
+        f->scenario.recovery.neighbors, f->scenario.recovery.deviation_steps, r.median_delta);
+    return f;
+  }();
+  return *f;
+}
+
+void Period(benchmark::State& state, recovery::RecoveryOptions options) {
+  Fixture& f = Shared();
+  const auto model_f2 = f.scenario.ModelOf("f2");
+  std::unique_ptr<recovery::RecoveryLoop> loop;
+  std::unique_ptr<sim::Plant> plant;
+  int steps = 0;
+  std::vector<double> times;
+  for (auto _ : state) {
+    if (!loop || steps == 250) {  // a fresh episode every 25 s of simulated time
+      loop = std::make_unique<recovery::RecoveryLoop>(f.scenario, *f.model, options);
+      plant = std::make_unique<sim::Plant>(f.scenario, model_f2, 2.0, f.scenario.start, 7);
+      steps = 0;
+    }
+    const mpc::State observed = plant->Observe();
+    const auto start = std::chrono::steady_clock::now();
+    const sim::Action a = loop->Act(observed, plant->time());
+    const double s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    state.SetIterationTime(s);
+    times.push_back(s);
+    plant->Step(a.input);
+    ++steps;
+  }
+  std::sort(times.begin(), times.end());
+  if (!times.empty()) {
+    state.counters["median_ms"] = 1e3 * times[times.size() / 2];
+    state.counters["p95_ms"] = 1e3 * times[std::min(times.size() - 1, times.size() * 95 / 100)];
+    state.counters["max_ms"] = 1e3 * times.back();
+  }
+}
+
+void BM_PeriodFivePlausibleFailures(benchmark::State& state) {
+  recovery::RecoveryOptions o;
+  o.add_failures = {"f1", "f2", "f3", "f4", "f5"};
+  Period(state, o);
+}
+BENCHMARK(BM_PeriodFivePlausibleFailures)
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1000);
+
+void BM_PeriodKnn(benchmark::State& state) {
+  Period(state, {});
+}
+BENCHMARK(BM_PeriodKnn)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(1000);
+
+void BM_PeriodBoundary(benchmark::State& state) {
+  recovery::RecoveryOptions o;
+  o.uncertainty = recovery::Uncertainty::kBoundary;
+  Period(state, o);
+}
+BENCHMARK(BM_PeriodBoundary)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(1000);
+
+void BM_PeriodDtOnly(benchmark::State& state) {
+  recovery::RecoveryOptions o;
+  o.mode = recovery::Mode::kDtOnly;
+  Period(state, o);
+}
+BENCHMARK(BM_PeriodDtOnly)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(1000);
+
+}  // namespace
+
+BENCHMARK_MAIN();
