@@ -1,5 +1,6 @@
 #include "geometry/exact.hpp"
 
+#include <CGAL/intersections.h>
 #include <CGAL/squared_distance_2.h>
 
 #include <algorithm>
@@ -32,6 +33,35 @@ bool ClosedIntersect(const ExactPolygon& a, const ExactPolygon& b) {
     }
   }
   return ClosedContains(a, b.vertex(0)) || ClosedContains(b, a.vertex(0));
+}
+
+std::optional<ExactPoint> BoundaryPointOutside(const ExactPolygon& inner,
+                                               const ExactPolygon& outer) {
+  for (auto e = inner.edges_begin(); e != inner.edges_end(); ++e) {
+    std::vector<ExactPoint> cuts{e->source(), e->target()};
+    for (auto f = outer.edges_begin(); f != outer.edges_end(); ++f) {
+      const auto hit = CGAL::intersection(*e, *f);
+      if (!hit) continue;
+      if (const ExactPoint* p = boost::get<ExactPoint>(&*hit)) {
+        cuts.push_back(*p);
+      } else if (const ExactSegment* s = boost::get<ExactSegment>(&*hit)) {
+        cuts.push_back(s->source());
+        cuts.push_back(s->target());
+      }
+    }
+    const ExactPoint origin = e->source();
+    std::sort(cuts.begin(), cuts.end(), [&](const ExactPoint& a, const ExactPoint& b) {
+      return CGAL::has_smaller_distance_to_point(origin, a, b);
+    });
+    for (const auto& c : cuts) {
+      if (!ClosedContains(outer, c)) return c;
+    }
+    for (std::size_t k = 0; k + 1 < cuts.size(); ++k) {
+      const ExactPoint m = CGAL::midpoint(cuts[k], cuts[k + 1]);
+      if (!ClosedContains(outer, m)) return m;
+    }
+  }
+  return std::nullopt;
 }
 
 FT SquaredDistanceToBoundary(const ExactPoint& p, const ExactPolygon& polygon) {

@@ -6,6 +6,7 @@
 #include <CGAL/Exact_predicates_exact_constructions_kernel.h>
 #include <CGAL/Polygon_2.h>
 
+#include <optional>
 #include <vector>
 
 #include "geometry/map.hpp"
@@ -28,6 +29,13 @@ ExactPolygon ToExact(const Polygon2& polygon);
 bool ClosedContains(const ExactPolygon& polygon, const ExactPoint& point);
 bool ClosedIntersect(const ExactPolygon& a, const ExactPolygon& b);
 bool ClosedIntersect(const ExactSegment& s, const ExactPolygon& polygon);
+
+// A point of the boundary of `inner` outside the closed simple polygon `outer`, or nullopt if
+// the whole boundary lies in `outer` (then so does `inner`: `outer` has no holes). Each edge is
+// cut wherever it meets the boundary of `outer`; between two cuts an edge is wholly in or out,
+// so the cut points and the midpoints between them decide exactly.
+std::optional<ExactPoint> BoundaryPointOutside(const ExactPolygon& inner,
+                                               const ExactPolygon& outer);
 
 // Squared Euclidean distances between closed sets (0 when they meet).
 FT SquaredDistance(const ExactSegment& s, const ExactPolygon& polygon);

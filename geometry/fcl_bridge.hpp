@@ -3,8 +3,8 @@
 // z = 0 plane, for fast floating-point proximity checks. Its answers are approximate (FCL's GJK
 // with a distance tolerance of 1e-12, double rounding; tests/geometry/fcl_bridge_test.cpp measured
 // a largest error of 7e-12 m against CGAL's exact distances and allows 1e-9 m): a pre-filter or a
-// simulator check, never a safety verdict. Covers obstacles only; the workspace boundary is checked by ClearanceField or
-// exactly by ExactMap.
+// simulator check, never a safety verdict. Covers obstacles only; the workspace boundary is checked
+// by ClearanceField or exactly by ExactMap.
 #include <memory>
 
 #include "geometry/map.hpp"

@@ -81,34 +81,6 @@ std::vector<Polygon2> ConvexPieces(const Polygon2& polygon) {
   return out;
 }
 
-// True iff the boundary of `inner` lies in the closed polygon `outer`. Each edge of `inner` is cut
-// at every point where it meets the boundary of `outer`; between two cuts the edge is either wholly
-// inside or wholly outside, so testing the midpoint of each piece is exact. Since `outer` is simple
-// (no holes), a boundary inside it encloses only points inside it.
-bool BoundaryInside(const ExactPolygon& inner, const ExactPolygon& outer) {
-  for (auto e = inner.edges_begin(); e != inner.edges_end(); ++e) {
-    std::vector<ExactPoint> cuts{e->source(), e->target()};
-    for (auto f = outer.edges_begin(); f != outer.edges_end(); ++f) {
-      const auto hit = CGAL::intersection(*e, *f);
-      if (!hit) continue;
-      if (const ExactPoint* p = boost::get<ExactPoint>(&*hit)) {
-        cuts.push_back(*p);
-      } else if (const ExactSegment* s = boost::get<ExactSegment>(&*hit)) {
-        cuts.push_back(s->source());
-        cuts.push_back(s->target());
-      }
-    }
-    const ExactPoint origin = e->source();
-    std::sort(cuts.begin(), cuts.end(), [&](const ExactPoint& a, const ExactPoint& b) {
-      return CGAL::has_smaller_distance_to_point(origin, a, b);
-    });
-    for (std::size_t k = 0; k + 1 < cuts.size(); ++k) {
-      if (!ClosedContains(outer, CGAL::midpoint(cuts[k], cuts[k + 1]))) return false;
-    }
-  }
-  return true;
-}
-
 }  // namespace
 
 Map Map::Create(Polygon2 workspace, std::vector<Polygon2> obstacles) {
@@ -128,7 +100,7 @@ Map Map::Create(Polygon2 workspace, std::vector<Polygon2> obstacles) {
         throw MapError(index, os.str());
       }
     }
-    if (!BoundaryInside(exact, exact_workspace)) {
+    if (BoundaryPointOutside(exact, exact_workspace)) {
       throw MapError(index, "obstacle " + std::to_string(i) + " is partly outside the workspace");
     }
   }

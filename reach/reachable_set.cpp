@@ -136,31 +136,7 @@ std::optional<ExactPoint> PointOutside(const ExactPolygon& convex, const ExactPo
     }
     return std::nullopt;
   }
-  for (auto e = convex.edges_begin(); e != convex.edges_end(); ++e) {
-    std::vector<ExactPoint> cuts{e->source(), e->target()};
-    for (auto f = outer.edges_begin(); f != outer.edges_end(); ++f) {
-      const auto hit = CGAL::intersection(*e, *f);
-      if (!hit) continue;
-      if (const ExactPoint* p = boost::get<ExactPoint>(&*hit)) {
-        cuts.push_back(*p);
-      } else if (const ExactSegment* s = boost::get<ExactSegment>(&*hit)) {
-        cuts.push_back(s->source());
-        cuts.push_back(s->target());
-      }
-    }
-    const ExactPoint origin = e->source();
-    std::sort(cuts.begin(), cuts.end(), [&](const ExactPoint& a, const ExactPoint& b) {
-      return CGAL::has_smaller_distance_to_point(origin, a, b);
-    });
-    for (const auto& c : cuts) {
-      if (outer.bounded_side(c) == CGAL::ON_UNBOUNDED_SIDE) return c;
-    }
-    for (std::size_t k = 0; k + 1 < cuts.size(); ++k) {
-      const ExactPoint m = CGAL::midpoint(cuts[k], cuts[k + 1]);
-      if (outer.bounded_side(m) == CGAL::ON_UNBOUNDED_SIDE) return m;
-    }
-  }
-  return std::nullopt;
+  return geometry::BoundaryPointOutside(convex, outer);
 }
 
 }  // namespace
