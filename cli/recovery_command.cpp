@@ -44,7 +44,7 @@ recovery::TrainingResult TrainModel(const sim::Scenario& scenario, const std::st
 recovery::Uncertainty ParseUncertainty(const std::string& u) {
   if (u == "knn") return recovery::Uncertainty::kKnn;
   if (u == "boundary") return recovery::Uncertainty::kBoundary;
-  throw InputError("", 0, "--uncertainty", "expected knn or boundary, got '" + u + "'");
+  throw InputError("command line", 0, "--uncertainty", "expected knn or boundary, got '" + u + "'");
 }
 
 RunOutcome RunPolicy(const sim::Scenario& scenario, const recovery::Model* model,
@@ -63,7 +63,7 @@ RunOutcome RunPolicy(const sim::Scenario& scenario, const recovery::Model* model
     return out;
   }
   if (spec.policy != "dt-only" && spec.policy != "full") {
-    throw InputError("", 0, "--policy",
+    throw InputError("command line", 0, "--policy",
                      "expected none, dt-only or full, got '" + spec.policy + "'");
   }
   recovery::RecoveryOptions ro;
@@ -104,11 +104,12 @@ int RunTrain(const TrainArgs& a) {
   } else if (a.bounds == "conformal") {
     o.bounds.estimator = reach::Estimator::kConformal;
   } else {
-    throw InputError("", 0, "--bounds", "expected max or conformal, got '" + a.bounds + "'");
+    throw InputError("command line", 0, "--bounds",
+                     "expected max or conformal, got '" + a.bounds + "'");
   }
   o.bounds.alpha = a.alpha;
   std::string why;
-  if (!o.bounds.IsValid(&why)) throw InputError("", 0, "--alpha", why);
+  if (!o.bounds.IsValid(&why)) throw InputError("command line", 0, "--alpha", why);
   o.tree.max_depth = a.max_depth;
   o.tree.min_samples_leaf = a.min_leaf;
   const auto r = TrainModel(scenario, text, o, a.out);
@@ -155,19 +156,21 @@ int RunExplain(const ExplainArgs& a) {
   const auto model = recovery::Model::Load(a.model, nullptr);
   const int code = model->ControllerCode(a.controller);
   if (code < 0)
-    throw InputError("", 0, "--controller", "the model has no controller '" + a.controller + "'");
+    throw InputError("command line", 0, "--controller",
+                     "the model has no controller '" + a.controller + "'");
   std::array<double, 3> x{};
   std::istringstream is(a.obs);
   std::string cell;
   int n = 0;
   while (std::getline(is, cell, ',')) {
     if (n >= 3 || !ParseFiniteDouble(cell, &x[n])) {
-      throw InputError("", 0, "--obs",
+      throw InputError("command line", 0, "--obs",
                        "expected DX,DY,DTHETA (three finite numbers), got '" + a.obs + "'");
     }
     ++n;
   }
-  if (n != 3) throw InputError("", 0, "--obs", "expected DX,DY,DTHETA, got '" + a.obs + "'");
+  if (n != 3)
+    throw InputError("command line", 0, "--obs", "expected DX,DY,DTHETA, got '" + a.obs + "'");
   x[2] = trees::WrapAngle(x[2]);
   const auto& tree = model->tree();
   const auto& labels = tree.label_names();
@@ -275,7 +278,7 @@ int RunCampaign(const CampaignArgs& a) {
   for (const auto& f : failures) {
     for (const auto& p : a.policies) {
       if (p != "none" && p != "dt-only" && p != "full-knn" && p != "full-boundary") {
-        throw InputError("", 0, "--policies",
+        throw InputError("command line", 0, "--policies",
                          "unknown policy '" + p + "' (none, dt-only, full-knn, full-boundary)");
       }
       for (int s = 0; s < a.seeds; ++s) cells.push_back({f, p, s});
@@ -408,7 +411,7 @@ void AddRecoveryCommands(CLI::App& app, Context& context) {
   run->add_option("--out", r->out, "Run directory")->required();
   run->callback([r, &context] {
     if (r->spec.policy != "none" && r->model.empty()) {
-      throw InputError("", 0, "--model", "required for --policy " + r->spec.policy);
+      throw InputError("command line", 0, "--model", "required for --policy " + r->spec.policy);
     }
     context.exit_code = RunRun(*r);
   });

@@ -30,7 +30,8 @@ int RunTreeFit(const TreeFitOptions& o) {
   else if (o.criterion == "entropy")
     options.criterion = trees::Criterion::kEntropy;
   else
-    throw InputError("", 0, "--criterion", "must be gini or entropy, got '" + o.criterion + "'");
+    throw InputError("command line", 0, "--criterion",
+                     "must be gini or entropy, got '" + o.criterion + "'");
   options.max_depth = o.max_depth;
   options.min_samples_leaf = o.min_samples_leaf;
   options.min_samples_split = o.min_samples_split;
@@ -41,7 +42,7 @@ int RunTreeFit(const TreeFitOptions& o) {
       const auto eq = item.find('=');
       double w = 0;
       if (eq == std::string::npos || !ParseFiniteDouble(item.substr(eq + 1), &w) || !(w > 0))
-        throw InputError("", 0, "--class-weights",
+        throw InputError("command line", 0, "--class-weights",
                          "expected NAME=WEIGHT with a positive weight, got '" + item + "'");
       const std::string name = item.substr(0, eq);
       const auto it = std::find(samples.label_names.begin(), samples.label_names.end(), name);
@@ -52,7 +53,7 @@ int RunTreeFit(const TreeFitOptions& o) {
     }
   }
   const std::string why = options.Validate(static_cast<int>(samples.label_names.size()));
-  if (!why.empty()) throw InputError("", 0, "options", why);
+  if (!why.empty()) throw InputError("command line", 0, "options", why);
   if (samples.controller_names.size() > trees::TreeOptions::kMaxControllersForSubsetSearch)
     throw InputError(o.samples, 0, "controller", "more than 16 controllers");
   const trees::DecisionTree tree = trees::DecisionTree::Fit(samples, options);
@@ -96,15 +97,15 @@ trees::Metric ParseMetric(const std::string& kind, const std::vector<double>& we
   else if (kind == "linf")
     m.kind = trees::MetricKind::kLinf;
   else
-    throw InputError("", 0, "--metric", "must be l2 or linf, got '" + kind + "'");
+    throw InputError("command line", 0, "--metric", "must be l2 or linf, got '" + kind + "'");
   m.weights = defaults;
   if (!weights.empty()) {
     if (weights.size() != trees::kNumAxes)
-      throw InputError("", 0, "--weights", "needs 3 values WDX,WDY,WDTHETA");
+      throw InputError("command line", 0, "--weights", "needs 3 values WDX,WDY,WDTHETA");
     for (int a = 0; a < trees::kNumAxes; ++a) m.weights[a] = weights[a];
   }
   const std::string why = m.Validate();
-  if (!why.empty()) throw InputError("", 0, "--weights", why);
+  if (!why.empty()) throw InputError("command line", 0, "--weights", why);
   return m;
 }
 
@@ -119,7 +120,7 @@ int RunTreeMargin(const MarginOptions& o) {
   const trees::DecisionTree tree = trees::DecisionTree::Load(o.tree);
   const trees::Metric metric = ParseMetric(o.metric, o.weights, tree.metric_weights());
   if (!(std::isfinite(o.radius) && o.radius >= 0))
-    throw InputError("", 0, "--radius", "must be finite and >= 0");
+    throw InputError("command line", 0, "--radius", "must be finite and >= 0");
   trees::SampleReadOptions read;
   read.require_label = false;
   read.controller_names = tree.controller_names();
@@ -158,7 +159,8 @@ struct KnnCommandOptions {
 
 int RunTreeKnn(const KnnCommandOptions& o) {
   if (o.neighbors < 1)
-    throw InputError("", 0, "--neighbors", "must be >= 1, got " + std::to_string(o.neighbors));
+    throw InputError("command line", 0, "--neighbors",
+                     "must be >= 1, got " + std::to_string(o.neighbors));
   const trees::SampleSet train = trees::ReadSamples(o.samples);
   trees::KnnOptions options;
   options.neighbors = o.neighbors;

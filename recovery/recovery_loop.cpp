@@ -60,7 +60,7 @@ RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
   }
   for (const auto& f : options_.add_failures) {
     if (model.LabelCode(f) < 0) {
-      throw InputError("", 0, "--add-failure", "the model has no failure '" + f + "'");
+      throw InputError("command line", 0, "--add-failure", "the model has no failure '" + f + "'");
     }
   }
   // Exact free space and, per failure the model knows, the chord margin of its motion bounds.

@@ -149,7 +149,7 @@ TrainingResult Train(const sim::Scenario& scenario, const TrainingOptions& optio
                      "training produced no samples (episodes shorter than the deviation lag?)");
   }
   const std::string why = options.tree.Validate(static_cast<int>(failures.size()));
-  if (!why.empty()) throw InputError("", 0, "tree options", why);
+  if (!why.empty()) throw InputError("command line", 0, "tree options", why);
   result.tree = trees::DecisionTree::Fit(result.samples, options.tree);
   trees::KnnOptions knn;
   knn.neighbors = scenario.recovery.neighbors;

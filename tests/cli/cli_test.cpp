@@ -95,3 +95,39 @@ TEST(CliTest, SimulateWritesTheRunDirectory) {
 
 }  // namespace
 }  // namespace dtmr
+
+namespace dtmr {
+namespace {
+
+TEST(CliTest, RecoveryCommandsRejectBadInputWithExitTwo) {
+  // A model is required for every policy but `none`.
+  CommandResult r = Dtmr("run --scenario " + kScenarios +
+                         "paper_sim.yaml --failure f4 --policy full --out /tmp/dtmr_never");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--model"), std::string::npos) << r.err;
+  r = Dtmr("run --scenario " + kScenarios +
+           "paper_sim.yaml --failure f4 --policy sometimes --model /nonexistent --out /tmp/x");
+  EXPECT_EQ(r.code, 2);
+  r = Dtmr("explain --model /nonexistent --controller c0 --obs 0,0,0");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("/nonexistent: model directory not found"), std::string::npos) << r.err;
+  r = Dtmr("train --scenario /nonexistent.yaml --out /tmp/x");
+  EXPECT_EQ(r.code, 2);
+  r = Dtmr("campaign --scenario " + kScenarios +
+           "paper_sim.yaml --model /nonexistent --out /tmp/x");
+  EXPECT_EQ(r.code, 2);
+}
+
+TEST(CliTest, RunWithPolicyNoneNeedsNoModel) {
+  const fs::path out = fs::temp_directory_path() / ("dtmr_cli_none_" + std::to_string(::getpid()));
+  const CommandResult r = Dtmr("run --scenario " + kScenarios +
+                               "paper_sim.yaml --failure f4 --policy none --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto summary = nlohmann::json::parse(ReadFileToString(out / "summary.json"));
+  EXPECT_EQ(summary["collided"], true);  // the wind pushes the uncorrected robot into the pillar
+  EXPECT_EQ(summary["policy"], "none");
+  fs::remove_all(out);
+}
+
+}  // namespace
+}  // namespace dtmr
