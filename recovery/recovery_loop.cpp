@@ -26,7 +26,10 @@ std::string Cell(std::string text) {
 
 std::string JoinNames(const std::vector<std::string>& names) {
   std::string out;
-  for (const auto& n : names) out += (out.empty() ? "" : ";") + Cell(n);
+  for (const auto& n : names) {
+    if (!out.empty()) out += ';';
+    out += Cell(n);
+  }
   return out;
 }
 
@@ -226,7 +229,7 @@ sim::Action RecoveryLoop::Act(const mpc::State& observed, double t) {
   if (options_.mode == Mode::kDtOnly) {
     chosen = controller_of_label_[detection] >= 0 ? controller_of_label_[detection] : nominal_;
     rec.plausible = {rec.detection};
-    rec.rule = SelectionRule::kLowestWorstCase;
+    rec.rule = SelectionRule::kDetection;
     action.plan = SolveController(chosen, observed, t);
   } else {
     // 3. Plausible set.

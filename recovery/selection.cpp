@@ -12,6 +12,8 @@ const char* ToString(SelectionRule rule) {
       return "reset_lowest_eta";
     case SelectionRule::kLowestWorstCase:
       return "lowest_worst_case";
+    case SelectionRule::kDetection:
+      return "detection";
   }
   return "unknown";
 }

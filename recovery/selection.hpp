@@ -19,7 +19,8 @@
 
 namespace dtmr::recovery {
 
-enum class SelectionRule { kFailSafe, kConfident, kResetLowestEta, kLowestWorstCase };
+// kDetection is not part of the rule: it marks the dt-only policy (the detection's controller).
+enum class SelectionRule { kFailSafe, kConfident, kResetLowestEta, kLowestWorstCase, kDetection };
 const char* ToString(SelectionRule rule);
 
 struct CandidateState {

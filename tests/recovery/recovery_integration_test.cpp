@@ -132,6 +132,9 @@ TEST_F(RecoveryIntegrationTest, DecisionsObeyTheSelectionRule) {
       EXPECT_NE(std::find(d.plausible.begin(), d.plausible.end(), d.detection), d.plausible.end());
       const bool chosen_safe = std::find(d.safe.begin(), d.safe.end(), d.chosen) != d.safe.end();
       switch (d.rule) {
+        case SelectionRule::kDetection:
+          ADD_FAILURE() << "the full policy logged the dt-only rule at t = " << d.t;
+          break;
         case SelectionRule::kFailSafe:
           EXPECT_TRUE(d.safe.empty()) << "t = " << d.t;
           EXPECT_TRUE(d.fail_safe);

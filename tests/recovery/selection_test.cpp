@@ -104,6 +104,8 @@ RC_GTEST_PROP(SelectionTest, ObeysTheRule, ()) {
         break;
       case SelectionRule::kFailSafe:
         RC_FAIL("fail-safe with a safe candidate");
+      case SelectionRule::kDetection:
+        RC_FAIL("the rule never returns the dt-only marker");
     }
   }
 }
