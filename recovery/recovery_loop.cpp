@@ -351,8 +351,12 @@ std::string DecisionsCsv(const std::vector<DecisionRecord>& decisions,
   for (const auto& d : decisions) {
     std::string wc, le;
     for (std::size_t i = 0; i < d.worst_case.size(); ++i) {
-      wc += (i ? ";" : "") + FormatDouble(d.worst_case[i]);
-      le += (i ? ";" : "") + (d.latest_eta[i] ? FormatDouble(*d.latest_eta[i]) : std::string("-"));
+      if (i > 0) {
+        wc += ';';
+        le += ';';
+      }
+      wc += FormatDouble(d.worst_case[i]);
+      le += d.latest_eta[i] ? FormatDouble(*d.latest_eta[i]) : std::string("-");
     }
     const std::string explanation = Cell(d.explanation);
     os << FormatDouble(d.t) << ',' << (d.warmup ? 1 : 0) << ',' << FormatDouble(d.alpha[0]) << ','
