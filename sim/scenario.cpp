@@ -495,7 +495,7 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& file) {
     const YAML::Node n = root["recovery"];
     r.ExpectMap(n, "recovery",
                 {"gamma", "eta_star", "p_meet_given_good", "p_meet_given_bad", "neighbors",
-                     "deviation_steps", "boundary_radius", "safety_horizon"});
+                 "deviation_steps", "boundary_radius", "safety_horizon"});
     if (n["gamma"]) s.recovery.gamma = r.InRange(n["gamma"], "recovery.gamma", 0.0, 1.0);
     if (n["eta_star"]) s.recovery.eta_star = r.Positive(n["eta_star"], "recovery.eta_star");
     if (n["p_meet_given_good"])

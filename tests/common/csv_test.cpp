@@ -25,7 +25,9 @@ TEST(CsvTest, ParsesHeaderAndRowsWithLines) {
   EXPECT_EQ(t.Line(1), 4);
 }
 
-TEST(CsvTest, EmptyFileIsAnError) { EXPECT_EQ(MessageOf(""), "s.csv: empty file (no header)"); }
+TEST(CsvTest, EmptyFileIsAnError) {
+  EXPECT_EQ(MessageOf(""), "s.csv: empty file (no header)");
+}
 
 TEST(CsvTest, RaggedRowNamesItsLine) {
   EXPECT_EQ(MessageOf("a,b\n1,2\n3\n"), "s.csv:3: expected 2 cells, found 1");
