@@ -1,14 +1,11 @@
 // dtmr train, run, explain, campaign: the monitor-and-recover pipeline.
-#include <atomic>
 #include <bit>
 #include <cmath>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
-#include <mutex>
 #include <nlohmann/json.hpp>
 #include <sstream>
-#include <thread>
 
 #include "cli/commands.hpp"
 #include "cli/pipeline.hpp"
@@ -16,6 +13,7 @@
 #include "common/atomic_file.hpp"
 #include "common/exact_double.hpp"
 #include "common/input_error.hpp"
+#include "common/parallel.hpp"
 #include "recovery/model.hpp"
 #include "recovery/recovery_loop.hpp"
 #include "recovery/run_io.hpp"
@@ -285,40 +283,22 @@ int RunCampaign(const CampaignArgs& a) {
     }
   }
   std::vector<sim::EpisodeResult> results(cells.size());
-  std::atomic<std::size_t> next{0};
-  std::atomic<int> done{0};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  const int threads = std::max(
-      1, a.threads > 0 ? a.threads : static_cast<int>(std::thread::hardware_concurrency()));
-  auto worker = [&] {
-    for (std::size_t i = next++; i < cells.size(); i = next++) {
-      try {
+  Progress progress("campaign");
+  ParallelFor(
+      cells.size(), a.threads,
+      [&](std::size_t i) {
         RunSpec spec;
         spec.failure = cells[i].failure;
         spec.policy = cells[i].policy.rfind("full", 0) == 0 ? "full" : cells[i].policy;
         spec.uncertainty = cells[i].policy == "full-boundary" ? "boundary" : "knn";
         spec.seed = sim::DeriveSeed(a.seed, cells[i].seed_index);  // same seeds for every policy
         results[i] = RunPolicy(scenario, model.get(), spec, nullptr).episode;
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (!error) error = std::current_exception();
-        next = cells.size();
-      }
-      ++done;
-    }
-  };
-  Progress progress("campaign");
-  std::vector<std::thread> pool;
-  for (int i = 0; i < threads; ++i) pool.emplace_back(worker);
-  while (done.load() < static_cast<int>(cells.size()) && !error) {
-    progress.Update(done.load(), cells.size(),
-                    std::to_string(done.load()) + "/" + std::to_string(cells.size()) + " episodes");
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  }
-  for (auto& t : pool) t.join();
+      },
+      [&](std::size_t done, std::size_t total) {
+        progress.Update(done, total,
+                        std::to_string(done) + "/" + std::to_string(total) + " episodes");
+      });
   progress.Done();
-  if (error) std::rethrow_exception(error);
 
   EnsureDirectory(a.out);
   std::ostringstream csv, md;

@@ -1,20 +1,17 @@
 #include "recovery/training.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
-#include <condition_variable>
 #include <functional>
-#include <mutex>
 #include <sstream>
-#include <thread>
 
 #include <nlohmann/json.hpp>
 
 #include "common/atomic_file.hpp"
 #include "common/exact_double.hpp"
 #include "common/input_error.hpp"
+#include "common/parallel.hpp"
 #include "sim/controller_factory.hpp"
 #include "sim/random.hpp"
 #include "trees/knn_perturbation.hpp"
@@ -47,7 +44,7 @@ struct JobOutput {
   bool collided = false;
 };
 
-JobOutput RunJob(const sim::Scenario& scenario, const Job& job, const std::string& controller,
+JobOutput RunJob(const sim::Scenario& scenario, const std::string& controller,
                  const std::string& failure, std::uint64_t seed) {
   sim::Random jitter(seed ^ 0x5DEECE66DULL);
   const auto& t = scenario.training;
@@ -75,7 +72,6 @@ JobOutput RunJob(const sim::Scenario& scenario, const Job& job, const std::strin
     out.predicted.push_back(std::move(pts));
     out.realised.push_back({r.steps[k].state[0], r.steps[k].state[1]});
   }
-  (void)job;
   return out;
 }
 
@@ -97,39 +93,18 @@ TrainingResult Train(const sim::Scenario& scenario, const TrainingOptions& optio
     }
   }
   std::vector<JobOutput> outputs(jobs.size());
-  std::atomic<std::size_t> next{0};
-  std::atomic<int> done{0};
-  std::mutex error_mutex;
-  std::exception_ptr error;
-  const int threads = std::max(
-      1, std::min<int>(options.threads > 0 ? options.threads
-                                           : static_cast<int>(std::thread::hardware_concurrency()),
-                       static_cast<int>(jobs.size())));
-  auto worker = [&] {
-    for (std::size_t i = next++; i < jobs.size(); i = next++) {
-      try {
+  ParallelFor(
+      jobs.size(), options.threads,
+      [&](std::size_t i) {
         const Job& j = jobs[i];
-        outputs[i] = RunJob(scenario, j, controllers[j.controller], failures[j.failure],
+        outputs[i] = RunJob(scenario, controllers[j.controller], failures[j.failure],
                             sim::DeriveSeed(options.seed, i));
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (!error) error = std::current_exception();
-        next = jobs.size();
-      }
-      ++done;
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int i = 0; i < threads; ++i) pool.emplace_back(worker);
-  if (options.progress) {
-    while (done.load() < static_cast<int>(jobs.size()) && !error) {
-      options.progress(done.load(), static_cast<int>(jobs.size()));
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    }
-  }
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
-  if (options.progress) options.progress(done.load(), static_cast<int>(jobs.size()));
+      },
+      options.progress
+          ? [&](std::size_t done,
+                std::size_t
+                    total) { options.progress(static_cast<int>(done), static_cast<int>(total)); }
+          : std::function<void(std::size_t, std::size_t)>());
 
   // Merge in job order: the model does not depend on the number of threads.
   TrainingResult result;

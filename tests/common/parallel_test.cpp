@@ -1,0 +1,38 @@
+#include "common/parallel.hpp"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <stdexcept>
+#include <vector>
+
+namespace dtmr {
+namespace {
+
+TEST(ParallelForTest, RunsEveryIndexExactlyOnce) {
+  std::vector<std::atomic<int>> hits(1000);
+  std::size_t last_done = 0;
+  ParallelFor(
+      hits.size(), 3, [&](std::size_t i) { ++hits[i]; },
+      [&](std::size_t done, std::size_t total) {
+        EXPECT_EQ(total, hits.size());
+        last_done = done;
+      });
+  for (const auto& h : hits) EXPECT_EQ(h.load(), 1);
+  EXPECT_EQ(last_done, hits.size());
+  ParallelFor(0, 2, [](std::size_t) { FAIL(); });
+}
+
+TEST(ParallelForTest, RethrowsTheFirstFailureAndStops) {
+  std::atomic<int> ran{0};
+  EXPECT_THROW(ParallelFor(100000, 2,
+                           [&](std::size_t i) {
+                             ++ran;
+                             if (i == 10) throw std::runtime_error("job 10");
+                           }),
+               std::runtime_error);
+  EXPECT_LT(ran.load(), 100000);
+}
+
+}  // namespace
+}  // namespace dtmr
