@@ -1,10 +1,27 @@
 #include "mpc/unicycle.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "common/throw.hpp"
 
 namespace dtmr::mpc {
+
+bool RobotLimits::HasAccelerationLimits() const {
+  return std::isfinite(a_max) || std::isfinite(alpha_max);
+}
+
+Input RobotLimits::Clamp(const Input& u, const Input& previous, double dt) const {
+  double v = std::clamp(u[0], 0.0, v_max);
+  double w = std::clamp(u[1], -omega_max, omega_max);
+  if (std::isfinite(a_max)) v = std::clamp(v, previous[0] - a_max * dt, previous[0] + a_max * dt);
+  if (std::isfinite(alpha_max)) {
+    w = std::clamp(w, previous[1] - alpha_max * dt, previous[1] + alpha_max * dt);
+  }
+  // The previous input is itself admissible, so the rate window meets the box; the second box
+  // clamp only removes round-off at its edges.
+  return Input(std::clamp(v, 0.0, v_max), std::clamp(w, -omega_max, omega_max));
+}
 
 FailureModel FailureModel::Compose(const std::vector<FailureTransform>& transforms) {
   FailureModel m;

@@ -14,6 +14,7 @@
 // The commanded inputs (v, omega) are bounded by the robot's limits; the effective ones may be
 // smaller (steering loss) or biased (ice spin, wind).
 #include <array>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -28,6 +29,15 @@ struct RobotLimits {
   double radius = 0.3;     // footprint radius [m]
   double v_max = 1.0;      // commanded speed in [0, v_max] [m/s]
   double omega_max = 1.0;  // commanded turn rate in [-omega_max, omega_max] [rad/s]
+  // Acceleration limits on the commanded inputs: between consecutive control periods the held
+  // input may change by at most a_max dt (speed) and alpha_max dt (turn rate). Infinity: none.
+  double a_max = std::numeric_limits<double>::infinity();      // [m/s^2]
+  double alpha_max = std::numeric_limits<double>::infinity();  // [rad/s^2]
+  bool HasAccelerationLimits() const;
+  // The admissible input nearest to u, per component: within the input box and, with
+  // acceleration limits, within a_max dt / alpha_max dt of `previous` (the input held over the
+  // previous period). The one definition of input admissibility (plant, stop, MPC warm starts).
+  Input Clamp(const Input& u, const Input& previous, double dt) const;
 };
 
 // One primitive transform, as written in a scenario.

@@ -26,8 +26,7 @@ mpc::State Plant::Observe() {
 
 const std::vector<mpc::State>& Plant::Step(const mpc::Input& u) {
   const auto& limits = scenario_.robot;
-  applied_ = mpc::Input(std::clamp(u[0], 0.0, limits.v_max),
-                        std::clamp(u[1], -limits.omega_max, limits.omega_max));
+  applied_ = limits.Clamp(u, applied_, scenario_.dt);
   const int m = scenario_.substeps;
   const double h = scenario_.dt / m;
   const auto& n = scenario_.noise;

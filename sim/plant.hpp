@@ -23,12 +23,13 @@ class Plant {
 
   // The state as sensed: true state plus measurement noise.
   mpc::State Observe();
-  // Clamps u to the robot's limits and applies it for one control period dt, integrating with
-  // RK4 at dt / substeps; process noise enters after each period, spread linearly over its
-  // sub-steps so the fine path stays continuous. Returns the fine path: substeps + 1 states
-  // from the state before to the state after the period.
+  // Clamps u to the robot's limits (the input box and, if the scenario sets them, the acceleration
+  // limits relative to the previously applied input; the robot starts at rest) and applies it for
+  // one control period dt, integrating with RK4 at dt / substeps; process noise enters after each
+  // period, spread linearly over its sub-steps so the fine path stays continuous. Returns the fine
+  // path: substeps + 1 states from the state before to the state after the period.
   const std::vector<mpc::State>& Step(const mpc::Input& u);
-  // The input actually applied in the last Step (after clamping).
+  // The input actually applied in the last Step (after clamping); zero before the first.
   const mpc::Input& applied() const { return applied_; }
 
  private:

@@ -9,6 +9,7 @@
 #include "common/exact_double.hpp"
 #include "common/input_error.hpp"
 #include "geometry/clearance.hpp"
+#include "proofs/sha256.hpp"
 
 namespace dtmr::sim {
 namespace {
@@ -320,6 +321,7 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& file) {
                "training"});
   Scenario s;
   s.file = file;
+  s.digest = proofs::Sha256Hex(yaml_text);
   s.name = root["name"] ? r.String(root["name"], "name") : file;
   if (root["description"]) s.description = r.String(root["description"], "description");
   s.dt = r.Positive(root["dt"], "dt");
@@ -334,10 +336,12 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& file) {
 
   const YAML::Node robot = root["robot"];
   if (!robot) r.Fail(root, "robot", "missing");
-  r.ExpectMap(robot, "robot", {"radius", "v_max", "omega_max"});
+  r.ExpectMap(robot, "robot", {"radius", "v_max", "omega_max", "a_max", "alpha_max"});
   s.robot.radius = r.Positive(robot["radius"], "robot.radius");
   s.robot.v_max = r.Positive(robot["v_max"], "robot.v_max");
   s.robot.omega_max = r.Positive(robot["omega_max"], "robot.omega_max");
+  if (robot["a_max"]) s.robot.a_max = r.Positive(robot["a_max"], "robot.a_max");
+  if (robot["alpha_max"]) s.robot.alpha_max = r.Positive(robot["alpha_max"], "robot.alpha_max");
 
   const auto start = r.Vector(root["start"], "start", 3);
   s.start = mpc::State(start[0], start[1], start[2]);

@@ -67,6 +67,7 @@ struct TrainingSpec {
 
 struct Scenario {
   std::string file;
+  std::string digest;  // SHA-256 (hex) of the scenario file's bytes: what outputs name it by
   std::string name;
   std::string description;
   double dt = 0.1;

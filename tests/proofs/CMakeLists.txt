@@ -3,3 +3,4 @@
 dtmr_add_test(NAME proofs_checker_test SOURCES checker_test.cpp
   DEPS dtmr::proofs dtmr::verify nlohmann_json::nlohmann_json)
 add_dependencies(proofs_checker_test dtmr-check)
+dtmr_add_test(NAME proofs_sha256_test SOURCES sha256_test.cpp DEPS dtmr::sha256)

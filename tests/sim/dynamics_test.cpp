@@ -134,3 +134,29 @@ TEST(DynamicsTest, WrapAngle) {
 
 }  // namespace
 }  // namespace dtmr::mpc
+
+namespace dtmr::mpc {
+namespace {
+
+TEST(RobotLimitsTest, ClampHonoursTheBoxAndTheAccelerationLimits) {
+  RobotLimits lim;
+  lim.v_max = 1.5;
+  lim.omega_max = 1.0;
+  // Without acceleration limits only the box applies.
+  EXPECT_EQ(lim.Clamp(Input(2.0, -3.0), Input::Zero(), 0.1), Input(1.5, -1.0));
+  EXPECT_FALSE(lim.HasAccelerationLimits());
+  lim.a_max = 2.0;
+  lim.alpha_max = 4.0;
+  EXPECT_TRUE(lim.HasAccelerationLimits());
+  // From rest: at most 0.2 m/s and 0.4 rad/s more per 0.1 s period.
+  const Input u = lim.Clamp(Input(1.0, 1.0), Input::Zero(), 0.1);
+  EXPECT_DOUBLE_EQ(u[0], 0.2);
+  EXPECT_DOUBLE_EQ(u[1], 0.4);
+  // Braking: the speed falls by at most 0.2 m/s per period.
+  EXPECT_DOUBLE_EQ(lim.Clamp(Input(0.0, 0.0), Input(1.0, 0.0), 0.1)[0], 0.8);
+  // Within the window the request is applied as it is.
+  EXPECT_EQ(lim.Clamp(Input(0.9, 0.1), Input(1.0, 0.0), 0.1), Input(0.9, 0.1));
+}
+
+}  // namespace
+}  // namespace dtmr::mpc

@@ -146,3 +146,37 @@ TEST(RunnerTest, PaperSimNominalReachesGoalAndAnUncorrectedFailureCollides) {
 
 }  // namespace
 }  // namespace dtmr::sim
+
+namespace dtmr::sim {
+namespace {
+
+TEST(PlantTest, AccelerationLimitsShapeTheAppliedInputs) {
+  const Scenario s = ParseScenario(R"(
+dt: 0.1
+horizon: 0.1
+duration: 5
+robot: {radius: 0.05, v_max: 1.0, omega_max: 1.0, a_max: 0.5, alpha_max: 2.0}
+start: [0, 0, 0]
+goal: [6, 0]
+workspace: [[-1, -2], [8, -2], [8, 2], [-1, 2]]
+controllers:
+  c0: {type: pure_pursuit, model: nominal}
+)",
+                                   "accel.yaml");
+  EXPECT_DOUBLE_EQ(s.robot.a_max, 0.5);
+  EXPECT_DOUBLE_EQ(s.robot.alpha_max, 2.0);
+  Plant plant(s, mpc::FailureModel(), 0.0, s.start, 7);
+  // From rest a full-speed request ramps at 0.05 m/s per period; a full turn at 0.2 rad/s.
+  for (int k = 1; k <= 5; ++k) {
+    plant.Step(mpc::Input(1.0, 1.0));
+    EXPECT_NEAR(plant.applied()[0], 0.05 * k, 1e-15);
+    EXPECT_NEAR(plant.applied()[1], std::min(1.0, 0.2 * k), 1e-15);
+  }
+  // A stop request brakes at the same rate: braking has a length.
+  plant.Step(mpc::Input::Zero());
+  EXPECT_NEAR(plant.applied()[0], 0.2, 1e-15);
+  EXPECT_NEAR(plant.applied()[1], 0.8, 1e-15);
+}
+
+}  // namespace
+}  // namespace dtmr::sim

@@ -59,7 +59,10 @@ TEST(ScenarioTest, UnknownTopLevelKey) {
 
 TEST(ScenarioTest, UnknownNestedKey) {
   const auto msg = ErrorOf(Replace(kBase, "omega_max: 1.0}", "omega_max: 1.0, mass: 3}"));
-  EXPECT_EQ(msg, "bad.yaml:4: key 'robot.mass': unknown key (allowed: omega_max, radius, v_max)");
+  EXPECT_EQ(
+      msg,
+      "bad.yaml:4: key 'robot.mass': unknown key (allowed: a_max, alpha_max, omega_max, radius, "
+      "v_max)");
 }
 
 TEST(ScenarioTest, WrongTypeNumber) {

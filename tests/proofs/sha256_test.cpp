@@ -1,0 +1,32 @@
+#include "proofs/sha256.hpp"
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+namespace dtmr::proofs {
+namespace {
+
+// FIPS 180-4 examples and lengths around the padding boundaries (55, 56, 64 bytes), checked
+// against coreutils' sha256sum.
+TEST(Sha256, KnownDigests) {
+  EXPECT_EQ(Sha256Hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_EQ(Sha256Hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(Sha256Hex("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq"),
+            "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
+  EXPECT_EQ(Sha256Hex(std::string(55, 'a')),
+            "9f4390f8d30c2dd92ec9f095b65e2b9ae9b0a925a5258e241c9f1e910f734318");
+  EXPECT_EQ(Sha256Hex(std::string(56, 'a')),
+            "b35439a4ac6f0948b6d6f9e3c6af0f5f590ce20f1bde7090ef7970686ec6738a");
+  EXPECT_EQ(Sha256Hex(std::string(64, 'a')),
+            "ffe054fe7ae0cb6dc65c3af9b61d5209f439851db43d0ba5997337df154668eb");
+  EXPECT_EQ(Sha256Hex(std::string(1000, 'x')),
+            "44f8354494a5ba03ba1792a8d3e9c534c47a9181980fde7a3f44b06ef2ae7c7f");
+}
+
+TEST(Sha256, OneBitChangesTheDigest) {
+  EXPECT_NE(Sha256Hex("dt: 0.1\n"), Sha256Hex("dt: 0.2\n"));
+}
+
+}  // namespace
+}  // namespace dtmr::proofs
