@@ -14,6 +14,7 @@
 #include "common/exact_double.hpp"
 #include "common/input_error.hpp"
 #include "common/parallel.hpp"
+#include "common/statistics.hpp"
 #include "recovery/model.hpp"
 #include "recovery/recovery_loop.hpp"
 #include "recovery/run_io.hpp"
@@ -226,41 +227,20 @@ struct CampaignArgs {
   std::vector<std::string> failures, policies{"none", "dt-only", "full-knn", "full-boundary"};
 };
 
-struct Interval {
-  double value = 0, lo = 0, hi = 0;
-};
-
-// Wilson score interval for a proportion (95%).
-Interval Wilson(int k, int n) {
-  if (n == 0) return {};
-  const double z = 1.959963984540054, p = static_cast<double>(k) / n;
-  const double d = 1 + z * z / n;
-  const double c = (p + z * z / (2 * n)) / d;
-  const double h = z * std::sqrt(p * (1 - p) / n + z * z / (4.0 * n * n)) / d;
-  return {p, std::max(0.0, c - h), std::min(1.0, c + h)};
-}
-
-// Mean with a normal-approximation 95% interval.
-Interval Mean(const std::vector<double>& v) {
-  if (v.empty()) return {NAN, NAN, NAN};
-  double s = 0, s2 = 0;
-  for (double x : v) s += x;
-  const double m = s / v.size();
-  for (double x : v) s2 += (x - m) * (x - m);
-  const double h = v.size() > 1 ? 1.959963984540054 * std::sqrt(s2 / (v.size() - 1) / v.size()) : 0;
-  return {m, m - h, m + h};
-}
-
-std::string Fmt(const Interval& i, int digits) {
-  if (std::isnan(i.value)) return "-";
+std::string Fmt(const std::optional<Interval>& i, int digits) {
+  if (!i) return "-";
   std::ostringstream os;
-  os << std::fixed << std::setprecision(digits) << i.value << " [" << i.lo << ", " << i.hi << "]";
+  os << std::fixed << std::setprecision(digits) << i->value << " [" << i->lo << ", " << i->hi
+     << "]";
   return os.str();
 }
 
 }  // namespace
 
 int RunCampaign(const CampaignArgs& a) {
+  if (a.seeds < 1) {
+    throw InputError("command line", 0, "--seeds", "must be >= 1, got " + std::to_string(a.seeds));
+  }
   const sim::Scenario scenario = sim::LoadScenario(a.scenario);
   const auto model = recovery::Model::Load(a.model, &scenario);
   std::vector<std::string> failures = a.failures;
@@ -335,12 +315,18 @@ int RunCampaign(const CampaignArgs& a) {
              << FormatDouble(r.min_clearance) << ',' << FormatDouble(r.mean_tracking_error) << ','
              << r.fail_safe_steps << '\n';
       }
-      const Interval c = Wilson(collided, n), g = Wilson(reached, n), s = Wilson(fail_safe, n);
-      const Interval t = Mean(times), e = Mean(errors);
+      const std::optional<Interval> c = WilsonInterval(collided, n), g = WilsonInterval(reached, n),
+                                    s = WilsonInterval(fail_safe, n);
+      const std::optional<Interval> t = MeanInterval(times), e = MeanInterval(errors);
       csv << f << ',' << p << ',' << n;
-      for (const Interval& i : {c, g, t, e, s}) {
-        csv << ',' << FormatDouble(i.value) << ',' << FormatDouble(i.lo) << ','
-            << FormatDouble(i.hi);
+      // A statistic without data (no episode reached the goal) is an empty cell, never nan.
+      for (const auto& i : {c, g, t, e, s}) {
+        if (!i) {
+          csv << ",,,";
+          continue;
+        }
+        csv << ',' << FormatDouble(i->value) << ',' << FormatDouble(i->lo) << ','
+            << FormatDouble(i->hi);
       }
       csv << '\n';
       md << "| " << f << " | " << p << " | " << Fmt(c, 2) << " | " << Fmt(g, 2) << " | "
