@@ -15,21 +15,90 @@ namespace dtmr::reach {
 
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kUnitRoundoff = 0x1.0p-53;
 
-// |a - b| rounded up: the double difference is within half an ulp of the exact one.
-double DeviationUpperBound(double a, double b) {
-  return std::nextafter(std::abs(a - b), kInf);
+// A value known to be >= the exact one up to `error`, moved up past it.
+double RoundUp(double value, double error) {
+  return std::nextafter(value + error, kInf);
 }
+
+std::uint64_t SplitMix(std::uint64_t* state) {
+  std::uint64_t z = (*state += 0x9E3779B97F4A7C15ull);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+// The smallest score s of the sorted `scores` with rank ceil((n + 1)(1 - alpha)), +inf if the
+// rank exceeds n.
+double ConformalQuantile(const std::vector<double>& sorted, double alpha) {
+  const long n = static_cast<long>(sorted.size());
+  if (n == 0) return kInf;
+  const long rank = ConformalRank(n, alpha);
+  return rank > n ? kInf : sorted[std::max<long>(rank, 1) - 1];
+}
+
+// The largest normalised deviation of a plan: max over steps and axes of dev / scale, rounded up.
+double JointScore(const std::vector<std::array<double, 2>>& plan,
+                  const std::vector<std::array<double, 2>>& scale) {
+  double score = 0;
+  for (std::size_t j = 0; j < plan.size(); ++j) {
+    for (int a = 0; a < 2; ++a) {
+      const double s = scale[j][a];
+      if (!std::isfinite(s)) return kInf;  // a step no fit plan reached: unbounded
+      score = std::max(score, std::nextafter(plan[j][a] / s, kInf));
+    }
+  }
+  return score;
+}
+
+const char* AxisKey(TubeFrame frame, int axis, bool scale) {
+  if (frame == TubeFrame::kAxes) {
+    if (scale) return axis == 0 ? "scale_x" : "scale_y";
+    return axis == 0 ? "sigma_x" : "sigma_y";
+  }
+  if (scale) return axis == 0 ? "scale_along" : "scale_across";
+  return axis == 0 ? "sigma_along" : "sigma_across";
+}
+
 }  // namespace
 
 const char* ToString(Estimator estimator) {
-  return estimator == Estimator::kMax ? "max" : "conformal";
+  switch (estimator) {
+    case Estimator::kMax:
+      return "max";
+    case Estimator::kConformal:
+      return "conformal";
+    case Estimator::kJointConformal:
+      return "joint-conformal";
+  }
+  return "?";
+}
+
+bool ParseEstimator(const std::string& name, Estimator* estimator) {
+  for (Estimator e : {Estimator::kMax, Estimator::kConformal, Estimator::kJointConformal}) {
+    if (name == ToString(e)) {
+      *estimator = e;
+      return true;
+    }
+  }
+  return false;
+}
+
+const char* ToString(TubeFrame frame) {
+  return frame == TubeFrame::kAxes ? "axes" : "plan-chord";
 }
 
 bool BoundsOptions::IsValid(std::string* why) const {
-  if (estimator == Estimator::kConformal && !(alpha > 0 && alpha < 1)) {
-    if (why) *why = "alpha must be in (0, 1), got " + std::to_string(alpha);
+  auto fail = [&](const std::string& m) {
+    if (why) *why = m;
     return false;
+  };
+  if (estimator != Estimator::kMax && !(alpha > 0 && alpha < 1)) {
+    return fail("alpha must be in (0, 1), got " + std::to_string(alpha));
+  }
+  if (!(scale_floor > 0 && std::isfinite(scale_floor))) {
+    return fail("scale_floor must be finite and > 0, got " + std::to_string(scale_floor));
   }
   return true;
 }
@@ -49,73 +118,281 @@ long ConformalRank(long n, double alpha) {
   return rank.get_si();
 }
 
-DeviationRecorder::DeviationRecorder(int horizon_steps) : horizon_steps_(horizon_steps) {
+long MinimumCalibrationSize(double alpha) {
+  DTMR_THROW_UNLESS(alpha > 0 && alpha < 1, "alpha must be in (0, 1), got " << alpha);
+  // rank <= n  <=>  (n + 1)(1 - alpha) <= n  <=>  n >= (1 - alpha) / alpha.
+  const mpq_class a(alpha);
+  mpq_class r = (1 - a) / a;
+  mpz_class n;
+  mpz_cdiv_q(n.get_mpz_t(), r.get_num_mpz_t(), r.get_den_mpz_t());
+  return n.get_si();
+}
+
+geometry::Point2 PlanChord(const std::vector<geometry::Point2>& plan, std::size_t j) {
+  DTMR_THROW_UNLESS(
+      plan.size() >= 2 && j < plan.size(),
+      "need a plan of >= 2 points and j < its size, got " << plan.size() << ", " << j);
+  const std::size_t a = j + 1 < plan.size() ? j : j - 1;
+  // The difference of two doubles is zero exactly when they are equal, so a zero chord in double
+  // is a zero chord exactly.
+  geometry::Point2 d{plan[a + 1].x - plan[a].x, plan[a + 1].y - plan[a].y};
+  if (d.x == 0 && d.y == 0) d = {1, 0};
+  return d;
+}
+
+std::array<double, 2> TubeDeviation(TubeFrame frame, const std::vector<geometry::Point2>& plan,
+                                    std::size_t j, const geometry::Point2& q) {
+  const double ex = q.x - plan[j].x, ey = q.y - plan[j].y;
+  // A difference of doubles is within half an ulp of the exact one.
+  const double err_e = kUnitRoundoff * (std::abs(ex) + std::abs(ey));
+  if (frame == TubeFrame::kAxes || plan.size() < 2) {
+    return {RoundUp(std::abs(ex), kUnitRoundoff * std::abs(ex)),
+            RoundUp(std::abs(ey), kUnitRoundoff * std::abs(ey))};
+  }
+  const geometry::Point2 d = PlanChord(plan, j);
+  const double norm = std::hypot(d.x, d.y);
+  const double along = (d.x * ex + d.y * ey) / norm;
+  const double across = (d.x * ey - d.y * ex) / norm;
+  // |u.e| with u the rounded unit chord: the rounding of d (one ulp per component), of e, of the
+  // dot product, the norm and the quotient together stay below 16 u |e|_1 (|u| <= 1 + 4u).
+  const double err = 16 * err_e;
+  return {RoundUp(std::abs(along), err), RoundUp(std::abs(across), err)};
+}
+
+DeviationRecorder::DeviationRecorder(int horizon_steps, TubeFrame frame)
+    : horizon_steps_(horizon_steps), frame_(frame) {
   DTMR_THROW_UNLESS(horizon_steps >= 1, "horizon_steps must be >= 1, got " << horizon_steps);
+}
+
+void DeviationRecorder::BeginEpisode(std::uint64_t seed) {
+  DTMR_THROW_UNLESS(!in_episode_, "BeginEpisode called twice without EndEpisode");
+  in_episode_ = true;
+  rng_ = seed;
+  open_.clear();
+}
+
+void DeviationRecorder::AddPlan(const std::string& controller, const std::string& failure,
+                                const std::vector<geometry::Point2>& plan,
+                                const std::vector<geometry::Point2>& realised) {
+  DTMR_THROW_UNLESS(in_episode_, "AddPlan outside an episode");
+  const std::size_t n1 = static_cast<std::size_t>(horizon_steps_) + 1;
+  DTMR_THROW_UNLESS(plan.size() <= n1,
+                    "a plan has " << plan.size() << " states; the horizon allows " << n1);
+  DTMR_THROW_UNLESS(realised.size() <= plan.size(), "realised (" << realised.size()
+                                                                 << ") longer than the plan ("
+                                                                 << plan.size() << ")");
+  if (realised.empty()) return;
+  Scores& s = scores_[{controller, failure}];
+  if (s.max.empty()) {
+    s.max.assign(n1, {-1.0, -1.0});
+    s.samples.assign(n1, 0);
+  }
+  Open& o = open_[{controller, failure}];
+  if (o.episode_max.empty()) o.episode_max.assign(n1, {-1.0, -1.0});
+  std::vector<std::array<double, 2>> dev(realised.size());
+  for (std::size_t j = 0; j < realised.size(); ++j) {
+    const auto& p = plan[j];
+    const auto& r = realised[j];
+    DTMR_THROW_UNLESS(
+        std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(r.x) && std::isfinite(r.y),
+        "non-finite state in a plan or its realisation at horizon step " << j);
+    dev[j] = TubeDeviation(frame_, plan, j, r);
+    for (int a = 0; a < 2; ++a) {
+      s.max[j][a] = std::max(s.max[j][a], dev[j][a]);
+      o.episode_max[j][a] = std::max(o.episode_max[j][a], dev[j][a]);
+    }
+    ++s.samples[j];
+  }
+  // Reservoir sampling: after k plans each has been kept with probability 1 / k.
+  ++o.plans;
+  if (SplitMix(&rng_) % static_cast<std::uint64_t>(o.plans) == 0) o.drawn = std::move(dev);
+}
+
+void DeviationRecorder::EndEpisode() {
+  DTMR_THROW_UNLESS(in_episode_, "EndEpisode without BeginEpisode");
+  in_episode_ = false;
+  for (auto& [key, o] : open_) {
+    Scores& s = scores_[key];
+    s.episode_max.push_back(std::move(o.episode_max));
+    s.drawn_plan.push_back(std::move(o.drawn));
+    ++s.episodes;
+  }
+  open_.clear();
 }
 
 void DeviationRecorder::AddEpisode(const std::string& controller, const std::string& failure,
                                    const std::vector<std::vector<geometry::Point2>>& predicted,
-                                   const std::vector<geometry::Point2>& realised) {
+                                   const std::vector<geometry::Point2>& realised,
+                                   std::uint64_t seed) {
   DTMR_THROW_UNLESS(predicted.size() == realised.size(),
                     "predicted (" << predicted.size() << ") and realised (" << realised.size()
                                   << ") logs differ in length");
-  const int n = horizon_steps_;
-  Scores& s = scores_[{controller, failure}];
-  if (s.x.empty()) {
-    s.x.resize(n + 1);
-    s.y.resize(n + 1);
-    s.samples.assign(n + 1, 0);
-  }
-  std::vector<double> mx(n + 1, -1.0), my(n + 1, -1.0);
-  const std::size_t steps = realised.size();
-  for (std::size_t t = 0; t < steps; ++t) {
+  BeginEpisode(seed);
+  std::vector<geometry::Point2> truth;
+  for (std::size_t t = 0; t < realised.size(); ++t) {
     const auto& plan = predicted[t];
-    DTMR_THROW_UNLESS(plan.size() <= static_cast<std::size_t>(n) + 1,
-                      "a plan has " << plan.size() << " states; the horizon allows " << n + 1);
-    for (std::size_t j = 0; j < plan.size() && t + j < steps; ++j) {
-      const auto& p = plan[j];
-      const auto& r = realised[t + j];
-      DTMR_THROW_UNLESS(
-          std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(r.x) && std::isfinite(r.y),
-          "non-finite state in the log at step " << t << ", horizon step " << j);
-      mx[j] = std::max(mx[j], DeviationUpperBound(r.x, p.x));
-      my[j] = std::max(my[j], DeviationUpperBound(r.y, p.y));
-      ++s.samples[j];
+    const std::size_t steps = std::min(plan.size(), realised.size() - t);
+    truth.assign(realised.begin() + t, realised.begin() + t + steps);
+    AddPlan(controller, failure, plan, truth);
+  }
+  if (open_.empty()) {
+    // An episode without a usable plan still counts as an episode of the pair.
+    Scores& s = scores_[{controller, failure}];
+    if (s.max.empty()) {
+      s.max.assign(horizon_steps_ + 1, {-1.0, -1.0});
+      s.samples.assign(horizon_steps_ + 1, 0);
+    }
+    open_[{controller, failure}].episode_max.assign(horizon_steps_ + 1, {-1.0, -1.0});
+  }
+  EndEpisode();
+}
+
+void DeviationRecorder::Merge(const DeviationRecorder& other) {
+  DTMR_THROW_UNLESS(other.horizon_steps_ == horizon_steps_ && other.frame_ == frame_,
+                    "recorders differ in horizon or frame");
+  DTMR_THROW_UNLESS(!in_episode_ && !other.in_episode_, "merge inside an episode");
+  for (const auto& [key, o] : other.scores_) {
+    Scores& s = scores_[key];
+    if (s.max.empty()) {
+      s.max = o.max;
+      s.samples = o.samples;
+    } else {
+      for (std::size_t j = 0; j < s.max.size(); ++j) {
+        for (int a = 0; a < 2; ++a) s.max[j][a] = std::max(s.max[j][a], o.max[j][a]);
+        s.samples[j] += o.samples[j];
+      }
+    }
+    s.episode_max.insert(s.episode_max.end(), o.episode_max.begin(), o.episode_max.end());
+    s.drawn_plan.insert(s.drawn_plan.end(), o.drawn_plan.begin(), o.drawn_plan.end());
+    s.episodes += o.episodes;
+  }
+}
+
+namespace {
+
+// Adds the counts of a pair's recorder scores to its bounds.
+void AddCounts(const DeviationRecorder::Scores& s, PairBounds* b) {
+  b->episodes += s.episodes;
+  b->samples_per_step.resize(s.max.size(), 0);
+  b->episodes_per_step.resize(s.max.size(), 0);
+  for (std::size_t j = 0; j < s.samples.size(); ++j) b->samples_per_step[j] += s.samples[j];
+  for (const auto& e : s.episode_max) {
+    for (std::size_t j = 0; j < e.size(); ++j) b->episodes_per_step[j] += e[j][0] >= 0;
+  }
+}
+
+void EstimateMax(const DeviationRecorder::Scores* fit, const DeviationRecorder::Scores* cal,
+                 PairBounds* b) {
+  const std::size_t n1 = (fit ? fit : cal)->max.size();
+  for (std::size_t j = 0; j < n1; ++j) {
+    for (int a = 0; a < 2; ++a) {
+      double m = -1;
+      if (fit) m = std::max(m, fit->max[j][a]);
+      if (cal) m = std::max(m, cal->max[j][a]);
+      (a == 0 ? b->sigma_x : b->sigma_y).push_back(m < 0 ? kInf : m);
     }
   }
-  for (int j = 0; j <= n; ++j) {
-    if (mx[j] < 0) continue;  // this episode never reached step j
-    s.x[j].push_back(mx[j]);
-    s.y[j].push_back(my[j]);
-  }
-  ++s.episodes;
 }
+
+void EstimatePerStep(const DeviationRecorder::Scores& cal, double alpha, PairBounds* b) {
+  const std::size_t n1 = cal.max.size();
+  for (std::size_t j = 0; j < n1; ++j) {
+    for (int a = 0; a < 2; ++a) {
+      std::vector<double> scores;
+      for (const auto& e : cal.episode_max) {
+        if (e[j][a] >= 0) scores.push_back(e[j][a]);
+      }
+      std::sort(scores.begin(), scores.end());
+      (a == 0 ? b->sigma_x : b->sigma_y).push_back(ConformalQuantile(scores, alpha));
+    }
+  }
+}
+
+// sigma = q scale, rounded up, from the scale and the sorted calibration scores.
+void ApplyJointQuantile(double alpha, PairBounds* b) {
+  b->quantile = ConformalQuantile(b->calibration_scores, alpha);
+  b->sigma_x.clear();
+  b->sigma_y.clear();
+  for (std::size_t j = 0; j < b->scale_x.size(); ++j) {
+    for (int a = 0; a < 2; ++a) {
+      const double s = a == 0 ? b->scale_x[j] : b->scale_y[j];
+      const double q = b->quantile;
+      const double sigma =
+          std::isfinite(s) && std::isfinite(q) ? std::nextafter(q * s, kInf) : kInf;
+      (a == 0 ? b->sigma_x : b->sigma_y).push_back(sigma);
+    }
+  }
+}
+
+void EstimateJoint(const DeviationRecorder::Scores* fit, const DeviationRecorder::Scores& cal,
+                   const BoundsOptions& options, PairBounds* b) {
+  const std::size_t n1 = cal.max.size();
+  std::vector<std::array<double, 2>> scale(n1, {kInf, kInf});
+  for (std::size_t j = 0; fit && j < n1; ++j) {
+    for (int a = 0; a < 2; ++a) {
+      if (fit->max[j][a] >= 0) scale[j][a] = std::max(fit->max[j][a], options.scale_floor);
+    }
+  }
+  for (std::size_t j = 0; j < n1; ++j) {
+    b->scale_x.push_back(scale[j][0]);
+    b->scale_y.push_back(scale[j][1]);
+  }
+  for (const auto& plan : cal.drawn_plan) {
+    if (!plan.empty()) b->calibration_scores.push_back(JointScore(plan, scale));
+  }
+  std::sort(b->calibration_scores.begin(), b->calibration_scores.end());
+  ApplyJointQuantile(options.alpha, b);
+}
+
+}  // namespace
 
 DeviationBounds DeviationBounds::Estimate(const DeviationRecorder& recorder,
                                           const BoundsOptions& options) {
+  DTMR_THROW_UNLESS(options.estimator != Estimator::kJointConformal,
+                    "the joint-conformal estimator needs separate fit and calibration episodes");
+  return Estimate(recorder, recorder, options);
+}
+
+DeviationBounds DeviationBounds::Estimate(const DeviationRecorder& fit,
+                                          const DeviationRecorder& calibration,
+                                          const BoundsOptions& options) {
   std::string why;
   DTMR_THROW_UNLESS(options.IsValid(&why), "invalid bounds options: " << why);
+  DTMR_THROW_UNLESS(fit.horizon_steps() == calibration.horizon_steps() &&
+                        fit.frame() == calibration.frame() && fit.frame() == options.frame,
+                    "fit and calibration recorders and the options must share horizon and frame");
+  const bool same = &fit == &calibration;
   DeviationBounds out;
   out.options_ = options;
-  out.horizon_steps_ = recorder.horizon_steps();
-  auto estimate = [&](std::vector<double> scores) {
-    if (scores.empty()) return kInf;
-    std::sort(scores.begin(), scores.end());
-    if (options.estimator == Estimator::kMax) return scores.back();
-    const long n = static_cast<long>(scores.size());
-    const long rank = ConformalRank(n, options.alpha);
-    return rank > n ? kInf : scores[std::max<long>(rank, 1) - 1];
-  };
-  for (const auto& [key, s] : recorder.scores()) {
+  out.horizon_steps_ = fit.horizon_steps();
+  // Every pair of either recorder, in key order.
+  std::map<std::pair<std::string, std::string>, int> keys;
+  for (const auto& [key, s] : fit.scores()) keys[key] = 0;
+  for (const auto& [key, s] : calibration.scores()) keys[key] = 0;
+  for (const auto& [key, unused] : keys) {
+    const auto f = fit.scores().find(key);
+    const auto c = calibration.scores().find(key);
+    const DeviationRecorder::Scores* fs = f == fit.scores().end() ? nullptr : &f->second;
+    const DeviationRecorder::Scores* cs = c == calibration.scores().end() ? nullptr : &c->second;
     PairBounds b;
     b.controller = key.first;
     b.failure = key.second;
-    b.episodes = s.episodes;
-    b.samples_per_step = s.samples;
-    for (std::size_t j = 0; j < s.x.size(); ++j) {
-      b.sigma_x.push_back(estimate(s.x[j]));
-      b.sigma_y.push_back(estimate(s.y[j]));
-      b.episodes_per_step.push_back(static_cast<int>(s.x[j].size()));
+    if (options.estimator == Estimator::kMax) {
+      if (same) cs = nullptr;
+      EstimateMax(fs, cs, &b);
+      if (fs) AddCounts(*fs, &b);
+      if (cs) AddCounts(*cs, &b);
+    } else if (!cs) {
+      // No calibration episode of the pair: unbounded.
+      b.sigma_x.assign(out.horizon_steps_ + 1, kInf);
+      b.sigma_y.assign(out.horizon_steps_ + 1, kInf);
+      AddCounts(*fs, &b);
+    } else if (options.estimator == Estimator::kConformal) {
+      EstimatePerStep(*cs, options.alpha, &b);
+      AddCounts(*cs, &b);
+    } else {
+      EstimateJoint(fs, *cs, options, &b);
+      AddCounts(*cs, &b);
     }
     out.pairs_.push_back(std::move(b));
   }
@@ -130,27 +407,54 @@ const PairBounds* DeviationBounds::Find(const std::string& controller,
   return nullptr;
 }
 
+DeviationBounds DeviationBounds::AtLevel(double alpha) const {
+  DTMR_THROW_UNLESS(
+      options_.estimator == Estimator::kJointConformal,
+      "only joint-conformal bounds can be re-levelled, these are " << ToString(options_.estimator));
+  DTMR_THROW_UNLESS(alpha > 0 && alpha < 1, "alpha must be in (0, 1), got " << alpha);
+  DeviationBounds out = *this;
+  out.options_.alpha = alpha;
+  for (auto& p : out.pairs_) {
+    if (!p.scale_x.empty()) ApplyJointQuantile(alpha, &p);
+  }
+  return out;
+}
+
 std::string DeviationBounds::ToJson() const {
   using nlohmann::json;
   json j;
   j["format"] = "dtmr-bounds";
-  j["version"] = 1;
+  j["version"] = 2;
   j["estimator"] = ToString(options_.estimator);
-  if (options_.estimator == Estimator::kConformal) {
+  if (options_.estimator != Estimator::kMax) {
     j["alpha"] = ExactRationalString(options_.alpha);
     j["level"] = RationalString(1 - mpq_class(options_.alpha));
   } else {
     j["alpha"] = nullptr;
     j["level"] = nullptr;
   }
+  j["frame"] = ToString(options_.frame);
   j["horizon_steps"] = horizon_steps_;
-  j["score"] = "per-episode maximum over t of |x_true(t + j dt) - x_p,t(j)|, per axis";
-  json pairs = json::array();
-  auto sigmas = [](const std::vector<double>& v) {
+  switch (options_.estimator) {
+    case Estimator::kMax:
+      j["score"] = "largest deviation per horizon step and tube axis over every plan";
+      break;
+    case Estimator::kConformal:
+      j["score"] = "per-episode largest deviation per horizon step and tube axis";
+      break;
+    case Estimator::kJointConformal:
+      j["score"] =
+          "per plan: largest deviation over its steps and both tube axes, divided by the "
+          "per-step scale of the fit episodes; one plan per calibration episode";
+      j["scale_floor"] = ExactRationalString(options_.scale_floor);
+      break;
+  }
+  auto rationals = [](const std::vector<double>& v) {
     json a = json::array();
     for (double d : v) a.push_back(std::isfinite(d) ? json(ExactRationalString(d)) : json());
     return a;
   };
+  json pairs = json::array();
   for (const auto& p : pairs_) {
     json e;
     e["controller"] = p.controller;
@@ -158,100 +462,166 @@ std::string DeviationBounds::ToJson() const {
     e["episodes"] = p.episodes;
     e["episodes_per_step"] = p.episodes_per_step;
     e["samples_per_step"] = p.samples_per_step;
-    e["sigma_x"] = sigmas(p.sigma_x);
-    e["sigma_y"] = sigmas(p.sigma_y);
+    e[AxisKey(options_.frame, 0, false)] = rationals(p.sigma_x);
+    e[AxisKey(options_.frame, 1, false)] = rationals(p.sigma_y);
+    if (options_.estimator == Estimator::kJointConformal) {
+      e[AxisKey(options_.frame, 0, true)] = rationals(p.scale_x);
+      e[AxisKey(options_.frame, 1, true)] = rationals(p.scale_y);
+      e["calibration_scores"] = rationals(p.calibration_scores);
+      e["quantile"] = std::isfinite(p.quantile) ? json(ExactRationalString(p.quantile)) : json();
+    }
     pairs.push_back(std::move(e));
   }
   j["pairs"] = std::move(pairs);
   return j.dump(1) + "\n";
 }
 
+namespace {
+
+using nlohmann::json;
+
+struct JsonReader {
+  const std::string& file;
+  InputError Fail(const std::string& key, const std::string& reason) const {
+    return InputError(file, 0, key, reason);
+  }
+  void OnlyKeys(const json& j, const std::string& where,
+                std::initializer_list<const char*> known) const {
+    for (auto it = j.begin(); it != j.end(); ++it) {
+      if (std::find_if(known.begin(), known.end(), [&](const char* k) { return it.key() == k; }) ==
+          known.end()) {
+        throw Fail(where.empty() ? it.key() : where + "." + it.key(), "unknown key");
+      }
+    }
+  }
+  // A non-negative rational, rounded up to a double; null is +inf when `allow_null`.
+  double Bound(const json& v, const std::string& key, bool allow_null) const {
+    mpq_class q;
+    if (v.is_null() && allow_null) return kInf;
+    if (v.is_string() && ParseRational(v.get<std::string>(), &q) && q >= 0) {
+      return RoundUpToDouble(q);
+    }
+    throw Fail(key, allow_null ? "must be a non-negative rational string \"p/q\" or null"
+                               : "must be a non-negative rational string \"p/q\"");
+  }
+  std::vector<double> Bounds(const json& e, const std::string& key, const char* name, std::size_t n,
+                             bool allow_null) const {
+    const std::string k = key + "." + name;
+    if (!e.contains(name) || !e[name].is_array() || (n > 0 && e[name].size() != n)) {
+      throw Fail(k,
+                 n > 0 ? "must be an array of horizon_steps + 1 = " + std::to_string(n) + " entries"
+                       : "must be an array");
+    }
+    std::vector<double> out;
+    for (std::size_t s = 0; s < e[name].size(); ++s) {
+      out.push_back(Bound(e[name][s], k + "[" + std::to_string(s) + "]", allow_null));
+    }
+    return out;
+  }
+};
+
+}  // namespace
+
 DeviationBounds DeviationBounds::FromJson(const std::string& text, const std::string& file) {
-  using nlohmann::json;
   json j;
   try {
     j = json::parse(text);
   } catch (const json::exception& e) {
     throw InputError(file, 0, "", std::string("not valid JSON: ") + e.what());
   }
-  auto fail = [&](const std::string& key, const std::string& reason) -> InputError {
-    return InputError(file, 0, key, reason);
-  };
-  if (!j.is_object()) throw fail("", "expected a JSON object");
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    static const char* known[] = {"format", "version",       "estimator", "alpha",
-                                  "level",  "horizon_steps", "score",     "pairs"};
-    if (std::find_if(std::begin(known), std::end(known),
-                     [&](const char* k) { return it.key() == k; }) == std::end(known)) {
-      throw fail(it.key(), "unknown key");
-    }
-  }
+  const JsonReader r{file};
+  if (!j.is_object()) throw r.Fail("", "expected a JSON object");
+  r.OnlyKeys(j, "",
+             {"format", "version", "estimator", "alpha", "level", "frame", "horizon_steps", "score",
+              "scale_floor", "pairs"});
   if (!j.contains("format") || j["format"] != "dtmr-bounds")
-    throw fail("format", "must be \"dtmr-bounds\"");
-  if (!j.contains("version") || j["version"] != 1) throw fail("version", "must be 1");
+    throw r.Fail("format", "must be \"dtmr-bounds\"");
+  if (!j.contains("version") || !j["version"].is_number_integer() ||
+      (j["version"] != 1 && j["version"] != 2)) {
+    throw r.Fail("version", "must be 1 or 2");
+  }
+  const int version = j["version"].get<int>();
   DeviationBounds out;
-  const json& est = j.value("estimator", json());
-  if (est == "max") {
-    out.options_.estimator = Estimator::kMax;
-  } else if (est == "conformal") {
-    out.options_.estimator = Estimator::kConformal;
+  if (!j.contains("estimator") || !j["estimator"].is_string() ||
+      !ParseEstimator(j["estimator"].get<std::string>(), &out.options_.estimator) ||
+      (version == 1 && out.options_.estimator == Estimator::kJointConformal)) {
+    throw r.Fail("estimator", version == 1
+                                  ? "must be \"max\" or \"conformal\""
+                                  : "must be \"max\", \"conformal\" or \"joint-conformal\"");
+  }
+  if (out.options_.estimator != Estimator::kMax) {
     mpq_class a;
     if (!j.contains("alpha") || !j["alpha"].is_string() ||
         !ParseRational(j["alpha"].get<std::string>(), &a) || a <= 0 || a >= 1) {
-      throw fail("alpha", "must be a rational string in (0, 1)");
+      throw r.Fail("alpha", "must be a rational string in (0, 1)");
     }
     out.options_.alpha = a.get_d();
-  } else {
-    throw fail("estimator", "must be \"max\" or \"conformal\"");
+  }
+  out.options_.frame = TubeFrame::kAxes;
+  if (j.contains("frame")) {
+    if (j["frame"] == "plan-chord" && version == 2) {
+      out.options_.frame = TubeFrame::kPlanChord;
+    } else if (j["frame"] != "axes") {
+      throw r.Fail("frame", version == 1 ? "must be \"axes\" in version 1"
+                                         : "must be \"axes\" or \"plan-chord\"");
+    }
+  }
+  if (j.contains("scale_floor")) {
+    out.options_.scale_floor = r.Bound(j["scale_floor"], "scale_floor", false);
   }
   if (!j.contains("horizon_steps") || !j["horizon_steps"].is_number_integer() ||
       j["horizon_steps"].get<long>() < 1 || j["horizon_steps"].get<long>() > 100000) {
-    throw fail("horizon_steps", "must be an integer in [1, 100000]");
+    throw r.Fail("horizon_steps", "must be an integer in [1, 100000]");
   }
   out.horizon_steps_ = j["horizon_steps"].get<int>();
   const std::size_t n1 = static_cast<std::size_t>(out.horizon_steps_) + 1;
-  if (!j.contains("pairs") || !j["pairs"].is_array()) throw fail("pairs", "must be an array");
+  const TubeFrame frame = out.options_.frame;
+  const bool joint = out.options_.estimator == Estimator::kJointConformal;
+  if (!j.contains("pairs") || !j["pairs"].is_array()) throw r.Fail("pairs", "must be an array");
   for (std::size_t i = 0; i < j["pairs"].size(); ++i) {
     const json& e = j["pairs"][i];
     const std::string key = "pairs[" + std::to_string(i) + "]";
-    if (!e.is_object()) throw fail(key, "must be an object");
+    if (!e.is_object()) throw r.Fail(key, "must be an object");
+    if (joint) {
+      r.OnlyKeys(e, key,
+                 {"controller", "failure", "episodes", "episodes_per_step", "samples_per_step",
+                  AxisKey(frame, 0, false), AxisKey(frame, 1, false), AxisKey(frame, 0, true),
+                  AxisKey(frame, 1, true), "calibration_scores", "quantile"});
+    } else {
+      r.OnlyKeys(e, key,
+                 {"controller", "failure", "episodes", "episodes_per_step", "samples_per_step",
+                  AxisKey(frame, 0, false), AxisKey(frame, 1, false)});
+    }
     PairBounds p;
     for (const char* name : {"controller", "failure"}) {
       if (!e.contains(name) || !e[name].is_string() || e[name].get<std::string>().empty())
-        throw fail(key + "." + name, "must be a non-empty string");
+        throw r.Fail(key + "." + name, "must be a non-empty string");
     }
     p.controller = e["controller"];
     p.failure = e["failure"];
     if (out.Find(p.controller, p.failure))
-      throw fail(key, "pair " + p.controller + "/" + p.failure + " listed twice");
+      throw r.Fail(key, "pair " + p.controller + "/" + p.failure + " listed twice");
     if (!e.contains("episodes") || !e["episodes"].is_number_integer() || e["episodes"] < 0)
-      throw fail(key + ".episodes", "must be a non-negative integer");
+      throw r.Fail(key + ".episodes", "must be a non-negative integer");
     p.episodes = e["episodes"];
-    for (const char* name : {"sigma_x", "sigma_y"}) {
-      const std::string k = key + "." + name;
-      if (!e.contains(name) || !e[name].is_array() || e[name].size() != n1)
-        throw fail(k, "must be an array of horizon_steps + 1 = " + std::to_string(n1) + " entries");
-      auto& dst = std::string(name) == "sigma_x" ? p.sigma_x : p.sigma_y;
-      for (std::size_t s = 0; s < n1; ++s) {
-        const json& v = e[name][s];
-        mpq_class q;
-        if (v.is_null()) {
-          dst.push_back(kInf);
-        } else if (v.is_string() && ParseRational(v.get<std::string>(), &q) && q >= 0) {
-          dst.push_back(RoundUpToDouble(q));
-        } else {
-          throw fail(k + "[" + std::to_string(s) + "]",
-                     "must be a non-negative rational string \"p/q\" or null");
-        }
-      }
+    p.sigma_x = r.Bounds(e, key, AxisKey(frame, 0, false), n1, true);
+    p.sigma_y = r.Bounds(e, key, AxisKey(frame, 1, false), n1, true);
+    if (joint) {
+      p.scale_x = r.Bounds(e, key, AxisKey(frame, 0, true), n1, true);
+      p.scale_y = r.Bounds(e, key, AxisKey(frame, 1, true), n1, true);
+      p.calibration_scores = r.Bounds(e, key, "calibration_scores", 0, true);
+      if (!std::is_sorted(p.calibration_scores.begin(), p.calibration_scores.end()))
+        throw r.Fail(key + ".calibration_scores", "must be sorted ascending");
+      if (!e.contains("quantile")) throw r.Fail(key + ".quantile", "missing");
+      p.quantile = r.Bound(e["quantile"], key + ".quantile", true);
     }
     for (const char* name : {"episodes_per_step", "samples_per_step"}) {
       if (!e.contains(name)) continue;
       const std::string k = key + "." + name;
       if (!e[name].is_array() || e[name].size() != n1)
-        throw fail(k, "must be an array of " + std::to_string(n1) + " integers");
+        throw r.Fail(k, "must be an array of " + std::to_string(n1) + " integers");
       for (const json& v : e[name]) {
-        if (!v.is_number_integer() || v < 0) throw fail(k, "must hold non-negative integers");
+        if (!v.is_number_integer() || v < 0) throw r.Fail(k, "must hold non-negative integers");
         if (std::string(name) == "episodes_per_step")
           p.episodes_per_step.push_back(v.get<int>());
         else

@@ -7,6 +7,8 @@
 #include "common/input_error.hpp"
 #include "reach/rational.hpp"
 
+#include <random>
+
 namespace dtmr::reach {
 namespace {
 
@@ -94,6 +96,194 @@ TEST(DeviationBounds, BadJsonIsAnInputError) {
   const auto pos = zero.find("\"sigma_x\": [\n   \"") + 17;
   zero.insert(zero.find('"', pos), "/0");
   EXPECT_THROW(DeviationBounds::FromJson(zero, "b.json"), InputError);
+}
+
+// The joint-conformal estimator on synthetic plans whose deviations follow a known law: each
+// repetition fits the scale on its own fit episodes, calibrates on n fresh episodes and tests one
+// more fresh plan. Repetitions are independent, so the number of covered test plans is
+// Binomial(R, p) with p >= 1 - alpha exactly (split conformal); the test's tolerance is the
+// binomial quantile of probability 1e-6 at p = 1 - alpha, computed here.
+class SyntheticPlans {
+ public:
+  explicit SyntheticPlans(std::uint64_t seed) : rng_(seed) {}
+  // An episode of `plans` plans of N = 6 steps; deviations grow with the step, heavier in y.
+  void Episode(DeviationRecorder* rec, int plans) {
+    rec->BeginEpisode(rng_());
+    for (int p = 0; p < plans; ++p) rec->AddPlan("c", "f", Line(), Truth());
+    rec->EndEpisode();
+  }
+  // One fresh plan's largest normalised deviation against sigma.
+  bool Covered(const PairBounds& b) {
+    const auto plan = Line(), truth = Truth();
+    for (std::size_t j = 0; j < truth.size(); ++j) {
+      const auto d = TubeDeviation(TubeFrame::kAxes, plan, j, truth[j]);
+      if (d[0] > b.sigma_x[j] || d[1] > b.sigma_y[j]) return false;
+    }
+    return true;
+  }
+
+ private:
+  std::vector<geometry::Point2> Line() const {
+    std::vector<geometry::Point2> plan;
+    for (int j = 0; j <= 6; ++j) plan.push_back({0.5 * j, 0});
+    return plan;
+  }
+  std::vector<geometry::Point2> Truth() {
+    std::normal_distribution<double> n(0, 1);
+    std::vector<geometry::Point2> truth;
+    double dx = 0, dy = 0;
+    for (int j = 0; j <= 6; ++j) {
+      truth.push_back({0.5 * j + dx, dy});
+      dx += 0.01 * n(rng_);
+      dy += 0.03 * n(rng_);
+    }
+    return truth;
+  }
+  std::mt19937_64 rng_;
+};
+
+// Smallest k with P(Binomial(r, p) < k) <= tail, i.e. the count below which a fair run falls
+// with probability at most `tail`.
+int BinomialLowerQuantile(int r, double p, double tail) {
+  double cdf = 0;
+  for (int k = 0; k <= r; ++k) {
+    const double log_pmf = std::lgamma(r + 1.0) - std::lgamma(k + 1.0) - std::lgamma(r - k + 1.0) +
+                           k * std::log(p) + (r - k) * std::log1p(-p);
+    if (cdf + std::exp(log_pmf) > tail) return k;
+    cdf += std::exp(log_pmf);
+  }
+  return r;
+}
+
+TEST(DeviationBounds, JointConformalCoversWholePlansAtTheStatedLevel) {
+  const double alpha = 0.1;
+  const int repetitions = 1500, n = 19;  // rank ceil(20 * 0.9) = 18 of 19
+  SyntheticPlans gen(42);
+  int covered = 0, covered_per_step = 0;
+  BoundsOptions joint;
+  joint.estimator = Estimator::kJointConformal;
+  joint.alpha = alpha;
+  BoundsOptions per_step = joint;
+  per_step.estimator = Estimator::kConformal;
+  for (int r = 0; r < repetitions; ++r) {
+    DeviationRecorder fit(6), cal(6);
+    for (int e = 0; e < 5; ++e) gen.Episode(&fit, 3);
+    for (int e = 0; e < n; ++e) gen.Episode(&cal, 1 + e % 3);
+    const auto b = DeviationBounds::Estimate(fit, cal, joint);
+    ASSERT_TRUE(b.pairs()[0].Bounded());
+    covered += gen.Covered(b.pairs()[0]);
+    covered_per_step += gen.Covered(DeviationBounds::Estimate(cal, per_step).pairs()[0]);
+  }
+  const int lower = BinomialLowerQuantile(repetitions, 1 - alpha, 1e-6);
+  EXPECT_GE(covered, lower) << "joint coverage " << double(covered) / repetitions;
+  // Per-step bounds hold each step on its own, not all 14 (step, axis) pairs at once.
+  EXPECT_LT(covered_per_step, lower)
+      << "per-step coverage " << double(covered_per_step) / repetitions;
+}
+
+TEST(DeviationBounds, JointConformalNeedsEnoughCalibrationEpisodes) {
+  EXPECT_EQ(MinimumCalibrationSize(0.05), 19);
+  EXPECT_EQ(MinimumCalibrationSize(0.1), 9);
+  EXPECT_EQ(ConformalRank(19, 0.05), 19);
+  EXPECT_EQ(ConformalRank(18, 0.05), 19);  // > n: unbounded
+  SyntheticPlans gen(3);
+  DeviationRecorder fit(6), cal(6);
+  for (int e = 0; e < 5; ++e) gen.Episode(&fit, 2);
+  for (int e = 0; e < 18; ++e) gen.Episode(&cal, 2);
+  BoundsOptions o;
+  o.estimator = Estimator::kJointConformal;
+  o.alpha = 0.05;
+  EXPECT_FALSE(DeviationBounds::Estimate(fit, cal, o).pairs()[0].Bounded());
+  gen.Episode(&cal, 2);
+  EXPECT_TRUE(DeviationBounds::Estimate(fit, cal, o).pairs()[0].Bounded());
+  EXPECT_THROW(DeviationBounds::Estimate(cal, o), std::invalid_argument);
+}
+
+TEST(DeviationBounds, JointConformalJsonRoundTripAndReLevel) {
+  SyntheticPlans gen(5);
+  DeviationRecorder fit(6, TubeFrame::kPlanChord), cal(6, TubeFrame::kPlanChord);
+  for (int e = 0; e < 5; ++e) gen.Episode(&fit, 2);
+  for (int e = 0; e < 40; ++e) gen.Episode(&cal, 2);
+  BoundsOptions o;
+  o.estimator = Estimator::kJointConformal;
+  o.frame = TubeFrame::kPlanChord;
+  o.alpha = 0.1;
+  const auto b = DeviationBounds::Estimate(fit, cal, o);
+  const std::string text = b.ToJson();
+  EXPECT_NE(text.find("\"sigma_across\""), std::string::npos);
+  EXPECT_NE(text.find("\"calibration_scores\""), std::string::npos);
+  const auto back = DeviationBounds::FromJson(text, "b.json");
+  EXPECT_EQ(back.frame(), TubeFrame::kPlanChord);
+  EXPECT_EQ(back.estimator(), Estimator::kJointConformal);
+  EXPECT_EQ(back.ToJson(), text);
+  // The stored scores give the same bounds at another level as a fresh estimate there.
+  o.alpha = 0.2;
+  const auto direct = DeviationBounds::Estimate(fit, cal, o);
+  const auto relevel = back.AtLevel(0.2);
+  EXPECT_EQ(relevel.pairs()[0].sigma_x, direct.pairs()[0].sigma_x);
+  EXPECT_EQ(relevel.pairs()[0].sigma_y, direct.pairs()[0].sigma_y);
+  EXPECT_LT(relevel.pairs()[0].quantile, b.pairs()[0].quantile);
+  EXPECT_THROW(back.AtLevel(1.0), std::invalid_argument);
+}
+
+// TubeDeviation rounds up: checked against the exact value with rationals (squared, so no sqrt),
+// on random plans and truths at scales from 1e-12 to 1e3 m.
+TEST(DeviationBounds, PlanChordDeviationIsAnUpperBoundOfTheExactOne) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1), e(-12, 3);
+  int tight = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const double sp = std::pow(10, e(rng)), sd = std::pow(10, e(rng));
+    const std::vector<geometry::Point2> plan{{u(rng) * 100, u(rng) * 100},
+                                             {u(rng) * 100, u(rng) * 100}};
+    std::vector<geometry::Point2> p2 = plan;
+    p2[1] = {plan[0].x + sp * u(rng), plan[0].y + sp * u(rng)};
+    const geometry::Point2 q{p2[0].x + sd * u(rng), p2[0].y + sd * u(rng)};
+    const auto dev = TubeDeviation(TubeFrame::kPlanChord, p2, 0, q);
+    const mpq_class dx = mpq_class(p2[1].x) - mpq_class(p2[0].x),
+                    dy = mpq_class(p2[1].y) - mpq_class(p2[0].y);
+    const mpq_class ex = mpq_class(q.x) - mpq_class(p2[0].x),
+                    ey = mpq_class(q.y) - mpq_class(p2[0].y);
+    const mpq_class dd = dx * dx + dy * dy;
+    ASSERT_GT(dd, 0);
+    const mpq_class along = dx * ex + dy * ey, across = dx * ey - dy * ex;
+    // dev^2 |d|^2 >= (d.e)^2  <=>  dev >= |d.e| / |d|.
+    ASSERT_GE(mpq_class(dev[0]) * mpq_class(dev[0]) * dd, along * along) << i;
+    ASSERT_GE(mpq_class(dev[1]) * mpq_class(dev[1]) * dd, across * across) << i;
+    // And it is tight: within a relative 1e-12 of the exact value (squared: 2e-12).
+    const mpq_class slack = mpq_class(1e-12) * (ex * ex + ey * ey) * dd;
+    tight += mpq_class(dev[1]) * mpq_class(dev[1]) * dd <= across * across + slack;
+  }
+  EXPECT_EQ(tight, 20000);
+  // A zero chord falls back to the axes; the last step uses the previous chord.
+  const std::vector<geometry::Point2> still{{1, 1}, {1, 1}};
+  EXPECT_EQ(PlanChord(still, 0).x, 1.0);
+  EXPECT_EQ(PlanChord(still, 0).y, 0.0);
+  const std::vector<geometry::Point2> diag{{0, 0}, {1, 1}, {2, 2}};
+  const auto d = TubeDeviation(TubeFrame::kPlanChord, diag, 2, {2 - 0.1, 2 + 0.1});
+  EXPECT_NEAR(d[0], 0.0, 1e-15);
+  EXPECT_NEAR(d[1], 0.1 * std::sqrt(2.0), 1e-15);
+}
+
+TEST(DeviationBounds, ReservoirDrawsEachPlanOfAnEpisodeAlike) {
+  // Three plans per episode whose only deviation is their index: the drawn plan's deviation says
+  // which one was kept.
+  std::array<int, 3> kept{};
+  const int episodes = 3000;
+  DeviationRecorder rec(1);
+  for (int e = 0; e < episodes; ++e) {
+    rec.BeginEpisode(1000 + e);
+    for (int p = 0; p < 3; ++p) rec.AddPlan("c", "f", {{0, 0}, {1, 0}}, {{0, double(p)}});
+    rec.EndEpisode();
+  }
+  for (const auto& plan : rec.scores().begin()->second.drawn_plan) {
+    ++kept[static_cast<int>(std::lround(plan[0][1]))];
+  }
+  // Each count is Binomial(3000, 1/3): mean 1000, sd 25.8; 6 sd either side.
+  for (int k : kept) {
+    EXPECT_GT(k, 1000 - 155);
+    EXPECT_LT(k, 1000 + 155);
+  }
 }
 
 TEST(Rational, ExactTextOfDoubles) {

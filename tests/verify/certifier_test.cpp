@@ -57,9 +57,12 @@ TEST(Certifier, ConformalBoundsCoverFreshEpisodes) {
   const auto fresh = Episodes(s, "c0", "f2", 80, 5000);
   const auto& scores = fresh.scores().at({"c0", "f2"});
   long covered = 0, total = 0;
-  for (std::size_t j = 0; j < scores.x.size(); ++j) {
-    for (double v : scores.x[j]) covered += v <= b->sigma_x[j], ++total;
-    for (double v : scores.y[j]) covered += v <= b->sigma_y[j], ++total;
+  for (const auto& episode : scores.episode_max) {
+    for (std::size_t j = 0; j < episode.size(); ++j) {
+      if (episode[j][0] < 0) continue;  // the episode never reached step j
+      covered += (episode[j][0] <= b->sigma_x[j]) + (episode[j][1] <= b->sigma_y[j]);
+      total += 2;
+    }
   }
   const double coverage = double(covered) / total;
   std::cout << "[ coverage ] conformal level 0.8 on 80 fresh episodes: " << coverage << "\n";
