@@ -57,7 +57,7 @@ RunOutcome RunPolicy(const sim::Scenario& scenario, const recovery::Model* model
   RunOutcome out;
   if (spec.policy == "none") {
     auto c = sim::MakeController(scenario, scenario.nominal_controller);
-    sim::FixedControllerPolicy policy(*c, "none");
+    sim::FixedControllerPolicy policy(*c, scenario.reference, "none");
     out.episode = sim::RunEpisode(scenario, policy, o);
     return out;
   }

@@ -26,7 +26,7 @@ sim::EpisodeResult Simulate(const sim::Scenario& scenario, const std::string& co
                             const std::string& label) {
   scenario.ModelOf(failure);  // validates the name before any work
   auto controller = sim::MakeController(scenario, controller_name);
-  sim::FixedControllerPolicy policy(*controller, "none");
+  sim::FixedControllerPolicy policy(*controller, scenario.reference, "none");
   sim::EpisodeOptions options;
   options.failure = failure;
   options.seed = seed;

@@ -197,8 +197,12 @@ bool ParseTrustedInputs(const std::string& text, TrustedInputs* out, std::string
 bool ParseTrustedBounds(const std::string& text, TrustedBounds* out, std::string* error) {
   try {
     const json j = Parse(text, "bounds");
-    if (Field(j, "format", "bounds") != "dtmr-bounds" || Field(j, "version", "bounds") != 1)
-      throw Malformed("bounds: format must be dtmr-bounds, version 1");
+    const json& version = Field(j, "version", "bounds");
+    if (Field(j, "format", "bounds") != "dtmr-bounds" || (version != 1 && version != 2))
+      throw Malformed("bounds: format must be dtmr-bounds, version 1 or 2");
+    // Version 2 may use tubes along the plan ("plan-chord"); this checker decides axis boxes.
+    if (j.contains("frame") && j["frame"] != "axes")
+      throw Malformed("bounds: only tube frame \"axes\" is supported by this checker");
     const long n = Integer(Field(j, "horizon_steps", "bounds"), "bounds.horizon_steps", 1,
                            static_cast<long>(kMaxItems));
     const json& pairs = Array(Field(j, "pairs", "bounds"), "bounds.pairs", 0);

@@ -59,7 +59,7 @@ JobOutput RunJob(const sim::Scenario& scenario, const std::string& controller,
   o.start[1] += jitter.Uniform(-t.start_jitter_xy, t.start_jitter_xy);
   o.start[2] += jitter.Uniform(-t.start_jitter_theta, t.start_jitter_theta);
   auto c = sim::MakeController(scenario, controller);
-  sim::FixedControllerPolicy policy(*c, "training");
+  sim::FixedControllerPolicy policy(*c, scenario.reference, "training");
   const sim::EpisodeResult r = sim::RunEpisode(scenario, policy, o);
   JobOutput out;
   out.collided = r.collided;

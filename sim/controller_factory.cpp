@@ -1,6 +1,7 @@
 #include "sim/controller_factory.hpp"
 
 #include "common/input_error.hpp"
+#include "mpc/brake_controller.hpp"
 #include "mpc/mpc_controller.hpp"
 #include "mpc/pure_pursuit.hpp"
 
@@ -108,13 +109,25 @@ std::unique_ptr<mpc::Controller> MakeController(const Scenario& scenario,
                    "controller type '" + spec.type + "' is not available in this build");
 }
 
+std::vector<std::string> LibraryControllerNames(const Scenario& scenario) {
+  std::vector<std::string> names;
+  for (const auto& c : scenario.controllers) names.push_back(c.name);
+  names.push_back(kStopController);
+  return names;
+}
+
 std::unique_ptr<mpc::Controller> MakeController(const Scenario& scenario, const std::string& name) {
+  if (name == kStopController) {
+    return std::make_unique<mpc::BrakeController>(
+        kStopController, scenario.robot, mpc::FailureModel(), scenario.HorizonSteps(), scenario.dt);
+  }
   const ControllerSpec* spec = scenario.FindController(name);
   if (!spec) {
     std::string known;
     for (const auto& c : scenario.controllers) known += (known.empty() ? "" : ", ") + c.name;
-    throw InputError(scenario.file, 0, "controllers",
-                     "unknown controller '" + name + "' (known: " + known + ")");
+    throw InputError(
+        scenario.file, 0, "controllers",
+        "unknown controller '" + name + "' (known: " + known + ", " + kStopController + ")");
   }
   return MakeController(scenario, *spec);
 }

@@ -8,13 +8,16 @@
 
 namespace dtmr::sim {
 
-FixedControllerPolicy::FixedControllerPolicy(mpc::Controller& controller, std::string policy_name)
-    : controller_(controller), policy_name_(std::move(policy_name)) {}
+FixedControllerPolicy::FixedControllerPolicy(mpc::Controller& controller,
+                                             const mpc::Reference& reference,
+                                             std::string policy_name)
+    : controller_(controller), progress_(reference), policy_name_(std::move(policy_name)) {}
 
-Action FixedControllerPolicy::Act(const mpc::State& observed, double t) {
+Action FixedControllerPolicy::Act(const mpc::State& observed, double /*t*/) {
   Action a;
   a.controller = controller_.name();
-  a.plan = controller_.Solve(observed, t);
+  progress_.Update({observed[0], observed[1]});
+  a.plan = controller_.Solve(observed, progress_.ReferenceTime());
   if (mpc::IsUsable(a.plan.status) && !a.plan.inputs.empty()) {
     last_ = a.plan;
     last_offset_ = 0;
@@ -54,7 +57,8 @@ EpisodeResult RunEpisode(const Scenario& scenario, Policy& policy, const Episode
   result.seed = options.seed;
   result.min_clearance = std::numeric_limits<double>::infinity();
   result.fine_path.push_back(plant.state());
-  double sum_track = 0, sum_path = 0, progress = 0;
+  double sum_track = 0, sum_path = 0;
+  ProgressTracker progress(scenario.reference);
   const int max_steps = static_cast<int>(std::floor(duration / scenario.dt + 1e-9));
   const auto& ref = scenario.reference;
   const double goal_length = scenario.goal ? ref.length() : scenario.laps * ref.length();
@@ -76,6 +80,7 @@ EpisodeResult RunEpisode(const Scenario& scenario, Policy& policy, const Episode
     if (result.controller.empty()) result.controller = action.controller;
     const auto& fine = plant.Step(action.input);
     rec.input = plant.applied();
+    policy.NotifyApplied(rec.input);
     // Continuous collision check along every chord of the fine path.
     double period_clearance = std::numeric_limits<double>::infinity();
     for (std::size_t i = 1; i < fine.size(); ++i) {
@@ -96,8 +101,7 @@ EpisodeResult RunEpisode(const Scenario& scenario, Policy& policy, const Episode
     const auto r = ref.At(t);
     sum_track += std::hypot(rec.state[0] - r.x, rec.state[1] - r.y);
     const geometry::Point2 p{rec.state[0], rec.state[1]};
-    progress = std::max(progress, ref.Project(p, progress - 0.5, progress + 2.0));
-    const auto q = ref.PointAt(progress);
+    const auto q = ref.PointAt(progress.Update(p));
     sum_path += std::hypot(p.x - q.x, p.y - q.y);
     result.steps.push_back(std::move(rec));
     if (options.on_step) options.on_step(plant.time());
@@ -105,7 +109,7 @@ EpisodeResult RunEpisode(const Scenario& scenario, Policy& policy, const Episode
     const mpc::State& x = plant.state();
     const bool done = scenario.goal ? std::hypot(x[0] - scenario.goal->x,
                                                  x[1] - scenario.goal->y) <= scenario.goal_tolerance
-                                    : progress >= goal_length - scenario.goal_tolerance;
+                                    : progress.progress() >= goal_length - scenario.goal_tolerance;
     if (done) {
       result.reached_goal = true;
       result.time_to_goal = plant.time();

@@ -11,6 +11,7 @@
 #include "geometry/clearance.hpp"
 #include "mpc/controller.hpp"
 #include "sim/plant.hpp"
+#include "sim/reference_clock.hpp"
 #include "sim/scenario.hpp"
 
 namespace dtmr::sim {
@@ -29,18 +30,28 @@ class Policy {
   virtual std::string name() const = 0;
   // Decides from the observed state at time t.
   virtual Action Act(const mpc::State& observed, double t) = 0;
+  // The input the plant actually applied over the period just decided (after its clamp to the
+  // robot's limits): with acceleration limits the next plans start from it.
+  virtual void NotifyApplied(const mpc::Input& applied) { (void)applied; }
 };
 
-// Deploys one controller throughout. A plan that is not usable is never applied: the remaining
-// inputs of the last usable plan are (shifted by one period), else the robot stops.
+// Deploys one controller throughout, with the reference clocked by path progress
+// (sim/reference_clock.hpp). A plan that is not usable is never applied: the remaining inputs of
+// the last usable plan are (shifted by one period), else the robot stops.
 class FixedControllerPolicy final : public Policy {
  public:
-  explicit FixedControllerPolicy(mpc::Controller& controller, std::string policy_name = "none");
+  // Keeps references to `controller` and `reference`, which must outlive the policy.
+  FixedControllerPolicy(mpc::Controller& controller, const mpc::Reference& reference,
+                        std::string policy_name = "none");
+  FixedControllerPolicy(const FixedControllerPolicy&) = delete;
+  FixedControllerPolicy& operator=(const FixedControllerPolicy&) = delete;
   std::string name() const override { return policy_name_; }
   Action Act(const mpc::State& observed, double t) override;
+  void NotifyApplied(const mpc::Input& applied) override { controller_.NotifyApplied(applied); }
 
  private:
   mpc::Controller& controller_;
+  ProgressTracker progress_;
   std::string policy_name_;
   mpc::Plan last_;
   std::size_t last_offset_ = 0;

@@ -457,6 +457,10 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& file) {
     if (!cs.IsMap() || cs.size() == 0) r.Fail(cs, "controllers", "expected a non-empty mapping");
     for (const auto& e : cs) {
       const std::string name = e.first.as<std::string>();
+      if (name == "stop") {
+        r.Fail(e.first, "controllers.stop",
+               "'stop' is the built-in fail-safe controller; choose another name");
+      }
       ControllerSpec c = ParseController(r, name, e.second, "controllers." + name);
       if (c.model != "nominal" && !s.FindFailure(c.model)) {
         r.Fail(e.second["model"], "controllers." + name + ".model",

@@ -85,7 +85,7 @@ reach::DeviationRecorder CollectDeviations(const sim::Scenario& scenario,
                                                jitter.Uniform(-1, 1) * tr.start_jitter_xy,
                                                jitter.Uniform(-1, 1) * tr.start_jitter_theta);
         controller->Reset();
-        sim::FixedControllerPolicy policy(*controller, "none");
+        sim::FixedControllerPolicy policy(*controller, scenario.reference, "none");
         const auto result = sim::RunEpisode(scenario, policy, eo);
         RecordEpisode(result, spec.name, failure, &recorder);
         if (progress) progress(++done, total);
@@ -140,7 +140,7 @@ CertifyReport Certify(const sim::Scenario& scenario, const reach::DeviationBound
       const MotionBounds motion = ComputeMotionBounds(scenario, failure);
       const reach::PairBounds* sigma = bounds.Find(spec.name, failure);
       controller->Reset();
-      sim::FixedControllerPolicy policy(*controller, "none");
+      sim::FixedControllerPolicy policy(*controller, scenario.reference, "none");
       sim::EpisodeOptions eo;
       eo.failure = failure;
       eo.onset = 0.0;

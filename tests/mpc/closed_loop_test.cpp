@@ -25,7 +25,7 @@ struct EpisodeRun {
 EpisodeRun RunController(const Scenario& s, const std::string& controller,
                          const std::string& failure, std::uint64_t seed = 7) {
   auto c = MakeController(s, controller);
-  FixedControllerPolicy policy(*c, "none");
+  FixedControllerPolicy policy(*c, s.reference, "none");
   EpisodeOptions o;
   o.failure = failure;
   o.onset = s.failure_onset;
@@ -109,7 +109,7 @@ TEST(ClosedLoopTest, BackEndsGiveTheSameClosedLoop) {
     spec.backend = backend;
     if (rti > 0) spec.params["rti"] = rti;
     auto c = MakeController(s, spec);
-    FixedControllerPolicy policy(*c, "none");
+    FixedControllerPolicy policy(*c, s.reference, "none");
     EpisodeOptions o;
     o.failure = "f2";
     o.onset = s.failure_onset;

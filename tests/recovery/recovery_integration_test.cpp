@@ -90,7 +90,7 @@ TEST_F(RecoveryIntegrationTest, ModelDirectoryHoldsEverythingAndReloadsIdentical
 TEST_F(RecoveryIntegrationTest, NoCorrectionCollidesUnderWindAndTheFullApproachDoesNot) {
   for (std::uint64_t seed : {1, 2, 3}) {
     auto c = sim::MakeController(*scenario_, scenario_->nominal_controller);
-    sim::FixedControllerPolicy none(*c, "none");
+    sim::FixedControllerPolicy none(*c, scenario_->reference, "none");
     sim::EpisodeOptions o;
     o.failure = "f4";
     o.seed = seed;

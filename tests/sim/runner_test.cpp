@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "common/atomic_file.hpp"
+#include "common/input_error.hpp"
 #include "sim/controller_factory.hpp"
 #include "sim/episode_io.hpp"
 #include "sim/scenario.hpp"
@@ -61,7 +62,7 @@ TEST(RunnerTest, DetectsACollisionBetweenSamples) {
 TEST(RunnerTest, ReachesTheGoalInAFreeCorridor) {
   const Scenario s = Corridor("", 10, 0.1);
   auto c = MakeController(s, "c0");
-  FixedControllerPolicy policy(*c);
+  FixedControllerPolicy policy(*c, s.reference);
   const EpisodeResult r = RunEpisode(s, policy, {});
   EXPECT_FALSE(r.collided);
   EXPECT_TRUE(r.reached_goal);
@@ -73,7 +74,7 @@ TEST(RunnerTest, SameSeedSameBytesOtherSeedOtherBytes) {
   const Scenario s = LoadScenario(std::string(DTMR_SOURCE_DIR) + "/scenarios/paper_sim.yaml");
   auto run = [&](std::uint64_t seed) {
     auto c = MakeController(s, s.nominal_controller);
-    FixedControllerPolicy policy(*c);
+    FixedControllerPolicy policy(*c, s.reference);
     EpisodeOptions o;
     o.failure = "f2";
     o.seed = seed;
@@ -102,7 +103,7 @@ TEST(RunnerTest, FailureStartsAtItsOnset) {
 TEST(RunnerTest, WritesTheContractFiles) {
   const Scenario s = Corridor("", 10, 0.1);
   auto c = MakeController(s, "c0");
-  FixedControllerPolicy policy(*c);
+  FixedControllerPolicy policy(*c, s.reference);
   const EpisodeResult r = RunEpisode(s, policy, {});
   const auto dir = std::filesystem::temp_directory_path() / "dtmr_runner_test";
   std::filesystem::remove_all(dir);
@@ -128,7 +129,7 @@ TEST(RunnerTest, PaperSimNominalReachesGoalAndAnUncorrectedFailureCollides) {
   int collisions = 0;
   for (const auto& failure : s.FailureNames(false)) {
     auto c = MakeController(s, s.nominal_controller);
-    FixedControllerPolicy policy(*c);
+    FixedControllerPolicy policy(*c, s.reference);
     EpisodeOptions o;
     o.failure = failure;
     o.onset = s.failure_onset;
@@ -176,6 +177,51 @@ controllers:
   plant.Step(mpc::Input::Zero());
   EXPECT_NEAR(plant.applied()[0], 0.2, 1e-15);
   EXPECT_NEAR(plant.applied()[1], 0.8, 1e-15);
+}
+
+}  // namespace
+}  // namespace dtmr::sim
+
+namespace dtmr::sim {
+namespace {
+
+TEST(ProgressTrackerTest, TheReferenceWaitsWhileTheRobotIsStopped) {
+  const auto ref = mpc::Reference::Path({{0, 0}, {10, 0}, {10, 10}}, 2.0);
+  ProgressTracker clock(ref);
+  EXPECT_EQ(clock.Update({0, 0.1}), 0.0);
+  EXPECT_NEAR(clock.Update({1.0, 0.2}), 1.0, 1e-12);
+  EXPECT_NEAR(clock.ReferenceTime(), 0.5, 1e-12);
+  // Stopped (or pushed back a little by wind): the clock holds.
+  for (int k = 0; k < 50; ++k) EXPECT_NEAR(clock.Update({0.9, 0.2}), 1.0, 1e-12);
+  EXPECT_NEAR(clock.ReferenceTime(), 0.5, 1e-12);
+  // Near the corner the window keeps the progress on the branch it is on: a point 1.5 m from
+  // the corner on the first leg is not projected onto the second leg.
+  for (double x = 1.5; x <= 8.5; x += 0.5) clock.Update({x, 0.0});
+  EXPECT_NEAR(clock.progress(), 8.5, 1e-12);
+  // It never jumps more than kAhead per update, then turns the corner.
+  EXPECT_NEAR(clock.Update({10.2, 1.0}), 8.5 + ProgressTracker::kAhead, 1e-12);
+  EXPECT_NEAR(clock.Update({10.2, 1.0}), 11.0, 1e-12);
+}
+
+TEST(ScenarioTest, StopIsAReservedControllerName) {
+  try {
+    ParseScenario(R"(
+dt: 0.1
+horizon: 0.1
+duration: 5
+robot: {radius: 0.05, v_max: 1.0, omega_max: 1.0}
+start: [0, 0, 0]
+goal: [6, 0]
+workspace: [[-1, -2], [8, -2], [8, 2], [-1, 2]]
+controllers:
+  stop: {type: pure_pursuit, model: nominal}
+)",
+                  "stop.yaml");
+    FAIL() << "accepted a controller named stop";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("stop.yaml:10: key 'controllers.stop'"), std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace

@@ -34,7 +34,7 @@ reach::DeviationRecorder Episodes(const sim::Scenario& s, const std::string& c,
     o.start = s.start + mpc::State(jitter.Uniform(-0.1, 0.1), jitter.Uniform(-0.1, 0.1),
                                    jitter.Uniform(-0.05, 0.05));
     controller->Reset();
-    sim::FixedControllerPolicy policy(*controller);
+    sim::FixedControllerPolicy policy(*controller, s.reference);
     RecordEpisode(sim::RunEpisode(s, policy, o), c, f, &rec);
   }
   return rec;

@@ -1,0 +1,48 @@
+#include "mpc/brake_controller.hpp"
+
+#include "common/throw.hpp"
+#include "mpc/tracking_problem.hpp"
+
+namespace dtmr::mpc {
+
+BrakeController::BrakeController(std::string name, const RobotLimits& limits, FailureModel model,
+                                 int horizon_steps, double dt)
+    : name_(std::move(name)),
+      limits_(limits),
+      model_(model),
+      horizon_steps_(horizon_steps),
+      dt_(dt) {
+  DTMR_THROW_UNLESS(horizon_steps >= 1 && dt > 0,
+                    "need horizon_steps >= 1 and dt > 0, got " << horizon_steps << ", " << dt);
+}
+
+void BrakeController::NotifyApplied(const Input& applied) {
+  DTMR_THROW_UNLESS(applied.allFinite(), "applied input must be finite");
+  previous_ = applied;
+}
+
+std::vector<Input> BrakeController::BrakingInputs(const RobotLimits& limits, const Input& previous,
+                                                  int steps, double dt) {
+  std::vector<Input> inputs;
+  inputs.reserve(steps);
+  Input u = previous;
+  for (int k = 0; k < steps; ++k) {
+    u = limits.Clamp(Input::Zero(), u, dt);  // the admissible input nearest to standing still
+    inputs.push_back(u);
+  }
+  return inputs;
+}
+
+Plan BrakeController::Solve(const State& observed, double /*t*/) {
+  Plan plan;
+  plan.status = SolveStatus::kConverged;
+  plan.inputs = BrakingInputs(limits_, previous_, horizon_steps_, dt_);
+  plan.states.resize(horizon_steps_ + 1);
+  plan.states[0] = observed;
+  for (int k = 0; k < horizon_steps_; ++k) {
+    plan.states[k + 1] = DiscreteNext(model_, plan.states[k], plan.inputs[k], dt_);
+  }
+  return plan;
+}
+
+}  // namespace dtmr::mpc
