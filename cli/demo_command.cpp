@@ -63,7 +63,7 @@ std::string Study(const std::string& name, const std::string& yaml, const fs::pa
   const fs::path model_dir = reuse_model.empty() ? dir / "model" : out / reuse_model / "model";
   if (reuse_model.empty()) {
     std::cerr << "[demo] " << name << ": training\n";
-    TrainModel(scenario, yaml, o, model_dir.string());
+    TrainModel(scenario, o, model_dir.string());
   }
   const auto model = recovery::Model::Load(model_dir, &scenario);
   const auto manifest = nlohmann::json::parse(ReadFileToString(model_dir / "manifest.json"));

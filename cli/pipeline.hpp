@@ -15,7 +15,7 @@
 namespace dtmr::cli {
 
 // Trains with a progress display and writes the model directory.
-recovery::TrainingResult TrainModel(const sim::Scenario& scenario, const std::string& scenario_text,
+recovery::TrainingResult TrainModel(const sim::Scenario& scenario,
                                     recovery::TrainingOptions options, const std::string& out);
 
 // One episode under a policy: "none" (the nominal controller), "dt-only" or "full".

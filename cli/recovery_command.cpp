@@ -28,7 +28,7 @@ namespace dtmr::cli {
 
 namespace fs = std::filesystem;
 
-recovery::TrainingResult TrainModel(const sim::Scenario& scenario, const std::string& scenario_text,
+recovery::TrainingResult TrainModel(const sim::Scenario& scenario,
                                     recovery::TrainingOptions options, const std::string& out) {
   Progress progress("train");
   options.progress = [&](int done, int total) {
@@ -36,7 +36,7 @@ recovery::TrainingResult TrainModel(const sim::Scenario& scenario, const std::st
   };
   auto result = recovery::Train(scenario, options);
   progress.Done();
-  recovery::WriteModel(out, scenario, scenario_text, options, result);
+  recovery::WriteModel(out, scenario, options, result);
   return result;
 }
 
@@ -111,7 +111,7 @@ int RunTrain(const TrainArgs& a) {
   if (!o.bounds.IsValid(&why)) throw InputError("command line", 0, "--alpha", why);
   o.tree.max_depth = a.max_depth;
   o.tree.min_samples_leaf = a.min_leaf;
-  const auto r = TrainModel(scenario, text, o, a.out);
+  const auto r = TrainModel(scenario, o, a.out);
   std::cout << "trained on " << r.episodes_run << " episodes (" << r.episodes_collided
             << " collided), " << r.samples.size() << " samples; tree: " << r.tree.num_leaves()
             << " leaves, depth " << r.tree.depth() << "; " << r.seconds << " s; wrote " << a.out

@@ -4,14 +4,17 @@
 
 #include "common/atomic_file.hpp"
 #include "common/input_error.hpp"
+#include "sim/controller_factory.hpp"
 
 namespace dtmr::recovery {
 
 Model::Model(trees::DecisionTree tree, trees::SampleSet samples, reach::DeviationBounds bounds,
-             int neighbors, int deviation_steps, double median_delta)
+             PlausibleSetCalibration plausible, int neighbors, int deviation_steps,
+             double median_delta)
     : tree_(std::move(tree)),
       samples_(std::move(samples)),
       bounds_(std::move(bounds)),
+      plausible_(std::move(plausible)),
       deviation_steps_(deviation_steps),
       median_delta_(median_delta) {
   trees::KnnOptions knn;
@@ -68,18 +71,34 @@ std::unique_ptr<Model> Model::Load(const std::filesystem::path& dir,
   read.label_names = tree.label_names();
   trees::SampleSet samples = trees::ReadSamples((dir / "samples.csv").string(), read);
   reach::DeviationBounds bounds = reach::DeviationBounds::Load((dir / "bounds.json").string());
-  if (!scenario) {
-    return std::make_unique<Model>(std::move(tree), std::move(samples), std::move(bounds),
-                                   neighbors, lag, m["median_delta"].get<double>());
+  const auto calibration_path = dir / "calibration.json";
+  if (!std::filesystem::exists(calibration_path)) {
+    throw InputError(calibration_path.string(), 0, "",
+                     "the model has no calibration data (train it again with this version of "
+                     "dtmr: `dtmr train` writes calibration.json)");
   }
-  for (const auto& c : scenario->controllers) {
+  PlausibleSetCalibration plausible = PlausibleSetCalibration::FromJson(
+      ReadFileToString(calibration_path), calibration_path.string(), tree.label_names());
+  auto make = [&] {
+    return std::make_unique<Model>(std::move(tree), std::move(samples), std::move(bounds),
+                                   std::move(plausible), neighbors, lag,
+                                   m["median_delta"].get<double>());
+  };
+  if (!scenario) return make();
+  for (const auto& c : sim::LibraryControllerNames(*scenario)) {
     bool found = false;
-    for (const auto& n : tree.controller_names()) found = found || n == c.name;
+    for (const auto& n : tree.controller_names()) found = found || n == c;
     if (!found) {
       throw InputError((dir / "tree.json").string(), 0, "controller_names",
-                       "the model was not trained with controller '" + c.name + "' of scenario " +
+                       "the model was not trained with controller '" + c + "' of scenario " +
                            scenario->file);
     }
+  }
+  if (lag != scenario->recovery.deviation_steps) {
+    throw InputError(manifest_path, 0, "deviation_steps",
+                     "the model's evidence window is " + std::to_string(lag) +
+                         " periods, the scenario's recovery.deviation_steps " +
+                         std::to_string(scenario->recovery.deviation_steps));
   }
   if (bounds.horizon_steps() != scenario->HorizonSteps()) {
     throw InputError((dir / "bounds.json").string(), 0, "horizon_steps",
@@ -87,8 +106,7 @@ std::unique_ptr<Model> Model::Load(const std::filesystem::path& dir,
                          " steps but the scenario's horizon has " +
                          std::to_string(scenario->HorizonSteps()));
   }
-  return std::make_unique<Model>(std::move(tree), std::move(samples), std::move(bounds), neighbors,
-                                 lag, m["median_delta"].get<double>());
+  return make();
 }
 
 }  // namespace dtmr::recovery

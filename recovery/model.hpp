@@ -1,14 +1,16 @@
 #pragma once
 // A trained model (MODEL_DIR) loaded for the run-time loop: the tree, its box partition's
 // boundary-distance query, the kNN perturbation scheme on the training samples, the deviation
-// bounds, and the manifest's settings. Loading checks that the model belongs to the scenario's
-// controllers and failures, and names the file and key of whatever does not fit.
+// bounds, the plausible-set calibration and the manifest's settings. Loading checks that the
+// model belongs to the scenario's controllers and failures, and names the file and key of
+// whatever does not fit.
 #include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "reach/deviation_bounds.hpp"
+#include "recovery/calibration.hpp"
 #include "sim/scenario.hpp"
 #include "trees/boundary_distance.hpp"
 #include "trees/decision_tree.hpp"
@@ -24,13 +26,18 @@ class Model {
                                      const sim::Scenario* scenario);
   // From parts already in memory (the training pipeline, tests).
   Model(trees::DecisionTree tree, trees::SampleSet samples, reach::DeviationBounds bounds,
-        int neighbors, int deviation_steps, double median_delta);
+        PlausibleSetCalibration plausible, int neighbors, int deviation_steps, double median_delta);
+  // The queries hold references to the model's own tree and samples: not copyable or movable
+  // (hold it by pointer).
+  Model(const Model&) = delete;
+  Model& operator=(const Model&) = delete;
 
   const trees::DecisionTree& tree() const { return tree_; }
   const trees::SampleSet& samples() const { return samples_; }
   const trees::KnnPerturbation& knn() const { return *knn_; }
   const trees::BoundaryDistanceQuery& boundary() const { return *boundary_; }
   const reach::DeviationBounds& bounds() const { return bounds_; }
+  const PlausibleSetCalibration& plausible() const { return plausible_; }
   int deviation_steps() const { return deviation_steps_; }
   double median_delta() const { return median_delta_; }
   // Codes of a controller / failure name in the tree's vocabulary (-1 if absent).
@@ -41,6 +48,7 @@ class Model {
   trees::DecisionTree tree_;
   trees::SampleSet samples_;
   reach::DeviationBounds bounds_;
+  PlausibleSetCalibration plausible_;
   std::unique_ptr<trees::KnnPerturbation> knn_;
   std::unique_ptr<trees::BoundaryDistanceQuery> boundary_;
   int deviation_steps_ = 10;

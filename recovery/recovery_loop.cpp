@@ -4,15 +4,15 @@
 #include <bit>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "common/exact_double.hpp"
 #include "common/input_error.hpp"
+#include "common/throw.hpp"
 #include "reach/reachable_set.hpp"
 #include "reach/safe_set.hpp"
-#include "recovery/training.hpp"
-#include "sim/controller_factory.hpp"
-#include "trees/samples.hpp"
+#include "recovery/training_episode.hpp"
 
 namespace dtmr::recovery {
 
@@ -33,11 +33,37 @@ std::string JoinNames(const std::vector<std::string>& names) {
   return out;
 }
 
+// A computed score up to q (1 + 16 eps) counts as within q: rounding never drops a label.
+bool WithinThreshold(double score, double q) {
+  return score <= q * (1 + 16 * std::numeric_limits<double>::epsilon());
+}
+
 }  // namespace
+
+const char* ToString(EvidenceSource source) {
+  switch (source) {
+    case EvidenceSource::kNone:
+      return "none";
+    case EvidenceSource::kFresh:
+      return "fresh";
+    case EvidenceSource::kHeld:
+      return "held";
+  }
+  return "?";
+}
 
 struct RecoveryLoop::ExactState {
   reach::ExactFreeSpace free_space;
   std::map<std::string, reach::FT> chord_margins;  // per failure label
+};
+
+struct RecoveryLoop::Candidate {
+  int controller = -1;
+  mpc::Plan plan;
+  bool deployable = false;
+  reach::Verdict verdict = reach::Verdict::kUnknown;
+  std::string why;
+  bool safe() const { return deployable && verdict == reach::Verdict::kSafe; }
 };
 
 RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
@@ -45,47 +71,55 @@ RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
     : scenario_(scenario),
       model_(model),
       options_(std::move(options)),
+      bank_(scenario),
       confidence_(static_cast<int>(scenario.controllers.size()),
-                  {scenario.recovery.p_meet_given_good, scenario.recovery.p_meet_given_bad}) {
+                  {scenario.recovery.p_meet_given_good, scenario.recovery.p_meet_given_bad}),
+      evidence_(model.deviation_steps()),
+      progress_(scenario.reference) {
   controller_of_label_.assign(model.tree().num_labels(), -1);
-  for (const auto& spec : scenario.controllers) {
-    const int id = static_cast<int>(controller_names_.size());
-    controller_names_.push_back(spec.name);
-    controller_code_.push_back(model.ControllerCode(spec.name));
+  for (int c = 0; c < bank_.size(); ++c) {
+    controller_code_.push_back(model.ControllerCode(bank_.name(c)));
     if (controller_code_.back() < 0) {
-      throw InputError(scenario.file, spec.line, "controllers." + spec.name,
+      throw InputError(scenario.file, 0, "controllers." + bank_.name(c),
                        "controller is not in the model");
     }
-    controllers_.push_back(sim::MakeController(scenario, spec));
+  }
+  for (std::size_t c = 0; c < scenario.controllers.size(); ++c) {
+    const auto& spec = scenario.controllers[c];
     const int label = model.LabelCode(spec.model);
-    if (label >= 0 && controller_of_label_[label] < 0) controller_of_label_[label] = id;
-    if (spec.name == scenario.nominal_controller) nominal_ = id;
+    if (label >= 0 && controller_of_label_[label] < 0) controller_of_label_[label] = c;
+    if (spec.name == scenario.nominal_controller) nominal_ = static_cast<int>(c);
   }
   for (const auto& f : options_.add_failures) {
-    if (model.LabelCode(f) < 0) {
-      throw InputError("command line", 0, "--add-failure", "the model has no failure '" + f + "'");
-    }
+    DTMR_THROW_UNLESS(model.LabelCode(f) >= 0, "the model has no failure '" << f << "'");
   }
   // Exact free space and, per failure the model knows, the chord margin of its motion bounds.
   exact_.reset(new ExactState{reach::ExactFreeSpace(scenario.map), {}});
   for (const auto& label : model.tree().label_names()) {
-    if (label != "nominal" && !scenario.FindFailure(label)) continue;
     const mpc::FailureModel m = scenario.ModelOf(label);
     exact_->chord_margins[label] =
         reach::ComputeMotionBounds(scenario.dt, scenario.robot.v_max, scenario.robot.omega_max,
                                    m.traction(), m.steering(), m.speed_loss(), m.yaw_drift())
             .chord_margin;
   }
-  latest_eta_.resize(controllers_.size());
-  last_solved_.assign(controllers_.size(), -2);
+  latest_eta_.resize(scenario.controllers.size());
   safety_steps_ =
       scenario.recovery.safety_horizon > 0
           ? std::max(1,
                      static_cast<int>(std::lround(scenario.recovery.safety_horizon / scenario.dt)))
           : scenario.HorizonSteps();
-  boundary_radius_ = options_.boundary_radius > 0            ? options_.boundary_radius
-                     : scenario.recovery.boundary_radius > 0 ? scenario.recovery.boundary_radius
-                                                             : model.median_delta();
+  dwell_periods_ = scenario.recovery.dwell > 0
+                       ? std::max(1, static_cast<int>(std::lround(scenario.recovery.dwell /
+                                                                  scenario.dt)))
+                       : model.deviation_steps();
+  const double a =
+      options_.plausible_alpha > 0 ? options_.plausible_alpha : scenario.recovery.plausible_alpha;
+  DTMR_THROW_UNLESS(a > 0 && a < 1, "plausible-set miscoverage must be in (0, 1), got " << a);
+  set_threshold_ = model.plausible().Thresholds(options_.uncertainty, a);
+  // Before the first clean window nothing is known: every failure is plausible.
+  last_plausible_ = model.tree().num_labels() >= 64
+                        ? ~std::uint64_t{0}
+                        : (std::uint64_t{1} << model.tree().num_labels()) - 1;
 }
 
 RecoveryLoop::~RecoveryLoop() = default;
@@ -95,282 +129,263 @@ std::string RecoveryLoop::name() const {
   return options_.uncertainty == Uncertainty::kKnn ? "full-knn" : "full-boundary";
 }
 
-std::uint64_t RecoveryLoop::PlausibleMask(const double* alpha, int code, int detection) const {
+std::uint64_t RecoveryLoop::PlausibleMask(const Evidence& e, int code, int detection) const {
   std::uint64_t mask = std::uint64_t{1} << detection;
   if (!options_.trust_detection) {
-    if (options_.uncertainty == Uncertainty::kKnn) {
-      trees::KnnResult r;
-      model_.knn().Query(alpha, code, &r);
-      mask |= r.plausible;
-    } else {
-      trees::BoundaryResult r;
-      model_.boundary().Query(alpha, code, &r);
-      mask |= model_.boundary().LabelsWithin(r, boundary_radius_);
+    double scores[trees::kMaxLabels];
+    LabelScores(options_.uncertainty, model_.knn(), model_.boundary(), e.alpha.data(), code,
+                scores);
+    for (int y = 0; y < model_.tree().num_labels(); ++y) {
+      if (WithinThreshold(scores[y], set_threshold_[y])) mask |= std::uint64_t{1} << y;
     }
   }
   for (const auto& f : options_.add_failures) mask |= std::uint64_t{1} << model_.LabelCode(f);
   return mask;
 }
 
-std::string RecoveryLoop::FailSafeVerdict(const mpc::State& observed,
-                                          std::uint64_t plausible) const {
-  // The stop holds the observed position; under a plausible failure the robot can still drift
-  // with the wind (|wind| k dt), plus the noise (3 standard deviations of the process noise
-  // accumulated over k dt, and of the measurement).
-  const int n = scenario_.HorizonSteps();
-  double wind = 0;
-  for (std::uint64_t m = plausible; m; m &= m - 1) {
-    const int label = std::countr_zero(m);
-    const auto model = scenario_.ModelOf(model_.tree().label_names()[label]);
-    wind = std::max(wind, std::hypot(model.wind_x(), model.wind_y()));
+void RecoveryLoop::UpdateEvidence(const mpc::State& observed, DecisionRecord* rec) {
+  const Evidence e = evidence_.Current(observed);
+  const auto& labels = model_.tree().label_names();
+  if (e.clean) {
+    const int code = controller_code_[e.controller];
+    rec->evidence = EvidenceSource::kFresh;
+    rec->alpha = e.alpha;
+    rec->alpha_controller = bank_.name(e.controller);
+    rec->eta = std::sqrt(e.alpha[0] * e.alpha[0] + e.alpha[1] * e.alpha[1] +
+                         e.alpha[2] * e.alpha[2]);
+    // The stop is not a corrective measure: it has no confidence.
+    if (e.controller != bank_.stop()) {
+      latest_eta_[e.controller] = rec->eta;
+      if (options_.mode == Mode::kFull) {
+        confidence_.Update(e.controller, rec->eta < scenario_.recovery.eta_star);
+      }
+    }
+    last_detection_ = model_.tree().Predict(e.alpha.data(), code);
+    rec->explanation =
+        model_.tree().ExplanationText(model_.tree().Explain(e.alpha.data(), code));
+    if (options_.mode == Mode::kFull) last_plausible_ = PlausibleMask(e, code, last_detection_);
+  } else {
+    rec->evidence = last_detection_ < 0 ? EvidenceSource::kNone : EvidenceSource::kHeld;
+    rec->evidence_note = !e.available ? "fewer than one window of periods so far"
+                                      : "the window spans a controller switch";
   }
-  std::vector<geometry::Point2> pts(n + 1, {observed[0], observed[1]});
-  std::vector<double> sigma(n + 1);
-  for (int k = 0; k <= n; ++k) {
-    const double t = k * scenario_.dt;
-    sigma[k] = wind * t + 3 * scenario_.noise.process_xy * std::sqrt(t) +
-               3 * scenario_.noise.measurement_xy;
+  if (last_detection_ >= 0) rec->detection = labels[last_detection_];
+  for (std::uint64_t m = last_plausible_; m; m &= m - 1) {
+    rec->plausible.push_back(labels[std::countr_zero(m)]);
   }
-  const auto set =
-      reach::ReachableSet::Build(pts, sigma, sigma, scenario_.robot.radius, reach::FT(0));
-  return reach::ToString(reach::CheckReachableSet(set, exact_->free_space).verdict);
 }
 
-void RecoveryLoop::StopAction(const mpc::State& observed, sim::Action* action) const {
-  action->fail_safe = true;
-  action->controller = "fail-safe";
-  action->input = mpc::Input::Zero();
-  action->plan = mpc::Plan{};
-  action->plan.status = mpc::SolveStatus::kConverged;
-  action->plan.states.assign(scenario_.HorizonSteps() + 1, observed);
-}
-
-mpc::Plan RecoveryLoop::SolveController(int c, const mpc::State& observed, double t) {
-  // A warm start shifted by one period is only meaningful if the controller solved in the
-  // previous period; after a gap it would start from a stale trajectory.
-  const int k = static_cast<int>(history_.size());
-  if (last_solved_[c] != k - 1) controllers_[c]->Reset();
-  last_solved_[c] = k;
-  return controllers_[c]->Solve(observed, t);
-}
-
-void RecoveryLoop::NotifyApplied(const sim::Action& action) {
-  const int k = static_cast<int>(history_.size()) - 1;  // the period just decided
-  for (std::size_t c = 0; c < controllers_.size(); ++c) {
-    if (last_solved_[c] == k) controllers_[c]->NotifyApplied(action.input);
+double RecoveryLoop::WorstCase(int c, const std::vector<std::string>& plausible) const {
+  double worst = 0;
+  for (const auto& f : plausible) {
+    const auto* b = model_.bounds().Find(bank_.name(c), f);
+    if (!b) continue;
+    for (std::size_t j = 0; j < b->sigma_x.size() && j <= static_cast<std::size_t>(safety_steps_);
+         ++j) {
+      worst = std::max(worst, std::hypot(b->sigma_x[j], b->sigma_y[j]));
+    }
   }
+  return worst;
+}
+
+RecoveryLoop::Candidate RecoveryLoop::Evaluate(int c, const mpc::State& observed,
+                                               const std::vector<std::string>& plausible) {
+  Candidate out;
+  out.controller = c;
+  out.plan = bank_.Solve(c, period_, observed, progress_.ReferenceTime());
+  out.deployable = IsDeployable(out.plan.status) && !out.plan.inputs.empty();
+  if (!out.deployable) {
+    out.why = std::string("plan not converged (") + mpc::ToString(out.plan.status) + ")";
+    return out;
+  }
+  reach::CandidatePlan rp;
+  rp.controller = bank_.name(c);
+  for (const auto& x : out.plan.states) rp.prediction.push_back({x[0], x[1]});
+  const reach::SafeSetResult r =
+      reach::SafeControllerSet({rp}, plausible, model_.bounds(), exact_->chord_margins,
+                               scenario_.robot.radius, exact_->free_space, safety_steps_);
+  out.verdict = r.controllers[0].verdict;
+  out.why = r.controllers[0].summary;
+  return out;
+}
+
+std::vector<int> RecoveryLoop::CandidateControllers() const {
+  std::vector<int> out;
+  for (std::uint64_t m = last_plausible_; m; m &= m - 1) {
+    const int c = controller_of_label_[std::countr_zero(m)];
+    if (c >= 0) out.push_back(c);
+  }
+  for (int c = 0; c < confidence_.size(); ++c) {
+    if (confidence_[c] >= scenario_.recovery.gamma) out.push_back(c);
+  }
+  if (deployed_ >= 0 && deployed_ != bank_.stop()) out.push_back(deployed_);
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
+int RecoveryLoop::SelectFull(const mpc::State& observed, DecisionRecord* rec, mpc::Plan* plan) {
+  const std::vector<std::string>& plausible = rec->plausible;
+  // Each controller is examined at most once per period; the references handed out stay valid.
+  std::vector<Candidate> examined;
+  examined.reserve(bank_.size());
+  auto evaluate = [&](int c) -> const Candidate& {
+    for (const auto& e : examined) {
+      if (e.controller == c) return e;
+    }
+    examined.push_back(Evaluate(c, observed, plausible));
+    const Candidate& e = examined.back();
+    rec->candidates.push_back(bank_.name(c));
+    (e.safe() ? rec->safe : rec->unsafe)
+        .push_back(e.safe() ? bank_.name(c) : bank_.name(c) + " " + e.why);
+    rec->worst_case.push_back(c == bank_.stop() ? 0.0 : WorstCase(c, plausible));
+    rec->latest_eta.push_back(c == bank_.stop() ? std::nullopt : latest_eta_[c]);
+    return e;
+  };
+  // Dwell: every choice is kept until one clean evidence window has followed it, while safe.
+  if (deployed_ >= 0 && period_ - deployed_since_ < dwell_periods_) {
+    const Candidate& current = evaluate(deployed_);
+    if (current.safe()) {
+      rec->rule = SelectionRule::kDwell;
+      *plan = current.plan;
+      return deployed_;
+    }
+  }
+  std::vector<CandidateState> states;
+  for (int c : CandidateControllers()) {
+    const Candidate& e = evaluate(c);
+    CandidateState s;
+    s.controller = c;
+    s.safe = e.safe();
+    s.worst_case_deviation = WorstCase(c, plausible);
+    s.confidence = confidence_[c];
+    s.latest_eta = latest_eta_[c];
+    states.push_back(s);
+  }
+  const Selection sel = SelectController(states, scenario_.recovery.gamma,
+                                         scenario_.recovery.eta_star);
+  if (sel.controller >= 0) {
+    rec->rule = sel.rule;
+    rec->reset = sel.reset_confidences;
+    if (sel.reset_confidences) confidence_.Reset();
+    *plan = evaluate(sel.controller).plan;
+    return sel.controller;
+  }
+  // The fail-safe: the stop if it is safe, else any library controller that is.
+  const Candidate& stop = evaluate(bank_.stop());
+  rec->stop_verdict = stop.safe() ? "safe" : stop.why;
+  if (stop.safe()) {
+    rec->rule = SelectionRule::kFailSafe;
+    *plan = stop.plan;
+    return bank_.stop();
+  }
+  int best = -1;
+  for (int c = 0; c < bank_.stop(); ++c) {
+    if (evaluate(c).safe() && (best < 0 || WorstCase(c, plausible) < WorstCase(best, plausible))) {
+      best = c;
+    }
+  }
+  if (best >= 0) {
+    rec->rule = SelectionRule::kFallback;
+    *plan = evaluate(best).plan;
+    return best;
+  }
+  rec->rule = SelectionRule::kNoSafeAction;
+  *plan = stop.plan;
+  return bank_.stop();
+}
+
+int RecoveryLoop::SelectDtOnly(const mpc::State& observed, DecisionRecord* rec, mpc::Plan* plan) {
+  int c = nominal_;
+  rec->rule = SelectionRule::kWarmup;
+  if (last_detection_ >= 0) {
+    rec->rule = SelectionRule::kDetection;
+    if (controller_of_label_[last_detection_] >= 0) c = controller_of_label_[last_detection_];
+    rec->plausible = {model_.tree().label_names()[last_detection_]};
+  } else {
+    rec->plausible.clear();
+  }
+  *plan = bank_.Solve(c, period_, observed, progress_.ReferenceTime());
+  if (IsDeployable(plan->status) && !plan->inputs.empty()) return c;
+  *plan = bank_.Solve(bank_.stop(), period_, observed, progress_.ReferenceTime());
+  return bank_.stop();
 }
 
 sim::Action RecoveryLoop::Act(const mpc::State& observed, double t) {
   const auto start = std::chrono::steady_clock::now();
-  const double gamma = scenario_.recovery.gamma;
-  const double eta_star = scenario_.recovery.eta_star;
-  const int lag = model_.deviation_steps();
-  const int k = static_cast<int>(history_.size());
   DecisionRecord rec;
   rec.t = t;
+  progress_.Update({observed[0], observed[1]});
+  UpdateEvidence(observed, &rec);
+  mpc::Plan plan;
+  const int chosen = options_.mode == Mode::kFull ? SelectFull(observed, &rec, &plan)
+                                                  : SelectDtOnly(observed, &rec, &plan);
+  if (chosen != deployed_) {
+    if (deployed_ >= 0 && (chosen == bank_.stop()) != (deployed_ == bank_.stop())) ++toggles_;
+    deployed_since_ = period_;
+    deployed_ = chosen;
+  }
   sim::Action action;
-
-  const Deployed* past = k >= lag ? &history_[k - lag] : nullptr;
-  // A deviation is evidence only if the robot was driven (no fail-safe stop) since the
-  // prediction was made: a stopped robot deviates from any moving plan.
-  const bool have_alpha = past && past->controller >= 0 &&
-                          past->predicted.size() > static_cast<std::size_t>(lag) &&
-                          last_stop_period_ < k - lag;
-  if (!have_alpha && last_detection_ < 0) {
-    // Warm-up: no prediction deviation_steps old yet; the nominal controller runs.
-    rec.warmup = true;
-    action.plan = SolveController(nominal_, observed, t);
-    if (mpc::IsUsable(action.plan.status) && !action.plan.inputs.empty()) {
-      action.controller = controller_names_[nominal_];
-      action.input = action.plan.inputs.front();
-      history_.push_back({nominal_, action.plan.states});
-    } else {
-      StopAction(observed, &action);
-      last_stop_period_ = k;
-      history_.push_back({-1, action.plan.states});
-    }
-    rec.chosen = action.controller;
-    rec.fail_safe = action.fail_safe;
-    rec.confidences = confidence_.values();
-    NotifyApplied(action);
-    rec.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    decisions_.push_back(std::move(rec));
-    return action;
-  }
-
-  int detection = last_detection_;
-  if (have_alpha) {
-    // 1. alpha(t), eta, confidence update of the controller that made the prediction.
-    const mpc::State& predicted = past->predicted[lag];
-    const std::array<double, 3> alpha{observed[0] - predicted[0], observed[1] - predicted[1],
-                                      trees::WrapAngle(observed[2] - predicted[2])};
-    const int made_by = past->controller;
-    const int code = controller_code_[made_by];
-    rec.alpha = alpha;
-    rec.alpha_controller = controller_names_[made_by];
-    rec.eta = std::sqrt(alpha[0] * alpha[0] + alpha[1] * alpha[1] + alpha[2] * alpha[2]);
-    latest_eta_[made_by] = rec.eta;
-    if (options_.mode == Mode::kFull) confidence_.Update(made_by, rec.eta < eta_star);
-    // 2. Detection and explanation.
-    detection = model_.tree().Predict(alpha.data(), code);
-    rec.explanation = model_.tree().ExplanationText(model_.tree().Explain(alpha.data(), code));
-    last_detection_ = detection;
-    if (options_.mode == Mode::kFull)
-      last_plausible_ = PlausibleMask(alpha.data(), code, detection);
-  } else {
-    // The prediction deviation_steps ago was the fail-safe stop: no new evidence, so the last
-    // detection and plausible set stand while the candidates are re-examined from here.
-    rec.explanation = "held: no controller prediction to compare with";
-  }
-  rec.detection = model_.tree().label_names()[detection];
-
-  int chosen = -1;
-  if (options_.mode == Mode::kDtOnly) {
-    chosen = controller_of_label_[detection] >= 0 ? controller_of_label_[detection] : nominal_;
-    rec.plausible = {rec.detection};
-    rec.rule = SelectionRule::kDetection;
-    action.plan = SolveController(chosen, observed, t);
-  } else {
-    // 3. Plausible set.
-    const std::uint64_t plausible = last_plausible_;
-    for (std::uint64_t m = plausible; m; m &= m - 1) {
-      rec.plausible.push_back(model_.tree().label_names()[std::countr_zero(m)]);
-    }
-    // 4. Candidates, their plans and exact safety for every plausible failure.
-    std::vector<int> candidates;
-    for (std::uint64_t m = plausible; m; m &= m - 1) {
-      const int c = controller_of_label_[std::countr_zero(m)];
-      if (c >= 0) candidates.push_back(c);
-    }
-    for (int c = 0; c < static_cast<int>(controllers_.size()); ++c) {
-      if (confidence_[c] >= gamma) candidates.push_back(c);
-    }
-    std::sort(candidates.begin(), candidates.end());
-    candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
-    std::vector<CandidateState> states;
-    std::vector<mpc::Plan> plans;
-    std::vector<reach::CandidatePlan> reach_plans;
-    for (int c : candidates) {
-      CandidateState s;
-      s.controller = c;
-      s.confidence = confidence_[c];
-      s.latest_eta = latest_eta_[c];
-      mpc::Plan plan = SolveController(c, observed, t);
-      reach::CandidatePlan rp;
-      rp.controller = controller_names_[c];
-      rp.usable = mpc::IsUsable(plan.status) && !plan.states.empty();
-      for (const auto& x : plan.states) rp.prediction.push_back({x[0], x[1]});
-      // Worst-case deviation over the plausible failures and the checked steps.
-      for (const auto& f : rec.plausible) {
-        const auto* b = model_.bounds().Find(controller_names_[c], f);
-        if (!b) continue;
-        for (std::size_t j = 0;
-             j < b->sigma_x.size() && j <= static_cast<std::size_t>(safety_steps_); ++j) {
-          s.worst_case_deviation =
-              std::max(s.worst_case_deviation, std::hypot(b->sigma_x[j], b->sigma_y[j]));
-        }
-      }
-      reach_plans.push_back(std::move(rp));
-      states.push_back(s);
-      plans.push_back(std::move(plan));
-    }
-    const reach::SafeSetResult safety =
-        reach::SafeControllerSet(reach_plans, rec.plausible, model_.bounds(), exact_->chord_margins,
-                                 scenario_.robot.radius, exact_->free_space, safety_steps_);
-    for (std::size_t i = 0; i < candidates.size(); ++i) {
-      const auto& verdict = safety.controllers[i];
-      states[i].safe = verdict.verdict == reach::Verdict::kSafe;
-      rec.candidates.push_back(verdict.controller);
-      if (states[i].safe) {
-        rec.safe.push_back(verdict.controller);
-      } else {
-        rec.unsafe.push_back(verdict.controller + " " + verdict.summary);
-      }
-      rec.worst_case.push_back(states[i].worst_case_deviation);
-      rec.latest_eta.push_back(states[i].latest_eta);
-    }
-    // 5. Selection.
-    const Selection sel = SelectController(states, gamma, eta_star);
-    rec.rule = sel.rule;
-    rec.reset = sel.reset_confidences;
-    if (sel.reset_confidences) confidence_.Reset();
-    chosen = sel.controller;
-    if (chosen >= 0) {
-      const auto it = std::find(candidates.begin(), candidates.end(), chosen);
-      action.plan = std::move(plans[it - candidates.begin()]);
-    } else {
-      rec.fail_safe_verdict = FailSafeVerdict(observed, plausible);
-      if (rec.fail_safe_verdict != "safe") {
-        // Stopping is not safe either (a plausible wind drifts a stopped robot into an obstacle):
-        // the best effort is the usable candidate with the lowest worst-case deviation.
-        int best = -1;
-        for (std::size_t i = 0; i < candidates.size(); ++i) {
-          if (!mpc::IsUsable(plans[i].status) || plans[i].inputs.empty()) continue;
-          if (best < 0 || states[i].worst_case_deviation < states[best].worst_case_deviation) {
-            best = static_cast<int>(i);
-          }
-        }
-        if (best >= 0) {
-          chosen = candidates[best];
-          action.plan = std::move(plans[best]);
-          rec.best_effort = true;
-        }
-      }
-    }
-  }
-
-  // 6. Apply.
-  if (chosen >= 0 && mpc::IsUsable(action.plan.status) && !action.plan.inputs.empty()) {
-    action.controller = controller_names_[chosen];
-    action.input = action.plan.inputs.front();
-  } else {
-    chosen = -1;
-    StopAction(observed, &action);
-  }
+  action.controller = bank_.name(chosen);
+  action.input = plan.inputs.front();
+  action.fail_safe = chosen == bank_.stop();
+  evidence_.Push({chosen, plan.states});
   rec.chosen = action.controller;
-  rec.fail_safe = action.fail_safe;
-  if (action.fail_safe) last_stop_period_ = k;
-  rec.fail_safe = rec.fail_safe || rec.best_effort;
-  history_.push_back({chosen, action.plan.states});
+  rec.stopped = action.fail_safe;
+  rec.status = plan.status;
   rec.confidences = confidence_.values();
-  NotifyApplied(action);
+  action.plan = std::move(plan);
+  ++period_;
   rec.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  decisions_.push_back(std::move(rec));
+  if (options_.on_decision) options_.on_decision(rec);
+  if (options_.keep_decisions) decisions_.push_back(std::move(rec));
   return action;
+}
+
+void RecoveryLoop::NotifyApplied(const mpc::Input& applied) {
+  bank_.NotifyApplied(period_ - 1, applied);
+}
+
+std::string DecisionsCsvHeader(const std::vector<std::string>& controller_names) {
+  std::string h =
+      "t,evidence,evidence_note,alpha_dx,alpha_dy,alpha_dtheta,alpha_controller,eta,detection,"
+      "explanation,plausible,candidates,safe,unsafe_why,worst_case,latest_eta,rule,reset,chosen,"
+      "stopped,stop_verdict,status,seconds";
+  for (const auto& c : controller_names) h += ",conf_" + c;
+  return h + "\n";
+}
+
+std::string DecisionsCsvRow(const DecisionRecord& d) {
+  std::ostringstream os;
+  std::string wc, le;
+  for (std::size_t i = 0; i < d.worst_case.size(); ++i) {
+    if (i > 0) {
+      wc += ';';
+      le += ';';
+    }
+    wc += FormatDouble(d.worst_case[i]);
+    le += d.latest_eta[i] ? FormatDouble(*d.latest_eta[i]) : std::string("-");
+  }
+  const bool fresh = d.evidence == EvidenceSource::kFresh;
+  auto number = [&](double v) { return fresh ? FormatDouble(v) : std::string(); };
+  os << FormatDouble(d.t) << ',' << ToString(d.evidence) << ',' << Cell(d.evidence_note) << ','
+     << number(d.alpha[0]) << ',' << number(d.alpha[1]) << ',' << number(d.alpha[2]) << ','
+     << d.alpha_controller << ',' << number(d.eta) << ',' << d.detection << ','
+     << Cell(d.explanation) << ',' << JoinNames(d.plausible) << ',' << JoinNames(d.candidates)
+     << ',' << JoinNames(d.safe) << ',' << JoinNames(d.unsafe) << ',' << wc << ',' << le << ','
+     << ToString(d.rule) << ',' << (d.reset ? 1 : 0) << ',' << d.chosen << ','
+     << (d.stopped ? 1 : 0) << ',' << Cell(d.stop_verdict) << ',' << mpc::ToString(d.status)
+     << ',' << FormatDouble(d.seconds);
+  for (double c : d.confidences) os << ',' << FormatDouble(c);
+  os << "\n";
+  return os.str();
 }
 
 std::string DecisionsCsv(const std::vector<DecisionRecord>& decisions,
                          const std::vector<std::string>& controller_names) {
-  std::ostringstream os;
-  os << "t,warmup,alpha_dx,alpha_dy,alpha_dtheta,alpha_controller,eta,detection,explanation,"
-        "plausible,candidates,safe,unsafe_why,worst_case,latest_eta,rule,reset,chosen,fail_safe,"
-        "fail_safe_verdict,best_effort,seconds";
-  for (const auto& c : controller_names) os << ",conf_" << c;
-  os << "\n";
-  for (const auto& d : decisions) {
-    std::string wc, le;
-    for (std::size_t i = 0; i < d.worst_case.size(); ++i) {
-      if (i > 0) {
-        wc += ';';
-        le += ';';
-      }
-      wc += FormatDouble(d.worst_case[i]);
-      le += d.latest_eta[i] ? FormatDouble(*d.latest_eta[i]) : std::string("-");
-    }
-    const std::string explanation = Cell(d.explanation);
-    os << FormatDouble(d.t) << ',' << (d.warmup ? 1 : 0) << ',' << FormatDouble(d.alpha[0]) << ','
-       << FormatDouble(d.alpha[1]) << ',' << FormatDouble(d.alpha[2]) << ',' << d.alpha_controller
-       << ',' << FormatDouble(d.eta) << ',' << d.detection << ',' << explanation << ','
-       << JoinNames(d.plausible) << ',' << JoinNames(d.candidates) << ',' << JoinNames(d.safe)
-       << ',' << JoinNames(d.unsafe) << ',' << wc << ',' << le << ','
-       << (d.warmup ? "warmup" : ToString(d.rule)) << ',' << (d.reset ? 1 : 0) << ',' << d.chosen
-       << ',' << (d.fail_safe ? 1 : 0) << ',' << d.fail_safe_verdict << ','
-       << (d.best_effort ? 1 : 0) << ',' << FormatDouble(d.seconds);
-    for (double c : d.confidences) os << ',' << FormatDouble(c);
-    os << "\n";
-  }
-  return os.str();
+  std::string out = DecisionsCsvHeader(controller_names);
+  for (const auto& d : decisions) out += DecisionsCsvRow(d);
+  return out;
 }
 
 }  // namespace dtmr::recovery

@@ -1,37 +1,44 @@
 #pragma once
 // The run-time monitor-and-recover loop, one call per control period (sim::Policy::Act), usable
-// from a robot's own loop as well as from the simulator:
-//  1. alpha(t): the observation against the prediction the deployed controller made
-//     deviation_steps periods ago; eta = ||alpha||, and the Bayesian confidence update of that
-//     controller (met iff eta < eta*);
-//  2. detection P(t) = T(alpha) with its explanation E(t);
-//  3. the plausible set: kNN perturbation (the paper) or exact boundary distance, with the
-//     operator's overrides (trust the detection; add failures);
-//  4. the candidates (controllers tuned for a plausible failure, and any with confidence >= gamma)
-//     solve their MPCs; each is safe iff its exact reachable polygon for every plausible failure
-//     lies in free space;
-//  5. selection by the paper's rule (recovery/selection.hpp); the fail-safe stop when no candidate
-//     is safe, itself checked with a reachable set; if the stop is not safe either (a plausible
-//     wind drifts a stopped robot), the candidate with the lowest worst-case deviation (best
-//     effort, logged as such);
-//  6. the chosen controller's first input is applied.
+// from a robot's own loop as well as from the simulator. Each period:
+//  1. Evidence (recovery/evidence.hpp): if the window [t - L, t] is clean (one controller
+//     deployed over all of it), alpha(t), eta = ||alpha|| and the Bayesian confidence update of
+//     that controller, the detection P(t) = T(alpha) with its explanation, and the calibrated
+//     plausible set (recovery/calibration.hpp) with the operator's overrides. Otherwise the last
+//     clean evidence is held; before the first clean window every failure is plausible.
+//  2. Dwell: the deployed controller (or the stop) is kept for `dwell` periods after it was
+//     chosen, as long as it stays safe: every choice is followed by one clean evidence window.
+//  3. Candidates (controllers tuned for a plausible failure, any with confidence >= gamma, and the
+//     deployed one) solve their MPCs; a candidate is safe iff its plan is deployable (the solver
+//     converged) and its exact reachable set is in free space for every plausible failure.
+//  4. Selection by the paper's rule (recovery/selection.hpp). With no safe candidate, the stop
+//     (mpc::BrakeController), if its own reachable set under every plausible failure is safe;
+//     else any other library controller that is (the fallback); else nothing is safe: the stop
+//     is applied and the period is logged as kNoSafeAction.
+//  5. The chosen plan's first input is applied; the period is pushed to the evidence buffer.
 // Policy kDtOnly deploys the controller of the single detection: no uncertainty, no reachability,
 // no validation (the paper's magenta path).
+// Memory is bounded: the evidence buffer keeps L periods; decision records are streamed to
+// `on_decision` and kept only if `keep_decisions`.
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "mpc/controller.hpp"
+#include "recovery/calibration.hpp"
 #include "recovery/confidence.hpp"
+#include "recovery/controller_bank.hpp"
+#include "recovery/evidence.hpp"
 #include "recovery/model.hpp"
 #include "recovery/selection.hpp"
+#include "sim/reference_clock.hpp"
 #include "sim/runner.hpp"
 #include "sim/scenario.hpp"
 
 namespace dtmr::recovery {
 
-enum class Uncertainty { kKnn, kBoundary };
 enum class Mode { kDtOnly, kFull };
 
 struct RecoveryOptions {
@@ -39,13 +46,20 @@ struct RecoveryOptions {
   Uncertainty uncertainty = Uncertainty::kKnn;
   bool trust_detection = false;           // operator: the plausible set is the detection alone
   std::vector<std::string> add_failures;  // operator: always plausible
-  double boundary_radius = 0;             // 0: the scenario's, else the model's median delta
+  double plausible_alpha = 0;             // miscoverage of the plausible sets; 0: the scenario's
+  bool keep_decisions = true;             // keep every record in decisions()
+  std::function<void(const struct DecisionRecord&)> on_decision;  // called once per period
 };
+
+// Where the period's evidence came from.
+enum class EvidenceSource { kNone, kFresh, kHeld };
+const char* ToString(EvidenceSource source);  // "none", "fresh", "held"
 
 // One control period, as logged to decisions.csv.
 struct DecisionRecord {
   double t = 0;
-  bool warmup = false;  // no prediction deviation_steps old yet: the nominal controller runs
+  EvidenceSource evidence = EvidenceSource::kNone;
+  std::string evidence_note;  // why it was held, if it was
   std::array<double, 3> alpha{};
   std::string alpha_controller;
   double eta = 0;
@@ -55,64 +69,81 @@ struct DecisionRecord {
   std::string chosen;
   SelectionRule rule = SelectionRule::kLowestWorstCase;
   bool reset = false;
-  bool fail_safe = false;
-  std::string fail_safe_verdict;  // the stop's own reachable-set verdict
-  // No candidate safe and the stop unsafe too: the most robust candidate was deployed.
-  bool best_effort = false;
-  std::vector<double> confidences;                // after this period's update, per controller
-  std::vector<double> worst_case;                 // per candidate (same order as candidates)
-  std::vector<std::optional<double>> latest_eta;  // per candidate
-  double seconds = 0;                             // wall time of the whole period
+  bool stopped = false;             // the stop was applied
+  std::string stop_verdict;         // the stop's own verdict, when it was examined
+  mpc::SolveStatus status = mpc::SolveStatus::kConverged;  // of the applied plan
+  std::vector<double> confidences;                         // after this period, per controller
+  std::vector<double> worst_case;                          // per candidate (candidates' order)
+  std::vector<std::optional<double>> latest_eta;           // per candidate
+  double seconds = 0;                                      // wall time of the whole period
 };
 
 class RecoveryLoop final : public sim::Policy {
  public:
+  // Keeps references to `scenario` and `model`, which must outlive the loop.
   RecoveryLoop(const sim::Scenario& scenario, const Model& model, RecoveryOptions options);
   ~RecoveryLoop() override;
+  RecoveryLoop(const RecoveryLoop&) = delete;
+  RecoveryLoop& operator=(const RecoveryLoop&) = delete;
 
   std::string name() const override;
   sim::Action Act(const mpc::State& observed, double t) override;
+  void NotifyApplied(const mpc::Input& applied) override;
 
   const std::vector<DecisionRecord>& decisions() const { return decisions_; }
-  const std::vector<std::string>& controller_names() const { return controller_names_; }
+  // The library (the scenario's controllers, then the stop); confidences cover all but the stop.
+  const std::vector<std::string>& controller_names() const { return bank_.names(); }
+  // The controllers that carry a confidence (the library without the stop), in order.
+  std::vector<std::string> confidence_names() const {
+    return {bank_.names().begin(), bank_.names().end() - 1};
+  }
   const BayesianConfidence& confidence() const { return confidence_; }
+  // Stop/drive changes so far (a stop followed by a drive, or the reverse).
+  int toggles() const { return toggles_; }
+  int periods() const { return period_; }
 
  private:
-  struct Deployed {
-    int controller = -1;  // -1: fail-safe stop
-    std::vector<mpc::State> predicted;
-  };
-  std::uint64_t PlausibleMask(const double* alpha, int controller_code, int detection) const;
-  std::string FailSafeVerdict(const mpc::State& observed, std::uint64_t plausible) const;
-  void StopAction(const mpc::State& observed, sim::Action* action) const;
-  // Solves controller c, cold if it did not solve in the previous period.
-  mpc::Plan SolveController(int c, const mpc::State& observed, double t);
-  // Tells every controller solved this period which input was applied.
-  void NotifyApplied(const sim::Action& action);
+  struct Candidate;
+  struct ExactState;  // CGAL types, kept out of this header
+
+  std::uint64_t PlausibleMask(const Evidence& e, int code, int detection) const;
+  void UpdateEvidence(const mpc::State& observed, DecisionRecord* rec);
+  std::vector<int> CandidateControllers() const;
+  Candidate Evaluate(int c, const mpc::State& observed, const std::vector<std::string>& plausible);
+  bool Keep(const Candidate& current, const DecisionRecord& rec) const;
+  int SelectFull(const mpc::State& observed, DecisionRecord* rec, mpc::Plan* plan);
+  int FailSafe(const mpc::State& observed, std::vector<Candidate>* examined, DecisionRecord* rec,
+               mpc::Plan* plan);
+  int SelectDtOnly(const mpc::State& observed, DecisionRecord* rec, mpc::Plan* plan);
+  double WorstCase(int c, const std::vector<std::string>& plausible) const;
 
   const sim::Scenario& scenario_;
   const Model& model_;
   RecoveryOptions options_;
-  std::vector<std::string> controller_names_;  // scenario order; index = controller id
-  std::vector<int> controller_code_;           // id -> tree controller code
-  std::vector<int> controller_of_label_;       // tree label code -> controller id (-1: none)
-  std::vector<std::unique_ptr<mpc::Controller>> controllers_;
-  struct ExactState;  // CGAL types, kept out of this header
+  ControllerBank bank_;
+  std::vector<int> controller_code_;      // library index -> tree controller code
+  std::vector<int> controller_of_label_;  // tree label code -> library index (-1: none)
   std::unique_ptr<ExactState> exact_;
-  double boundary_radius_ = 0;
-  int safety_steps_ = 0;  // horizon steps whose reachable pieces are checked
+  std::vector<double> set_threshold_;  // per label: q_y of the active scheme
+  int safety_steps_ = 0;
+  int dwell_periods_ = 0;
   int nominal_ = 0;
   BayesianConfidence confidence_;
   std::vector<std::optional<double>> latest_eta_;
-  int last_detection_ = -1;  // label code; -1 before the first detection
+  EvidenceBuffer evidence_;
+  sim::ProgressTracker progress_;
+  int last_detection_ = -1;  // label code; -1 before the first clean window
   std::uint64_t last_plausible_ = 0;
-  int last_stop_period_ = -1;      // the latest period with a fail-safe stop
-  std::vector<int> last_solved_;   // per controller, the latest period it solved in
-  std::vector<Deployed> history_;  // per period
+  int deployed_ = -1;        // library index of the controller applied last period
+  int deployed_since_ = 0;   // the period it was chosen in
+  int period_ = 0;
+  int toggles_ = 0;
   std::vector<DecisionRecord> decisions_;
 };
 
-// decisions.csv (DESIGN.md): one row per control period.
+// decisions.csv (README): one row per control period.
+std::string DecisionsCsvHeader(const std::vector<std::string>& controller_names);
+std::string DecisionsCsvRow(const DecisionRecord& d);
 std::string DecisionsCsv(const std::vector<DecisionRecord>& decisions,
                          const std::vector<std::string>& controller_names);
 

@@ -22,7 +22,7 @@ std::string DecisionsSvg(const sim::Scenario& scenario,
                          const std::vector<DecisionRecord>& decisions,
                          const std::vector<std::string>& labels, const std::string& title) {
   std::vector<std::string> rows = labels;
-  rows.push_back("fail-safe");
+  rows.push_back("stop");
   const double t_end = decisions.empty() ? 1.0 : std::max(1.0, decisions.back().t);
   SvgCanvas canvas(0, t_end, -0.7, rows.size() - 0.3, 900, 40.0 * rows.size());
   canvas.Title(title);
@@ -41,7 +41,7 @@ std::string DecisionsSvg(const sim::Scenario& scenario,
       if (r >= 0) canvas.Marker(d.t, r, 2.2, detection);
     }
     int r = -1;
-    if (d.fail_safe) {
+    if (d.stopped) {
       r = static_cast<int>(rows.size()) - 1;
     } else if (const auto* spec = scenario.FindController(d.chosen)) {
       r = RowOf(rows, spec->model);
@@ -77,12 +77,12 @@ void WriteDecisions(const std::filesystem::path& dir, const sim::Scenario& scena
                     const std::string& title) {
   EnsureDirectory(dir);
   WriteFileAtomically(dir / "decisions.csv",
-                      DecisionsCsv(loop.decisions(), loop.controller_names()));
+                      DecisionsCsv(loop.decisions(), loop.confidence_names()));
   WriteFileAtomically(dir / "decisions.svg",
                       DecisionsSvg(scenario, loop.decisions(), labels, title + ": decisions"));
   WriteFileAtomically(
       dir / "confidence.svg",
-      ConfidenceSvg(loop.decisions(), loop.controller_names(), title + ": controller confidence"));
+      ConfidenceSvg(loop.decisions(), loop.confidence_names(), title + ": controller confidence"));
 }
 
 }  // namespace dtmr::recovery

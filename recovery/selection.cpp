@@ -14,6 +14,14 @@ const char* ToString(SelectionRule rule) {
       return "lowest_worst_case";
     case SelectionRule::kDetection:
       return "detection";
+    case SelectionRule::kDwell:
+      return "dwell";
+    case SelectionRule::kFallback:
+      return "fallback";
+    case SelectionRule::kNoSafeAction:
+      return "no_safe_action";
+    case SelectionRule::kWarmup:
+      return "warmup";
   }
   return "unknown";
 }

@@ -4,7 +4,7 @@
 //
 // Over the candidates (controllers tuned for a plausible failure, plus any controller whose
 // confidence has reached gamma):
-//  1. no candidate is safe                      -> fail-safe stop;
+//  1. no candidate is safe                      -> fail-safe (the loop's own step, below);
 //  2. a safe controller has confidence >= gamma -> deploy it (the most confident such one);
 //  3. every safe controller has been deployed and missed eta* at its latest deployment
 //                                               -> reset the confidences to uniform and deploy
@@ -19,8 +19,25 @@
 
 namespace dtmr::recovery {
 
-// kDetection is not part of the rule: it marks the dt-only policy (the detection's controller).
-enum class SelectionRule { kFailSafe, kConfident, kResetLowestEta, kLowestWorstCase, kDetection };
+// How the run-time loop decided a period. The first four are the paper's rule; the rest are the
+// loop's own steps (recovery/recovery_loop.hpp):
+//   kDwell         the deployed controller (or the stop) kept within its dwell time, still safe;
+//   kFailSafe      no candidate safe: the stop, whose own reachable set is safe;
+//   kFallback      the stop is not safe either: another library controller that is;
+//   kNoSafeAction  nothing is safe: the stop is applied and the period is logged as such;
+//   kDetection     the dt-only policy (the detection's controller, no checks);
+//   kWarmup        dt-only before its first clean evidence window (the nominal controller).
+enum class SelectionRule {
+  kFailSafe,
+  kConfident,
+  kResetLowestEta,
+  kLowestWorstCase,
+  kDetection,
+  kDwell,
+  kFallback,
+  kNoSafeAction,
+  kWarmup,
+};
 const char* ToString(SelectionRule rule);
 
 struct CandidateState {
@@ -33,7 +50,7 @@ struct CandidateState {
 
 struct Selection {
   SelectionRule rule = SelectionRule::kFailSafe;
-  int controller = -1;  // -1 for the fail-safe stop
+  int controller = -1;  // -1: no safe candidate (the loop's fail-safe step decides)
   bool reset_confidences = false;
 };
 

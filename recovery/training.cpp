@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <optional>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -12,120 +13,181 @@
 #include "common/exact_double.hpp"
 #include "common/input_error.hpp"
 #include "common/parallel.hpp"
+#include "common/throw.hpp"
 #include "sim/controller_factory.hpp"
 #include "sim/random.hpp"
 #include "trees/knn_perturbation.hpp"
 
 namespace dtmr::recovery {
 
-bool DeviationFeatures(const std::vector<sim::StepRecord>& steps, std::size_t t, int lag,
-                       std::array<double, 3>* alpha) {
-  if (lag < 1 || t < static_cast<std::size_t>(lag) || t >= steps.size()) return false;
-  const auto& plan = steps[t - lag].predicted;
-  if (plan.size() <= static_cast<std::size_t>(lag)) return false;
-  const mpc::State& predicted = plan[lag];
-  const mpc::State& observed = steps[t].observed;
-  (*alpha)[0] = observed[0] - predicted[0];
-  (*alpha)[1] = observed[1] - predicted[1];
-  (*alpha)[2] = trees::WrapAngle(observed[2] - predicted[2]);
-  return true;
-}
-
 namespace {
 
 struct Job {
-  int controller, failure, episode;
+  bool calibration = false;
+  int label = 0;    // index into the labels
+  int episode = 0;  // index within its split
 };
 
 struct JobOutput {
-  std::vector<std::array<double, 3>> alphas;
-  std::vector<std::vector<geometry::Point2>> predicted;
-  std::vector<geometry::Point2> realised;
-  bool collided = false;
+  TrainingEpisode episode;
+  reach::DeviationRecorder recorder;
 };
 
-JobOutput RunJob(const sim::Scenario& scenario, const std::string& controller,
-                 const std::string& failure, std::uint64_t seed) {
-  sim::Random jitter(seed ^ 0x5DEECE66DULL);
-  const auto& t = scenario.training;
-  sim::EpisodeOptions o;
-  o.failure = failure;
-  o.onset = 0.0;  // the whole episode under the failure: every sample has an unambiguous label
-  o.seed = seed;
-  o.duration = t.duration > 0 ? t.duration : scenario.duration;
-  o.use_start_override = true;
-  o.start = scenario.start;
-  o.start[0] += jitter.Uniform(-t.start_jitter_xy, t.start_jitter_xy);
-  o.start[1] += jitter.Uniform(-t.start_jitter_xy, t.start_jitter_xy);
-  o.start[2] += jitter.Uniform(-t.start_jitter_theta, t.start_jitter_theta);
-  auto c = sim::MakeController(scenario, controller);
-  sim::FixedControllerPolicy policy(*c, scenario.reference, "training");
-  const sim::EpisodeResult r = sim::RunEpisode(scenario, policy, o);
-  JobOutput out;
-  out.collided = r.collided;
-  const int lag = scenario.recovery.deviation_steps;
-  for (std::size_t k = 0; k < r.steps.size(); ++k) {
-    std::array<double, 3> a;
-    if (DeviationFeatures(r.steps, k, lag, &a)) out.alphas.push_back(a);
-    std::vector<geometry::Point2> pts;
-    for (const auto& x : r.steps[k].predicted) pts.push_back({x[0], x[1]});
-    out.predicted.push_back(std::move(pts));
-    out.realised.push_back({r.steps[k].state[0], r.steps[k].state[1]});
+// Fit jobs first, then calibration jobs; within a split the labels take turns.
+std::vector<Job> MakeJobs(int fit_per_label, int calibration_per_label, int labels) {
+  std::vector<Job> jobs;
+  for (int split = 0; split < 2; ++split) {
+    const int per_label = split == 0 ? fit_per_label : calibration_per_label;
+    for (int e = 0; e < per_label * labels; ++e) jobs.push_back({split == 1, e % labels, e});
   }
-  return out;
+  return jobs;
 }
 
-}  // namespace
-
-TrainingResult Train(const sim::Scenario& scenario, const TrainingOptions& options) {
-  const auto start = std::chrono::steady_clock::now();
-  const int episodes = options.episodes > 0 ? options.episodes : scenario.training.episodes;
-  std::vector<std::string> controllers;
-  for (const auto& c : scenario.controllers) controllers.push_back(c.name);
-  const std::vector<std::string> failures = scenario.FailureNames(/*training_only=*/true);
-  // Validate every controller once, up front, so that bad parameters fail before any work.
-  for (const auto& c : controllers) sim::MakeController(scenario, c);
-
-  std::vector<Job> jobs;
-  for (int c = 0; c < static_cast<int>(controllers.size()); ++c) {
-    for (int f = 0; f < static_cast<int>(failures.size()); ++f) {
-      for (int e = 0; e < episodes; ++e) jobs.push_back({c, f, e});
-    }
-  }
-  std::vector<JobOutput> outputs(jobs.size());
+std::vector<JobOutput> RunJobs(const sim::Scenario& scenario, const std::vector<Job>& jobs,
+                               const std::vector<std::string>& labels,
+                               const TrainingOptions& options, reach::TubeFrame frame) {
+  std::vector<std::optional<JobOutput>> outputs(jobs.size());
   ParallelFor(
       jobs.size(), options.threads,
       [&](std::size_t i) {
         const Job& j = jobs[i];
-        outputs[i] = RunJob(scenario, controllers[j.controller], failures[j.failure],
-                            sim::DeriveSeed(options.seed, i));
+        ControllerBank bank(scenario);
+        TrainingEpisodeOptions o;
+        o.failure = labels[j.label];
+        o.failure_label = j.label;
+        o.episode = j.episode;
+        // Calibration seeds are disjoint from fit seeds: a different stream of the base seed.
+        o.seed = sim::DeriveSeed(options.seed ^ (j.calibration ? 0xC0FFEEull : 0), j.episode);
+        reach::DeviationRecorder recorder(scenario.HorizonSteps(), frame);
+        TrainingEpisode episode = RunTrainingEpisode(scenario, bank, o, &recorder);
+        outputs[i].emplace(JobOutput{std::move(episode), std::move(recorder)});
       },
       options.progress
           ? [&](std::size_t done,
                 std::size_t
                     total) { options.progress(static_cast<int>(done), static_cast<int>(total)); }
           : std::function<void(std::size_t, std::size_t)>());
+  std::vector<JobOutput> out;
+  out.reserve(jobs.size());
+  for (auto& o : outputs) out.push_back(std::move(*o));
+  return out;
+}
 
-  // Merge in job order: the model does not depend on the number of threads.
+void AddWindow(const LabelledWindow& w, trees::SampleSet* set) {
+  set->Add(w.evidence.alpha, w.evidence.controller, w.label);
+}
+
+// The share of nominal samples of `test` that `tree` detects as a failure.
+double FalseAlarmRate(const trees::DecisionTree& tree, const trees::SampleSet& test,
+                      long* n = nullptr, long* alarms = nullptr) {
+  long nominal = 0, wrong = 0;
+  for (std::size_t i = 0; i < test.size(); ++i) {
+    if (test.label[i] != 0) continue;
+    ++nominal;
+    wrong += tree.Predict(test.x[i].data(), test.controller[i]) != 0;
+  }
+  if (n) *n = nominal;
+  if (alarms) *alarms = wrong;
+  return nominal > 0 ? static_cast<double>(wrong) / nominal : 0.0;
+}
+
+// The nominal class weight: the smallest candidate whose false-alarm rate, cross-validated over
+// two halves of the fit episodes (each half fitted on the other), meets `target`; the largest
+// candidate if none does. `episode_of` gives each fit sample's episode.
+double ChooseNominalWeight(const trees::SampleSet& fit, const std::vector<int>& episode_of,
+                           int labels, trees::TreeOptions tree, double target, double* cv_rate) {
+  std::array<trees::SampleSet, 2> half;
+  for (auto& h : half) {
+    h.controller_names = fit.controller_names;
+    h.label_names = fit.label_names;
+  }
+  for (std::size_t i = 0; i < fit.size(); ++i) {
+    // Episodes take the labels in turn: halves by episode / labels keep every label in both.
+    half[(episode_of[i] / labels) % 2].Add(fit.x[i], fit.controller[i], fit.label[i]);
+  }
+  double chosen = kNominalWeights[std::size(kNominalWeights) - 1];
+  for (double w : kNominalWeights) {
+    tree.class_weights.assign(labels, 1.0);
+    tree.class_weights[0] = w;
+    double rate = 0;
+    for (int k = 0; k < 2; ++k) {
+      if (half[k].size() == 0 || half[1 - k].size() == 0) continue;
+      rate += 0.5 * FalseAlarmRate(trees::DecisionTree::Fit(half[k], tree), half[1 - k]);
+    }
+    *cv_rate = rate;
+    if (rate <= target) {
+      chosen = w;
+      break;
+    }
+  }
+  return chosen;
+}
+
+}  // namespace
+
+TrainingResult Train(const sim::Scenario& scenario, const TrainingOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
   TrainingResult result;
-  result.samples.controller_names = controllers;
-  result.samples.label_names = failures;
-  reach::DeviationRecorder recorder(scenario.HorizonSteps());
+  result.controllers = sim::LibraryControllerNames(scenario);
+  result.labels = scenario.FailureNames(/*training_only=*/true);
+  // Validate everything the episodes do not depend on before any of them runs.
+  for (const auto& c : result.controllers) sim::MakeController(scenario, c);
+  const std::string why = options.tree.Validate(static_cast<int>(result.labels.size()));
+  DTMR_THROW_UNLESS(why.empty(), "invalid tree options: " << why);
+  std::string bounds_why;
+  DTMR_THROW_UNLESS(options.bounds.IsValid(&bounds_why), "invalid bounds options: " << bounds_why);
+  const int fit = options.episodes > 0 ? options.episodes : scenario.training.episodes;
+  const int cal = options.calibration_episodes > 0 ? options.calibration_episodes
+                                                   : scenario.training.calibration_episodes;
+  const int labels = static_cast<int>(result.labels.size());
+
+  const std::vector<Job> jobs = MakeJobs(fit, cal, labels);
+  std::vector<JobOutput> outputs =
+      RunJobs(scenario, jobs, result.labels, options, options.bounds.frame);
+
+  // Merge in job order.
+  for (auto* set : {&result.samples, &result.calibration}) {
+    set->controller_names = result.controllers;
+    set->label_names = result.labels;
+  }
+  reach::DeviationRecorder fit_rec(scenario.HorizonSteps(), options.bounds.frame);
+  reach::DeviationRecorder cal_rec(scenario.HorizonSteps(), options.bounds.frame);
+  std::vector<int> fit_episode;  // per fit sample
   for (std::size_t i = 0; i < jobs.size(); ++i) {
-    const Job& j = jobs[i];
-    for (const auto& a : outputs[i].alphas) result.samples.Add(a, j.controller, j.failure);
-    recorder.AddEpisode(controllers[j.controller], failures[j.failure], outputs[i].predicted,
-                        outputs[i].realised);
-    result.episodes_collided += outputs[i].collided;
+    const bool is_cal = jobs[i].calibration;
+    const TrainingEpisode& e = outputs[i].episode;
+    for (const auto& w : e.windows) {
+      result.windows.push_back(w);
+      result.window_is_calibration.push_back(is_cal);
+      if (w.label < 0) continue;
+      AddWindow(w, is_cal ? &result.calibration : &result.samples);
+      if (!is_cal) fit_episode.push_back(w.episode);
+    }
+    (is_cal ? cal_rec : fit_rec).Merge(outputs[i].recorder);
+    result.episodes_collided += e.collided;
   }
   result.episodes_run = static_cast<int>(jobs.size());
+  result.fit_episodes = fit * labels;
+  result.calibration_episodes = cal * labels;
   if (result.samples.size() == 0) {
     throw InputError(scenario.file, 0, "recovery.deviation_steps",
-                     "training produced no samples (episodes shorter than the deviation lag?)");
+                     "training produced no clean windows (episodes shorter than the deviation "
+                     "lag, or segments shorter than it: see training.dwell)");
   }
-  const std::string why = options.tree.Validate(static_cast<int>(failures.size()));
-  if (!why.empty()) throw InputError("command line", 0, "tree options", why);
-  result.tree = trees::DecisionTree::Fit(result.samples, options.tree);
+
+  trees::TreeOptions tree = options.tree;
+  if (tree.class_weights.empty()) {
+    result.nominal_weight =
+        ChooseNominalWeight(result.samples, fit_episode, labels, tree,
+                            scenario.recovery.false_alarm, &result.false_alarm_cv);
+    tree.class_weights.assign(labels, 1.0);
+    tree.class_weights[0] = result.nominal_weight;
+  } else {
+    result.nominal_weight = tree.class_weights[0];
+  }
+  result.tree = trees::DecisionTree::Fit(result.samples, tree);
+  FalseAlarmRate(result.tree, result.calibration, &result.calibration_nominal_windows,
+                 &result.calibration_false_alarms);
   trees::KnnOptions knn;
   knn.neighbors = scenario.recovery.neighbors;
   knn.metric.weights = result.tree.metric_weights();
@@ -134,49 +196,101 @@ TrainingResult Train(const sim::Scenario& scenario, const TrainingOptions& optio
   std::vector<double> sorted = result.deltas;
   std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
   result.median_delta = sorted[sorted.size() / 2];
-  result.bounds = reach::DeviationBounds::Estimate(recorder, options.bounds);
+  trees::Metric metric;
+  metric.weights = result.tree.metric_weights();
+  const trees::BoundaryDistanceQuery boundary(result.tree, metric);
+  result.plausible =
+      PlausibleSetCalibration::Fit(result.windows, result.window_is_calibration, labels,
+                                   perturbation, boundary, sim::DeriveSeed(options.seed, 0xCA11B));
+
+  for (int e = 0; e < 3; ++e) {
+    reach::BoundsOptions b = options.bounds;
+    b.estimator = static_cast<reach::Estimator>(e);
+    result.bounds_by_estimator[e] = reach::DeviationBounds::Estimate(fit_rec, cal_rec, b);
+  }
+  result.bounds = result.bounds_by_estimator[static_cast<int>(options.bounds.estimator)];
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
 }
 
-void WriteModel(const std::filesystem::path& dir, const sim::Scenario& scenario,
-                const std::string& scenario_text, const TrainingOptions& options,
-                const TrainingResult& result) {
-  EnsureDirectory(dir);
-  std::ostringstream samples;
-  samples << "dx,dy,dtheta,controller,failure,delta\n";
-  const auto& s = result.samples;
+namespace {
+
+std::string SamplesCsv(const trees::SampleSet& s, const std::vector<double>* deltas) {
+  std::ostringstream os;
+  os << "dx,dy,dtheta,controller,failure" << (deltas ? ",delta" : "") << "\n";
   for (std::size_t i = 0; i < s.size(); ++i) {
-    samples << FormatDouble(s.x[i][0]) << ',' << FormatDouble(s.x[i][1]) << ','
-            << FormatDouble(s.x[i][2]) << ',' << s.controller_names[s.controller[i]] << ','
-            << s.label_names[s.label[i]] << ',' << FormatDouble(result.deltas[i]) << '\n';
+    os << FormatDouble(s.x[i][0]) << ',' << FormatDouble(s.x[i][1]) << ','
+       << FormatDouble(s.x[i][2]) << ',' << s.controller_names[s.controller[i]] << ','
+       << s.label_names[s.label[i]];
+    if (deltas) os << ',' << FormatDouble((*deltas)[i]);
+    os << '\n';
   }
-  WriteFileAtomically(dir / "samples.csv", samples.str());
+  return os.str();
+}
+
+// Every clean window of both splits with its context (the label is empty across an onset).
+std::string WindowsCsv(const TrainingResult& r) {
+  std::ostringstream os;
+  os << "split,episode,t,controller,failure,dx,dy,dtheta,along,across,planned_turn,"
+        "planned_distance\n";
+  for (std::size_t i = 0; i < r.windows.size(); ++i) {
+    const LabelledWindow& w = r.windows[i];
+    const Evidence& e = w.evidence;
+    os << (r.window_is_calibration[i] ? "calibration" : "fit") << ',' << w.episode << ','
+       << FormatDouble(w.t) << ',' << r.controllers[e.controller] << ','
+       << (w.label >= 0 ? r.labels[w.label] : "") << ',' << FormatDouble(e.alpha[0]) << ','
+       << FormatDouble(e.alpha[1]) << ',' << FormatDouble(e.alpha[2]) << ','
+       << FormatDouble(e.along) << ',' << FormatDouble(e.across) << ','
+       << FormatDouble(e.planned_turn) << ',' << FormatDouble(e.planned_distance) << '\n';
+  }
+  return os.str();
+}
+
+}  // namespace
+
+void WriteModel(const std::filesystem::path& dir, const sim::Scenario& scenario,
+                const TrainingOptions& options, const TrainingResult& result) {
+  EnsureDirectory(dir);
+  WriteFileAtomically(dir / "samples.csv", SamplesCsv(result.samples, &result.deltas));
+  WriteFileAtomically(dir / "calibration.csv", SamplesCsv(result.calibration, nullptr));
+  WriteFileAtomically(dir / "windows.csv", WindowsCsv(result));
   WriteFileAtomically(dir / "tree.json", result.tree.ToJson().dump(1) + "\n");
   WriteFileAtomically(dir / "bounds.json", result.bounds.ToJson());
+  WriteFileAtomically(dir / "calibration.json", result.plausible.ToJson(result.labels));
+  for (const auto& b : result.bounds_by_estimator) {
+    WriteFileAtomically(dir / (std::string("bounds-") + reach::ToString(b.estimator()) + ".json"),
+                        b.ToJson());
+  }
   nlohmann::json m;
   m["format"] = "dtmr-model";
-  m["version"] = 1;
-  m["dtmr_version"] = "0.1.0";
+  m["version"] = 2;
+  m["dtmr_version"] = "0.2.0";
   m["scenario"] = scenario.name;
   m["scenario_file"] = scenario.file;
-  m["scenario_hash"] = std::to_string(std::hash<std::string>{}(scenario_text));
+  m["scenario_digest"] = scenario.digest;
   m["seed"] = options.seed;
-  m["episodes_per_pair"] =
-      result.episodes_run /
-      std::max<std::size_t>(1, scenario.controllers.size() * result.samples.label_names.size());
+  m["fit_episodes"] = result.fit_episodes;
+  m["calibration_episodes"] = result.calibration_episodes;
   m["episodes_run"] = result.episodes_run;
   m["episodes_collided"] = result.episodes_collided;
   m["samples"] = result.samples.size();
-  m["controllers"] = result.samples.controller_names;
-  m["failures"] = result.samples.label_names;
+  m["calibration_samples"] = result.calibration.size();
+  m["controllers"] = result.controllers;
+  m["failures"] = result.labels;
   m["deviation_steps"] = scenario.recovery.deviation_steps;
   m["neighbors"] = scenario.recovery.neighbors;
   m["median_delta"] = result.median_delta;
+  m["nominal_weight"] = result.nominal_weight;
+  m["false_alarm_target"] = scenario.recovery.false_alarm;
+  m["false_alarm_cv"] = result.false_alarm_cv;
+  m["calibration_nominal_windows"] = result.calibration_nominal_windows;
+  m["calibration_false_alarms"] = result.calibration_false_alarms;
+  m["calibration_windows_per_label"] = result.plausible.MinimumCount();
   m["tree_leaves"] = result.tree.num_leaves();
   m["tree_depth"] = result.tree.depth();
   m["bounds_estimator"] = reach::ToString(result.bounds.estimator());
   m["bounds_alpha"] = result.bounds.alpha();
+  m["bounds_frame"] = reach::ToString(result.bounds.frame());
   m["training_seconds"] = result.seconds;
   WriteFileAtomically(dir / "manifest.json", m.dump(2) + "\n");
 }

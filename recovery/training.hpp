@@ -1,8 +1,14 @@
 #pragma once
-// The offline training pipeline (`dtmr train`): every controller on every training failure
-// (all combinations, as in the paper), N randomised episodes each, in parallel; from the logs the
-// monitor's samples alpha = [dx, dy, dtheta, c] with the failure as label, the decision tree,
-// the perturbation distances delta, and the deviation bounds sigma per pair and horizon step.
+// The offline training pipeline (`dtmr train`). Two splits of run-time-like episodes
+// (recovery/training_episode.hpp), each with the failure labels in turn ("nominal" included) and
+// seeds of their own:
+//   - fit episodes: the monitor's samples alpha = [dx, dy, dtheta, c] (clean windows labelled by
+//     the failure over the whole window), the decision tree, the perturbation distances delta and
+//     the per-step scale of the deviation tubes;
+//   - calibration episodes, never used for fitting: the windows on which the plausible sets are
+//     calibrated (recovery/calibration.hpp) and the plans that calibrate the tubes.
+// Jobs run in parallel and are merged in job order: the model does not depend on the thread count.
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -10,7 +16,8 @@
 #include <vector>
 
 #include "reach/deviation_bounds.hpp"
-#include "sim/runner.hpp"
+#include "recovery/calibration.hpp"
+#include "recovery/training_episode.hpp"
 #include "sim/scenario.hpp"
 #include "trees/decision_tree.hpp"
 #include "trees/samples.hpp"
@@ -18,37 +25,49 @@
 namespace dtmr::recovery {
 
 struct TrainingOptions {
-  int episodes = 0;        // per controller-failure pair; 0: the scenario's training.episodes
-  std::uint64_t seed = 1;  // base seed; episode seeds are derived from it and the job index
-  int threads = 0;         // 0: hardware concurrency
-  reach::BoundsOptions bounds;
+  int episodes = 0;              // fit episodes per failure label; 0: the scenario's
+  int calibration_episodes = 0;  // calibration episodes per label; 0: the scenario's
+  std::uint64_t seed = 1;        // base seed; episode seeds are derived from it and the job index
+  int threads = 0;               // 0: hardware concurrency
+  reach::BoundsOptions bounds;   // the estimator written to bounds.json (all three are written)
   trees::TreeOptions tree;
   // Called from the coordinating thread as jobs finish (done, total).
   std::function<void(int, int)> progress;
 };
 
-// alpha(t) for a log: the observation at step t against the prediction made `lag` steps earlier
-// by the controller deployed then (dtheta wrapped to (-pi, pi]). Returns false when there is no
-// such prediction (t < lag, or that plan was empty or too short).
-bool DeviationFeatures(const std::vector<sim::StepRecord>& steps, std::size_t t, int lag,
-                       std::array<double, 3>* alpha);
-
 struct TrainingResult {
-  trees::SampleSet samples;  // labelled: controller names x failure names
+  std::vector<std::string> controllers;  // the library (scenario order, then the stop)
+  std::vector<std::string> labels;       // "nominal" first, then the trained failures
+  trees::SampleSet samples;              // clean labelled windows of the fit episodes
+  trees::SampleSet calibration;          // clean labelled windows of the calibration episodes
+  std::vector<LabelledWindow> windows;   // every clean window of both splits (windows.csv)
+  std::vector<bool> window_is_calibration;
   trees::DecisionTree tree;
   std::vector<double> deltas;  // per sample (kNN perturbation distance, N_s = neighbors)
   double median_delta = 0;
+  // The monitor's nominal prior: the class weight of "nominal" in the tree, the smallest of
+  // kNominalWeights whose 2-fold cross-validated false-alarm rate over the fit episodes is <=
+  // recovery.false_alarm; and the false-alarm rate of the final tree on the calibration windows.
+  double nominal_weight = 1;
+  double false_alarm_cv = 0;
+  long calibration_nominal_windows = 0, calibration_false_alarms = 0;
+  PlausibleSetCalibration plausible;
+  // The tubes of each estimator, and the one chosen by the options.
+  std::array<reach::DeviationBounds, 3> bounds_by_estimator;
   reach::DeviationBounds bounds;
   int episodes_run = 0, episodes_collided = 0;
+  int fit_episodes = 0, calibration_episodes = 0;
   double seconds = 0;
 };
 
+inline constexpr double kNominalWeights[] = {1, 1.5, 2, 3, 5, 8, 13};
+
 TrainingResult Train(const sim::Scenario& scenario, const TrainingOptions& options);
 
-// Writes MODEL_DIR: samples.csv (with a delta column), tree.json, bounds.json, manifest.json
-// (scenario hash, seed, episode counts, versions, options). Each file atomically.
+// Writes MODEL_DIR: samples.csv (with a delta column), calibration.csv, windows.csv, tree.json,
+// bounds.json (the chosen estimator) and bounds-<estimator>.json for each, calibration.json (the
+// plausible-set scores), manifest.json. Each file atomically.
 void WriteModel(const std::filesystem::path& dir, const sim::Scenario& scenario,
-                const std::string& scenario_text, const TrainingOptions& options,
-                const TrainingResult& result);
+                const TrainingOptions& options, const TrainingResult& result);
 
 }  // namespace dtmr::recovery

@@ -503,7 +503,16 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& file) {
     const YAML::Node n = root["recovery"];
     r.ExpectMap(n, "recovery",
                 {"gamma", "eta_star", "p_meet_given_good", "p_meet_given_bad", "neighbors",
-                 "deviation_steps", "boundary_radius", "safety_horizon"});
+                 "deviation_steps", "boundary_radius", "safety_horizon", "false_alarm",
+                 "plausible_alpha", "dwell"});
+    if (n["false_alarm"]) {
+      s.recovery.false_alarm = r.InRange(n["false_alarm"], "recovery.false_alarm", 0.0, 1.0);
+    }
+    if (n["plausible_alpha"]) {
+      s.recovery.plausible_alpha =
+          r.InRange(n["plausible_alpha"], "recovery.plausible_alpha", 1e-6, 0.999999);
+    }
+    if (n["dwell"]) s.recovery.dwell = r.NonNegative(n["dwell"], "recovery.dwell");
     if (n["gamma"]) s.recovery.gamma = r.InRange(n["gamma"], "recovery.gamma", 0.0, 1.0);
     if (n["eta_star"]) s.recovery.eta_star = r.Positive(n["eta_star"], "recovery.eta_star");
     if (n["p_meet_given_good"])
@@ -533,15 +542,37 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& file) {
   }
   if (root["training"]) {
     const YAML::Node n = root["training"];
-    r.ExpectMap(n, "training", {"episodes", "start_jitter_xy", "start_jitter_theta", "duration"});
-    if (n["episodes"])
-      s.training.episodes = r.Integer(n["episodes"], "training.episodes", 1, 1000000);
+    r.ExpectMap(n, "training",
+                {"episodes", "calibration_episodes", "start_jitter_xy", "start_jitter_theta",
+                 "duration", "dwell", "stop_probability", "stop_dwell", "onset"});
+    auto& t = s.training;
+    if (n["episodes"]) t.episodes = r.Integer(n["episodes"], "training.episodes", 1, 1000000);
+    if (n["calibration_episodes"]) {
+      t.calibration_episodes =
+          r.Integer(n["calibration_episodes"], "training.calibration_episodes", 1, 1000000);
+    }
     if (n["start_jitter_xy"])
-      s.training.start_jitter_xy = r.NonNegative(n["start_jitter_xy"], "training.start_jitter_xy");
+      t.start_jitter_xy = r.NonNegative(n["start_jitter_xy"], "training.start_jitter_xy");
     if (n["start_jitter_theta"])
-      s.training.start_jitter_theta =
-          r.NonNegative(n["start_jitter_theta"], "training.start_jitter_theta");
-    if (n["duration"]) s.training.duration = r.Positive(n["duration"], "training.duration");
+      t.start_jitter_theta = r.NonNegative(n["start_jitter_theta"], "training.start_jitter_theta");
+    if (n["duration"]) t.duration = r.Positive(n["duration"], "training.duration");
+    auto range = [&](const char* key, std::array<double, 2>* out, bool positive) {
+      if (!n[key]) return;
+      const std::string k = std::string("training.") + key;
+      const auto v = r.Vector(n[key], k, 2);
+      if (!(v[0] <= v[1]) || v[0] < 0 || (positive && v[0] <= 0)) {
+        r.Fail(n[key], k,
+               std::string("expected [min, max] with ") + (positive ? "0 < " : "0 <= ") +
+                   "min <= max, got [" + FormatDouble(v[0]) + ", " + FormatDouble(v[1]) + "]");
+      }
+      *out = {v[0], v[1]};
+    };
+    range("dwell", &t.dwell, true);
+    range("stop_dwell", &t.stop_dwell, true);
+    range("onset", &t.onset, false);
+    if (n["stop_probability"]) {
+      t.stop_probability = r.InRange(n["stop_probability"], "training.stop_probability", 0.0, 1.0);
+    }
   }
   return s;
 }

@@ -2,6 +2,7 @@
 // Scenarios: the YAML files in scenarios/. Loading is strict: an unknown key, a wrong type, a
 // non-finite number, an invalid polygon, an obstacle outside the workspace or a start that
 // collides is an InputError naming the file, the line and the key. See docs/scenarios.md.
+#include <array>
 #include <map>
 #include <optional>
 #include <string>
@@ -56,13 +57,30 @@ struct RecoverySpec {
   // paper). Deviation bounds grow with the horizon step; a shorter check keeps the loop from
   // rejecting every controller because of where a plan ends seconds later (docs/recovery.md).
   double safety_horizon = 0.0;
+  // The monitor's target false-alarm rate (detections of a failure in nominal windows); the
+  // tree's nominal class weight is chosen on held-out fit episodes to meet it.
+  double false_alarm = 0.03;
+  // Miscoverage a of the plausible sets: P(true failure not in the set) <= a per failure.
+  double plausible_alpha = 0.05;
+  // A deployed controller is kept at least this long [s] unless it becomes unsafe (0: one
+  // evidence window, deviation_steps periods).
+  double dwell = 0.0;
 };
 
+// How the training and calibration episodes are generated (recovery/training.hpp): run-time-like
+// episodes in which the failure starts at a random onset and the robot is driven by a random
+// schedule of the library's controllers and stops, so that the windows and plans seen in
+// training are like those of the run-time loop (switches, stops, onsets).
 struct TrainingSpec {
-  int episodes = 4;              // per controller-failure pair
-  double start_jitter_xy = 0.1;  // uniform half-width [m]
+  int episodes = 40;              // fit episodes per failure label ("nominal" included)
+  int calibration_episodes = 40;  // calibration episodes per failure label (separate seeds)
+  double start_jitter_xy = 0.1;   // uniform half-width [m]
   double start_jitter_theta = 0.05;
-  double duration = 0.0;  // 0: the scenario's duration
+  double duration = 0.0;                  // 0: the scenario's duration
+  std::array<double, 2> dwell{2.0, 6.0};  // a controller segment lasts U[dwell] seconds
+  double stop_probability = 0.15;         // a segment is the stop with this probability
+  std::array<double, 2> stop_dwell{1.0, 3.0};
+  std::array<double, 2> onset{0.0, 20.0};  // the failure's onset is U[onset] seconds
 };
 
 struct Scenario {

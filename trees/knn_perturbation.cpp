@@ -79,6 +79,9 @@ struct KnnPerturbation::Group {
   std::vector<int> sample;  // point -> training sample index
   std::vector<int> label;   // point -> label code
   std::unique_ptr<KdTree> index;
+  // Per label code: the group's points of that label (with their images) and their index.
+  std::vector<Cloud> label_cloud;
+  std::vector<std::unique_ptr<KdTree>> label_index;
   // Points come in pairs (2i: the sample, 2i + 1: its image); counts a sample once, at the image
   // nearer to q on the dtheta axis (ties: the sample itself).
   bool IsNearerImage(std::uint32_t p, const double* q) const {
@@ -124,6 +127,17 @@ KnnPerturbation::KnnPerturbation(const SampleSet& train, const KnnOptions& optio
     if (!g) continue;
     g->index = std::make_unique<KdTree>(3, g->cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10));
     g->index->buildIndex();
+    g->label_cloud.resize(num_labels_);
+    g->label_index.resize(num_labels_);
+    for (std::size_t p = 0; p < g->cloud.p.size(); ++p) {
+      g->label_cloud[g->label[p]].p.push_back(g->cloud.p[p]);
+    }
+    for (int l = 0; l < num_labels_; ++l) {
+      if (g->label_cloud[l].p.empty()) continue;
+      g->label_index[l] = std::make_unique<KdTree>(3, g->label_cloud[l],
+                                                   nanoflann::KDTreeSingleIndexAdaptorParams(10));
+      g->label_index[l]->buildIndex();
+    }
   }
 
   // delta_i: distance to the N_s-th nearest distinct sample (itself first, at 0).
@@ -257,6 +271,38 @@ void KnnPerturbation::Query(const double* x, int controller, KnnResult* out) con
     out->nearest_distance = nearest_raw;
     out->delta = delta_raw;
     out->radius = radius_raw;
+  }
+}
+
+void KnnPerturbation::LabelDistances(const double* x, int controller, double* distances) const {
+  DTMR_THROW_UNLESS(HasController(controller), "no training samples for controller " << controller);
+  const Group& g = *groups_[controller];
+  const auto& w = options_.metric.weights;
+  const double q[3] = {w[0] * x[0], w[1] * x[1], w[2] * x[2]};
+  const double inf = std::numeric_limits<double>::infinity();
+  const bool linf = options_.metric.kind == MetricKind::kLinf;
+  for (int l = 0; l < num_labels_; ++l) {
+    distances[l] = inf;
+    if (!g.label_index[l]) continue;
+    const Cloud& cloud = g.label_cloud[l];
+    std::uint32_t nn = 0;
+    double nn_sq = 0;
+    nanoflann::KNNResultSet<double, std::uint32_t> rs(1);
+    rs.init(&nn, &nn_sq);
+    g.label_index[l]->findNeighbors(rs, q, nanoflann::SearchParams());
+    if (!linf) {
+      // The nearer image of each sample is a point too, so this is the circular distance.
+      distances[l] = std::sqrt(nn_sq);
+      continue;
+    }
+    // The L-infinity nearest lies within L2 sqrt(3) m of q, m = L-infinity of the L2 nearest.
+    const double m = LinfScaled(q, cloud.p[nn]);
+    double best = m;
+    auto cb = MakeCallback(
+        std::nextafter(3 * m * m * (1 + 1e-12), inf),
+        [&](double, std::uint32_t p) { best = std::min(best, LinfScaled(q, cloud.p[p])); });
+    g.label_index[l]->findNeighbors(cb, q, nanoflann::SearchParams());
+    distances[l] = best;
   }
 }
 

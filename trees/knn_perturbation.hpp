@@ -59,6 +59,10 @@ class KnnPerturbation {
 
   // No allocation. x[2] in (-pi, pi].
   void Query(const double* x, int controller, KnnResult* out) const;
+  // For every label, the distance from x to the nearest training sample of that label and of
+  // `controller` (+inf if it has none); `distances` holds num_labels() values. The score of the
+  // calibrated kNN scheme (recovery/calibration.hpp). No allocation.
+  void LabelDistances(const double* x, int controller, double* distances) const;
 
  private:
   struct Group;

@@ -111,6 +111,34 @@ RC_GTEST_PROP(KnnPerturbationProperty, MatchesTheDefinition, ()) {
   }
 }
 
+RC_GTEST_PROP(KnnPerturbationProperty, LabelDistancesMatchABruteForceScan, ()) {
+  const SampleSet s = RandomSamples(*rc::gen::inRange(1, 120), *rc::gen::inRange(1, 3),
+                                    *rc::gen::inRange(1, 5), *rc::gen::arbitrary<bool>());
+  KnnOptions o;
+  o.metric.kind = *rc::gen::element(MetricKind::kL2, MetricKind::kLinf);
+  for (int a = 0; a < 3; ++a) o.metric.weights[a] = *rc::gen::element(0.5, 1.0, 2.0, 4.0);
+  const KnnPerturbation knn(s, o);
+  const BruteForce brute{s, o.metric};
+  const bool l2 = o.metric.kind == MetricKind::kL2;
+  std::vector<double> got(knn.num_labels());
+  for (int q = 0; q < 30; ++q) {
+    const int c = s.controller[*rc::gen::inRange<std::size_t>(0, s.size())];
+    std::array<double, 3> x;
+    for (int a = 0; a < 3; ++a)
+      x[a] = *rc::gen::inRange(-1000, 1001) / 1000.0 * (a == 2 ? kPi : 2.5);
+    if (!(x[2] > -kPi)) x[2] = kPi;
+    knn.LabelDistances(x.data(), c, got.data());
+    for (int l = 0; l < knn.num_labels(); ++l) {
+      double want = std::numeric_limits<double>::infinity();
+      for (std::size_t j = 0; j < s.size(); ++j)
+        if (s.controller[j] == c && s.label[j] == l)
+          want = std::min(want, brute.Raw(x.data(), s.x[j]));
+      if (l2 && std::isfinite(want)) want = std::sqrt(want);
+      RC_ASSERT(got[l] == want);
+    }
+  }
+}
+
 TEST(KnnPerturbationTest, DeltaCountsTheSampleItselfAndWrapsTheAngle) {
   SampleSet s;
   s.controller_names = {"a"};

@@ -1,0 +1,58 @@
+#include "recovery/evidence.hpp"
+
+#include <cmath>
+
+#include "common/throw.hpp"
+#include "trees/samples.hpp"
+
+namespace dtmr::recovery {
+
+EvidenceBuffer::EvidenceBuffer(int lag) : lag_(lag), ring_(lag) {
+  DTMR_THROW_UNLESS(lag >= 1, "deviation lag must be >= 1, got " << lag);
+  for (auto& p : ring_) p.plan.reserve(lag + 1);
+}
+
+const PeriodLog& EvidenceBuffer::Ago(int k) const {
+  return ring_[static_cast<std::size_t>((pushed_ - k) % lag_)];
+}
+
+Evidence EvidenceBuffer::Current(const mpc::State& observed) const {
+  Evidence e;
+  if (pushed_ < lag_) return e;
+  e.available = true;
+  const PeriodLog& start = Ago(lag_);
+  e.controller = start.controller;
+  bool one_controller = start.controller >= 0;
+  for (int k = 1; k < lag_ && one_controller; ++k)
+    one_controller = Ago(k).controller == start.controller;
+  e.clean = one_controller && start.plan.size() > static_cast<std::size_t>(lag_);
+  if (!e.clean) return e;
+  const auto& plan = start.plan;
+  const mpc::State& predicted = plan[lag_];
+  e.alpha = {observed[0] - predicted[0], observed[1] - predicted[1],
+             trees::WrapAngle(observed[2] - predicted[2])};
+  e.planned_turn = predicted[2] - plan[0][2];
+  for (int k = 0; k < lag_; ++k) e.planned_distance += (plan[k + 1] - plan[k]).head<2>().norm();
+  const double c = std::cos(predicted[2]), s = std::sin(predicted[2]);
+  e.along = c * e.alpha[0] + s * e.alpha[1];
+  e.across = -s * e.alpha[0] + c * e.alpha[1];
+  return e;
+}
+
+void EvidenceBuffer::Push(const PeriodLog& period) {
+  PeriodLog& slot = ring_[static_cast<std::size_t>(pushed_ % lag_)];
+  slot.controller = period.controller;
+  const std::size_t keep = std::min(period.plan.size(), static_cast<std::size_t>(lag_) + 1);
+  slot.plan.assign(period.plan.begin(), period.plan.begin() + keep);
+  ++pushed_;
+}
+
+void EvidenceBuffer::Reset() {
+  pushed_ = 0;
+  for (auto& p : ring_) {
+    p.controller = -1;
+    p.plan.clear();
+  }
+}
+
+}  // namespace dtmr::recovery

@@ -1,0 +1,58 @@
+#pragma once
+// The monitor's evidence, one definition for training and run time.
+//
+// alpha(t) = x_obs(t) - x_p,t-L(L): the observation at period t against the prediction that the
+// controller deployed at t - L made for t (dtheta wrapped to (-pi, pi]); L = deviation_steps. The
+// paper compares "the predicted state of the MPC and the observed state" without saying how old
+// the prediction is; one period of deviation is at the noise level here, a second's worth shows
+// the failure.
+//
+// A window [t - L, t] means one thing only if one controller was deployed over all of it: the
+// inputs that moved the robot were that controller's replans, as in every training window. A
+// window that spans a switch (another controller, or the stop) compares the state with a
+// prediction whose inputs were never applied; such windows are not clean, are never trained on,
+// and at run time give no new evidence (the loop holds the last clean evidence, docs/recovery.md).
+// The buffer keeps the last L periods only (constant memory over any run).
+#include <array>
+#include <vector>
+
+#include "mpc/controller.hpp"
+
+namespace dtmr::recovery {
+
+// What the evidence needs of a past period.
+struct PeriodLog {
+  int controller = -1;           // deployed over the period (library index), -1: none
+  std::vector<mpc::State> plan;  // its plan made at the period's start (x_p(0..N))
+};
+
+struct Evidence {
+  bool available = false;         // L periods are logged
+  bool clean = false;             // one controller over the whole window and a plan of > L states
+  int controller = -1;            // the controller that made the prediction (at t - L)
+  std::array<double, 3> alpha{};  // dx, dy, dtheta
+  // The window's context, from the compared plan: the heading change and the path length it
+  // commanded over the window, and alpha's position part in the frame of the predicted heading.
+  double planned_turn = 0;       // theta_p(L) - theta_p(0) [rad]
+  double planned_distance = 0;   // sum of |p(k+1) - p(k)| for k < L [m]
+  double along = 0, across = 0;  // [m]
+};
+
+class EvidenceBuffer {
+ public:
+  explicit EvidenceBuffer(int lag);
+  int lag() const { return lag_; }
+  // The evidence at the current period, from its observation (before the period is pushed).
+  Evidence Current(const mpc::State& observed) const;
+  // Logs the period just decided. Only the first L + 1 plan states are kept.
+  void Push(const PeriodLog& period);
+  void Reset();
+
+ private:
+  const PeriodLog& Ago(int k) const;  // k periods before the current one, 1 <= k <= L
+  int lag_;
+  std::vector<PeriodLog> ring_;
+  long pushed_ = 0;
+};
+
+}  // namespace dtmr::recovery

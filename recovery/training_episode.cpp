@@ -1,0 +1,160 @@
+#include "recovery/training_episode.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "sim/random.hpp"
+#include "sim/reference_clock.hpp"
+
+namespace dtmr::recovery {
+
+bool IsDeployable(mpc::SolveStatus status) {
+  return status == mpc::SolveStatus::kConverged || status == mpc::SolveStatus::kInfeasibleSoft;
+}
+
+namespace {
+
+// Drives the robot with a random schedule of controllers and stops. A plan that is not
+// deployable is replaced by the stop for that period, as the run-time loop would.
+class ScheduledPolicy final : public sim::Policy {
+ public:
+  ScheduledPolicy(const sim::Scenario& scenario, ControllerBank& bank, std::uint64_t seed)
+      : spec_(scenario.training), bank_(bank), progress_(scenario.reference), random_(seed) {}
+  ScheduledPolicy(const ScheduledPolicy&) = delete;
+  ScheduledPolicy& operator=(const ScheduledPolicy&) = delete;
+
+  std::string name() const override { return "training"; }
+
+  sim::Action Act(const mpc::State& observed, double t) override {
+    if (t >= segment_end_ - 1e-9) NextSegment(t);
+    progress_.Update({observed[0], observed[1]});
+    sim::Action a;
+    a.plan = bank_.Solve(current_, period_, observed, progress_.ReferenceTime());
+    int deployed = current_;
+    if (!IsDeployable(a.plan.status) || a.plan.inputs.empty()) {
+      deployed = bank_.stop();
+      a.plan = bank_.Solve(deployed, period_, observed, progress_.ReferenceTime());
+    }
+    a.controller = bank_.name(deployed);
+    a.input = a.plan.inputs.front();
+    a.fail_safe = deployed == bank_.stop();
+    return a;
+  }
+
+  void NotifyApplied(const mpc::Input& applied) override {
+    bank_.NotifyApplied(period_++, applied);
+  }
+
+ private:
+  void NextSegment(double t) {
+    const bool stop = random_.Uniform() < spec_.stop_probability;
+    const auto& range = stop ? spec_.stop_dwell : spec_.dwell;
+    // The controllers other than the stop (the library's last), uniformly.
+    current_ = stop ? bank_.stop() : static_cast<int>(random_.Uniform() * bank_.stop());
+    segment_end_ = t + random_.Uniform(range[0], range[1]);
+  }
+
+  const sim::TrainingSpec& spec_;
+  ControllerBank& bank_;
+  sim::ProgressTracker progress_;
+  sim::Random random_;
+  int current_ = 0;
+  int period_ = 0;
+  double segment_end_ = -1;
+};
+
+// The windows of an episode, from its log, through the same buffer as the run-time loop.
+void ExtractWindows(const sim::Scenario& scenario, const ControllerBank& bank,
+                    const sim::EpisodeResult& r, const TrainingEpisodeOptions& options,
+                    double onset, TrainingEpisode* out) {
+  EvidenceBuffer buffer(scenario.recovery.deviation_steps);
+  const int lag = buffer.lag();
+  const double dt = scenario.dt;
+  for (std::size_t k = 0; k < r.steps.size(); ++k) {
+    const sim::StepRecord& s = r.steps[k];
+    const Evidence e = buffer.Current(s.observed);
+    buffer.Push({bank.Find(s.controller), s.predicted});
+    if (!e.clean) continue;
+    LabelledWindow w;
+    w.evidence = e;
+    w.episode = options.episode;
+    w.t = s.t;
+    // The window covers [t - L dt, t): all before the onset, all after it, or across it.
+    if (onset >= s.t - 1e-9) {
+      w.label = 0;  // nominal
+    } else if (onset <= s.t - lag * dt + 1e-9) {
+      w.label = options.failure_label;
+    }
+    out->windows.push_back(w);
+  }
+}
+
+// Every plan with the true positions at its steps while its controller stayed deployed and the
+// failure it was made under still acted.
+void RecordPlans(const sim::Scenario& scenario, const sim::EpisodeResult& r,
+                 const std::string& failure, double onset, std::uint64_t seed,
+                 reach::DeviationRecorder* recorder) {
+  const double dt = scenario.dt;
+  const std::size_t n = r.steps.size();
+  // Positions up to step k_on were reached under nominal dynamics only.
+  const std::size_t k_on = std::isfinite(onset)
+                               ? static_cast<std::size_t>(std::floor(onset / dt + 1e-9))
+                               : std::numeric_limits<std::size_t>::max();
+  recorder->BeginEpisode(seed);
+  std::vector<geometry::Point2> plan, truth;
+  for (std::size_t t = 0; t < n; ++t) {
+    const sim::StepRecord& s = r.steps[t];
+    if (s.predicted.empty()) continue;
+    const bool before = s.t < onset - 1e-9;  // the plan was made under nominal dynamics
+    const std::size_t last = before ? std::min(k_on, n - 1) : n - 1;
+    // Step j + 1 is realised by this controller if it was also deployed over period t + j.
+    std::size_t j_max = 0;
+    while (j_max + 1 < s.predicted.size() && t + j_max + 1 <= last &&
+           r.steps[t + j_max].controller == s.controller) {
+      ++j_max;
+    }
+    plan.clear();
+    truth.clear();
+    for (const auto& x : s.predicted) plan.push_back({x[0], x[1]});
+    for (std::size_t j = 0; j <= j_max; ++j) {
+      truth.push_back({r.steps[t + j].state[0], r.steps[t + j].state[1]});
+    }
+    recorder->AddPlan(s.controller, before ? "nominal" : failure, plan, truth);
+  }
+  recorder->EndEpisode();
+}
+
+}  // namespace
+
+TrainingEpisode RunTrainingEpisode(const sim::Scenario& scenario, ControllerBank& bank,
+                                   const TrainingEpisodeOptions& options,
+                                   reach::DeviationRecorder* recorder) {
+  const sim::TrainingSpec& spec = scenario.training;
+  sim::Random random(options.seed ^ 0x5DEECE66DULL);
+  sim::EpisodeOptions o;
+  o.failure = options.failure;
+  o.seed = options.seed;
+  o.duration = spec.duration > 0 ? spec.duration : scenario.duration;
+  const bool nominal = options.failure == "nominal";
+  o.onset = nominal ? std::numeric_limits<double>::infinity()
+                    : random.Uniform(spec.onset[0], spec.onset[1]);
+  o.use_start_override = true;
+  o.start = scenario.start;
+  o.start[0] += random.Uniform(-spec.start_jitter_xy, spec.start_jitter_xy);
+  o.start[1] += random.Uniform(-spec.start_jitter_xy, spec.start_jitter_xy);
+  o.start[2] += random.Uniform(-spec.start_jitter_theta, spec.start_jitter_theta);
+  bank.Reset();
+  ScheduledPolicy policy(scenario, bank, random.Next());
+  const sim::EpisodeResult r = sim::RunEpisode(scenario, policy, o);
+  TrainingEpisode out;
+  out.failure = options.failure;
+  out.onset = o.onset;
+  out.collided = r.collided;
+  out.steps = static_cast<int>(r.steps.size());
+  ExtractWindows(scenario, bank, r, options, o.onset, &out);
+  if (recorder) RecordPlans(scenario, r, options.failure, o.onset, options.seed, recorder);
+  return out;
+}
+
+}  // namespace dtmr::recovery
