@@ -61,7 +61,9 @@ void MpcController::Reset() {
 }
 
 void MpcController::NotifyApplied(const Input& applied) {
-  DTMR_THROW_UNLESS(applied.allFinite(), "applied input must be finite");
+  DTMR_THROW_UNLESS(applied.allFinite() && problem_.limits().InBox(applied),
+                    "applied input (" << applied[0] << ", " << applied[1]
+                                      << ") must be finite and inside the input box");
   previous_input_ = applied;
   has_previous_input_ = true;
 }
@@ -88,7 +90,6 @@ void MpcController::SetUpStages(const State& observed, double t) {
 
 void MpcController::ColdStart(const State& observed) {
   const int n = problem_.horizon_steps();
-  const RobotLimits& lim = problem_.limits();
   Eigen::VectorXd& z = solution_.z;
   for (int k = 0; k <= n; ++k) {
     const ReferenceSample& r = problem_.reference(k);
@@ -98,12 +99,28 @@ void MpcController::ColdStart(const State& observed) {
     z[xi + 2] = k == 0 ? observed[2] : r.theta;
     if (k < n) {
       const int ui = TrackingProblem::InputIndex(k);
-      z[ui] = std::clamp(r.v, 0.0, lim.v_max);
-      z[ui + 1] = std::clamp(r.omega, -lim.omega_max, lim.omega_max);
+      z[ui] = r.v;
+      z[ui + 1] = r.omega;
     }
   }
+  MakeInputsAdmissible(&z);
   for (int k = 1; k <= n; ++k) z[problem_.SlackIndex(k)] = 0.0;
   solution_.has_multipliers = false;
+}
+
+void MpcController::MakeInputsAdmissible(Eigen::VectorXd* z) const {
+  const RobotLimits& lim = problem_.limits();
+  const Input* previous = problem_.has_previous_input() ? &problem_.previous_input() : nullptr;
+  Input before;
+  for (int k = 0; k < problem_.horizon_steps(); ++k) {
+    double* u = z->data() + TrackingProblem::InputIndex(k);
+    const Input in(u[0], u[1]);
+    const Input out = previous == nullptr ? lim.ClampToBox(in) : lim.Clamp(in, *previous, dt());
+    u[0] = out[0];
+    u[1] = out[1];
+    before = out;
+    previous = &before;
+  }
 }
 
 void MpcController::ShiftWarmStart(const State& observed) {
@@ -130,6 +147,9 @@ void MpcController::ShiftWarmStart(const State& observed) {
     }
   };
   stage_map(z, old, true);
+  // The shifted inputs start from the applied input now: clamped sequentially, they are
+  // admissible (the acceleration-limit rows hold at the initial point).
+  MakeInputsAdmissible(&z);
   // Last state: one more step of the model from the old terminal state.
   const int xn = TrackingProblem::StateIndex(n), un = TrackingProblem::InputIndex(n - 1);
   const State next = DiscreteNext(problem_.model(), State(old[xn], old[xn + 1], old[xn + 2] + turn),
@@ -147,6 +167,15 @@ void MpcController::ShiftWarmStart(const State& observed) {
     for (int j = 0; j < rows; ++j) {
       solution_.lambda_in[problem_.InequalityRow(k, j)] =
           previous_.lambda_in[problem_.InequalityRow(std::min(k + 1, n), j)];
+    }
+  }
+  const int components = static_cast<int>(problem_.rate_components().size());
+  for (int k = 1; k < n; ++k) {
+    for (int c = 0; c < components; ++c) {
+      for (int side = 0; side < 2; ++side) {
+        solution_.lambda_in[problem_.RateRow(k, c, side)] =
+            previous_.lambda_in[problem_.RateRow(std::min(k + 1, n - 1), c, side)];
+      }
     }
   }
   solution_.has_multipliers = previous_.has_multipliers;
@@ -180,15 +209,20 @@ Plan MpcController::Solve(const State& observed, double t) {
   Plan plan;
   plan.iterations = r.iterations;
   last_inner_iterations_ = r.inner_iterations;
-  const RobotLimits& lim = problem_.limits();
   plan.inputs.resize(n);
   bool finite = true;
   for (int k = 0; k < n; ++k) {
     const int ui = TrackingProblem::InputIndex(k);
-    // Clamping removes round-off beyond the bounds only: the solvers keep them.
-    plan.inputs[k] = Input(std::clamp(z[ui], 0.0, lim.v_max),
-                           std::clamp(z[ui + 1], -lim.omega_max, lim.omega_max));
+    plan.inputs[k] = Input(z[ui], z[ui + 1]);
     finite = finite && plan.inputs[k].allFinite();
+  }
+  // The inputs as the plant applies them: clamped sequentially from the previous input. The
+  // solvers keep the bounds and the acceleration-limit rows to their tolerance, so this removes
+  // that residual only; afterwards every input is a fixed point of RobotLimits::Clamp.
+  if (finite) {
+    problem_.limits().ClampSequence(
+        problem_.has_previous_input() ? &problem_.previous_input() : nullptr, dt(),
+        plan.inputs.data(), n);
   }
   if (r.status == internal::NlpStatus::kFailed || !finite) {
     plan.status = SolveStatus::kNumericalFailure;

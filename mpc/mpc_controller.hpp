@@ -58,6 +58,9 @@ class MpcController final : public Controller {
   void SetUpStages(const State& observed, double t);
   void ShiftWarmStart(const State& observed);
   void ColdStart(const State& observed);
+  // Clamps the inputs of z sequentially from the previous input (RobotLimits::Clamp).
+  void MakeInputsAdmissible(Eigen::VectorXd* z) const;
+  double dt() const { return problem_.dt(); }
 
   std::string name_;
   const Reference& reference_;

@@ -71,6 +71,14 @@ Input PurePursuit::Law(const State& x, double* progress) const {
   return Input(std::clamp(v, 0.0, limits_.v_max), omega);
 }
 
+void PurePursuit::NotifyApplied(const Input& applied) {
+  DTMR_THROW_UNLESS(applied.allFinite() && limits_.InBox(applied),
+                    "applied input (" << applied[0] << ", " << applied[1]
+                                      << ") must be finite and inside the input box");
+  previous_input_ = applied;
+  has_previous_input_ = true;
+}
+
 Plan PurePursuit::Solve(const State& observed, double /*t*/) {
   const auto start = std::chrono::steady_clock::now();
   Plan plan;
@@ -80,11 +88,19 @@ Plan PurePursuit::Solve(const State& observed, double /*t*/) {
   progress_ = progress;
   State x = observed;
   for (int k = 0; k < options_.horizon_steps; ++k) {
-    const Input u = k == 0 ? first : Law(x, &progress);
+    const Input law = k == 0 ? first : Law(x, &progress);
+    // The input as the plant applies it (acceleration limits against the one before).
+    const Input* before = k > 0                 ? &plan.inputs.back()
+                          : has_previous_input_ ? &previous_input_
+                                                : nullptr;
+    const Input u =
+        before == nullptr ? limits_.ClampToBox(law) : limits_.Clamp(law, *before, options_.dt);
     plan.inputs.push_back(u);
     x = model_.Integrate(x, u, options_.dt, 4);
     plan.states.push_back(x);
   }
+  previous_input_ = plan.inputs.front();
+  has_previous_input_ = true;
   plan.status = SolveStatus::kConverged;
   plan.iterations = 1;
   plan.solve_seconds =

@@ -2,7 +2,10 @@
 // Baseline path follower (pure pursuit with curvature-limited speed). It stays as a reference
 // point for the MPCs and needs no solver. Its "plan" is the closed loop of the pursuit law rolled
 // out on the controller's own model over the horizon, so its predictions are as meaningful as an
-// MPC's for detection.
+// MPC's for detection. Every planned input is admissible as the plant applies it
+// (RobotLimits::Clamp from the input before it; u_0 from the previous input, which is the last
+// NotifyApplied one, else its own last first input, else none after Reset: the box only), and the
+// prediction is the rollout of those clamped inputs.
 #include <string>
 
 #include "mpc/controller.hpp"
@@ -28,7 +31,11 @@ class PurePursuit final : public Controller {
   const std::string& name() const override { return name_; }
   const FailureModel& model() const override { return model_; }
   Plan Solve(const State& observed, double t) override;
-  void Reset() override { progress_ = 0.0; }
+  void Reset() override {
+    progress_ = 0.0;
+    has_previous_input_ = false;
+  }
+  void NotifyApplied(const Input& applied) override;
 
  private:
   Input Law(const State& x, double* progress) const;
@@ -39,6 +46,8 @@ class PurePursuit final : public Controller {
   FailureModel model_;
   PurePursuitOptions options_;
   double progress_ = 0.0;  // arc length reached so far (monotone)
+  bool has_previous_input_ = false;
+  Input previous_input_ = Input::Zero();
 };
 
 }  // namespace dtmr::mpc

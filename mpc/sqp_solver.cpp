@@ -39,7 +39,6 @@ class SqpSolver final : public NlpSolver {
     hess_.setZero(p.hessian_nonzeros());
     b_.setZero(m_eq_);
     h_.setZero(m_in_);
-    p.VariableBounds(lower_.data(), upper_.data());
   }
 
   NlpResult Solve(const TrackingProblem& p, NlpSolution* s) override {
@@ -47,6 +46,8 @@ class SqpSolver final : public NlpSolver {
         p.num_variables() == n_ && p.num_equalities() == m_eq_ && p.num_inequalities() == m_in_,
         "problem structure differs from the one the SQP was built for");
     NlpResult result;
+    // Per solve: u_0's bounds carry the acceleration limits against the previous input.
+    p.VariableBounds(lower_.data(), upper_.data());
     z_ = s->z.cwiseMax(lower_).cwiseMin(upper_);
     // Multipliers for the curvature: the given ones, else none (Gauss-Newton first step).
     if (s->has_multipliers) {

@@ -128,7 +128,12 @@ TrackingProblem::TrackingProblem(int horizon_steps, double dt, const RobotLimits
   DTMR_THROW_UNLESS(
       limits.v_max > 0 && limits.omega_max > 0,
       "need v_max > 0 and omega_max > 0, got " << limits.v_max << ", " << limits.omega_max);
+  DTMR_THROW_UNLESS(limits.a_max > 0 && limits.alpha_max > 0,
+                    "need a_max > 0 and alpha_max > 0 (infinity: no limit), got "
+                        << limits.a_max << ", " << limits.alpha_max);
   num_vars_ = 5 * n_ + 3 + n_;
+  if (std::isfinite(limits.a_max)) rate_components_.push_back(0);
+  if (std::isfinite(limits.alpha_max)) rate_components_.push_back(1);
   ref_.assign(n_ + 1, ReferenceSample{});
   planes_.assign(n_ * m_obs_, HalfPlane{});
 
@@ -159,6 +164,15 @@ TrackingProblem::TrackingProblem(int horizon_steps, double dt, const RobotLimits
       jac(r, StateIndex(k));
       jac(r, StateIndex(k) + 1);
       jac(r, SlackIndex(k));
+    }
+  }
+  for (int k = 1; k < n_; ++k) {
+    for (int c = 0; c < static_cast<int>(rate_components_.size()); ++c) {
+      for (int side = 0; side < 2; ++side) {
+        const int r = me + RateRow(k, c, side), i = rate_components_[c];
+        jac(r, InputIndex(k) + i);
+        jac(r, InputIndex(k - 1) + i);
+      }
     }
   }
 
@@ -193,6 +207,17 @@ int TrackingProblem::HessianEntry(int r, int c) {
   return static_cast<int>(hess_rows_.size()) - 1;
 }
 
+double TrackingProblem::RateLimit(int component) const {
+  return (component == 0 ? limits_.a_max : limits_.alpha_max) * dt_;
+}
+
+void TrackingProblem::SetPreviousInput(const Input& u) {
+  DTMR_THROW_UNLESS(u.allFinite() && limits_.InBox(u),
+                    "previous input (" << u[0] << ", " << u[1] << ") is outside the input box");
+  u_prev_ = u;
+  has_u_prev_ = true;
+}
+
 void TrackingProblem::VariableBounds(double* lower, double* upper) const {
   for (int i = 0; i < num_vars_; ++i) lower[i] = -kInf, upper[i] = kInf;
   for (int k = 0; k < n_; ++k) {
@@ -201,6 +226,17 @@ void TrackingProblem::VariableBounds(double* lower, double* upper) const {
     upper[u] = limits_.v_max;
     lower[u + 1] = -limits_.omega_max;
     upper[u + 1] = limits_.omega_max;
+  }
+  if (has_u_prev_) {
+    // The k = 0 acceleration limits: the window around the previous input, within the box (the
+    // previous input lies in the box, so the window meets it). The same arithmetic as
+    // RobotLimits::Clamp, so that the bounds and the plant's clamp agree to the last bit.
+    for (int c : rate_components_) {
+      const double limit = RateLimit(c);
+      const int u = InputIndex(0) + c;
+      lower[u] = std::max(lower[u], u_prev_[c] - limit);
+      upper[u] = std::min(upper[u], u_prev_[c] + limit);
+    }
   }
   for (int k = 1; k <= n_; ++k) lower[SlackIndex(k)] = 0.0;
 }
@@ -281,6 +317,15 @@ void TrackingProblem::Constraints(const double* z, double* c) const {
       ci[InequalityRow(k, j)] = h.nx * px + h.ny * py + s - h.lb;
     }
   }
+  for (int k = 1; k < n_; ++k) {
+    for (int c = 0; c < static_cast<int>(rate_components_.size()); ++c) {
+      const int i = rate_components_[c];
+      const double change = z[InputIndex(k) + i] - z[InputIndex(k - 1) + i];
+      const double limit = RateLimit(i);
+      ci[RateRow(k, c, 0)] = limit - change;
+      ci[RateRow(k, c, 1)] = limit + change;
+    }
+  }
 }
 
 void TrackingProblem::JacobianValues(const double* z, double* v) const {
@@ -308,6 +353,14 @@ void TrackingProblem::JacobianValues(const double* z, double* v) const {
       v[p++] = h.nx;
       v[p++] = h.ny;
       v[p++] = 1.0;
+    }
+  }
+  for (int k = 1; k < n_; ++k) {
+    for (std::size_t c = 0; c < rate_components_.size(); ++c) {
+      v[p++] = -1.0;  // limit - (u_k - u_{k-1})
+      v[p++] = 1.0;
+      v[p++] = 1.0;  // limit + (u_k - u_{k-1})
+      v[p++] = -1.0;
     }
   }
 }

@@ -18,6 +18,14 @@
 // Inequalities (linear): for each stage k >= 1 and each of its `obstacle_rows` selected obstacle
 // half-planes, n_kj . p_k + s_k >= lb_kj. The half-planes are chosen before a solve (see
 // obstacle_halfplanes.hpp) and fixed during it, so both back ends solve the very same problem.
+// Acceleration limits (RobotLimits::a_max, alpha_max; only the finite ones), hard and linear:
+//   a_max dt - (v_k - v_{k-1}) >= 0 and a_max dt + (v_k - v_{k-1}) >= 0 for k = 1..N-1, likewise
+//   omega with alpha_max, two inequality rows each after the obstacle rows; for k = 0 against the
+//   previous applied input (SetPreviousInput) they tighten u_0's bounds to the window
+//   [u_prev - a_max dt, u_prev + a_max dt], so that the structure stays fixed whether or not a
+//   previous input is known. Without one (ClearPreviousInput) u_0 has its box bounds only: callers
+//   that set limits must tell the problem the applied input. u_k = u_{k-1} is always admissible,
+//   so the rows never make the problem infeasible. With both limits infinite there are no rows.
 // Bounds: 0 <= v <= v_max, |omega| <= omega_max, s >= 0; states are free.
 #include <string>
 #include <vector>
@@ -81,18 +89,32 @@ class TrackingProblem {
   // Sizes and layout.
   int num_variables() const { return num_vars_; }
   int num_equalities() const { return 3 * (n_ + 1); }
-  int num_inequalities() const { return n_ * m_obs_; }
+  int num_inequalities() const { return n_ * m_obs_ + num_rate_rows(); }
+  // Acceleration-limit rows: 2 per limited input component and stage k = 1..N-1.
+  int num_rate_rows() const { return 2 * (n_ - 1) * static_cast<int>(rate_components_.size()); }
   static int StateIndex(int k) { return 5 * k; }                // k = 0..N
   static int InputIndex(int k) { return 5 * k + 3; }            // k = 0..N-1
   int SlackIndex(int k) const { return 5 * n_ + 3 + (k - 1); }  // k = 1..N
   int InequalityRow(int k, int j) const { return (k - 1) * m_obs_ + j; }
+  // The input components with an acceleration limit (0: v, 1: omega), in row order.
+  const std::vector<int>& rate_components() const { return rate_components_; }
+  // Row of the limit on rate_components()[c] between u_{k-1} and u_k (k = 1..N-1); side 0:
+  // limit - (u_k - u_{k-1}) >= 0, side 1: limit + (u_k - u_{k-1}) >= 0.
+  int RateRow(int k, int c, int side) const {
+    return n_ * m_obs_ + 2 * ((k - 1) * static_cast<int>(rate_components_.size()) + c) + side;
+  }
+  // The largest change of input component i (0: v, 1: omega) over one period, or infinity.
+  double RateLimit(int component) const;
 
   // Per-solve data.
   void SetInitialState(const State& x0) { x0_ = x0; }
   const State& initial_state() const { return x0_; }
-  // The input applied in the previous period (rate cost on u_0), or none after a reset.
-  void SetPreviousInput(const Input& u) { u_prev_ = u, has_u_prev_ = true; }
+  // The input applied in the previous period (rate cost and acceleration limits on u_0), or
+  // none after a reset. It must lie in the input box (the plant only applies such inputs).
+  void SetPreviousInput(const Input& u);
   void ClearPreviousInput() { has_u_prev_ = false; }
+  bool has_previous_input() const { return has_u_prev_; }
+  const Input& previous_input() const { return u_prev_; }
   // References for stages 0..N; headings must already be continuous (unwrapped).
   void SetReference(int k, const ReferenceSample& r) { ref_[k] = r; }
   const ReferenceSample& reference(int k) const { return ref_[k]; }
@@ -149,6 +171,7 @@ class TrackingProblem {
   bool has_u_prev_ = false;
   std::vector<ReferenceSample> ref_;
   std::vector<HalfPlane> planes_;
+  std::vector<int> rate_components_;
 
   std::vector<int> jac_rows_, jac_cols_;
   std::vector<int> hess_rows_, hess_cols_;

@@ -23,6 +23,21 @@ Input RobotLimits::Clamp(const Input& u, const Input& previous, double dt) const
   return Input(std::clamp(v, 0.0, v_max), std::clamp(w, -omega_max, omega_max));
 }
 
+Input RobotLimits::ClampToBox(const Input& u) const {
+  return Input(std::clamp(u[0], 0.0, v_max), std::clamp(u[1], -omega_max, omega_max));
+}
+
+bool RobotLimits::InBox(const Input& u) const {
+  return u[0] >= 0.0 && u[0] <= v_max && std::abs(u[1]) <= omega_max;
+}
+
+void RobotLimits::ClampSequence(const Input* previous, double dt, Input* inputs, int count) const {
+  for (int k = 0; k < count; ++k) {
+    const Input* before = k == 0 ? previous : &inputs[k - 1];
+    inputs[k] = before == nullptr ? ClampToBox(inputs[k]) : Clamp(inputs[k], *before, dt);
+  }
+}
+
 FailureModel FailureModel::Compose(const std::vector<FailureTransform>& transforms) {
   FailureModel m;
   bool has_speed_loss = false;

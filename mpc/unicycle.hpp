@@ -38,6 +38,14 @@ struct RobotLimits {
   // acceleration limits, within a_max dt / alpha_max dt of `previous` (the input held over the
   // previous period). The one definition of input admissibility (plant, stop, MPC warm starts).
   Input Clamp(const Input& u, const Input& previous, double dt) const;
+  // The input box only (no previous input known).
+  Input ClampToBox(const Input& u) const;
+  // Whether u lies in the input box.
+  bool InBox(const Input& u) const;
+  // Makes a sequence of inputs admissible in place, as the plant would apply them: u_0 clamped
+  // against `previous` (nullptr: the box only), each u_k against the admissible u_{k-1}. Clamp
+  // is idempotent, so a sequence that already is admissible stays bitwise unchanged.
+  void ClampSequence(const Input* previous, double dt, Input* inputs, int count) const;
 };
 
 // One primitive transform, as written in a scenario.

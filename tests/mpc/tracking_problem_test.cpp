@@ -70,7 +70,7 @@ TEST(DiscreteStepTest, DerivativesMatchFiniteDifferences) {
 
 class ProblemTest : public ::testing::Test {
  protected:
-  ProblemTest() : problem_(8, 0.1, RobotLimits{}, AllFailures(), Options(), 2) {
+  ProblemTest() : problem_(8, 0.1, Limits(), AllFailures(), Options(), 2) {
     for (int k = 0; k <= 8; ++k) {
       ReferenceSample r;
       r.x = 0.1 * k, r.y = 0.05 * k, r.theta = 0.3 + 0.01 * k, r.v = 0.9, r.omega = 0.1;
@@ -91,6 +91,12 @@ class ProblemTest : public ::testing::Test {
     TrackingOptions o;
     o.rd_v = 3.0;
     return o;
+  }
+  static RobotLimits Limits() {  // with acceleration limits: their rows are in every check
+    RobotLimits l;
+    l.a_max = 0.5;
+    l.alpha_max = 2.0;
+    return l;
   }
   TrackingProblem problem_;
   std::vector<double> z_;
