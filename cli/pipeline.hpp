@@ -25,6 +25,8 @@ struct RunSpec {
   double onset = -1;  // < 0: the scenario's failure_onset
   bool trust_detection = false;
   std::vector<std::string> add_failures;
+  double plausible_alpha = 0;  // 0: the scenario's recovery.plausible_alpha
+  bool plans = false;          // also write plans.csv
 };
 
 struct RunOutcome {
@@ -36,6 +38,7 @@ RunOutcome RunPolicy(const sim::Scenario& scenario, const recovery::Model* model
                      const RunSpec& spec, const std::function<void(double)>& on_step);
 // trajectory.csv, summary.json, trajectory.svg, and for the loop decisions.csv + figures.
 void WriteRun(const std::filesystem::path& dir, const sim::Scenario& scenario,
-              const recovery::Model* model, const RunOutcome& run, const std::string& title);
+              const recovery::Model* model, const RunOutcome& run, const std::string& title,
+              bool plans = false);
 
 }  // namespace dtmr::cli

@@ -70,14 +70,15 @@ RunOutcome RunPolicy(const sim::Scenario& scenario, const recovery::Model* model
   ro.uncertainty = ParseUncertainty(spec.uncertainty);
   ro.trust_detection = spec.trust_detection;
   ro.add_failures = spec.add_failures;
+  ro.plausible_alpha = spec.plausible_alpha;
   out.loop = std::make_unique<recovery::RecoveryLoop>(scenario, *model, ro);
   out.episode = sim::RunEpisode(scenario, *out.loop, o);
   return out;
 }
 
 void WriteRun(const fs::path& dir, const sim::Scenario& scenario, const recovery::Model* model,
-              const RunOutcome& run, const std::string& title) {
-  sim::WriteEpisode(dir, scenario, run.episode, title);
+              const RunOutcome& run, const std::string& title, bool plans) {
+  sim::WriteEpisode(dir, scenario, run.episode, title, {plans});
   if (run.loop)
     recovery::WriteDecisions(dir, scenario, *run.loop, model->tree().label_names(), title);
 }
@@ -85,9 +86,9 @@ void WriteRun(const fs::path& dir, const sim::Scenario& scenario, const recovery
 namespace {
 
 struct TrainArgs {
-  std::string scenario, out, bounds = "max";
-  int episodes = 0, threads = 0, max_depth = 12, min_leaf = 5;
-  double alpha = 0.1;
+  std::string scenario, out, bounds = "joint-conformal", frame = "axes";
+  int episodes = 0, calibration_episodes = 0, threads = 0, max_depth = 12, min_leaf = 5;
+  double alpha = 0.05;
   std::uint64_t seed = 1;
 };
 
@@ -96,15 +97,20 @@ int RunTrain(const TrainArgs& a) {
   const sim::Scenario scenario = sim::ParseScenario(text, a.scenario);
   recovery::TrainingOptions o;
   o.episodes = a.episodes;
+  o.calibration_episodes = a.calibration_episodes;
   o.seed = a.seed;
   o.threads = a.threads;
-  if (a.bounds == "max") {
-    o.bounds.estimator = reach::Estimator::kMax;
-  } else if (a.bounds == "conformal") {
-    o.bounds.estimator = reach::Estimator::kConformal;
-  } else {
+  if (!reach::ParseEstimator(a.bounds, &o.bounds.estimator)) {
     throw InputError("command line", 0, "--bounds",
-                     "expected max or conformal, got '" + a.bounds + "'");
+                     "expected max, conformal or joint-conformal, got '" + a.bounds + "'");
+  }
+  if (a.frame == "axes") {
+    o.bounds.frame = reach::TubeFrame::kAxes;
+  } else if (a.frame == "plan-chord") {
+    o.bounds.frame = reach::TubeFrame::kPlanChord;
+  } else {
+    throw InputError("command line", 0, "--frame",
+                     "expected axes or plan-chord, got '" + a.frame + "'");
   }
   o.bounds.alpha = a.alpha;
   std::string why;
@@ -114,8 +120,11 @@ int RunTrain(const TrainArgs& a) {
   const auto r = TrainModel(scenario, o, a.out);
   std::cout << "trained on " << r.episodes_run << " episodes (" << r.episodes_collided
             << " collided), " << r.samples.size() << " samples; tree: " << r.tree.num_leaves()
-            << " leaves, depth " << r.tree.depth() << "; " << r.seconds << " s; wrote " << a.out
-            << "/{samples.csv,tree.json,bounds.json,manifest.json}\n";
+            << " leaves, depth " << r.tree.depth() << "; nominal weight " << r.nominal_weight
+            << ", false alarms on the calibration windows "
+            << FormatDouble(static_cast<double>(r.calibration_false_alarms) /
+                            std::max<long>(1, r.calibration_nominal_windows))
+            << "; " << r.seconds << " s; wrote " << a.out << "\n";
   return 0;
 }
 
@@ -134,7 +143,7 @@ int RunRun(const RunArgs& a) {
   });
   progress.Done();
   WriteRun(a.out, scenario, model.get(), run,
-           scenario.name + ": " + a.spec.policy + " under " + a.spec.failure);
+           scenario.name + ": " + a.spec.policy + " under " + a.spec.failure, a.spec.plans);
   const auto& r = run.episode;
   std::cout << a.spec.policy << " under " << a.spec.failure << ": "
             << (r.collided       ? "collided"
@@ -348,13 +357,20 @@ void AddRecoveryCommands(CLI::App& app, Context& context) {
   train->add_option("--scenario", t->scenario, "Scenario YAML")->required();
   train->add_option("--out", t->out, "Model directory")->required();
   train->add_option("--episodes", t->episodes,
-                    "Episodes per controller-failure pair (default: the scenario's)");
+                    "Fit episodes per failure label (default: the scenario's training.episodes)");
+  train->add_option("--calibration-episodes", t->calibration_episodes,
+                    "Calibration episodes per failure label (default: the scenario's "
+                    "training.calibration_episodes)");
   train->add_option("--seed", t->seed, "Base seed");
   train->add_option("--threads", t->threads, "Worker threads (default: all cores)");
-  train->add_option("--bounds", t->bounds, "Deviation-bound estimator: max or conformal")
+  train
+      ->add_option("--bounds", t->bounds,
+                   "Deviation-tube estimator written to bounds.json: max, conformal (per step) "
+                   "or joint-conformal (whole plans); all three are written as bounds-*.json")
       ->capture_default_str();
-  train->add_option("--alpha", t->alpha, "Conformal miscoverage (level 1 - alpha)")
+  train->add_option("--alpha", t->alpha, "Tube miscoverage of the conformal estimators")
       ->capture_default_str();
+  train->add_option("--frame", t->frame, "Tube frame: axes or plan-chord")->capture_default_str();
   train->add_option("--max-depth", t->max_depth, "Tree depth limit (<0: none)")
       ->capture_default_str();
   train->add_option("--min-samples-leaf", t->min_leaf, "Tree leaf size")->capture_default_str();
@@ -374,8 +390,17 @@ void AddRecoveryCommands(CLI::App& app, Context& context) {
                 "Operator: the plausible set is the detection alone");
   run->add_option("--add-failure", r->spec.add_failures,
                   "Operator: a failure that is always plausible (repeatable)");
+  run->add_option("--plausible-alpha", r->spec.plausible_alpha,
+                  "Miscoverage of the plausible sets, in (0, 1) (default: the scenario's "
+                  "recovery.plausible_alpha)");
+  run->add_flag("--plans", r->spec.plans, "Also write plans.csv: every period's plan x_p(0..N)");
   run->add_option("--out", r->out, "Run directory")->required();
   run->callback([r, &context] {
+    if (r->spec.plausible_alpha != 0 &&
+        !(r->spec.plausible_alpha > 0 && r->spec.plausible_alpha < 1)) {
+      throw InputError("command line", 0, "--plausible-alpha",
+                       "must be in (0, 1), got " + FormatDouble(r->spec.plausible_alpha));
+    }
     if (r->spec.policy != "none" && r->model.empty()) {
       throw InputError("command line", 0, "--model", "required for --policy " + r->spec.policy);
     }

@@ -19,6 +19,7 @@ struct SimulateOptions {
   std::string scenario, failure = "nominal", controller, out;
   std::uint64_t seed = 1;
   double onset = -1;  // <0: the scenario's failure_onset
+  bool plans = false;
 };
 
 sim::EpisodeResult Simulate(const sim::Scenario& scenario, const std::string& controller_name,
@@ -55,9 +56,10 @@ int RunSimulate(const SimulateOptions& o) {
   const std::string controller = o.controller.empty() ? scenario.nominal_controller : o.controller;
   const auto result = Simulate(scenario, controller, o.failure, o.seed, o.onset, "simulate");
   sim::WriteEpisode(o.out, scenario, result,
-                    scenario.name + ": " + controller + " under " + o.failure);
+                    scenario.name + ": " + controller + " under " + o.failure, {o.plans});
   PrintSummary(result);
-  std::cout << "wrote " << o.out << "/{trajectory.csv,summary.json,trajectory.svg}\n";
+  std::cout << "wrote " << o.out << "/{trajectory.csv,summary.json,trajectory.svg"
+            << (o.plans ? ",plans.csv" : "") << "}\n";
   return 0;
 }
 
@@ -74,6 +76,7 @@ void AddSimulateCommands(CLI::App& app, Context& context) {
   sim->add_option("--seed", opts->seed, "Episode seed (noise)");
   sim->add_option("--onset", opts->onset, "Failure onset time [s] (default: the scenario's)");
   sim->add_option("--out", opts->out, "Output directory")->required();
+  sim->add_flag("--plans", opts->plans, "Also write plans.csv: every period's plan x_p(0..N)");
   sim->callback([opts, &context] { context.exit_code = RunSimulate(*opts); });
 }
 

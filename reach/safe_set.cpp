@@ -47,7 +47,10 @@ SafeSetResult SafeControllerSet(const std::vector<CandidatePlan>& candidates,
       const PairBounds* b = bounds.Find(c.controller, f);
       Verdict v;
       std::string why;
-      if (!b || !b->Bounded() || b->sigma_x.size() != c.prediction.size()) {
+      if (bounds.frame() != TubeFrame::kAxes) {
+        v = Verdict::kUnknown;
+        why = "under " + f + ": this geometry decides axis-aligned tubes only";
+      } else if (!b || !b->Bounded() || b->sigma_x.size() != c.prediction.size()) {
         v = Verdict::kUnknown;
         why = "under " + f + ": " +
               (!b              ? "no bounds"

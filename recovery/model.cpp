@@ -80,9 +80,11 @@ std::unique_ptr<Model> Model::Load(const std::filesystem::path& dir,
   PlausibleSetCalibration plausible = PlausibleSetCalibration::FromJson(
       ReadFileToString(calibration_path), calibration_path.string(), tree.label_names());
   auto make = [&] {
-    return std::make_unique<Model>(std::move(tree), std::move(samples), std::move(bounds),
-                                   std::move(plausible), neighbors, lag,
-                                   m["median_delta"].get<double>());
+    auto model = std::make_unique<Model>(std::move(tree), std::move(samples), std::move(bounds),
+                                         std::move(plausible), neighbors, lag,
+                                         m["median_delta"].get<double>());
+    model->directory_ = dir.string();
+    return model;
   };
   if (!scenario) return make();
   for (const auto& c : sim::LibraryControllerNames(*scenario)) {

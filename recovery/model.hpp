@@ -39,6 +39,8 @@ class Model {
   const reach::DeviationBounds& bounds() const { return bounds_; }
   const PlausibleSetCalibration& plausible() const { return plausible_; }
   int deviation_steps() const { return deviation_steps_; }
+  // The directory it was loaded from ("" for a model built in memory), for messages.
+  const std::string& directory() const { return directory_; }
   double median_delta() const { return median_delta_; }
   // Codes of a controller / failure name in the tree's vocabulary (-1 if absent).
   int ControllerCode(const std::string& name) const;
@@ -53,6 +55,7 @@ class Model {
   std::unique_ptr<trees::BoundaryDistanceQuery> boundary_;
   int deviation_steps_ = 10;
   double median_delta_ = 0;
+  std::string directory_;
 };
 
 }  // namespace dtmr::recovery

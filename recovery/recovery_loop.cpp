@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <bit>
 #include <chrono>
+#include <filesystem>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -115,6 +116,15 @@ RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
   const double a =
       options_.plausible_alpha > 0 ? options_.plausible_alpha : scenario.recovery.plausible_alpha;
   DTMR_THROW_UNLESS(a > 0 && a < 1, "plausible-set miscoverage must be in (0, 1), got " << a);
+  const long needed = reach::MinimumCalibrationSize(a);
+  if (model.plausible().MinimumCount() < needed) {
+    throw InputError(
+        (std::filesystem::path(model.directory()) / "calibration.json").string(), 0, "scores",
+        "plausible sets at miscoverage " + FormatDouble(a) + " need at least " +
+            std::to_string(needed) + " calibration windows per failure; the model has " +
+            std::to_string(model.plausible().MinimumCount()) +
+            " (train with more training.calibration_episodes, or choose a larger miscoverage)");
+  }
   set_threshold_ = model.plausible().Thresholds(options_.uncertainty, a);
   // Before the first clean window nothing is known: every failure is plausible.
   last_plausible_ = model.tree().num_labels() >= 64

@@ -4,7 +4,9 @@
 #include <sstream>
 
 #include "common/atomic_file.hpp"
+#include "common/csv.hpp"
 #include "common/exact_double.hpp"
+#include "common/input_error.hpp"
 #include "common/svg.hpp"
 
 namespace dtmr::sim {
@@ -113,10 +115,49 @@ std::string TrajectoryCsv(const EpisodeResult& r) {
   return os.str();
 }
 
+std::string PlansCsv(const EpisodeResult& r) {
+  std::ostringstream os;
+  os << "t,controller,k,x,y,theta\n";
+  for (const auto& s : r.steps) {
+    for (std::size_t k = 0; k < s.predicted.size(); ++k) {
+      const auto& x = s.predicted[k];
+      os << FormatDouble(s.t) << ',' << s.controller << ',' << k << ',' << FormatDouble(x[0]) << ','
+         << FormatDouble(x[1]) << ',' << FormatDouble(x[2]) << '\n';
+    }
+  }
+  return os.str();
+}
+
+std::vector<LoggedPlan> ParsePlans(const std::string& text, const std::string& file) {
+  const CsvTable table = CsvTable::Parse(text, file);
+  const std::size_t ct = table.Column("t"), cc = table.Column("controller"), ck = table.Column("k"),
+                    cx = table.Column("x"), cy = table.Column("y"), cth = table.Column("theta");
+  std::vector<LoggedPlan> plans;
+  for (std::size_t row = 0; row < table.rows(); ++row) {
+    const double k = table.Number(row, ck);
+    const double t = table.Number(row, ct);
+    if (k == 0) {
+      plans.push_back({t, table.Cell(row, cc), {}});
+    } else if (plans.empty() || k != static_cast<double>(plans.back().states.size()) ||
+               t != plans.back().t || table.Cell(row, cc) != plans.back().controller) {
+      throw InputError(
+          file, table.Line(row), "k",
+          "expected k = " + std::to_string(plans.empty() ? 0 : plans.back().states.size()) +
+              " of the plan at t = " +
+              (plans.empty() ? std::string("?") : FormatDouble(plans.back().t)));
+    }
+    plans.back().states.emplace_back(table.Number(row, cx), table.Number(row, cy),
+                                     table.Number(row, cth));
+  }
+  return plans;
+}
+
 void WriteEpisode(const std::filesystem::path& dir, const Scenario& scenario,
-                  const EpisodeResult& result, const std::string& title) {
+                  const EpisodeResult& result, const std::string& title,
+                  const EpisodeFiles& files) {
   EnsureDirectory(dir);
   WriteFileAtomically(dir / "trajectory.csv", TrajectoryCsv(result));
+  if (files.plans) WriteFileAtomically(dir / "plans.csv", PlansCsv(result));
   WriteFileAtomically(dir / "summary.json", SummaryJson(scenario, result).dump(2) + "\n");
   const std::string color = result.collided ? "#d62728" : "#1f77b4";
   WriteFileAtomically(

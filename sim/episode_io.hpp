@@ -32,9 +32,27 @@ PlotPath ToPlotPath(const EpisodeResult& result, const std::string& label,
 nlohmann::json SummaryJson(const Scenario& scenario, const EpisodeResult& result);
 std::string TrajectoryCsv(const EpisodeResult& result);
 
-// Writes trajectory.csv, summary.json and trajectory.svg into `dir` (created if needed); each file
-// is written atomically.
+// RUN_DIR/plans.csv: `t,controller,k,x,y,theta`, every period's deployed plan x_p(0..N) (k = 0 is
+// the observed state it was planned from), so that the deviation tubes can be re-checked against
+// trajectory.csv and bounds.json without dtmr (README).
+std::string PlansCsv(const EpisodeResult& result);
+struct LoggedPlan {
+  double t = 0;
+  std::string controller;
+  std::vector<mpc::State> states;  // k = 0..N
+};
+// Strict reader of plans.csv: the header, finite numbers, k = 0, 1, ... within each plan; every
+// error is an InputError with the file, line and column.
+std::vector<LoggedPlan> ParsePlans(const std::string& text, const std::string& file);
+
+struct EpisodeFiles {
+  bool plans = false;  // also plans.csv
+};
+
+// Writes trajectory.csv, summary.json and trajectory.svg (and plans.csv if asked) into `dir`
+// (created if needed); each file is written atomically.
 void WriteEpisode(const std::filesystem::path& dir, const Scenario& scenario,
-                  const EpisodeResult& result, const std::string& title);
+                  const EpisodeResult& result, const std::string& title,
+                  const EpisodeFiles& files = {});
 
 }  // namespace dtmr::sim

@@ -1,7 +1,8 @@
 // One full control period of the recovery loop (RecoveryLoop::Act) on paper_sim with every
 // trained failure made plausible (the operator's add-failure override), so that each period
 // solves the MPC of every candidate and builds and decides its exact reachable polygon for every
-// plausible failure. The model is trained at start-up (1 episode per pair). The plant step is
+// plausible failure. The model is trained at start-up (2 episodes per failure and split; the sets
+// use miscoverage 0.5, which 2 calibration windows support). The plant step is
 // excluded from the timing (manual time). Also: the same period with the plausible set the
 // monitor computes itself (kNN and boundary schemes), and the loop's parts on their own.
 #include <benchmark/benchmark.h>
@@ -32,12 +33,13 @@ Fixture& Shared() {
     auto* f = new Fixture{
         sim::LoadScenario(std::string(DTMR_SOURCE_DIR) + "/scenarios/paper_sim.yaml"), nullptr};
     recovery::TrainingOptions o;
-    o.episodes = 1;
+    o.episodes = 2;
+    o.calibration_episodes = 2;
     o.tree.max_depth = 12;
     o.tree.min_samples_leaf = 5;
     auto r = recovery::Train(f->scenario, o);
     f->model = std::make_unique<recovery::Model>(
-        std::move(r.tree), std::move(r.samples), std::move(r.bounds),
+        std::move(r.tree), std::move(r.samples), std::move(r.bounds), std::move(r.plausible),
         f->scenario.recovery.neighbors, f->scenario.recovery.deviation_steps, r.median_delta);
     return f;
   }();
@@ -46,6 +48,8 @@ Fixture& Shared() {
 
 void Period(benchmark::State& state, recovery::RecoveryOptions options) {
   Fixture& f = Shared();
+  options.plausible_alpha = 0.5;
+  options.keep_decisions = false;
   const auto model_f2 = f.scenario.ModelOf("f2");
   std::unique_ptr<recovery::RecoveryLoop> loop;
   std::unique_ptr<sim::Plant> plant;
@@ -65,6 +69,7 @@ void Period(benchmark::State& state, recovery::RecoveryOptions options) {
     state.SetIterationTime(s);
     times.push_back(s);
     plant->Step(a.input);
+    loop->NotifyApplied(plant->applied());
     ++steps;
   }
   std::sort(times.begin(), times.end());

@@ -1,7 +1,17 @@
 dtmr_add_test(NAME recovery_test
-  SOURCES confidence_test.cpp selection_test.cpp
+  SOURCES confidence_test.cpp selection_test.cpp calibration_test.cpp
   DEPS dtmr::recovery rapidcheck)
-# Trains a small model on paper_sim (a minute on two cores) and runs the loop end to end.
-dtmr_add_test(NAME recovery_integration_test
-  SOURCES recovery_integration_test.cpp
-  DEPS dtmr::recovery)
+
+# A small model of tests/recovery/data/corridor.yaml, trained once by `dtmr train` (seconds) for
+# every test of the loop (a ctest fixture).
+add_test(NAME recovery_train_corridor
+         COMMAND dtmr train --scenario ${PROJECT_SOURCE_DIR}/tests/recovery/data/corridor.yaml
+                 --out ${CMAKE_CURRENT_BINARY_DIR}/corridor_model --seed 3)
+set_tests_properties(recovery_train_corridor PROPERTIES FIXTURES_SETUP corridor_model)
+add_executable(recovery_integration_test recovery_integration_test.cpp)
+target_link_libraries(recovery_integration_test PRIVATE dtmr::recovery GTest::gtest GTest::gtest_main)
+target_compile_definitions(recovery_integration_test PRIVATE DTMR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                             DTMR_BINARY_DIR="${PROJECT_BINARY_DIR}")
+dtmr_set_warnings(recovery_integration_test)
+gtest_discover_tests(recovery_integration_test DISCOVERY_TIMEOUT 60
+                     PROPERTIES FIXTURES_REQUIRED corridor_model)

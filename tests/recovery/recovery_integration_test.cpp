@@ -1,15 +1,17 @@
-// End to end on paper_sim: train a small model, run the loop, replay its decisions against the
-// selection rule, and check the paper's claims on the wind failure f4: without correction the
-// robot hits the pillar; the full approach recovers (with either uncertainty scheme).
+// The run-time loop end to end on a small scenario (tests/recovery/data/corridor.yaml) with a
+// model trained once by the ctest fixture `recovery_train_corridor` (`dtmr train`): what the
+// decisions log promises (dwell, converged plans only, the Bayes update, the rule), the dt-only
+// policy, the operator's overrides, stopping as evidence, bounded memory, and the model's files.
 #include <gtest/gtest.h>
-
-#include <unistd.h>
+#include <malloc.h>
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "common/atomic_file.hpp"
-#include "common/csv.hpp"
+#include "common/input_error.hpp"
+#include "mpc/brake_controller.hpp"
+#include "recovery/evidence.hpp"
 #include "recovery/model.hpp"
 #include "recovery/recovery_loop.hpp"
 #include "recovery/training.hpp"
@@ -21,33 +23,22 @@ namespace {
 
 namespace fs = std::filesystem;
 
-class RecoveryIntegrationTest : public ::testing::Test {
+const std::string kScenario = std::string(DTMR_SOURCE_DIR) + "/tests/recovery/data/corridor.yaml";
+const fs::path kModel = fs::path(DTMR_BINARY_DIR) / "tests" / "recovery" / "corridor_model";
+
+class RecoveryLoopTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    const std::string path = std::string(DTMR_SOURCE_DIR) + "/scenarios/paper_sim.yaml";
-    text_ = new std::string(ReadFileToString(path));
-    scenario_ = new sim::Scenario(sim::ParseScenario(*text_, path));
-    TrainingOptions o;
-    o.episodes = 2;
-    o.seed = 11;
-    o.tree.max_depth = 12;
-    o.tree.min_samples_leaf = 5;
-    dir_ = new fs::path(fs::temp_directory_path() /
-                        ("dtmr_recovery_model_" + std::to_string(::getpid())));
-    const TrainingResult r = Train(*scenario_, o);
-    WriteModel(*dir_, *scenario_, *text_, o, r);
-    model_ = Model::Load(*dir_, scenario_).release();
+    scenario_ = new sim::Scenario(sim::LoadScenario(kScenario));
+    model_ = Model::Load(kModel, scenario_).release();
   }
   static void TearDownTestSuite() {
     delete model_;
-    fs::remove_all(*dir_);
-    delete dir_;
     delete scenario_;
-    delete text_;
   }
-
   static sim::EpisodeResult Run(std::uint64_t seed, const std::string& failure,
-                                RecoveryOptions options, std::vector<DecisionRecord>* decisions) {
+                                RecoveryOptions options, std::vector<DecisionRecord>* decisions,
+                                int* toggles = nullptr) {
     sim::EpisodeOptions o;
     o.failure = failure;
     o.seed = seed;
@@ -55,177 +46,243 @@ class RecoveryIntegrationTest : public ::testing::Test {
     RecoveryLoop loop(*scenario_, *model_, options);
     auto r = sim::RunEpisode(*scenario_, loop, o);
     if (decisions) *decisions = loop.decisions();
+    if (toggles) *toggles = loop.toggles();
     return r;
   }
-
-  static std::string* text_;
   static sim::Scenario* scenario_;
-  static fs::path* dir_;
   static Model* model_;
 };
+sim::Scenario* RecoveryLoopTest::scenario_ = nullptr;
+Model* RecoveryLoopTest::model_ = nullptr;
 
-std::string* RecoveryIntegrationTest::text_ = nullptr;
-sim::Scenario* RecoveryIntegrationTest::scenario_ = nullptr;
-fs::path* RecoveryIntegrationTest::dir_ = nullptr;
-Model* RecoveryIntegrationTest::model_ = nullptr;
-
-TEST_F(RecoveryIntegrationTest, ModelDirectoryHoldsEverythingAndReloadsIdentically) {
-  for (const char* f : {"samples.csv", "tree.json", "bounds.json", "manifest.json"}) {
-    EXPECT_TRUE(fs::exists(*dir_ / f)) << f;
-  }
-  const auto manifest = nlohmann::json::parse(ReadFileToString(*dir_ / "manifest.json"));
-  EXPECT_EQ(manifest["episodes_per_pair"], 2);
-  // `unknown` is never trained; `nominal` is a class of its own.
-  const auto& labels = model_->tree().label_names();
-  EXPECT_EQ(std::count(labels.begin(), labels.end(), "unknown"), 0);
-  EXPECT_EQ(std::count(labels.begin(), labels.end(), "nominal"), 1);
-  const auto again = Model::Load(*dir_, scenario_);
-  const auto& s = model_->samples();
-  for (std::size_t i = 0; i < s.size(); i += 97) {
-    EXPECT_EQ(again->tree().Predict(s.x[i].data(), s.controller[i]),
-              model_->tree().Predict(s.x[i].data(), s.controller[i]));
-  }
-}
-
-TEST_F(RecoveryIntegrationTest, NoCorrectionCollidesUnderWindAndTheFullApproachDoesNot) {
-  for (std::uint64_t seed : {1, 2, 3}) {
-    auto c = sim::MakeController(*scenario_, scenario_->nominal_controller);
-    sim::FixedControllerPolicy none(*c, scenario_->reference, "none");
-    sim::EpisodeOptions o;
-    o.failure = "f4";
-    o.seed = seed;
-    o.onset = scenario_->failure_onset;
-    EXPECT_TRUE(sim::RunEpisode(*scenario_, none, o).collided) << "seed " << seed;
-    for (auto u : {Uncertainty::kKnn, Uncertainty::kBoundary}) {
-      RecoveryOptions ro;
-      ro.uncertainty = u;
-      const auto r = Run(seed, "f4", ro, nullptr);
-      EXPECT_FALSE(r.collided) << "seed " << seed
-                               << (u == Uncertainty::kKnn ? " knn" : " boundary");
-    }
-  }
-}
-
-// Replays every logged decision against the rule of recovery/selection.hpp.
-TEST_F(RecoveryIntegrationTest, DecisionsObeyTheSelectionRule) {
-  std::vector<DecisionRecord> decisions;
-  for (const char* failure : {"f1", "f4", "unknown"}) {
-    Run(5, failure, {}, &decisions);
-    ASSERT_FALSE(decisions.empty());
-    const double gamma = scenario_->recovery.gamma, eta_star = scenario_->recovery.eta_star;
-    const auto index = [&](const std::string& name) {
-      for (std::size_t i = 0; i < scenario_->controllers.size(); ++i) {
-        if (scenario_->controllers[i].name == name) return static_cast<int>(i);
-      }
-      return -1;
-    };
-    std::vector<double> previous(scenario_->controllers.size(),
-                                 1.0 / scenario_->controllers.size());
-    int checked = 0;
-    for (const auto& d : decisions) {
-      if (d.warmup) {
-        previous = d.confidences;
-        continue;
-      }
-      ++checked;
-      // The plausible set always holds the detection.
-      EXPECT_NE(std::find(d.plausible.begin(), d.plausible.end(), d.detection), d.plausible.end());
-      const bool chosen_safe = std::find(d.safe.begin(), d.safe.end(), d.chosen) != d.safe.end();
-      switch (d.rule) {
-        case SelectionRule::kDetection:
-          ADD_FAILURE() << "the full policy logged the dt-only rule at t = " << d.t;
-          break;
-        case SelectionRule::kFailSafe:
-          EXPECT_TRUE(d.safe.empty()) << "t = " << d.t;
-          EXPECT_TRUE(d.fail_safe);
-          break;
-        case SelectionRule::kConfident:
-          ASSERT_TRUE(chosen_safe) << "t = " << d.t;
-          EXPECT_GE(d.confidences[index(d.chosen)], gamma);
-          break;
-        case SelectionRule::kResetLowestEta: {
-          ASSERT_TRUE(chosen_safe);
-          for (double c : d.confidences) EXPECT_DOUBLE_EQ(c, 1.0 / d.confidences.size());
-          for (std::size_t i = 0; i < d.candidates.size(); ++i) {
-            if (std::find(d.safe.begin(), d.safe.end(), d.candidates[i]) == d.safe.end()) continue;
-            ASSERT_TRUE(d.latest_eta[i].has_value());
-            EXPECT_GT(*d.latest_eta[i], eta_star);
-          }
-          break;
-        }
-        case SelectionRule::kLowestWorstCase: {
-          ASSERT_TRUE(chosen_safe) << "t = " << d.t;
-          double chosen_worst = 0;
-          for (std::size_t i = 0; i < d.candidates.size(); ++i) {
-            if (d.candidates[i] == d.chosen) chosen_worst = d.worst_case[i];
-          }
-          for (std::size_t i = 0; i < d.candidates.size(); ++i) {
-            const bool safe =
-                std::find(d.safe.begin(), d.safe.end(), d.candidates[i]) != d.safe.end();
-            if (!safe) continue;
-            EXPECT_LT(d.confidences[index(d.candidates[i])], gamma) << "t = " << d.t;
-            if (!d.latest_eta[i] || *d.latest_eta[i] <= eta_star) {
-              EXPECT_LE(chosen_worst, d.worst_case[i]) << "t = " << d.t;
+// The log replayed against what the loop promises, on several failures and seeds of both schemes:
+//  - only converged plans are applied (an unconverged plan is undecided, never safe);
+//  - a change of controller happens only after the dwell time, unless the kept one was unsafe;
+//  - the Bayes update: a fresh window of controller c updates c's confidence by the rule's
+//    likelihoods, nothing else changes it but a reset.
+TEST_F(RecoveryLoopTest, DecisionsKeepTheDwellTheRuleAndOnlyConvergedPlans) {
+  const int dwell = model_->deviation_steps();
+  const auto& rec = scenario_->recovery;
+  int runs = 0;
+  for (const std::string failure : {"nominal", "wind", "s30"}) {
+    for (const Uncertainty u : {Uncertainty::kKnn, Uncertainty::kBoundary}) {
+      for (std::uint64_t seed : {1u, 2u}) {
+        RecoveryOptions o;
+        o.uncertainty = u;
+        std::vector<DecisionRecord> d;
+        const auto r = Run(seed, failure, o, &d);
+        ASSERT_EQ(d.size(), r.steps.size());
+        ++runs;
+        int since = 0;
+        BayesianConfidence replay(static_cast<int>(scenario_->controllers.size()),
+                                  {rec.p_meet_given_good, rec.p_meet_given_bad});
+        for (std::size_t k = 0; k < d.size(); ++k) {
+          SCOPED_TRACE(failure + " seed " + std::to_string(seed) + " t " + std::to_string(d[k].t));
+          EXPECT_TRUE(IsDeployable(d[k].status)) << mpc::ToString(d[k].status);
+          EXPECT_EQ(d[k].chosen, r.steps[k].controller);
+          if (k > 0 && d[k].chosen != d[k - 1].chosen) {
+            if (since < dwell) {
+              bool previous_unsafe = false;
+              for (const auto& u : d[k].unsafe) {
+                previous_unsafe |= u.rfind(d[k - 1].chosen + " ", 0) == 0;
+              }
+              EXPECT_TRUE(previous_unsafe) << d[k - 1].chosen << " left after " << since;
             }
+            since = 0;
           }
-          break;
+          ++since;
+          // The Bayes update, replayed from the logged evidence: only a fresh window of a
+          // corrective controller updates its confidence; only a reset restores uniform.
+          if (d[k].evidence == EvidenceSource::kFresh && d[k].alpha_controller != "stop") {
+            const int c = static_cast<int>(scenario_->FindController(d[k].alpha_controller) -
+                                           scenario_->controllers.data());
+            replay.Update(c, d[k].eta < rec.eta_star);
+          }
+          if (d[k].reset) replay.Reset();
+          ASSERT_EQ(d[k].confidences.size(), replay.values().size());
+          for (std::size_t i = 0; i < replay.values().size(); ++i) {
+            EXPECT_EQ(d[k].confidences[i], replay[static_cast<int>(i)]);
+          }
+          // The rule's own invariants.
+          if (d[k].rule == SelectionRule::kConfident) {
+            const int c = static_cast<int>(scenario_->FindController(d[k].chosen) -
+                                           scenario_->controllers.data());
+            EXPECT_GE(d[k].confidences[c], rec.gamma);
+          }
+          if (d[k].rule != SelectionRule::kNoSafeAction && d[k].rule != SelectionRule::kDwell) {
+            EXPECT_NE(std::find(d[k].safe.begin(), d[k].safe.end(), d[k].chosen), d[k].safe.end());
+          }
         }
       }
-      previous = d.confidences;
     }
-    EXPECT_GT(checked, 100);
+  }
+  EXPECT_EQ(runs, 12);
+}
+
+TEST_F(RecoveryLoopTest, DtOnlyDeploysTheDetectionsController) {
+  RecoveryOptions o;
+  o.mode = Mode::kDtOnly;
+  std::vector<DecisionRecord> d;
+  Run(4, "wind", o, &d);
+  int detections = 0;
+  for (const auto& r : d) {
+    if (r.rule == SelectionRule::kWarmup) {
+      EXPECT_EQ(r.chosen, "c0");
+      continue;
+    }
+    ASSERT_EQ(r.rule, SelectionRule::kDetection);
+    ++detections;
+    ASSERT_EQ(r.plausible, std::vector<std::string>{r.detection});
+    const std::string want = r.detection == "wind" ? "cw" : r.detection == "s30" ? "cs" : "c0";
+    if (!r.stopped) {
+      EXPECT_EQ(r.chosen, want) << r.t;
+    }
+    EXPECT_TRUE(r.candidates.empty());  // no reachability in dt-only
+  }
+  EXPECT_GT(detections, 50);
+}
+
+TEST_F(RecoveryLoopTest, OperatorOverridesShapeThePlausibleSet) {
+  RecoveryOptions trust;
+  trust.trust_detection = true;
+  std::vector<DecisionRecord> d;
+  Run(5, "wind", trust, &d);
+  int fresh = 0;
+  for (const auto& r : d) {
+    if (r.evidence != EvidenceSource::kFresh) continue;
+    ++fresh;
+    EXPECT_EQ(r.plausible, std::vector<std::string>{r.detection}) << r.t;
+  }
+  EXPECT_GT(fresh, 20);
+  RecoveryOptions add;
+  add.add_failures = {"s30"};
+  Run(5, "wind", add, &d);
+  for (const auto& r : d) {
+    EXPECT_NE(std::find(r.plausible.begin(), r.plausible.end(), "s30"), r.plausible.end()) << r.t;
   }
 }
 
-TEST_F(RecoveryIntegrationTest, FailSafeEngagesWhenEveryControllerIsUnsafe) {
-  // The same model with every deviation bound multiplied by 100: no reachable set fits.
-  auto j = nlohmann::json::parse(ReadFileToString(*dir_ / "bounds.json"));
-  for (auto& pair : j["pairs"]) {
-    for (const char* axis : {"sigma_x", "sigma_y"}) {
-      for (auto& v : pair[axis]) {
-        if (!v.is_string()) continue;
-        std::string s = v.get<std::string>();
-        const auto slash = s.find('/');
-        v = slash == std::string::npos ? s + "00" : s.substr(0, slash) + "00" + s.substr(slash);
-      }
+// Stopping is evidence: a robot held by the stop for one window under the wind drifts south, and
+// the monitor, reading the stop's own (exact) prediction, detects the wind and keeps it
+// plausible; with no wind the stopped robot gives nominal evidence.
+TEST_F(RecoveryLoopTest, AStoppedRobotRevealsTheWind) {
+  const ControllerBank bank(*scenario_);
+  mpc::BrakeController stop("stop", scenario_->robot, mpc::FailureModel(),
+                            scenario_->HorizonSteps(), scenario_->dt);
+  const int lag = model_->deviation_steps();
+  const double wind = scenario_->ModelOf("wind").wind_y();
+  for (const bool windy : {true, false}) {
+    EvidenceBuffer buffer(lag);
+    mpc::State x(3.0, 0.5, 0.0);
+    for (int k = 0; k < lag; ++k) {
+      buffer.Push({bank.stop(), stop.Solve(x, 0).states});
+      if (windy) x[1] += wind * scenario_->dt;
     }
+    const Evidence e = buffer.Current(x);
+    ASSERT_TRUE(e.clean);
+    EXPECT_EQ(e.controller, bank.stop());
+    const int code = model_->ControllerCode("stop");
+    const int detection = model_->tree().Predict(e.alpha.data(), code);
+    EXPECT_EQ(model_->tree().label_names()[detection], windy ? "wind" : "nominal")
+        << e.alpha[0] << " " << e.alpha[1];
+    double scores[trees::kMaxLabels];
+    LabelScores(Uncertainty::kKnn, model_->knn(), model_->boundary(), e.alpha.data(), code, scores);
+    const auto q = model_->plausible().Thresholds(Uncertainty::kKnn, 0.05);
+    const int wind_label = model_->LabelCode("wind");
+    EXPECT_EQ(scores[wind_label] <= q[wind_label], windy);
   }
-  const Model inflated(
-      model_->tree(), model_->samples(), reach::DeviationBounds::FromJson(j.dump(), "inflated"),
-      scenario_->recovery.neighbors, model_->deviation_steps(), model_->median_delta());
-  RecoveryLoop loop(*scenario_, inflated, {});
-  sim::EpisodeOptions o;
-  o.failure = "f2";
-  o.onset = scenario_->failure_onset;
-  o.duration = 3.0;
-  const auto r = sim::RunEpisode(*scenario_, loop, o);
-  int fail_safe = 0;
-  for (const auto& d : loop.decisions()) {
-    if (d.warmup) continue;
-    EXPECT_TRUE(d.safe.empty());
-    EXPECT_EQ(d.rule, SelectionRule::kFailSafe);
-    EXPECT_EQ(d.fail_safe_verdict, "safe");  // f2 has no wind: the stop is itself safe
-    fail_safe += d.fail_safe;
-  }
-  EXPECT_GT(fail_safe, 10);
-  EXPECT_FALSE(r.collided);
-  EXPECT_GT(r.fail_safe_steps, 10);
 }
 
-TEST_F(RecoveryIntegrationTest, DecisionsCsvHasOneRowPerPeriod) {
-  std::vector<DecisionRecord> decisions;
-  RecoveryLoop loop(*scenario_, *model_, {});
-  sim::EpisodeOptions o;
-  o.failure = "f2";
-  o.duration = 4.0;
-  const auto r = sim::RunEpisode(*scenario_, loop, o);
-  const auto table =
-      CsvTable::Parse(DecisionsCsv(loop.decisions(), loop.controller_names()), "d.csv");
-  EXPECT_EQ(table.rows(), r.steps.size());
-  for (const char* col :
-       {"t", "detection", "explanation", "plausible", "safe", "chosen", "eta", "conf_c0"}) {
-    EXPECT_TRUE(table.HasColumn(col)) << col;
+TEST_F(RecoveryLoopTest, WindowsThatSpanASwitchAreNotEvidence) {
+  EvidenceBuffer buffer(3);
+  const std::vector<mpc::State> plan(6, mpc::State(0, 0, 0));
+  buffer.Push({0, plan});
+  buffer.Push({0, plan});
+  EXPECT_FALSE(buffer.Current(mpc::State::Zero()).available);
+  buffer.Push({0, plan});
+  EXPECT_TRUE(buffer.Current(mpc::State::Zero()).clean);
+  buffer.Push({1, plan});  // a switch: the next three windows span it
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_FALSE(buffer.Current(mpc::State::Zero()).clean);
+    buffer.Push({1, plan});
   }
+  EXPECT_TRUE(buffer.Current(mpc::State::Zero()).clean);
+  EXPECT_EQ(buffer.Current(mpc::State::Zero()).controller, 1);
+  // A plan too short for the window is not evidence either.
+  buffer.Push({1, std::vector<mpc::State>(2, mpc::State::Zero())});
+  buffer.Push({1, plan});
+  buffer.Push({1, plan});
+  EXPECT_FALSE(buffer.Current(mpc::State::Zero()).clean);
+}
+
+// Memory does not grow with the number of periods when the caller streams the decisions.
+TEST_F(RecoveryLoopTest, TheLoopRunsInConstantMemory) {
+  RecoveryOptions o;
+  o.keep_decisions = false;
+  long rows = 0;
+  o.on_decision = [&](const DecisionRecord&) { ++rows; };
+  RecoveryLoop loop(*scenario_, *model_, o);
+  // A robot that never moves (its controllers' plans are still solved every period).
+  const mpc::State x(0.0, 0.0, 0.0);
+  auto heap = [] { return static_cast<long>(mallinfo2().uordblks); };
+  for (int k = 0; k < 2000; ++k) loop.NotifyApplied(loop.Act(x, 0.1 * k).input);
+  const long after_warmup = heap();
+  for (int k = 2000; k < 20000; ++k) loop.NotifyApplied(loop.Act(x, 0.1 * k).input);
+  EXPECT_EQ(rows, 20000);
+  EXPECT_TRUE(loop.decisions().empty());
+  EXPECT_LT(std::abs(heap() - after_warmup), 64 * 1024) << heap() << " vs " << after_warmup;
+}
+
+TEST_F(RecoveryLoopTest, BadLevelsAndModelsAreInputErrors) {
+  RecoveryOptions o;
+  o.plausible_alpha = 0.001;  // needs 999 calibration windows per failure
+  try {
+    RecoveryLoop loop(*scenario_, *model_, o);
+    FAIL() << "accepted a level the calibration cannot support";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("need at least 999 calibration windows"),
+              std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("calibration.json"), std::string::npos) << e.what();
+  }
+  const fs::path copy = fs::temp_directory_path() / ("dtmr_nocal_" + std::to_string(::getpid()));
+  fs::remove_all(copy);
+  fs::copy(kModel, copy);
+  fs::remove(copy / "calibration.json");
+  try {
+    Model::Load(copy, scenario_);
+    FAIL() << "loaded a model without calibration data";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("no calibration data"), std::string::npos) << e.what();
+  }
+  fs::remove_all(copy);
+}
+
+// Training is deterministic and independent of the thread count; the loaded model is the one
+// trained (its tree, bounds and calibration).
+TEST_F(RecoveryLoopTest, TrainingIsReproducibleAndTheModelFilesAreWhatWasTrained) {
+  TrainingOptions o;
+  o.episodes = 1;
+  o.calibration_episodes = 2;
+  o.seed = 9;
+  o.tree.max_depth = 8;
+  o.tree.min_samples_leaf = 3;
+  o.threads = 1;
+  const TrainingResult one = Train(*scenario_, o);
+  o.threads = 2;
+  const TrainingResult two = Train(*scenario_, o);
+  EXPECT_EQ(one.tree.ToJson().dump(), two.tree.ToJson().dump());
+  EXPECT_EQ(one.bounds.ToJson(), two.bounds.ToJson());
+  EXPECT_EQ(one.plausible.ToJson(one.labels), two.plausible.ToJson(two.labels));
+  ASSERT_EQ(one.samples.size(), two.samples.size());
+  EXPECT_EQ(one.samples.x, two.samples.x);
+  const fs::path dir = fs::temp_directory_path() / ("dtmr_model_" + std::to_string(::getpid()));
+  WriteModel(dir, *scenario_, o, one);
+  const auto loaded = Model::Load(dir, scenario_);
+  EXPECT_EQ(loaded->tree().ToJson().dump(), one.tree.ToJson().dump());
+  EXPECT_EQ(loaded->bounds().ToJson(), one.bounds.ToJson());
+  EXPECT_EQ(loaded->plausible().ToJson(one.labels), one.plausible.ToJson(one.labels));
+  fs::remove_all(dir);
 }
 
 }  // namespace

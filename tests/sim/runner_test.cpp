@@ -226,3 +226,53 @@ controllers:
 
 }  // namespace
 }  // namespace dtmr::sim
+
+namespace dtmr::sim {
+namespace {
+
+TEST(EpisodeFilesTest, PlansCsvRoundTripsEveryPlanExactly) {
+  const Scenario s = ParseScenario(R"(
+dt: 0.1
+horizon: 0.5
+duration: 3
+robot: {radius: 0.05, v_max: 1.0, omega_max: 1.0, a_max: 1.0, alpha_max: 2.0}
+start: [0, 0, 0]
+goal: [6, 1]
+workspace: [[-1, -2], [8, -2], [8, 2], [-1, 2]]
+controllers:
+  c0: {type: mpc, model: nominal, backend: sqp}
+)",
+                                   "plans.yaml");
+  auto c = MakeController(s, "c0");
+  FixedControllerPolicy policy(*c, s.reference);
+  const EpisodeResult r = RunEpisode(s, policy, {});
+  const auto dir = std::filesystem::temp_directory_path() / "dtmr_plans_test";
+  std::filesystem::remove_all(dir);
+  WriteEpisode(dir, s, r, "plans", {.plans = true});
+  const std::string text = ReadFileToString(dir / "plans.csv");
+  EXPECT_EQ(text.rfind("t,controller,k,x,y,theta\n", 0), 0u);
+  const auto plans = ParsePlans(text, "plans.csv");
+  ASSERT_EQ(plans.size(), r.steps.size());
+  for (std::size_t i = 0; i < plans.size(); ++i) {
+    EXPECT_EQ(plans[i].t, r.steps[i].t);
+    EXPECT_EQ(plans[i].controller, r.steps[i].controller);
+    ASSERT_EQ(plans[i].states.size(), r.steps[i].predicted.size());
+    for (std::size_t k = 0; k < plans[i].states.size(); ++k) {
+      EXPECT_EQ(plans[i].states[k], r.steps[i].predicted[k]);  // bit for bit
+    }
+  }
+  // A plan with a gap in k is an error naming the line.
+  std::string bad = text;
+  const auto pos = bad.find(",c0,1,");
+  bad.replace(pos, 6, ",c0,2,");
+  try {
+    ParsePlans(bad, "plans.csv");
+    FAIL() << "accepted a gap in k";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("plans.csv:3: key 'k'"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace dtmr::sim

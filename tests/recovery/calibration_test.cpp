@@ -1,0 +1,127 @@
+// The plausible-set calibration on synthetic windows with a known law: two overlapping Gaussian
+// blobs per controller. Split conformal, label-conditional: for a fresh window whose true label is
+// y, P(y in the set) >= 1 - a, over the draw of the calibration windows and the fresh one. The
+// repetitions are independent (each calibrates on fresh windows and tests one fresh window per
+// label), so the number covered is Binomial(R, p) with p >= 1 - a, and the test's tolerance is
+// the binomial quantile of probability 1e-6 that it computes.
+#include "recovery/calibration.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "common/input_error.hpp"
+
+namespace dtmr::recovery {
+namespace {
+
+int BinomialLowerQuantile(int r, double p, double tail) {
+  double cdf = 0;
+  for (int k = 0; k <= r; ++k) {
+    const double log_pmf = std::lgamma(r + 1.0) - std::lgamma(k + 1.0) - std::lgamma(r - k + 1.0) +
+                           k * std::log(p) + (r - k) * std::log1p(-p);
+    if (cdf + std::exp(log_pmf) > tail) return k;
+    cdf += std::exp(log_pmf);
+  }
+  return r;
+}
+
+class Blobs {
+ public:
+  explicit Blobs(std::uint64_t seed) : rng_(seed) {}
+  std::array<double, 3> Draw(int label) {
+    std::normal_distribution<double> n(0, 1);
+    return {label * 1.5 + n(rng_), 0.5 * n(rng_), 0.2 * n(rng_)};
+  }
+  LabelledWindow Window(int label, int episode) {
+    LabelledWindow w;
+    w.evidence.clean = true;
+    w.evidence.controller = episode % 2;
+    w.evidence.alpha = Draw(label);
+    w.label = label;
+    w.episode = episode;
+    return w;
+  }
+  std::mt19937_64 rng_;
+};
+
+TEST(PlausibleSetCalibration, CoversEachLabelAtTheStatedLevel) {
+  Blobs blobs(17);
+  trees::SampleSet fit;
+  fit.controller_names = {"a", "b"};
+  fit.label_names = {"nominal", "f"};
+  for (int i = 0; i < 2000; ++i) fit.Add(blobs.Draw(i % 2), (i / 2) % 2, i % 2);
+  trees::TreeOptions t;
+  t.max_depth = 6;
+  t.min_samples_leaf = 10;
+  const auto tree = trees::DecisionTree::Fit(fit, t);
+  trees::KnnOptions k;
+  k.neighbors = 10;
+  k.metric.weights = tree.metric_weights();
+  const trees::KnnPerturbation knn(fit, k);
+  trees::Metric m;
+  m.weights = tree.metric_weights();
+  const trees::BoundaryDistanceQuery boundary(tree, m);
+
+  const double a = 0.1;
+  const int n = 19, repetitions = 600;  // rank ceil(20 * 0.9) = 18 of 19
+  std::array<int, 2> covered{};
+  long total_size = 0;
+  for (Uncertainty scheme : {Uncertainty::kKnn, Uncertainty::kBoundary}) {
+    for (int r = 0; r < repetitions; ++r) {
+      std::vector<LabelledWindow> windows;
+      for (int e = 0; e < n; ++e) {
+        for (int label = 0; label < 2; ++label) {
+          // Three windows per episode and label: one is drawn.
+          for (int j = 0; j < 3; ++j) windows.push_back(blobs.Window(label, e));
+        }
+      }
+      const auto cal = PlausibleSetCalibration::Fit(
+          windows, std::vector<bool>(windows.size(), true), 2, knn, boundary, 1000 + r);
+      ASSERT_EQ(cal.MinimumCount(), n);
+      const auto q = cal.Thresholds(scheme, a);
+      for (int label = 0; label < 2; ++label) {
+        const LabelledWindow w = blobs.Window(label, r);
+        double scores[2];
+        LabelScores(scheme, knn, boundary, w.evidence.alpha.data(), w.evidence.controller, scores);
+        covered[static_cast<int>(scheme)] += scores[label] <= q[label];
+        total_size += (scores[0] <= q[0]) + (scores[1] <= q[1]);
+      }
+    }
+  }
+  const int lower = BinomialLowerQuantile(2 * repetitions, 1 - a, 1e-6);
+  EXPECT_GE(covered[0], lower) << "kNN coverage " << covered[0] / (2.0 * repetitions);
+  EXPECT_GE(covered[1], lower) << "boundary coverage " << covered[1] / (2.0 * repetitions);
+  // The sets are not trivially everything: the blobs are 1.5 sd apart.
+  EXPECT_LT(total_size, 2 * 2 * repetitions * 2 * 0.95);
+}
+
+TEST(PlausibleSetCalibration, ThresholdsNeedEnoughScoresAndJsonRoundTrips) {
+  Blobs blobs(3);
+  trees::SampleSet fit;
+  fit.controller_names = {"a", "b"};
+  fit.label_names = {"nominal", "f"};
+  for (int i = 0; i < 400; ++i) fit.Add(blobs.Draw(i % 2), (i / 2) % 2, i % 2);
+  const auto tree = trees::DecisionTree::Fit(fit, {});
+  const trees::KnnPerturbation knn(fit, {});
+  const trees::BoundaryDistanceQuery boundary(tree, {});
+  std::vector<LabelledWindow> windows;
+  for (int e = 0; e < 9; ++e) windows.push_back(blobs.Window(e % 2, e));
+  const auto cal = PlausibleSetCalibration::Fit(windows, std::vector<bool>(windows.size(), true), 2,
+                                                knn, boundary, 1);
+  EXPECT_EQ(cal.MinimumCount(), 4);  // labels 0 and 1: 5 and 4 episodes
+  // With 4 scores, a = 0.1 needs 9: unbounded, the label is always plausible.
+  EXPECT_TRUE(std::isinf(cal.Thresholds(Uncertainty::kKnn, 0.1)[1]));
+  EXPECT_TRUE(std::isfinite(cal.Thresholds(Uncertainty::kKnn, 0.25)[1]));
+  EXPECT_THROW(cal.Thresholds(Uncertainty::kKnn, 1.0), std::invalid_argument);
+  const std::vector<std::string> labels{"nominal", "f"};
+  const std::string text = cal.ToJson(labels);
+  const auto back = PlausibleSetCalibration::FromJson(text, "c.json", labels);
+  EXPECT_EQ(back.ToJson(labels), text);
+  EXPECT_THROW(PlausibleSetCalibration::FromJson(text, "c.json", {"nominal", "g"}), InputError);
+  EXPECT_THROW(PlausibleSetCalibration::FromJson("{}", "c.json", labels), InputError);
+}
+
+}  // namespace
+}  // namespace dtmr::recovery
