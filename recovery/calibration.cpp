@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <tuple>
 
 #include <nlohmann/json.hpp>
 
@@ -48,7 +49,7 @@ void LabelScores(Uncertainty scheme, const trees::KnnPerturbation& knn,
 
 PlausibleSetCalibration PlausibleSetCalibration::Fit(const std::vector<LabelledWindow>& windows,
                                                      const std::vector<bool>& is_calibration,
-                                                     int num_labels,
+                                                     int num_controllers, int num_labels,
                                                      const trees::KnnPerturbation& knn,
                                                      const trees::BoundaryDistanceQuery& boundary,
                                                      std::uint64_t seed) {
@@ -58,75 +59,101 @@ PlausibleSetCalibration PlausibleSetCalibration::Fit(const std::vector<LabelledW
     std::size_t window = 0;
     long seen = 0;
   };
-  std::map<std::pair<int, int>, Draw> draws;
+  std::map<std::tuple<int, int, int>, Draw> draws;  // (episode, controller, label)
   std::uint64_t rng = seed;
   for (std::size_t i = 0; i < windows.size(); ++i) {
     if (!is_calibration[i] || windows[i].label < 0) continue;
-    Draw& d = draws[{windows[i].episode, windows[i].label}];
+    Draw& d = draws[{windows[i].episode, windows[i].evidence.controller, windows[i].label}];
     ++d.seen;
     if (SplitMix(&rng) % static_cast<std::uint64_t>(d.seen) == 0) d.window = i;
   }
   PlausibleSetCalibration out;
-  for (auto& s : out.scores_) s.assign(num_labels, {});
+  for (auto& s : out.scores_) {
+    s.assign(num_controllers, std::vector<std::vector<double>>(num_labels));
+  }
   std::vector<double> scores(num_labels);
   for (const auto& [key, d] : draws) {
     const LabelledWindow& w = windows[d.window];
+    const int c = w.evidence.controller;
+    DTMR_THROW_UNLESS(c >= 0 && c < num_controllers, "controller " << c << " out of range");
     for (Uncertainty scheme : {Uncertainty::kKnn, Uncertainty::kBoundary}) {
-      LabelScores(scheme, knn, boundary, w.evidence.alpha.data(), w.evidence.controller,
-                  scores.data());
-      out.scores_[static_cast<int>(scheme)][w.label].push_back(scores[w.label]);
+      LabelScores(scheme, knn, boundary, w.evidence.alpha.data(), c, scores.data());
+      out.scores_[static_cast<int>(scheme)][c][w.label].push_back(scores[w.label]);
     }
   }
   for (auto& s : out.scores_) {
-    for (auto& v : s) std::sort(v.begin(), v.end());
+    for (auto& per_controller : s) {
+      for (auto& v : per_controller) std::sort(v.begin(), v.end());
+    }
   }
   return out;
 }
 
-std::vector<double> PlausibleSetCalibration::Thresholds(Uncertainty scheme, double a) const {
+std::vector<std::vector<double>> PlausibleSetCalibration::Thresholds(Uncertainty scheme,
+                                                                     double a) const {
   DTMR_THROW_UNLESS(a > 0 && a < 1, "miscoverage must be in (0, 1), got " << a);
-  std::vector<double> q;
-  for (const auto& s : scores_[static_cast<int>(scheme)]) {
-    const long n = static_cast<long>(s.size());
-    const long rank = reach::ConformalRank(n, a);
-    q.push_back(n == 0 || rank > n ? kInf : s[std::max<long>(rank, 1) - 1]);
+  std::vector<std::vector<double>> q;
+  for (const auto& per_controller : scores_[static_cast<int>(scheme)]) {
+    q.emplace_back();
+    for (const auto& s : per_controller) {
+      const long n = static_cast<long>(s.size());
+      const long rank = reach::ConformalRank(n, a);
+      q.back().push_back(n == 0 || rank > n ? kInf : s[std::max<long>(rank, 1) - 1]);
+    }
   }
   return q;
 }
 
-long PlausibleSetCalibration::MinimumCount() const {
+long PlausibleSetCalibration::MinimumLabelCount() const {
   long n = std::numeric_limits<long>::max();
-  for (const auto& v : scores_[0]) n = std::min<long>(n, static_cast<long>(v.size()));
-  return scores_[0].empty() ? 0 : n;
+  for (int l = 0; l < num_labels(); ++l) {
+    long total = 0;
+    for (const auto& per_controller : scores_[0]) total += per_controller[l].size();
+    n = std::min(n, total);
+  }
+  return num_labels() == 0 ? 0 : n;
 }
 
-std::string PlausibleSetCalibration::ToJson(const std::vector<std::string>& labels) const {
+int PlausibleSetCalibration::CellsBelow(long needed) const {
+  int cells = 0;
+  for (const auto& per_controller : scores_[0]) {
+    for (const auto& v : per_controller) cells += static_cast<long>(v.size()) < needed;
+  }
+  return cells;
+}
+
+std::string PlausibleSetCalibration::ToJson(const std::vector<std::string>& controllers,
+                                            const std::vector<std::string>& labels) const {
   using nlohmann::json;
   json j;
   j["format"] = "dtmr-calibration";
-  j["version"] = 1;
+  j["version"] = 2;
   j["score"] = {{"knn", "distance to the label's nearest training sample / delta*"},
                 {"boundary", "exact box distance to the label's nearest region"}};
-  j["unit"] = "one window per calibration episode and label";
+  j["unit"] = "one window per calibration episode, controller and label";
   json by = json::object();
   for (Uncertainty scheme : {Uncertainty::kKnn, Uncertainty::kBoundary}) {
-    json per = json::object();
-    for (std::size_t l = 0; l < labels.size(); ++l) {
-      json a = json::array();
-      for (double v : scores_[static_cast<int>(scheme)][l]) {
-        a.push_back(std::isfinite(v) ? json(reach::ExactRationalString(v)) : json());
+    json per_controller = json::object();
+    for (std::size_t c = 0; c < controllers.size(); ++c) {
+      json per = json::object();
+      for (std::size_t l = 0; l < labels.size(); ++l) {
+        json a = json::array();
+        for (double v : scores_[static_cast<int>(scheme)][c][l]) {
+          a.push_back(std::isfinite(v) ? json(reach::ExactRationalString(v)) : json());
+        }
+        per[labels[l]] = std::move(a);
       }
-      per[labels[l]] = std::move(a);
+      per_controller[controllers[c]] = std::move(per);
     }
-    by[ToString(scheme)] = std::move(per);
+    by[ToString(scheme)] = std::move(per_controller);
   }
   j["scores"] = std::move(by);
   return j.dump(1) + "\n";
 }
 
-PlausibleSetCalibration PlausibleSetCalibration::FromJson(const std::string& text,
-                                                          const std::string& file,
-                                                          const std::vector<std::string>& labels) {
+PlausibleSetCalibration PlausibleSetCalibration::FromJson(
+    const std::string& text, const std::string& file, const std::vector<std::string>& controllers,
+    const std::vector<std::string>& labels) {
   using nlohmann::json;
   json j;
   try {
@@ -147,31 +174,40 @@ PlausibleSetCalibration PlausibleSetCalibration::FromJson(const std::string& tex
   if (j.value("format", json()) != "dtmr-calibration") {
     throw fail("format", "must be \"dtmr-calibration\"");
   }
-  if (j.value("version", json()) != 1) throw fail("version", "must be 1");
+  if (j.value("version", json()) != 2) throw fail("version", "must be 2");
   if (!j.contains("scores") || !j["scores"].is_object()) throw fail("scores", "must be an object");
   PlausibleSetCalibration out;
   for (Uncertainty scheme : {Uncertainty::kKnn, Uncertainty::kBoundary}) {
     const std::string key = std::string("scores.") + ToString(scheme);
-    const json& per = j["scores"].value(ToString(scheme), json());
-    if (!per.is_object()) throw fail(key, "must be an object with one array per failure");
+    const json& by_controller = j["scores"].value(ToString(scheme), json());
+    if (!by_controller.is_object()) {
+      throw fail(key, "must be an object with one object per controller");
+    }
     auto& dst = out.scores_[static_cast<int>(scheme)];
-    dst.assign(labels.size(), {});
-    for (auto it = per.begin(); it != per.end(); ++it) {
-      const auto l = std::find(labels.begin(), labels.end(), it.key());
-      if (l == labels.end()) throw fail(key + "." + it.key(), "not a failure of the model");
-      if (!it->is_array()) throw fail(key + "." + it.key(), "must be an array");
-      auto& v = dst[l - labels.begin()];
-      for (const json& e : *it) {
-        mpq_class q;
-        if (e.is_null()) {
-          v.push_back(kInf);
-        } else if (e.is_string() && reach::ParseRational(e.get<std::string>(), &q) && q >= 0) {
-          v.push_back(reach::RoundUpToDouble(q));
-        } else {
-          throw fail(key + "." + it.key(), "must hold non-negative rational strings or null");
+    dst.assign(controllers.size(), std::vector<std::vector<double>>(labels.size()));
+    for (auto ct = by_controller.begin(); ct != by_controller.end(); ++ct) {
+      const auto c = std::find(controllers.begin(), controllers.end(), ct.key());
+      const std::string ckey = key + "." + ct.key();
+      if (c == controllers.end()) throw fail(ckey, "not a controller of the model");
+      if (!ct->is_object()) throw fail(ckey, "must be an object with one array per failure");
+      for (auto it = ct->begin(); it != ct->end(); ++it) {
+        const auto l = std::find(labels.begin(), labels.end(), it.key());
+        const std::string lkey = ckey + "." + it.key();
+        if (l == labels.end()) throw fail(lkey, "not a failure of the model");
+        if (!it->is_array()) throw fail(lkey, "must be an array");
+        auto& v = dst[c - controllers.begin()][l - labels.begin()];
+        for (const json& e : *it) {
+          mpq_class q;
+          if (e.is_null()) {
+            v.push_back(kInf);
+          } else if (e.is_string() && reach::ParseRational(e.get<std::string>(), &q) && q >= 0) {
+            v.push_back(reach::RoundUpToDouble(q));
+          } else {
+            throw fail(lkey, "must hold non-negative rational strings or null");
+          }
         }
+        if (!std::is_sorted(v.begin(), v.end())) throw fail(lkey, "must be sorted");
       }
-      if (!std::is_sorted(v.begin(), v.end())) throw fail(key + "." + it.key(), "must be sorted");
     }
   }
   return out;

@@ -11,14 +11,17 @@
 //     partition for controller c (0 inside it; trees/boundary_distance.hpp).
 // The metric is the tree's (weights 1 / training std per axis, circular on dtheta) for both.
 //
-// Calibration: from each calibration episode (never used for fitting) and each label, one clean
-// window of that label drawn uniformly among the episode's windows of that label; for label y the
-// n_y scores of y at its own windows give the threshold q_y = the ceil((n_y + 1)(1 - a))-th
-// smallest. The plausible set at x is {y : score_y(x) <= q_y} (plus the detection). For a window
-// drawn the same way from a fresh episode exchangeable with the calibration ones and whose true
-// failure is y, P(y in the set) >= 1 - a, for every y on its own (Mondrian conformal). Windows of
-// one episode are dependent, hence one per episode and label. A label with too few calibration
-// episodes for the level (n_y < (1 - a) / a) gets q_y = +inf: it is always plausible.
+// Calibration, per controller and label (Mondrian conformal): from each calibration episode
+// (never used for fitting), for each controller c and label y, one clean window of c whose true
+// failure is y, drawn uniformly among the episode's such windows; the n_cy scores of y at those
+// windows give the threshold q_cy = the ceil((n_cy + 1)(1 - a))-th smallest. The plausible set at
+// a window x of controller c is {y : score_y(x) <= q_cy} (plus the detection). For a window drawn
+// the same way from a fresh episode exchangeable with the calibration ones, with controller c and
+// true failure y, P(y in the set) >= 1 - a, for every (c, y) on its own. Conditioning on the
+// controller keeps the guarantee when the run-time loop deploys the controllers in other
+// proportions than the calibration episodes did. Windows of one episode are dependent, hence one
+// per episode and cell. A cell with too few calibration episodes for the level
+// (n_cy < (1 - a) / a) gets q_cy = +inf: y is always plausible under c.
 #include <array>
 #include <cstdint>
 #include <string>
@@ -42,32 +45,37 @@ void LabelScores(Uncertainty scheme, const trees::KnnPerturbation& knn,
 class PlausibleSetCalibration {
  public:
   PlausibleSetCalibration() = default;
-  // Scores the calibration windows: per calibration episode and label one window, drawn with
-  // `seed` (reservoir sampling over the episode's windows in time order).
+  // Scores the calibration windows: per calibration episode, controller and label one window,
+  // drawn with `seed` (reservoir sampling over the episode's windows in time order).
   static PlausibleSetCalibration Fit(const std::vector<LabelledWindow>& windows,
-                                     const std::vector<bool>& is_calibration, int num_labels,
-                                     const trees::KnnPerturbation& knn,
+                                     const std::vector<bool>& is_calibration, int num_controllers,
+                                     int num_labels, const trees::KnnPerturbation& knn,
                                      const trees::BoundaryDistanceQuery& boundary,
                                      std::uint64_t seed);
 
-  int num_labels() const { return static_cast<int>(scores_[0].size()); }
-  // The sorted calibration scores of label y at its own windows.
-  const std::vector<double>& scores(Uncertainty scheme, int label) const {
-    return scores_[static_cast<int>(scheme)][label];
+  int num_controllers() const { return static_cast<int>(scores_[0].size()); }
+  int num_labels() const { return scores_[0].empty() ? 0 : static_cast<int>(scores_[0][0].size()); }
+  // The sorted calibration scores of label y at windows of controller c whose failure is y.
+  const std::vector<double>& scores(Uncertainty scheme, int controller, int label) const {
+    return scores_[static_cast<int>(scheme)][controller][label];
   }
-  // q_y at miscoverage a (+inf with too few scores for the level).
-  std::vector<double> Thresholds(Uncertainty scheme, double a) const;
-  // The fewest calibration windows of any label, and whether every label has enough for `a`.
-  long MinimumCount() const;
+  // q_cy at miscoverage a, [controller][label] (+inf with too few scores for the level).
+  std::vector<std::vector<double>> Thresholds(Uncertainty scheme, double a) const;
+  // The calibration windows of the rarest label (over all controllers), and the number of
+  // (controller, label) cells with fewer than `needed` windows.
+  long MinimumLabelCount() const;
+  int CellsBelow(long needed) const;
 
   // calibration.json. Strict parse; bad input throws InputError naming `file` and the key.
-  std::string ToJson(const std::vector<std::string>& labels) const;
+  std::string ToJson(const std::vector<std::string>& controllers,
+                     const std::vector<std::string>& labels) const;
   static PlausibleSetCalibration FromJson(const std::string& text, const std::string& file,
+                                          const std::vector<std::string>& controllers,
                                           const std::vector<std::string>& labels);
 
  private:
-  // [scheme][label] -> sorted scores.
-  std::array<std::vector<std::vector<double>>, 2> scores_;
+  // [scheme][controller][label] -> sorted scores.
+  std::array<std::vector<std::vector<std::vector<double>>>, 2> scores_;
 };
 
 }  // namespace dtmr::recovery

@@ -78,7 +78,8 @@ std::unique_ptr<Model> Model::Load(const std::filesystem::path& dir,
                      "dtmr: `dtmr train` writes calibration.json)");
   }
   PlausibleSetCalibration plausible = PlausibleSetCalibration::FromJson(
-      ReadFileToString(calibration_path), calibration_path.string(), tree.label_names());
+      ReadFileToString(calibration_path), calibration_path.string(), tree.controller_names(),
+      tree.label_names());
   auto make = [&] {
     auto model = std::make_unique<Model>(std::move(tree), std::move(samples), std::move(bounds),
                                          std::move(plausible), neighbors, lag,
@@ -91,9 +92,9 @@ std::unique_ptr<Model> Model::Load(const std::filesystem::path& dir,
     bool found = false;
     for (const auto& n : tree.controller_names()) found = found || n == c;
     if (!found) {
-      throw InputError((dir / "tree.json").string(), 0, "controller_names",
-                       "the model was not trained with controller '" + c + "' of scenario " +
-                           scenario->file);
+      throw InputError(
+          (dir / "tree.json").string(), 0, "controller_names",
+          "the model was not trained with controller '" + c + "' of scenario " + scenario->file);
     }
   }
   if (lag != scenario->recovery.deviation_steps) {

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <bit>
 #include <chrono>
-#include <filesystem>
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <sstream>
 
@@ -109,20 +109,20 @@ RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
           ? std::max(1,
                      static_cast<int>(std::lround(scenario.recovery.safety_horizon / scenario.dt)))
           : scenario.HorizonSteps();
-  dwell_periods_ = scenario.recovery.dwell > 0
-                       ? std::max(1, static_cast<int>(std::lround(scenario.recovery.dwell /
-                                                                  scenario.dt)))
-                       : model.deviation_steps();
+  dwell_periods_ =
+      scenario.recovery.dwell > 0
+          ? std::max(1, static_cast<int>(std::lround(scenario.recovery.dwell / scenario.dt)))
+          : model.deviation_steps();
   const double a =
       options_.plausible_alpha > 0 ? options_.plausible_alpha : scenario.recovery.plausible_alpha;
   DTMR_THROW_UNLESS(a > 0 && a < 1, "plausible-set miscoverage must be in (0, 1), got " << a);
   const long needed = reach::MinimumCalibrationSize(a);
-  if (model.plausible().MinimumCount() < needed) {
+  if (model.plausible().MinimumLabelCount() < needed) {
     throw InputError(
         (std::filesystem::path(model.directory()) / "calibration.json").string(), 0, "scores",
         "plausible sets at miscoverage " + FormatDouble(a) + " need at least " +
             std::to_string(needed) + " calibration windows per failure; the model has " +
-            std::to_string(model.plausible().MinimumCount()) +
+            std::to_string(model.plausible().MinimumLabelCount()) +
             " (train with more training.calibration_episodes, or choose a larger miscoverage)");
   }
   set_threshold_ = model.plausible().Thresholds(options_.uncertainty, a);
@@ -146,7 +146,7 @@ std::uint64_t RecoveryLoop::PlausibleMask(const Evidence& e, int code, int detec
     LabelScores(options_.uncertainty, model_.knn(), model_.boundary(), e.alpha.data(), code,
                 scores);
     for (int y = 0; y < model_.tree().num_labels(); ++y) {
-      if (WithinThreshold(scores[y], set_threshold_[y])) mask |= std::uint64_t{1} << y;
+      if (WithinThreshold(scores[y], set_threshold_[code][y])) mask |= std::uint64_t{1} << y;
     }
   }
   for (const auto& f : options_.add_failures) mask |= std::uint64_t{1} << model_.LabelCode(f);
@@ -161,8 +161,8 @@ void RecoveryLoop::UpdateEvidence(const mpc::State& observed, DecisionRecord* re
     rec->evidence = EvidenceSource::kFresh;
     rec->alpha = e.alpha;
     rec->alpha_controller = bank_.name(e.controller);
-    rec->eta = std::sqrt(e.alpha[0] * e.alpha[0] + e.alpha[1] * e.alpha[1] +
-                         e.alpha[2] * e.alpha[2]);
+    rec->eta =
+        std::sqrt(e.alpha[0] * e.alpha[0] + e.alpha[1] * e.alpha[1] + e.alpha[2] * e.alpha[2]);
     // The stop is not a corrective measure: it has no confidence.
     if (e.controller != bank_.stop()) {
       latest_eta_[e.controller] = rec->eta;
@@ -171,8 +171,7 @@ void RecoveryLoop::UpdateEvidence(const mpc::State& observed, DecisionRecord* re
       }
     }
     last_detection_ = model_.tree().Predict(e.alpha.data(), code);
-    rec->explanation =
-        model_.tree().ExplanationText(model_.tree().Explain(e.alpha.data(), code));
+    rec->explanation = model_.tree().ExplanationText(model_.tree().Explain(e.alpha.data(), code));
     if (options_.mode == Mode::kFull) last_plausible_ = PlausibleMask(e, code, last_detection_);
   } else {
     rec->evidence = last_detection_ < 0 ? EvidenceSource::kNone : EvidenceSource::kHeld;
@@ -272,8 +271,8 @@ int RecoveryLoop::SelectFull(const mpc::State& observed, DecisionRecord* rec, mp
     s.latest_eta = latest_eta_[c];
     states.push_back(s);
   }
-  const Selection sel = SelectController(states, scenario_.recovery.gamma,
-                                         scenario_.recovery.eta_star);
+  const Selection sel =
+      SelectController(states, scenario_.recovery.gamma, scenario_.recovery.eta_star);
   if (sel.controller >= 0) {
     rec->rule = sel.rule;
     rec->reset = sel.reset_confidences;
@@ -384,8 +383,8 @@ std::string DecisionsCsvRow(const DecisionRecord& d) {
      << Cell(d.explanation) << ',' << JoinNames(d.plausible) << ',' << JoinNames(d.candidates)
      << ',' << JoinNames(d.safe) << ',' << JoinNames(d.unsafe) << ',' << wc << ',' << le << ','
      << ToString(d.rule) << ',' << (d.reset ? 1 : 0) << ',' << d.chosen << ','
-     << (d.stopped ? 1 : 0) << ',' << Cell(d.stop_verdict) << ',' << mpc::ToString(d.status)
-     << ',' << FormatDouble(d.seconds);
+     << (d.stopped ? 1 : 0) << ',' << Cell(d.stop_verdict) << ',' << mpc::ToString(d.status) << ','
+     << FormatDouble(d.seconds);
   for (double c : d.confidences) os << ',' << FormatDouble(c);
   os << "\n";
   return os.str();

@@ -69,8 +69,8 @@ struct DecisionRecord {
   std::string chosen;
   SelectionRule rule = SelectionRule::kLowestWorstCase;
   bool reset = false;
-  bool stopped = false;             // the stop was applied
-  std::string stop_verdict;         // the stop's own verdict, when it was examined
+  bool stopped = false;      // the stop was applied
+  std::string stop_verdict;  // the stop's own verdict, when it was examined
   mpc::SolveStatus status = mpc::SolveStatus::kConverged;  // of the applied plan
   std::vector<double> confidences;                         // after this period, per controller
   std::vector<double> worst_case;                          // per candidate (candidates' order)
@@ -124,7 +124,7 @@ class RecoveryLoop final : public sim::Policy {
   std::vector<int> controller_code_;      // library index -> tree controller code
   std::vector<int> controller_of_label_;  // tree label code -> library index (-1: none)
   std::unique_ptr<ExactState> exact_;
-  std::vector<double> set_threshold_;  // per label: q_y of the active scheme
+  std::vector<std::vector<double>> set_threshold_;  // [tree controller code][label]: q_cy
   int safety_steps_ = 0;
   int dwell_periods_ = 0;
   int nominal_ = 0;
@@ -134,8 +134,8 @@ class RecoveryLoop final : public sim::Policy {
   sim::ProgressTracker progress_;
   int last_detection_ = -1;  // label code; -1 before the first clean window
   std::uint64_t last_plausible_ = 0;
-  int deployed_ = -1;        // library index of the controller applied last period
-  int deployed_since_ = 0;   // the period it was chosen in
+  int deployed_ = -1;       // library index of the controller applied last period
+  int deployed_since_ = 0;  // the period it was chosen in
   int period_ = 0;
   int toggles_ = 0;
   std::vector<DecisionRecord> decisions_;

@@ -199,9 +199,9 @@ TrainingResult Train(const sim::Scenario& scenario, const TrainingOptions& optio
   trees::Metric metric;
   metric.weights = result.tree.metric_weights();
   const trees::BoundaryDistanceQuery boundary(result.tree, metric);
-  result.plausible =
-      PlausibleSetCalibration::Fit(result.windows, result.window_is_calibration, labels,
-                                   perturbation, boundary, sim::DeriveSeed(options.seed, 0xCA11B));
+  result.plausible = PlausibleSetCalibration::Fit(
+      result.windows, result.window_is_calibration, static_cast<int>(result.controllers.size()),
+      labels, perturbation, boundary, sim::DeriveSeed(options.seed, 0xCA11B));
 
   for (int e = 0; e < 3; ++e) {
     reach::BoundsOptions b = options.bounds;
@@ -256,7 +256,8 @@ void WriteModel(const std::filesystem::path& dir, const sim::Scenario& scenario,
   WriteFileAtomically(dir / "windows.csv", WindowsCsv(result));
   WriteFileAtomically(dir / "tree.json", result.tree.ToJson().dump(1) + "\n");
   WriteFileAtomically(dir / "bounds.json", result.bounds.ToJson());
-  WriteFileAtomically(dir / "calibration.json", result.plausible.ToJson(result.labels));
+  WriteFileAtomically(dir / "calibration.json",
+                      result.plausible.ToJson(result.controllers, result.labels));
   for (const auto& b : result.bounds_by_estimator) {
     WriteFileAtomically(dir / (std::string("bounds-") + reach::ToString(b.estimator()) + ".json"),
                         b.ToJson());
@@ -285,7 +286,9 @@ void WriteModel(const std::filesystem::path& dir, const sim::Scenario& scenario,
   m["false_alarm_cv"] = result.false_alarm_cv;
   m["calibration_nominal_windows"] = result.calibration_nominal_windows;
   m["calibration_false_alarms"] = result.calibration_false_alarms;
-  m["calibration_windows_per_label"] = result.plausible.MinimumCount();
+  m["calibration_windows_of_the_rarest_label"] = result.plausible.MinimumLabelCount();
+  const long needed = reach::MinimumCalibrationSize(scenario.recovery.plausible_alpha);
+  m["calibration_cells_below_level"] = result.plausible.CellsBelow(needed);
   m["tree_leaves"] = result.tree.num_leaves();
   m["tree_depth"] = result.tree.depth();
   m["bounds_estimator"] = reach::ToString(result.bounds.estimator());

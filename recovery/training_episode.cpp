@@ -90,18 +90,18 @@ void ExtractWindows(const sim::Scenario& scenario, const ControllerBank& bank,
   }
 }
 
-// Every plan with the true positions at its steps while its controller stayed deployed and the
-// failure it was made under still acted.
-void RecordPlans(const sim::Scenario& scenario, const sim::EpisodeResult& r,
-                 const std::string& failure, double onset, std::uint64_t seed,
-                 reach::DeviationRecorder* recorder) {
-  const double dt = scenario.dt;
+}  // namespace
+
+void ForEachRealisedPlan(const sim::EpisodeResult& r, const std::string& failure, double onset,
+                         double dt,
+                         const std::function<void(const std::string&, const std::string&,
+                                                  const std::vector<geometry::Point2>&,
+                                                  const std::vector<geometry::Point2>&)>& visit) {
   const std::size_t n = r.steps.size();
   // Positions up to step k_on were reached under nominal dynamics only.
   const std::size_t k_on = std::isfinite(onset)
                                ? static_cast<std::size_t>(std::floor(onset / dt + 1e-9))
                                : std::numeric_limits<std::size_t>::max();
-  recorder->BeginEpisode(seed);
   std::vector<geometry::Point2> plan, truth;
   for (std::size_t t = 0; t < n; ++t) {
     const sim::StepRecord& s = r.steps[t];
@@ -120,32 +120,37 @@ void RecordPlans(const sim::Scenario& scenario, const sim::EpisodeResult& r,
     for (std::size_t j = 0; j <= j_max; ++j) {
       truth.push_back({r.steps[t + j].state[0], r.steps[t + j].state[1]});
     }
-    recorder->AddPlan(s.controller, before ? "nominal" : failure, plan, truth);
+    visit(s.controller, before ? "nominal" : failure, plan, truth);
   }
-  recorder->EndEpisode();
 }
 
-}  // namespace
-
-TrainingEpisode RunTrainingEpisode(const sim::Scenario& scenario, ControllerBank& bank,
-                                   const TrainingEpisodeOptions& options,
-                                   reach::DeviationRecorder* recorder) {
+sim::EpisodeOptions RunTimeEpisodeOptions(const sim::Scenario& scenario, const std::string& failure,
+                                          std::uint64_t seed, std::uint64_t* policy_seed) {
   const sim::TrainingSpec& spec = scenario.training;
-  sim::Random random(options.seed ^ 0x5DEECE66DULL);
+  sim::Random random(seed ^ 0x5DEECE66DULL);
   sim::EpisodeOptions o;
-  o.failure = options.failure;
-  o.seed = options.seed;
+  o.failure = failure;
+  o.seed = seed;
   o.duration = spec.duration > 0 ? spec.duration : scenario.duration;
-  const bool nominal = options.failure == "nominal";
-  o.onset = nominal ? std::numeric_limits<double>::infinity()
-                    : random.Uniform(spec.onset[0], spec.onset[1]);
+  o.onset = failure == "nominal" ? std::numeric_limits<double>::infinity()
+                                 : random.Uniform(spec.onset[0], spec.onset[1]);
   o.use_start_override = true;
   o.start = scenario.start;
   o.start[0] += random.Uniform(-spec.start_jitter_xy, spec.start_jitter_xy);
   o.start[1] += random.Uniform(-spec.start_jitter_xy, spec.start_jitter_xy);
   o.start[2] += random.Uniform(-spec.start_jitter_theta, spec.start_jitter_theta);
+  if (policy_seed) *policy_seed = random.Next();
+  return o;
+}
+
+TrainingEpisode RunTrainingEpisode(const sim::Scenario& scenario, ControllerBank& bank,
+                                   const TrainingEpisodeOptions& options,
+                                   reach::DeviationRecorder* recorder) {
+  std::uint64_t policy_seed = 0;
+  const sim::EpisodeOptions o =
+      RunTimeEpisodeOptions(scenario, options.failure, options.seed, &policy_seed);
   bank.Reset();
-  ScheduledPolicy policy(scenario, bank, random.Next());
+  ScheduledPolicy policy(scenario, bank, policy_seed);
   const sim::EpisodeResult r = sim::RunEpisode(scenario, policy, o);
   TrainingEpisode out;
   out.failure = options.failure;
@@ -153,7 +158,14 @@ TrainingEpisode RunTrainingEpisode(const sim::Scenario& scenario, ControllerBank
   out.collided = r.collided;
   out.steps = static_cast<int>(r.steps.size());
   ExtractWindows(scenario, bank, r, options, o.onset, &out);
-  if (recorder) RecordPlans(scenario, r, options.failure, o.onset, options.seed, recorder);
+  if (recorder) {
+    recorder->BeginEpisode(options.seed);
+    ForEachRealisedPlan(
+        r, options.failure, o.onset, scenario.dt,
+        [&](const std::string& c, const std::string& f, const std::vector<geometry::Point2>& plan,
+            const std::vector<geometry::Point2>& truth) { recorder->AddPlan(c, f, plan, truth); });
+    recorder->EndEpisode();
+  }
   return out;
 }
 

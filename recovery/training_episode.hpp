@@ -9,6 +9,7 @@
 //   - every plan with the true positions at its steps while its controller stayed deployed and
 //     its failure acted (the unit of the deviation bounds, reach/deviation_bounds.hpp).
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -46,6 +47,22 @@ struct TrainingEpisodeOptions {
   int episode = 0;        // index within its split (for the windows)
   std::uint64_t seed = 1;
 };
+
+// Every plan of an episode with the true positions at its steps 0..J while its controller stayed
+// deployed and the failure it was made under still acted (the unit of the deviation tubes):
+// visit(controller, failure, plan positions, true positions). A plan made before the onset is a
+// nominal plan, and its realisation stops at the last position reached under nominal dynamics.
+void ForEachRealisedPlan(const sim::EpisodeResult& episode, const std::string& failure,
+                         double onset, double dt,
+                         const std::function<void(const std::string&, const std::string&,
+                                                  const std::vector<geometry::Point2>&,
+                                                  const std::vector<geometry::Point2>&)>& visit);
+
+// The run-time conditions of an episode from its seed: the start jittered by training's
+// start_jitter_*, the onset drawn uniformly in training.onset (+inf for "nominal"), the duration.
+// `policy_seed` receives a further seed for the episode's own randomness (the schedule).
+sim::EpisodeOptions RunTimeEpisodeOptions(const sim::Scenario& scenario, const std::string& failure,
+                                          std::uint64_t seed, std::uint64_t* policy_seed = nullptr);
 
 // Runs one episode and feeds its plans to `recorder` (as one recorder episode).
 TrainingEpisode RunTrainingEpisode(const sim::Scenario& scenario, ControllerBank& bank,

@@ -15,3 +15,4 @@ target_compile_definitions(recovery_integration_test PRIVATE DTMR_SOURCE_DIR="${
 dtmr_set_warnings(recovery_integration_test)
 gtest_discover_tests(recovery_integration_test DISCOVERY_TIMEOUT 60
                      PROPERTIES FIXTURES_REQUIRED corridor_model)
+add_dependencies(recovery_integration_test dtmr)

@@ -65,7 +65,8 @@ TEST(PlausibleSetCalibration, CoversEachLabelAtTheStatedLevel) {
   const trees::BoundaryDistanceQuery boundary(tree, m);
 
   const double a = 0.1;
-  const int n = 19, repetitions = 600;  // rank ceil(20 * 0.9) = 18 of 19
+  // Episodes alternate between the two controllers: 19 per (controller, label), rank 18 of 19.
+  const int n = 38, repetitions = 600;
   std::array<int, 2> covered{};
   long total_size = 0;
   for (Uncertainty scheme : {Uncertainty::kKnn, Uncertainty::kBoundary}) {
@@ -78,15 +79,16 @@ TEST(PlausibleSetCalibration, CoversEachLabelAtTheStatedLevel) {
         }
       }
       const auto cal = PlausibleSetCalibration::Fit(
-          windows, std::vector<bool>(windows.size(), true), 2, knn, boundary, 1000 + r);
-      ASSERT_EQ(cal.MinimumCount(), n);
+          windows, std::vector<bool>(windows.size(), true), 2, 2, knn, boundary, 1000 + r);
+      ASSERT_EQ(cal.MinimumLabelCount(), n);
       const auto q = cal.Thresholds(scheme, a);
       for (int label = 0; label < 2; ++label) {
         const LabelledWindow w = blobs.Window(label, r);
+        const int c = w.evidence.controller;
         double scores[2];
-        LabelScores(scheme, knn, boundary, w.evidence.alpha.data(), w.evidence.controller, scores);
-        covered[static_cast<int>(scheme)] += scores[label] <= q[label];
-        total_size += (scores[0] <= q[0]) + (scores[1] <= q[1]);
+        LabelScores(scheme, knn, boundary, w.evidence.alpha.data(), c, scores);
+        covered[static_cast<int>(scheme)] += scores[label] <= q[c][label];
+        total_size += (scores[0] <= q[c][0]) + (scores[1] <= q[c][1]);
       }
     }
   }
@@ -109,18 +111,24 @@ TEST(PlausibleSetCalibration, ThresholdsNeedEnoughScoresAndJsonRoundTrips) {
   std::vector<LabelledWindow> windows;
   for (int e = 0; e < 9; ++e) windows.push_back(blobs.Window(e % 2, e));
   const auto cal = PlausibleSetCalibration::Fit(windows, std::vector<bool>(windows.size(), true), 2,
-                                                knn, boundary, 1);
-  EXPECT_EQ(cal.MinimumCount(), 4);  // labels 0 and 1: 5 and 4 episodes
+                                                2, knn, boundary, 1);
+  // Episode e has controller e % 2 and label e % 2: label 0 only under controller 0 (5 windows),
+  // label 1 only under controller 1 (4).
+  EXPECT_EQ(cal.MinimumLabelCount(), 4);
+  EXPECT_EQ(cal.CellsBelow(1), 2);  // (0, 1) and (1, 0) have none
   // With 4 scores, a = 0.1 needs 9: unbounded, the label is always plausible.
-  EXPECT_TRUE(std::isinf(cal.Thresholds(Uncertainty::kKnn, 0.1)[1]));
-  EXPECT_TRUE(std::isfinite(cal.Thresholds(Uncertainty::kKnn, 0.25)[1]));
+  EXPECT_TRUE(std::isinf(cal.Thresholds(Uncertainty::kKnn, 0.1)[1][1]));
+  EXPECT_TRUE(std::isfinite(cal.Thresholds(Uncertainty::kKnn, 0.25)[1][1]));
+  EXPECT_TRUE(std::isinf(cal.Thresholds(Uncertainty::kKnn, 0.25)[0][1]));  // no scores
   EXPECT_THROW(cal.Thresholds(Uncertainty::kKnn, 1.0), std::invalid_argument);
-  const std::vector<std::string> labels{"nominal", "f"};
-  const std::string text = cal.ToJson(labels);
-  const auto back = PlausibleSetCalibration::FromJson(text, "c.json", labels);
-  EXPECT_EQ(back.ToJson(labels), text);
-  EXPECT_THROW(PlausibleSetCalibration::FromJson(text, "c.json", {"nominal", "g"}), InputError);
-  EXPECT_THROW(PlausibleSetCalibration::FromJson("{}", "c.json", labels), InputError);
+  const std::vector<std::string> controllers{"a", "b"}, labels{"nominal", "f"};
+  const std::string text = cal.ToJson(controllers, labels);
+  const auto back = PlausibleSetCalibration::FromJson(text, "c.json", controllers, labels);
+  EXPECT_EQ(back.ToJson(controllers, labels), text);
+  EXPECT_THROW(PlausibleSetCalibration::FromJson(text, "c.json", controllers, {"nominal", "g"}),
+               InputError);
+  EXPECT_THROW(PlausibleSetCalibration::FromJson(text, "c.json", {"a", "z"}, labels), InputError);
+  EXPECT_THROW(PlausibleSetCalibration::FromJson("{}", "c.json", controllers, labels), InputError);
 }
 
 }  // namespace

@@ -4,6 +4,10 @@
 // policy, the operator's overrides, stopping as evidence, bounded memory, and the model's files.
 #include <gtest/gtest.h>
 #include <malloc.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -189,7 +193,7 @@ TEST_F(RecoveryLoopTest, AStoppedRobotRevealsTheWind) {
     LabelScores(Uncertainty::kKnn, model_->knn(), model_->boundary(), e.alpha.data(), code, scores);
     const auto q = model_->plausible().Thresholds(Uncertainty::kKnn, 0.05);
     const int wind_label = model_->LabelCode("wind");
-    EXPECT_EQ(scores[wind_label] <= q[wind_label], windy);
+    EXPECT_EQ(scores[wind_label] <= q[code][wind_label], windy);
   }
 }
 
@@ -273,7 +277,8 @@ TEST_F(RecoveryLoopTest, TrainingIsReproducibleAndTheModelFilesAreWhatWasTrained
   const TrainingResult two = Train(*scenario_, o);
   EXPECT_EQ(one.tree.ToJson().dump(), two.tree.ToJson().dump());
   EXPECT_EQ(one.bounds.ToJson(), two.bounds.ToJson());
-  EXPECT_EQ(one.plausible.ToJson(one.labels), two.plausible.ToJson(two.labels));
+  EXPECT_EQ(one.plausible.ToJson(one.controllers, one.labels),
+            two.plausible.ToJson(two.controllers, two.labels));
   ASSERT_EQ(one.samples.size(), two.samples.size());
   EXPECT_EQ(one.samples.x, two.samples.x);
   const fs::path dir = fs::temp_directory_path() / ("dtmr_model_" + std::to_string(::getpid()));
@@ -281,8 +286,69 @@ TEST_F(RecoveryLoopTest, TrainingIsReproducibleAndTheModelFilesAreWhatWasTrained
   const auto loaded = Model::Load(dir, scenario_);
   EXPECT_EQ(loaded->tree().ToJson().dump(), one.tree.ToJson().dump());
   EXPECT_EQ(loaded->bounds().ToJson(), one.bounds.ToJson());
-  EXPECT_EQ(loaded->plausible().ToJson(one.labels), one.plausible.ToJson(one.labels));
+  EXPECT_EQ(loaded->plausible().ToJson(one.controllers, one.labels),
+            one.plausible.ToJson(one.controllers, one.labels));
   fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace dtmr::recovery
+
+namespace dtmr::recovery {
+namespace {
+
+int Dtmr(const std::string& args) {
+  const std::string cmd =
+      std::string(DTMR_BINARY_DIR) + "/cli/dtmr " + args + " > /dev/null 2> /dev/null";
+  const int status = std::system(cmd.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// Every sigma of a bounds.json divided by 5 (exact: the denominators are multiplied).
+std::string ShrinkBounds(const std::string& text) {
+  nlohmann::json j = nlohmann::json::parse(text);
+  for (auto& pair : j["pairs"]) {
+    for (const char* axis : {"sigma_x", "sigma_y", "sigma_along", "sigma_across"}) {
+      if (!pair.contains(axis)) continue;
+      for (auto& s : pair[axis]) {
+        if (s.is_null()) continue;
+        const std::string v = s.get<std::string>();
+        const auto slash = v.find('/');
+        s = slash == std::string::npos
+                ? v + "/5"
+                : v.substr(0, slash) + "/" + std::to_string(5 * std::stoll(v.substr(slash + 1)));
+      }
+    }
+  }
+  return j.dump(1);
+}
+
+// The audit end to end: the fixture model passes it; the same model with its joint-conformal
+// tubes shrunk five-fold is flagged (exit 1), and bad arguments are exit 2.
+TEST(AuditCommand, FlagsADeliberatelyShrunkTube) {
+  const fs::path out = fs::temp_directory_path() / ("dtmr_audit_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  const std::string common = "audit --scenario " + kScenario + " --episodes 12 --threads 2";
+  EXPECT_EQ(Dtmr(common + " --model " + kModel.string() + " --out " + (out / "a").string()), 0);
+  const std::string md = ReadFileToString(out / "a" / "audit.md");
+  EXPECT_NE(md.find("## Deviation tubes"), std::string::npos);
+  EXPECT_NE(md.find("| joint-conformal | 0.05 |"), std::string::npos);
+  EXPECT_TRUE(fs::exists(out / "a" / "audit.csv"));
+  EXPECT_TRUE(fs::exists(out / "a" / "audit-sets.svg"));
+  const fs::path shrunk = out / "model";
+  fs::copy(kModel, shrunk);
+  const fs::path joint = shrunk / "bounds-joint-conformal.json";
+  WriteFileAtomically(joint, ShrinkBounds(ReadFileToString(joint)));
+  EXPECT_EQ(Dtmr(common + " --model " + shrunk.string() + " --out " + (out / "b").string()), 1);
+  const std::string flagged = ReadFileToString(out / "b" / "audit.md");
+  EXPECT_NE(flagged.find("- tubes (joint-conformal):"), std::string::npos) << flagged;
+  EXPECT_EQ(Dtmr(common + " --model " + kModel.string() + " --plausible-alpha 1.5 --out " +
+                 (out / "c").string()),
+            2);
+  EXPECT_EQ(
+      Dtmr(common + " --model " + kModel.string() + " --episodes 0 --out " + (out / "c").string()),
+      2);
+  fs::remove_all(out);
 }
 
 }  // namespace

@@ -28,4 +28,4 @@ controllers:
 nominal_controller: c0
 noise: {process_xy: 0.01, process_theta: 0.005, measurement_xy: 0.01, measurement_theta: 0.005}
 recovery: {eta_star: 0.2, neighbors: 5, safety_horizon: 1.5}
-training: {episodes: 6, calibration_episodes: 20, dwell: [1.5, 4.0], stop_probability: 0.2, onset: [0.0, 8.0]}
+training: {episodes: 6, calibration_episodes: 60, dwell: [1.5, 4.0], stop_probability: 0.2, onset: [0.0, 8.0]}

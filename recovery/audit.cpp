@@ -1,0 +1,433 @@
+#include "recovery/audit.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <limits>
+#include <optional>
+#include <sstream>
+
+#include "common/exact_double.hpp"
+#include "common/parallel.hpp"
+#include "common/svg.hpp"
+#include "common/throw.hpp"
+#include "recovery/training_episode.hpp"
+#include "sim/random.hpp"
+
+namespace dtmr::recovery {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr std::array<Uncertainty, 2> kSchemes{Uncertainty::kKnn, Uncertainty::kBoundary};
+// The grid of miscoverage levels of the coverage-against-size curve.
+constexpr double kLevels[] = {0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.5};
+// An episode that ends stopped for this long without reaching the goal ended stuck [s].
+constexpr double kStuckSeconds = 5.0;
+
+void Add(Rate* r, bool event) {
+  r->k += event;
+  ++r->n;
+}
+void Merge(Rate* into, const Rate& r) {
+  into->k += r.k;
+  into->n += r.n;
+}
+
+// What one episode contributes; merged in episode order.
+struct EpisodeAudit {
+  std::string failure;
+  bool collided = false, reached_goal = false, stuck = false;
+  std::map<std::string, std::map<std::pair<std::string, std::string>, Rate>> tubes;
+  std::array<std::map<std::string, Rate>, 2> misses;
+  std::array<double, 2> size_sum{};
+  long windows = 0;
+  Rate held, fresh, false_alarms;
+  std::array<std::vector<long>, 2> level_covered, level_size;
+  std::optional<double> set_delay, detection_delay;
+};
+
+// The label of the window ending at t (L periods): the failure over all of it, or none.
+std::optional<std::string> WindowLabel(double t, double window, double onset,
+                                       const std::string& failure) {
+  if (onset >= t - 1e-9) return std::string("nominal");
+  if (onset <= t - window + 1e-9) return failure;
+  return std::nullopt;
+}
+
+void AuditTubes(const sim::Scenario& scenario, const sim::EpisodeResult& r, double onset,
+                const std::map<std::string, reach::DeviationBounds>& tubes, EpisodeAudit* out) {
+  ForEachRealisedPlan(
+      r, r.failure, onset, scenario.dt,
+      [&](const std::string& c, const std::string& f, const std::vector<geometry::Point2>& plan,
+          const std::vector<geometry::Point2>& truth) {
+        for (const auto& [name, bounds] : tubes) {
+          const reach::PairBounds* b = bounds.Find(c, f);
+          if (!b) continue;
+          bool left = false;
+          for (std::size_t j = 0; j < truth.size() && !left; ++j) {
+            const auto d = reach::TubeDeviation(bounds.frame(), plan, j, truth[j]);
+            left = d[0] > b->sigma_x[j] || d[1] > b->sigma_y[j];
+          }
+          Add(&out->tubes[name][{c, f}], left);
+          Add(&out->tubes[name][{"*", "*"}], left);
+        }
+      });
+}
+
+void AuditEvidence(const sim::Scenario& scenario, const Model& model,
+                   const std::vector<DecisionRecord>& decisions, double onset,
+                   const std::string& failure,
+                   const std::array<std::vector<std::vector<double>>, 2>& q,
+                   const std::array<std::vector<std::vector<std::vector<double>>>, 2>& q_grid,
+                   EpisodeAudit* out) {
+  const auto& labels = model.tree().label_names();
+  const int num_labels = model.tree().num_labels();
+  const double window = model.deviation_steps() * scenario.dt;
+  std::vector<double> scores(num_labels);
+  for (auto& v : out->level_covered) v.assign(std::size(kLevels), 0);
+  for (auto& v : out->level_size) v.assign(std::size(kLevels), 0);
+  for (const DecisionRecord& d : decisions) {
+    // The monitor: false alarms while nominal acts, delays after the onset.
+    if (d.t < onset && !d.detection.empty()) Add(&out->false_alarms, d.detection != "nominal");
+    if (d.t >= onset - 1e-9) {
+      const bool in_set =
+          std::find(d.plausible.begin(), d.plausible.end(), failure) != d.plausible.end();
+      if (in_set && !out->set_delay) out->set_delay = d.t - onset;
+      if (d.detection == failure && !out->detection_delay) out->detection_delay = d.t - onset;
+    }
+    const auto truth = WindowLabel(d.t, window, onset, failure);
+    if (!truth) continue;
+    const int y = model.LabelCode(*truth);
+    const bool set_covers =
+        std::find(d.plausible.begin(), d.plausible.end(), *truth) != d.plausible.end();
+    if (d.evidence == EvidenceSource::kHeld) Add(&out->held, !set_covers);
+    if (d.evidence != EvidenceSource::kFresh) continue;
+    Add(&out->fresh, !set_covers);
+    // Both schemes on the same window, at the stated level and over the grid.
+    const int code = model.ControllerCode(d.alpha_controller);
+    const int detection = model.LabelCode(d.detection);
+    ++out->windows;
+    for (int s = 0; s < 2; ++s) {
+      LabelScores(kSchemes[s], model.knn(), model.boundary(), d.alpha.data(), code, scores.data());
+      auto member = [&](int l, const std::vector<std::vector<double>>& qs) {
+        return l == detection || scores[l] <= qs[code][l] * (1 + 16 * 2.220446049250313e-16);
+      };
+      Add(&out->misses[s][*truth], !member(y, q[s]));
+      for (int l = 0; l < num_labels; ++l) out->size_sum[s] += member(l, q[s]);
+      for (std::size_t g = 0; g < std::size(kLevels); ++g) {
+        out->level_covered[s][g] += member(y, q_grid[s][g]);
+        for (int l = 0; l < num_labels; ++l) out->level_size[s][g] += member(l, q_grid[s][g]);
+      }
+    }
+  }
+  (void)labels;
+}
+
+bool EndsStuck(const sim::EpisodeResult& r, double dt) {
+  if (r.reached_goal || r.collided) return false;
+  int stopped = 0;
+  for (auto it = r.steps.rbegin(); it != r.steps.rend() && it->fail_safe; ++it) ++stopped;
+  return stopped * dt >= kStuckSeconds - 1e-9;
+}
+
+}  // namespace
+
+bool AuditOptions::IsValid(std::string* why) const {
+  auto fail = [&](const std::string& m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (episodes < 1) return fail("episodes must be >= 1, got " + std::to_string(episodes));
+  if (plausible_alpha != 0 && !(plausible_alpha > 0 && plausible_alpha < 1)) {
+    return fail("plausible_alpha must be in (0, 1), got " + FormatDouble(plausible_alpha));
+  }
+  return true;
+}
+
+AuditReport RunAudit(const sim::Scenario& scenario, const Model& model,
+                     const AuditOptions& options) {
+  std::string why;
+  DTMR_THROW_UNLESS(options.IsValid(&why), "invalid audit options: " << why);
+  const double a =
+      options.plausible_alpha > 0 ? options.plausible_alpha : scenario.recovery.plausible_alpha;
+  std::array<std::vector<std::vector<double>>, 2> q;
+  std::array<std::vector<std::vector<std::vector<double>>>, 2> q_grid;
+  for (int s = 0; s < 2; ++s) {
+    q[s] = model.plausible().Thresholds(kSchemes[s], a);
+    for (double level : kLevels)
+      q_grid[s].push_back(model.plausible().Thresholds(kSchemes[s], level));
+  }
+  const std::vector<std::string>& labels = model.tree().label_names();
+  std::vector<EpisodeAudit> audits(options.episodes);
+  ParallelFor(
+      audits.size(), options.threads,
+      [&](std::size_t i) {
+        const std::string& failure = labels[i % labels.size()];
+        // A seed stream of its own: never a training or calibration seed.
+        const std::uint64_t seed = sim::DeriveSeed(options.seed ^ 0xA0D17A0D17ull, i);
+        const sim::EpisodeOptions eo = RunTimeEpisodeOptions(scenario, failure, seed);
+        RecoveryOptions ro;
+        ro.mode = options.mode;
+        ro.uncertainty = options.uncertainty;
+        ro.plausible_alpha = a;
+        RecoveryLoop loop(scenario, model, ro);
+        const sim::EpisodeResult r = sim::RunEpisode(scenario, loop, eo);
+        EpisodeAudit& out = audits[i];
+        out.failure = failure;
+        out.collided = r.collided;
+        out.reached_goal = r.reached_goal;
+        out.stuck = EndsStuck(r, scenario.dt);
+        AuditTubes(scenario, r, eo.onset, options.tubes, &out);
+        AuditEvidence(scenario, model, loop.decisions(), eo.onset, failure, q, q_grid, &out);
+      },
+      options.progress
+          ? [&](std::size_t done,
+                std::size_t
+                    total) { options.progress(static_cast<int>(done), static_cast<int>(total)); }
+          : std::function<void(std::size_t, std::size_t)>());
+
+  AuditReport rep;
+  rep.episodes = options.episodes;
+  rep.plausible_alpha = a;
+  rep.false_alarm_target = scenario.recovery.false_alarm;
+  rep.levels.assign(std::begin(kLevels), std::end(kLevels));
+  long windows = 0;
+  std::array<std::vector<long>, 2> covered, size;
+  for (int s = 0; s < 2; ++s) {
+    covered[s].assign(rep.levels.size(), 0);
+    size[s].assign(rep.levels.size(), 0);
+  }
+  for (const auto& e : audits) {
+    rep.collided += e.collided;
+    rep.reached_goal += e.reached_goal;
+    rep.stuck += e.stuck;
+    for (const auto& [name, pairs] : e.tubes) {
+      for (const auto& [pair, r] : pairs) Merge(&rep.tube_violations[name][pair], r);
+    }
+    for (int s = 0; s < 2; ++s) {
+      for (const auto& [f, r] : e.misses[s]) Merge(&rep.set_misses[s][f], r);
+      rep.mean_set_size[s] += e.size_sum[s];
+      for (std::size_t g = 0; g < rep.levels.size(); ++g) {
+        covered[s][g] += e.level_covered[s][g];
+        size[s][g] += e.level_size[s][g];
+      }
+    }
+    windows += e.windows;
+    Merge(&rep.held_misses, e.held);
+    Merge(&rep.fresh_misses, e.fresh);
+    Merge(&rep.false_alarms, e.false_alarms);
+    if (e.failure != "nominal") {
+      rep.set_delays[e.failure].push_back(e.set_delay.value_or(kInf));
+      rep.detection_delays[e.failure].push_back(e.detection_delay.value_or(kInf));
+    }
+  }
+  for (int s = 0; s < 2; ++s) {
+    rep.mean_set_size[s] /= std::max<long>(1, windows);
+    for (std::size_t g = 0; g < rep.levels.size(); ++g) {
+      rep.level_coverage[s].push_back(static_cast<double>(covered[s][g]) /
+                                      std::max<long>(1, windows));
+      rep.level_size[s].push_back(static_cast<double>(size[s][g]) / std::max<long>(1, windows));
+    }
+  }
+  // Stated levels exceeded beyond their interval.
+  for (const auto& [name, bounds] : options.tubes) {
+    const double level = bounds.estimator() == reach::Estimator::kMax ? 0 : bounds.alpha();
+    rep.tube_alpha[name] = level;
+    const Rate& all = rep.tube_violations[name][{"*", "*"}];
+    if (level > 0 && all.n > 0 && all.Wilson().lo > level) {
+      rep.exceeded.push_back("tubes (" + name + "): " + std::to_string(all.k) + " of " +
+                             std::to_string(all.n) + " plans left their tube, level " +
+                             FormatDouble(level));
+    }
+  }
+  for (int s = 0; s < 2; ++s) {
+    for (const auto& [f, r] : rep.set_misses[s]) {
+      if (r.n > 0 && r.Wilson().lo > a) {
+        rep.exceeded.push_back(std::string("plausible sets (") + ToString(kSchemes[s]) + ") miss " +
+                               f + " in " + std::to_string(r.k) + " of " + std::to_string(r.n) +
+                               " windows, level " + FormatDouble(a));
+      }
+    }
+  }
+  if (rep.false_alarms.n > 0 && rep.false_alarms.Wilson().lo > rep.false_alarm_target) {
+    rep.exceeded.push_back("false alarms: " + std::to_string(rep.false_alarms.k) + " of " +
+                           std::to_string(rep.false_alarms.n) +
+                           " periods before the onset, "
+                           "target " +
+                           FormatDouble(rep.false_alarm_target));
+  }
+  return rep;
+}
+
+namespace {
+
+std::string Percent(const Rate& r) {
+  if (r.n == 0) return "-";
+  const Interval i = r.Wilson();
+  std::ostringstream os;
+  os << std::fixed << std::setprecision(3) << i.value << " [" << i.lo << ", " << i.hi << "] ("
+     << r.k << "/" << r.n << ")";
+  return os.str();
+}
+
+// Median, 95th percentile and the share within `target` of delays (+inf: never).
+std::string Delays(std::vector<double> d, double target) {
+  if (d.empty()) return "-";
+  std::sort(d.begin(), d.end());
+  auto fmt = [](double v) {
+    if (!std::isfinite(v)) return std::string("never");
+    std::ostringstream os;
+    os << std::fixed << std::setprecision(1) << v;
+    return os.str();
+  };
+  long within = 0;
+  for (double v : d) within += v <= target + 1e-9;
+  std::ostringstream os;
+  os << "median " << fmt(d[d.size() / 2]) << " s, p95 " << fmt(d[d.size() * 95 / 100])
+     << " s; within " << fmt(target) << " s: " << Percent({within, static_cast<long>(d.size())});
+  return os.str();
+}
+
+bool SteeringFamily(const sim::Scenario& scenario, const std::string& failure) {
+  const mpc::FailureModel m = scenario.ModelOf(failure);
+  return m.wind_x() == 0 && m.wind_y() == 0 && m.yaw_drift() == 0 && m.traction() == 1;
+}
+
+}  // namespace
+
+std::string AuditMarkdown(const sim::Scenario& scenario, const AuditReport& r,
+                          const AuditOptions& options) {
+  std::ostringstream md;
+  md << "# Audit: " << scenario.name << "\n\n"
+     << r.episodes << " fresh episodes (failure labels in turn, onset uniform in ["
+     << FormatDouble(scenario.training.onset[0]) << ", " << FormatDouble(scenario.training.onset[1])
+     << "] s, seeds never used in training or calibration), policy "
+     << (options.mode == Mode::kFull ? std::string("full-") + ToString(options.uncertainty)
+                                     : std::string("dt-only"))
+     << ". Rates with Wilson 95% intervals.\n\n"
+     << "Outcomes: " << r.collided << " collided, " << r.reached_goal << " reached the goal, "
+     << r.stuck << " ended stuck (stopped for the last " << kStuckSeconds << " s).\n\n";
+  md << "## Deviation tubes\n\nShare of deployed plans that leave their tube at some step while "
+        "their controller stays deployed and their failure acts.\n\n"
+     << "| estimator | stated level | all plans | worst pair |\n|---|---|---|---|\n";
+  for (const auto& [name, pairs] : r.tube_violations) {
+    std::string worst = "-";
+    double worst_rate = -1;
+    for (const auto& [pair, rate] : pairs) {
+      if (pair.first == "*" || rate.n < 20) continue;
+      const double v = static_cast<double>(rate.k) / rate.n;
+      if (v > worst_rate) {
+        worst_rate = v;
+        worst = pair.first + "/" + pair.second + " " + Percent(rate);
+      }
+    }
+    const double level = r.tube_alpha.count(name) ? r.tube_alpha.at(name) : 0;
+    md << "| " << name << " | " << (level > 0 ? FormatDouble(level) : std::string("none")) << " | "
+       << Percent(pairs.count({"*", "*"}) ? pairs.at({"*", "*"}) : Rate{}) << " | " << worst
+       << " |\n";
+  }
+  md << "\n## Plausible sets\n\nMiscoverage level " << FormatDouble(r.plausible_alpha)
+     << " per failure; the share of clean windows whose true failure is not in the set.\n\n"
+     << "| failure | kNN (calibrated) | boundary (calibrated) |\n|---|---|---|\n";
+  for (const auto& [f, rate] : r.set_misses[0]) {
+    const auto b = r.set_misses[1].find(f);
+    md << "| " << f << " | " << Percent(rate) << " | "
+       << (b == r.set_misses[1].end() ? "-" : Percent(b->second)) << " |\n";
+  }
+  md << "\nMean set size: kNN " << std::fixed << std::setprecision(2) << r.mean_set_size[0]
+     << ", boundary " << r.mean_set_size[1] << " labels.\n\n"
+     << "The loop's own set (" << ToString(options.uncertainty)
+     << ") misses the true failure in clean windows " << Percent(r.fresh_misses)
+     << " and, held, in windows that span a switch " << Percent(r.held_misses) << ".\n\n"
+     << "Coverage against mean set size (audit-sets.csv, audit-sets.svg):\n\n"
+     << "| miscoverage | kNN coverage | kNN size | boundary coverage | boundary size |\n"
+     << "|---|---|---|---|---|\n";
+  for (std::size_t g = 0; g < r.levels.size(); ++g) {
+    md << "| " << FormatDouble(r.levels[g]) << " | " << std::setprecision(3)
+       << r.level_coverage[0][g] << " | " << std::setprecision(2) << r.level_size[0][g] << " | "
+       << std::setprecision(3) << r.level_coverage[1][g] << " | " << std::setprecision(2)
+       << r.level_size[1][g] << " |\n";
+  }
+  md << "\n## Monitor\n\nFalse alarms (a failure detected in a period before the onset): "
+     << Percent(r.false_alarms) << ", target " << FormatDouble(r.false_alarm_target) << ".\n\n"
+     << "| failure | onset to the failure in the plausible set | onset to its detection |\n"
+     << "|---|---|---|\n";
+  for (const auto& [f, d] : r.set_delays) {
+    const double target = SteeringFamily(scenario, f) ? 3.0 : 1.5;
+    md << "| " << f << " | " << Delays(d, target) << " | "
+       << Delays(r.detection_delays.at(f), target) << " |\n";
+  }
+  md << "\n## Stated levels exceeded beyond their interval\n\n";
+  if (r.exceeded.empty()) md << "None.\n";
+  for (const auto& e : r.exceeded) md << "- " << e << "\n";
+  return md.str();
+}
+
+std::string AuditCsv(const AuditReport& r) {
+  std::ostringstream os;
+  os << "metric,scope,k,n,rate,lo,hi,level\n";
+  auto row = [&](const std::string& metric, const std::string& scope, const Rate& rate,
+                 double level) {
+    const Interval i = rate.Wilson();
+    os << metric << ',' << scope << ',' << rate.k << ',' << rate.n << ','
+       << (rate.n ? FormatDouble(i.value) : "") << ',' << (rate.n ? FormatDouble(i.lo) : "") << ','
+       << (rate.n ? FormatDouble(i.hi) : "") << ',' << (level > 0 ? FormatDouble(level) : "")
+       << '\n';
+  };
+  for (const auto& [name, pairs] : r.tube_violations) {
+    const double level = r.tube_alpha.count(name) ? r.tube_alpha.at(name) : 0;
+    for (const auto& [pair, rate] : pairs) {
+      row("tube_violation_" + name, pair.first == "*" ? "all" : pair.first + "/" + pair.second,
+          rate, level);
+    }
+  }
+  for (int s = 0; s < 2; ++s) {
+    for (const auto& [f, rate] : r.set_misses[s]) {
+      row(std::string("set_miss_") + ToString(kSchemes[s]), f, rate, r.plausible_alpha);
+    }
+  }
+  row("set_miss_loop", "fresh", r.fresh_misses, r.plausible_alpha);
+  row("set_miss_loop", "held", r.held_misses, r.plausible_alpha);
+  row("false_alarm", "before_onset", r.false_alarms, r.false_alarm_target);
+  row("collision", "episodes", {r.collided, r.episodes}, 0);
+  row("goal", "episodes", {r.reached_goal, r.episodes}, 0);
+  row("stuck", "episodes", {r.stuck, r.episodes}, 0);
+  return os.str();
+}
+
+std::string AuditSetsCsv(const AuditReport& r) {
+  std::ostringstream os;
+  os << "scheme,alpha,coverage,mean_set_size\n";
+  for (int s = 0; s < 2; ++s) {
+    for (std::size_t g = 0; g < r.levels.size(); ++g) {
+      os << ToString(kSchemes[s]) << ',' << FormatDouble(r.levels[g]) << ','
+         << FormatDouble(r.level_coverage[s][g]) << ',' << FormatDouble(r.level_size[s][g]) << '\n';
+    }
+  }
+  return os.str();
+}
+
+std::string AuditSetsSvg(const AuditReport& r, const std::string& title) {
+  double max_size = 1;
+  for (const auto& v : r.level_size) {
+    for (double x : v) max_size = std::max(max_size, x);
+  }
+  SvgCanvas canvas(0, std::ceil(max_size), 0.5, 1.0, 700, 400);
+  canvas.Title(title);
+  canvas.AxisLabels("mean plausible-set size [labels]", "coverage of the true failure");
+  const std::array<SvgStyle, 2> styles{SvgStyle{"#1f77b4", "#1f77b4", 2, 1, ""},
+                                       SvgStyle{"#d62728", "#d62728", 2, 1, ""}};
+  for (int s = 0; s < 2; ++s) {
+    std::vector<std::pair<double, double>> line;
+    for (std::size_t g = 0; g < r.levels.size(); ++g) {
+      line.emplace_back(r.level_size[s][g], r.level_coverage[s][g]);
+      canvas.Marker(r.level_size[s][g], r.level_coverage[s][g], 3, styles[s]);
+    }
+    canvas.Polyline(line, styles[s]);
+    canvas.LegendEntry(std::string(ToString(kSchemes[s])) + " (calibrated)", styles[s]);
+  }
+  return canvas.ToString();
+}
+
+}  // namespace dtmr::recovery
