@@ -117,6 +117,7 @@ int RunTrain(const TrainArgs& a) {
   if (!o.bounds.IsValid(&why)) throw InputError("command line", 0, "--alpha", why);
   o.tree.max_depth = a.max_depth;
   o.tree.min_samples_leaf = a.min_leaf;
+  recovery::RequireEnoughCalibration(scenario, o);
   const auto r = TrainModel(scenario, o, a.out);
   std::cout << "trained on " << r.episodes_run << " episodes (" << r.episodes_collided
             << " collided), " << r.samples.size() << " samples; tree: " << r.tree.num_leaves()

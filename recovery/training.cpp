@@ -125,6 +125,26 @@ double ChooseNominalWeight(const trees::SampleSet& fit, const std::vector<int>& 
 
 }  // namespace
 
+void RequireEnoughCalibration(const sim::Scenario& scenario, const TrainingOptions& options) {
+  const int episodes = options.calibration_episodes > 0 ? options.calibration_episodes
+                                                        : scenario.training.calibration_episodes;
+  auto require = [&](double alpha, const std::string& key, const std::string& what) {
+    const long needed = reach::MinimumCalibrationSize(alpha);
+    if (episodes >= needed) return;
+    throw InputError("command line", 0, key,
+                     what + " at level " + FormatDouble(alpha) + " need at least " +
+                         std::to_string(needed) + " calibration episodes per failure label, got " +
+                         std::to_string(episodes) +
+                         " (raise --calibration-episodes or training.calibration_episodes)");
+  };
+  require(scenario.recovery.plausible_alpha, "--calibration-episodes",
+          "plausible sets (recovery.plausible_alpha)");
+  if (options.bounds.estimator != reach::Estimator::kMax) {
+    require(options.bounds.alpha, "--alpha",
+            std::string(reach::ToString(options.bounds.estimator)) + " deviation tubes");
+  }
+}
+
 TrainingResult Train(const sim::Scenario& scenario, const TrainingOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   TrainingResult result;

@@ -62,6 +62,13 @@ struct TrainingResult {
 
 inline constexpr double kNominalWeights[] = {1, 1.5, 2, 3, 5, 8, 13};
 
+// A conformal level a needs n >= (1 - a) / a scores per cell, else its quantile is +inf (a label
+// always plausible, an infinite tube). A cell (controller, label) gets at most one score per
+// calibration episode of its label, so fewer episodes per label can never reach the level: throws
+// InputError (naming --calibration-episodes or --alpha, and how many are needed). Train() itself
+// accepts any count (small test models) and reports the cells below the level in the manifest.
+void RequireEnoughCalibration(const sim::Scenario& scenario, const TrainingOptions& options);
+
 TrainingResult Train(const sim::Scenario& scenario, const TrainingOptions& options);
 
 // Writes MODEL_DIR: samples.csv (with a delta column), calibration.csv, windows.csv, tree.json,

@@ -304,6 +304,17 @@ int Dtmr(const std::string& args) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
+// Levels the calibration split cannot reach are refused before any episode runs (exit 2).
+TEST(TrainCommand, RefusesTooFewCalibrationEpisodesForTheLevel) {
+  const fs::path out = fs::temp_directory_path() / ("dtmr_train_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  const std::string common =
+      "train --scenario " + kScenario + " --episodes 1 --out " + out.string();
+  EXPECT_EQ(Dtmr(common + " --calibration-episodes 5"), 2);  // 19 needed at 0.05
+  EXPECT_EQ(Dtmr(common + " --alpha 0.01"), 2);              // 99 needed, 60 given
+  EXPECT_FALSE(fs::exists(out));
+}
+
 // Every sigma of a bounds.json divided by 5 (exact: the denominators are multiplied).
 std::string ShrinkBounds(const std::string& text) {
   nlohmann::json j = nlohmann::json::parse(text);
