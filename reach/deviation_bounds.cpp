@@ -203,9 +203,14 @@ void DeviationRecorder::AddPlan(const std::string& controller, const std::string
     }
     ++s.samples[j];
   }
-  // Reservoir sampling: after k plans each has been kept with probability 1 / k.
-  ++o.plans;
-  if (SplitMix(&rng_) % static_cast<std::uint64_t>(o.plans) == 0) o.drawn = std::move(dev);
+  // The joint score is a maximum over the plan's steps, so a plan cut short by a switch would
+  // score low and bias the quantile down (censoring): only plans realised over their whole
+  // horizon are drawn. Whether a plan is cut short depends on the schedule, not on its
+  // deviations, so the drawn plans stay exchangeable with a fresh plan followed to the end.
+  if (realised.size() != plan.size()) return;
+  // Reservoir sampling: after k full plans each has been kept with probability 1 / k.
+  ++o.full_plans;
+  if (SplitMix(&rng_) % static_cast<std::uint64_t>(o.full_plans) == 0) o.drawn = std::move(dev);
 }
 
 void DeviationRecorder::EndEpisode() {

@@ -22,7 +22,8 @@
 //     step j on axis a with probability >= 1 - alpha, for each (j, a) on its own, not jointly;
 //   - joint-conformal: a per-step scale s(j, a) from separate fit episodes (their max, floored),
 //     and from each calibration episode one plan per pair, drawn uniformly among that episode's
-//     plans of the pair; its score is max over j <= J and both axes of dev(j, a) / s(j, a), and
+//     plans of the pair realised over their whole horizon (a plan cut short by a switch would
+//     score low: censoring); its score is max over j <= J and both axes of dev(j, a) / s(j, a), and
 //     sigma(j, a) = q s(j, a) with q the ceil((n + 1)(1 - alpha))-th smallest of the n scores. For
 //     a fresh plan drawn the same way from a fresh episode exchangeable with the calibration
 //     episodes, P(it leaves its tube at any step j <= J, on either axis) <= alpha (split
@@ -119,7 +120,7 @@ class DeviationRecorder {
   struct Open {  // the episode being recorded, per pair
     std::vector<std::array<double, 2>> episode_max;
     std::vector<std::array<double, 2>> drawn;
-    long plans = 0;
+    long full_plans = 0;  // plans realised over their whole horizon
   };
   int horizon_steps_;
   TubeFrame frame_;

@@ -143,6 +143,19 @@ void RequireEnoughCalibration(const sim::Scenario& scenario, const TrainingOptio
     require(options.bounds.alpha, "--alpha",
             std::string(reach::ToString(options.bounds.estimator)) + " deviation tubes");
   }
+  if (options.bounds.estimator == reach::Estimator::kJointConformal) {
+    // Only plans followed over the whole horizon calibrate the joint tubes.
+    const auto& t = scenario.training;
+    for (const auto& [key, range] :
+         {std::pair{"training.dwell", t.dwell}, std::pair{"training.stop_dwell", t.stop_dwell}}) {
+      if (range[1] > scenario.horizon) continue;
+      throw InputError("scenario", 0, key,
+                       "joint-conformal tubes are calibrated on plans followed over the whole "
+                       "horizon (" +
+                           FormatDouble(scenario.horizon) + " s); segments of at most " +
+                           FormatDouble(range[1]) + " s never are");
+    }
+  }
 }
 
 TrainingResult Train(const sim::Scenario& scenario, const TrainingOptions& options) {

@@ -540,6 +540,9 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& file) {
       r.Fail(n, "recovery.p_meet_given_good", "must exceed p_meet_given_bad");
     }
   }
+  // Segment lengths default to ranges that outlast the horizon (sim/scenario.hpp).
+  s.training.dwell = {2.0, s.horizon + 2.0};
+  s.training.stop_dwell = {1.0, s.horizon + 1.0};
   if (root["training"]) {
     const YAML::Node n = root["training"];
     r.ExpectMap(n, "training",

@@ -76,9 +76,12 @@ struct TrainingSpec {
   int calibration_episodes = 40;  // calibration episodes per failure label (separate seeds)
   double start_jitter_xy = 0.1;   // uniform half-width [m]
   double start_jitter_theta = 0.05;
-  double duration = 0.0;                  // 0: the scenario's duration
-  std::array<double, 2> dwell{2.0, 6.0};  // a controller segment lasts U[dwell] seconds
-  double stop_probability = 0.15;         // a segment is the stop with this probability
+  double duration = 0.0;  // 0: the scenario's duration
+  // A controller segment lasts U[dwell] seconds, a stop U[stop_dwell] (defaults: [2, horizon + 2]
+  // and [1, horizon + 1]). Only plans whose controller stays deployed over the whole horizon
+  // calibrate the joint-conformal tubes, so both ranges must reach beyond the horizon.
+  std::array<double, 2> dwell{2.0, 6.0};
+  double stop_probability = 0.15;  // a segment is the stop with this probability
   std::array<double, 2> stop_dwell{1.0, 3.0};
   std::array<double, 2> onset{0.0, 20.0};  // the failure's onset is U[onset] seconds
 };

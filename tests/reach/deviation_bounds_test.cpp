@@ -265,18 +265,23 @@ TEST(DeviationBounds, PlanChordDeviationIsAnUpperBoundOfTheExactOne) {
   EXPECT_NEAR(d[1], 0.1 * std::sqrt(2.0), 1e-15);
 }
 
-TEST(DeviationBounds, ReservoirDrawsEachPlanOfAnEpisodeAlike) {
-  // Three plans per episode whose only deviation is their index: the drawn plan's deviation says
-  // which one was kept.
+TEST(DeviationBounds, ReservoirDrawsEachFullPlanOfAnEpisodeAlike) {
+  // Three full plans per episode whose only deviation is their index: the drawn plan's deviation
+  // says which one was kept.
   std::array<int, 3> kept{};
   const int episodes = 3000;
   DeviationRecorder rec(1);
   for (int e = 0; e < episodes; ++e) {
     rec.BeginEpisode(1000 + e);
-    for (int p = 0; p < 3; ++p) rec.AddPlan("c", "f", {{0, 0}, {1, 0}}, {{0, double(p)}});
+    for (int p = 0; p < 3; ++p) {
+      rec.AddPlan("c", "f", {{0, 0}, {1, 0}}, {{0, double(p)}, {1, double(p)}});
+      // A plan cut short (by a switch) would score low: it is never drawn.
+      rec.AddPlan("c", "f", {{0, 0}, {1, 0}}, {{0, 7.0}});
+    }
     rec.EndEpisode();
   }
   for (const auto& plan : rec.scores().begin()->second.drawn_plan) {
+    ASSERT_EQ(plan.size(), 2u);
     ++kept[static_cast<int>(std::lround(plan[0][1]))];
   }
   // Each count is Binomial(3000, 1/3): mean 1000, sd 25.8; 6 sd either side.
