@@ -27,80 +27,57 @@ double StepToBoundary(const Eigen::VectorXd& v, const Eigen::VectorXd& dv) {
   return alpha;
 }
 
-}  // namespace
+// The general sparse KKT system: the full symmetric pattern in CSC with a fixed position for
+// every source entry, AMD ordering and LDL symbolic analysis once, ldl_numeric per Factorize.
+class SparseLdlKkt final : public KktSystem {
+ public:
+  SparseLdlKkt(int n, const std::vector<int>& h_rows, const std::vector<int>& h_cols, int m_eq,
+               const std::vector<int>& a_rows, const std::vector<int>& a_cols, int m_in,
+               const std::vector<int>& g_cols, const std::vector<int>& g_begin,
+               const std::vector<int>& g_entry, double regularization);
+  SparseLdlKkt(const SparseLdlKkt&) = delete;
+  SparseLdlKkt& operator=(const SparseLdlKkt&) = delete;
 
-InteriorPointQp::InteriorPointQp(int n, const std::vector<int>& h_rows,
-                                 const std::vector<int>& h_cols, int m_eq,
-                                 const std::vector<int>& a_rows, const std::vector<int>& a_cols,
-                                 int m_in, const std::vector<int>& g_rows,
-                                 const std::vector<int>& g_cols, const std::vector<bool>& has_lower,
-                                 const std::vector<bool>& has_upper, const QpOptions& options)
-    : n_(n),
-      m_eq_(m_eq),
-      m_in_(m_in),
-      options_(options),
-      h_rows_(h_rows),
-      h_cols_(h_cols),
-      a_rows_(a_rows),
-      a_cols_(a_cols),
-      g_rows_(g_rows),
-      g_cols_(g_cols) {
-  DTMR_THROW_UNLESS(options.IsValid(), "invalid QP options");
-  DTMR_THROW_UNLESS(h_rows.size() == h_cols.size() && a_rows.size() == a_cols.size() &&
-                        g_rows.size() == g_cols.size(),
-                    "pattern row and column arrays differ in length");
-  DTMR_THROW_UNLESS(
-      static_cast<int>(has_lower.size()) == n && static_cast<int>(has_upper.size()) == n,
-      "bound masks must have " << n << " entries");
-  lower_row_.assign(n, -1);
-  upper_row_.assign(n, -1);
-  for (int i = 0; i < n; ++i) {
-    if (has_lower[i]) {
-      lower_row_[i] = m_in + static_cast<int>(bound_var_.size());
-      bound_var_.push_back(i);
-      bound_sign_.push_back(1.0);
-    }
-    if (has_upper[i]) {
-      upper_row_[i] = m_in + static_cast<int>(bound_var_.size());
-      bound_var_.push_back(i);
-      bound_sign_.push_back(-1.0);
-    }
-  }
-  m_rows_ = m_in + static_cast<int>(bound_var_.size());
-  dim_ = n + m_eq;
+  void SetMatrices(const double* hv, const double* av, const double* gv) override;
+  bool Factorize(const double* w_rows, const double* w_diag, double extra) override;
+  void Solve(double* x) override;
 
-  // General rows grouped: entries of row r are g_entry_[g_begin_[r] .. g_begin_[r + 1]).
-  g_begin_.assign(m_in + 1, 0);
-  for (int r : g_rows) {
-    DTMR_THROW_UNLESS(r >= 0 && r < m_in, "inequality row " << r << " out of range");
-    ++g_begin_[r + 1];
-  }
-  for (int r = 0; r < m_in; ++r) g_begin_[r + 1] += g_begin_[r];
-  g_entry_.resize(g_rows.size());
-  {
-    std::vector<int> next(g_begin_.begin(), g_begin_.end() - 1);
-    for (int e = 0; e < static_cast<int>(g_rows.size()); ++e) g_entry_[next[g_rows[e]]++] = e;
-  }
+ private:
+  int n_, m_eq_, m_in_, dim_;
+  double regularization_;
+  std::vector<int> kp_, ki_;
+  std::vector<double> kx_, kbase_;
+  std::vector<int> pos_h_lo_, pos_h_up_;  // H entries (upper mirror -1 on the diagonal)
+  std::vector<int> pos_a_lo_, pos_a_up_;
+  std::vector<int> pos_diag_;  // diagonal positions
+  // For every general row r and every ordered pair of its entries, the KKT position (the
+  // condensed G' W G block): pairs [pair_begin_[r], pair_begin_[r + 1]).
+  std::vector<int> pair_begin_, pair_pos_, pair_a_, pair_b_;
+  std::vector<int> lp_, parent_, lnz_, flag_, li_, pattern_, perm_, pinv_;
+  std::vector<double> lx_, dfac_, ywork_;
+  const double* gv_ = nullptr;
+};
 
-  // The KKT pattern (both triangles).
+SparseLdlKkt::SparseLdlKkt(int n, const std::vector<int>& h_rows, const std::vector<int>& h_cols,
+                           int m_eq, const std::vector<int>& a_rows, const std::vector<int>& a_cols,
+                           int m_in, const std::vector<int>& g_cols,
+                           const std::vector<int>& g_begin, const std::vector<int>& g_entry,
+                           double regularization)
+    : n_(n), m_eq_(m_eq), m_in_(m_in), dim_(n + m_eq), regularization_(regularization) {
   std::vector<std::pair<int, int>> entries;  // (col, row)
   for (int i = 0; i < dim_; ++i) entries.emplace_back(i, i);
   for (std::size_t e = 0; e < h_rows.size(); ++e) {
-    DTMR_THROW_UNLESS(h_rows[e] >= h_cols[e] && h_rows[e] < n && h_cols[e] >= 0,
-                      "Hessian entry (" << h_rows[e] << ", " << h_cols[e] << ") not lower");
     entries.emplace_back(h_cols[e], h_rows[e]);
     entries.emplace_back(h_rows[e], h_cols[e]);
   }
   for (std::size_t e = 0; e < a_rows.size(); ++e) {
-    DTMR_THROW_UNLESS(a_rows[e] >= 0 && a_rows[e] < m_eq && a_cols[e] >= 0 && a_cols[e] < n,
-                      "equality entry (" << a_rows[e] << ", " << a_cols[e] << ") out of range");
     entries.emplace_back(a_cols[e], n + a_rows[e]);
     entries.emplace_back(n + a_rows[e], a_cols[e]);
   }
   for (int r = 0; r < m_in; ++r) {
-    for (int p = g_begin_[r]; p < g_begin_[r + 1]; ++p) {
-      for (int q = g_begin_[r]; q < g_begin_[r + 1]; ++q) {
-        entries.emplace_back(g_cols[g_entry_[p]], g_cols[g_entry_[q]]);
+    for (int p = g_begin[r]; p < g_begin[r + 1]; ++p) {
+      for (int q = g_begin[r]; q < g_begin[r + 1]; ++q) {
+        entries.emplace_back(g_cols[g_entry[p]], g_cols[g_entry[q]]);
       }
     }
   }
@@ -131,11 +108,11 @@ InteriorPointQp::InteriorPointQp(int n, const std::vector<int>& h_rows,
   }
   pair_begin_.assign(m_in + 1, 0);
   for (int r = 0; r < m_in; ++r) {
-    for (int p = g_begin_[r]; p < g_begin_[r + 1]; ++p) {
-      for (int q = g_begin_[r]; q < g_begin_[r + 1]; ++q) {
-        pair_pos_.push_back(pos(g_cols[g_entry_[p]], g_cols[g_entry_[q]]));
-        pair_a_.push_back(g_entry_[p]);
-        pair_b_.push_back(g_entry_[q]);
+    for (int p = g_begin[r]; p < g_begin[r + 1]; ++p) {
+      for (int q = g_begin[r]; q < g_begin[r + 1]; ++q) {
+        pair_pos_.push_back(pos(g_cols[g_entry[p]], g_cols[g_entry[q]]));
+        pair_a_.push_back(g_entry[p]);
+        pair_b_.push_back(g_entry[q]);
       }
     }
     pair_begin_[r + 1] = static_cast<int>(pair_pos_.size());
@@ -155,15 +132,147 @@ InteriorPointQp::InteriorPointQp(int n, const std::vector<int>& h_rows,
   pattern_.resize(dim_);
   ldl_symbolic(dim_, kp_.data(), ki_.data(), lp_.data(), parent_.data(), lnz_.data(), flag_.data(),
                perm_.data(), pinv_.data());
-  lnz_total_ = lp_[dim_];
-  li_.resize(std::max(1, lnz_total_));
-  lx_.resize(std::max(1, lnz_total_));
+  const int lnz_total = lp_[dim_];
+  li_.resize(std::max(1, lnz_total));
+  lx_.resize(std::max(1, lnz_total));
   dfac_.resize(dim_);
   ywork_.resize(dim_);
+}
 
-  for (Eigen::VectorXd* v : {&d_, &rd_, &dd_, &gd_}) v->setZero(n);
+void SparseLdlKkt::SetMatrices(const double* hv, const double* av, const double* gv) {
+  gv_ = gv;
+  std::fill(kbase_.begin(), kbase_.end(), 0.0);
+  for (std::size_t e = 0; e < pos_h_lo_.size(); ++e) {
+    kbase_[pos_h_lo_[e]] += hv[e];
+    if (pos_h_up_[e] >= 0) kbase_[pos_h_up_[e]] += hv[e];
+  }
+  for (int i = 0; i < dim_; ++i) {
+    kbase_[pos_diag_[i]] += i < n_ ? regularization_ : -regularization_;
+  }
+  for (std::size_t e = 0; e < pos_a_lo_.size(); ++e) {
+    kbase_[pos_a_lo_[e]] += av[e];
+    kbase_[pos_a_up_[e]] += av[e];
+  }
+}
+
+bool SparseLdlKkt::Factorize(const double* w_rows, const double* w_diag, double extra) {
+  std::copy(kbase_.begin(), kbase_.end(), kx_.begin());
+  for (int i = 0; i < dim_; ++i) {
+    if (i < n_) {
+      kx_[pos_diag_[i]] += w_diag[i] + extra;
+    } else if (extra > 0) {
+      kx_[pos_diag_[i]] -= extra;
+    }
+  }
+  for (int r = 0; r < m_in_; ++r) {
+    const double w = w_rows[r];
+    for (int p = pair_begin_[r]; p < pair_begin_[r + 1]; ++p) {
+      kx_[pair_pos_[p]] += w * gv_[pair_a_[p]] * gv_[pair_b_[p]];
+    }
+  }
+  const int done = ldl_numeric(dim_, kp_.data(), ki_.data(), kx_.data(), lp_.data(), parent_.data(),
+                               lnz_.data(), li_.data(), lx_.data(), dfac_.data(), ywork_.data(),
+                               pattern_.data(), flag_.data(), perm_.data(), pinv_.data());
+  if (done != dim_) return false;
+  // Quasi-definite inertia: n positive pivots, m_eq negative ones.
+  int positive = 0;
+  for (int i = 0; i < dim_; ++i) {
+    if (!std::isfinite(dfac_[i])) return false;
+    if (dfac_[i] > 0) ++positive;
+  }
+  return positive == n_;
+}
+
+void SparseLdlKkt::Solve(double* x) {
+  ldl_perm(dim_, ywork_.data(), x, perm_.data());
+  ldl_lsolve(dim_, ywork_.data(), lp_.data(), li_.data(), lx_.data());
+  ldl_dsolve(dim_, ywork_.data(), dfac_.data());
+  ldl_ltsolve(dim_, ywork_.data(), lp_.data(), li_.data(), lx_.data());
+  ldl_permt(dim_, x, ywork_.data(), perm_.data());
+}
+
+}  // namespace
+
+void GroupedEntries::Build(int groups, const std::vector<int>& group_of,
+                           const std::vector<int>& index_of, bool mirror) {
+  begin.assign(groups + 1, 0);
+  const int m = static_cast<int>(group_of.size());
+  for (int e = 0; e < m; ++e) {
+    ++begin[group_of[e] + 1];
+    if (mirror && group_of[e] != index_of[e]) ++begin[index_of[e] + 1];
+  }
+  for (int i = 0; i < groups; ++i) begin[i + 1] += begin[i];
+  entry.resize(begin[groups]);
+  index.resize(begin[groups]);
+  std::vector<int> next(begin.begin(), begin.end() - 1);
+  for (int e = 0; e < m; ++e) {
+    int p = next[group_of[e]]++;
+    entry[p] = e, index[p] = index_of[e];
+    if (mirror && group_of[e] != index_of[e]) {
+      p = next[index_of[e]]++;
+      entry[p] = e, index[p] = group_of[e];
+    }
+  }
+}
+
+InteriorPointQp::InteriorPointQp(int n, const std::vector<int>& h_rows,
+                                 const std::vector<int>& h_cols, int m_eq,
+                                 const std::vector<int>& a_rows, const std::vector<int>& a_cols,
+                                 int m_in, const std::vector<int>& g_rows,
+                                 const std::vector<int>& g_cols, const std::vector<bool>& has_lower,
+                                 const std::vector<bool>& has_upper, const QpOptions& options,
+                                 std::unique_ptr<KktSystem> kkt)
+    : n_(n), m_eq_(m_eq), m_in_(m_in), options_(options), kkt_(std::move(kkt)) {
+  DTMR_THROW_UNLESS(options.IsValid(), "invalid QP options");
+  DTMR_THROW_UNLESS(h_rows.size() == h_cols.size() && a_rows.size() == a_cols.size() &&
+                        g_rows.size() == g_cols.size(),
+                    "pattern row and column arrays differ in length");
+  DTMR_THROW_UNLESS(
+      static_cast<int>(has_lower.size()) == n && static_cast<int>(has_upper.size()) == n,
+      "bound masks must have " << n << " entries");
+  for (std::size_t e = 0; e < h_rows.size(); ++e) {
+    DTMR_THROW_UNLESS(h_rows[e] >= h_cols[e] && h_rows[e] < n && h_cols[e] >= 0,
+                      "Hessian entry (" << h_rows[e] << ", " << h_cols[e] << ") not lower");
+  }
+  for (std::size_t e = 0; e < a_rows.size(); ++e) {
+    DTMR_THROW_UNLESS(a_rows[e] >= 0 && a_rows[e] < m_eq && a_cols[e] >= 0 && a_cols[e] < n,
+                      "equality entry (" << a_rows[e] << ", " << a_cols[e] << ") out of range");
+  }
+  lower_row_.assign(n, -1);
+  upper_row_.assign(n, -1);
+  for (int i = 0; i < n; ++i) {
+    if (has_lower[i]) {
+      lower_row_[i] = m_in + static_cast<int>(bound_var_.size());
+      bound_var_.push_back(i);
+      bound_sign_.push_back(1.0);
+    }
+    if (has_upper[i]) {
+      upper_row_[i] = m_in + static_cast<int>(bound_var_.size());
+      bound_var_.push_back(i);
+      bound_sign_.push_back(-1.0);
+    }
+  }
+  m_rows_ = m_in + static_cast<int>(bound_var_.size());
+  dim_ = n + m_eq;
+
+  for (std::size_t e = 0; e < g_rows.size(); ++e) {
+    DTMR_THROW_UNLESS(g_rows[e] >= 0 && g_rows[e] < m_in && g_cols[e] >= 0 && g_cols[e] < n,
+                      "inequality entry (" << g_rows[e] << ", " << g_cols[e] << ") out of range");
+  }
+  h_by_row_.Build(n, h_rows, h_cols, true);
+  a_by_row_.Build(m_eq, a_rows, a_cols, false);
+  a_by_col_.Build(n, a_cols, a_rows, false);
+  g_by_row_.Build(m_in, g_rows, g_cols, false);
+  g_by_col_.Build(n, g_cols, g_rows, false);
+  if (!kkt_) {
+    kkt_ = std::make_unique<SparseLdlKkt>(n, h_rows, h_cols, m_eq, a_rows, a_cols, m_in, g_cols,
+                                          g_by_row_.begin, g_by_row_.entry, options.regularization);
+  }
+
+  for (Eigen::VectorXd* v : {&d_, &rd_, &dd_, &w_diag_}) v->setZero(n);
   for (Eigen::VectorXd* v : {&lambda_, &rp_, &dlam_}) v->setZero(m_eq);
-  for (Eigen::VectorXd* v : {&t_, &y_, &w_, &rg_, &dt_, &dy_, &dt_aff_, &dy_aff_, &rc_, &hrow_}) {
+  for (Eigen::VectorXd* v :
+       {&t_, &y_, &w_, &rg_, &dt_, &dy_, &dt_aff_, &dy_aff_, &rc_, &q_, &hrow_}) {
     v->setZero(m_rows_);
   }
   rhs_.setZero(dim_);
@@ -172,72 +281,49 @@ InteriorPointQp::InteriorPointQp(int n, const std::vector<int>& h_rows,
   z_upper_.setZero(n);
 }
 
+void InteriorPointQp::SetWarmMultipliers(const double* lambda, const double* y_general,
+                                         const double* z_lower, const double* z_upper) {
+  for (int r = 0; r < m_eq_; ++r) lambda_[r] = lambda[r];
+  for (int r = 0; r < m_in_; ++r) y_[r] = y_general[r];
+  for (int i = 0; i < n_; ++i) {
+    if (lower_row_[i] >= 0) y_[lower_row_[i]] = z_lower[i];
+    if (upper_row_[i] >= 0) y_[upper_row_[i]] = z_upper[i];
+  }
+  solved_ = true;
+}
+
 bool InteriorPointQp::Factorize() {
   // Late iterations make W span many decades; should the factorisation lose the quasi-definite
   // inertia, it is repeated with a larger regularisation. Only the search direction changes: the
   // residuals are always computed with the true matrices.
+  w_diag_.setZero();
+  for (std::size_t b = 0; b < bound_var_.size(); ++b) {
+    w_diag_[bound_var_[b]] += w_[m_in_ + static_cast<int>(b)];
+  }
   for (const double extra : {0.0, 1e-8, 1e-6, 1e-4}) {
-    std::copy(kbase_.begin(), kbase_.end(), kx_.begin());
-    if (extra > 0) {
-      for (int i = 0; i < dim_; ++i) kx_[pos_diag_[i]] += i < n_ ? extra : -extra;
-    }
-    for (std::size_t b = 0; b < bound_var_.size(); ++b) {
-      kx_[pos_diag_[bound_var_[b]]] += w_[m_in_ + static_cast<int>(b)];
-    }
-    for (int r = 0; r < m_in_; ++r) {
-      const double w = w_[r];
-      for (int p = pair_begin_[r]; p < pair_begin_[r + 1]; ++p) {
-        kx_[pair_pos_[p]] += w * gv_[pair_a_[p]] * gv_[pair_b_[p]];
-      }
-    }
-    const int done =
-        ldl_numeric(dim_, kp_.data(), ki_.data(), kx_.data(), lp_.data(), parent_.data(),
-                    lnz_.data(), li_.data(), lx_.data(), dfac_.data(), ywork_.data(),
-                    pattern_.data(), flag_.data(), perm_.data(), pinv_.data());
-    if (done != dim_) continue;
-    // Quasi-definite inertia: n positive pivots, m_eq negative ones.
-    int positive = 0;
-    bool finite = true;
-    for (int i = 0; i < dim_; ++i) {
-      finite = finite && std::isfinite(dfac_[i]);
-      if (dfac_[i] > 0) ++positive;
-    }
-    if (finite && positive == n_) return true;
+    if (kkt_->Factorize(w_.data(), w_diag_.data(), extra)) return true;
   }
   return false;
 }
 
-void InteriorPointQp::SolveKkt(Eigen::VectorXd& x) {
-  ldl_perm(dim_, ywork_.data(), x.data(), perm_.data());
-  ldl_lsolve(dim_, ywork_.data(), lp_.data(), li_.data(), lx_.data());
-  ldl_dsolve(dim_, ywork_.data(), dfac_.data());
-  ldl_ltsolve(dim_, ywork_.data(), lp_.data(), li_.data(), lx_.data());
-  ldl_permt(dim_, x.data(), ywork_.data(), perm_.data());
-}
-
 bool InteriorPointQp::Direction(const Eigen::VectorXd& rc) {
-  // rhs = -r_d - G' ((rc + y o r_g) / t);  -r_p.
-  rhs_.head(n_) = -rd_;
-  for (int r = 0; r < m_in_; ++r) {
-    const double q = (rc[r] + y_[r] * rg_[r]) / t_[r];
-    for (int p = g_begin_[r]; p < g_begin_[r + 1]; ++p) {
-      const int e = g_entry_[p];
-      rhs_[g_cols_[e]] -= gv_[e] * q;
-    }
-  }
-  for (std::size_t b = 0; b < bound_var_.size(); ++b) {
-    const int r = m_in_ + static_cast<int>(b);
-    rhs_[bound_var_[b]] -= bound_sign_[b] * (rc[r] + y_[r] * rg_[r]) / t_[r];
+  // rhs = -r_d - G' q - (bound rows) with q = (rc + y o r_g) / t;  -r_p.
+  q_ = (rc.array() + y_.array() * rg_.array()) / t_.array();
+  for (int i = 0; i < n_; ++i) {
+    double v = -rd_[i] - g_by_col_.Sum(i, gv_, q_.data());
+    if (lower_row_[i] >= 0) v -= q_[lower_row_[i]];
+    if (upper_row_[i] >= 0) v += q_[upper_row_[i]];
+    rhs_[i] = v;
   }
   rhs_.tail(m_eq_) = -rp_;
-  SolveKkt(rhs_);
+  kkt_->Solve(rhs_.data());
   dd_ = rhs_.head(n_);
   dlam_ = -rhs_.tail(m_eq_);
   // dt = G dd + r_g, dy = -(rc + y o dt) / t.
-  dt_ = rg_;
-  for (std::size_t e = 0; e < g_rows_.size(); ++e) dt_[g_rows_[e]] += gv_[e] * dd_[g_cols_[e]];
+  for (int r = 0; r < m_in_; ++r) dt_[r] = rg_[r] + g_by_row_.Sum(r, gv_, dd_.data());
   for (std::size_t b = 0; b < bound_var_.size(); ++b) {
-    dt_[m_in_ + static_cast<int>(b)] += bound_sign_[b] * dd_[bound_var_[b]];
+    const int r = m_in_ + static_cast<int>(b);
+    dt_[r] = rg_[r] + bound_sign_[b] * dd_[bound_var_[b]];
   }
   dy_ = -(rc.array() + y_.array() * dt_.array()) / t_.array();
   return dd_.allFinite() && dlam_.allFinite() && dy_.allFinite();
@@ -246,19 +332,8 @@ bool InteriorPointQp::Direction(const Eigen::VectorXd& rc) {
 QpStatus InteriorPointQp::Solve(const double* hv, const double* g, const double* av,
                                 const double* b, const double* gv, const double* h, const double* l,
                                 const double* u) {
-  hv_ = hv, av_ = av, gv_ = gv;
-  std::fill(kbase_.begin(), kbase_.end(), 0.0);
-  for (std::size_t e = 0; e < h_rows_.size(); ++e) {
-    kbase_[pos_h_lo_[e]] += hv[e];
-    if (pos_h_up_[e] >= 0) kbase_[pos_h_up_[e]] += hv[e];
-  }
-  for (int i = 0; i < dim_; ++i) {
-    kbase_[pos_diag_[i]] += i < n_ ? options_.regularization : -options_.regularization;
-  }
-  for (std::size_t e = 0; e < a_rows_.size(); ++e) {
-    kbase_[pos_a_lo_[e]] += av[e];
-    kbase_[pos_a_up_[e]] += av[e];
-  }
+  gv_ = gv;
+  kkt_->SetMatrices(hv, av, gv);
   for (int r = 0; r < m_in_; ++r) hrow_[r] = h[r];
   for (std::size_t k = 0; k < bound_var_.size(); ++k) {
     const int i = bound_var_[k];
@@ -295,27 +370,19 @@ QpStatus InteriorPointQp::Solve(const double* hv, const double* g, const double*
   const double m_rows = std::max(1, m_rows_);
   const int max_iterations = iteration_limit_ > 0 ? iteration_limit_ : options_.max_iterations;
   for (iterations_ = 0; iterations_ < max_iterations; ++iterations_) {
-    // Residuals.
-    rd_ = gvec;
-    for (std::size_t e = 0; e < h_rows_.size(); ++e) {
-      const int r = h_rows_[e], c = h_cols_[e];
-      rd_[r] += hv[e] * d_[c];
-      if (r != c) rd_[c] += hv[e] * d_[r];
+    // Residuals: r_d = H d + g - A' lambda - G' y - z_l + z_u, r_p = A d - b, r_g = G d - t - h.
+    for (int i = 0; i < n_; ++i) {
+      double v = g[i] + h_by_row_.Sum(i, hv, d_.data()) - a_by_col_.Sum(i, av, lambda_.data()) -
+                 g_by_col_.Sum(i, gv, y_.data());
+      if (lower_row_[i] >= 0) v -= y_[lower_row_[i]];
+      if (upper_row_[i] >= 0) v += y_[upper_row_[i]];
+      rd_[i] = v;
     }
-    rp_ = -bvec;
-    for (std::size_t e = 0; e < a_rows_.size(); ++e) {
-      rp_[a_rows_[e]] += av[e] * d_[a_cols_[e]];
-      rd_[a_cols_[e]] -= av[e] * lambda_[a_rows_[e]];
-    }
-    rg_ = -t_ - hrow_;
-    for (std::size_t e = 0; e < g_rows_.size(); ++e) {
-      rg_[g_rows_[e]] += gv[e] * d_[g_cols_[e]];
-      rd_[g_cols_[e]] -= gv[e] * y_[g_rows_[e]];
-    }
+    for (int r = 0; r < m_eq_; ++r) rp_[r] = a_by_row_.Sum(r, av, d_.data()) - b[r];
+    for (int r = 0; r < m_in_; ++r) rg_[r] = g_by_row_.Sum(r, gv, d_.data()) - t_[r] - hrow_[r];
     for (std::size_t k = 0; k < bound_var_.size(); ++k) {
-      const int r = m_in_ + static_cast<int>(k), i = bound_var_[k];
-      rg_[r] += bound_sign_[k] * d_[i];
-      rd_[i] -= bound_sign_[k] * y_[r];
+      const int r = m_in_ + static_cast<int>(k);
+      rg_[r] = bound_sign_[k] * d_[bound_var_[k]] - t_[r] - hrow_[r];
     }
     const double mu = t_.dot(y_) / m_rows;
     if (!std::isfinite(mu) || !rd_.allFinite()) return QpStatus::kNotFinite;

@@ -9,13 +9,18 @@
 //   K = [ H + G' W G + rho I     A'      ]      W = diag(y / t) > 0,
 //       [ A                   -delta I   ]
 //
-// with SuiteSparse LDL: the AMD ordering and the symbolic analysis are done once in the
-// constructor, each iteration refactorises numerically (quasi-definite matrices factorise stably
-// under any symmetric permutation, so LDL needs no pivoting). Solve() allocates nothing.
-// H must be positive semidefinite (the SQP passes its Gauss-Newton Hessian).
+// by a KktSystem (kkt_system.hpp): by default SuiteSparse LDL, whose AMD ordering and symbolic
+// analysis are done once in the constructor, each iteration refactorising numerically
+// (quasi-definite matrices factorise stably under any symmetric permutation, so LDL needs no
+// pivoting); or a structure-exploiting system given by the caller (the Riccati recursion of the
+// tracking problem). Solve() allocates nothing.
+// H must be positive semidefinite (the SQP passes its convexified Hessian).
+#include <memory>
 #include <vector>
 
 #include <Eigen/Core>
+
+#include "mpc/kkt_system.hpp"
 
 namespace dtmr::mpc::internal {
 
@@ -33,15 +38,32 @@ struct QpOptions {
 
 enum class QpStatus { kSolved, kMaxIterations, kFactorizationFailed, kNotFinite };
 
+// The entries of a sparse matrix (triplet value indices) grouped by their output index, so that
+// a product is one gathered sum per output (no scattered read-modify-write chains).
+struct GroupedEntries {
+  std::vector<int> begin, entry, index;  // group i: entries [begin[i], begin[i + 1])
+  // Groups entries e by group_of[e], reading x[index_of[e]]; with `mirror`, also by index_of[e]
+  // reading x[group_of[e]] where the two differ (a symmetric matrix from one triangle).
+  void Build(int groups, const std::vector<int>& group_of, const std::vector<int>& index_of,
+             bool mirror);
+  double Sum(int i, const double* values, const double* x) const {
+    double s = 0.0;
+    for (int p = begin[i]; p < begin[i + 1]; ++p) s += values[entry[p]] * x[index[p]];
+    return s;
+  }
+};
+
 class InteriorPointQp {
  public:
   // Patterns as triplets: H lower triangle (row >= col), A (m_eq x n), G (m_in x n); duplicates
-  // are allowed and summed. has_lower/has_upper mark the variables with finite bounds.
+  // are allowed and summed. has_lower/has_upper mark the variables with finite bounds. `kkt`:
+  // the linear algebra for these patterns, or null for SuiteSparse LDL.
   InteriorPointQp(int n, const std::vector<int>& h_rows, const std::vector<int>& h_cols, int m_eq,
                   const std::vector<int>& a_rows, const std::vector<int>& a_cols, int m_in,
                   const std::vector<int>& g_rows, const std::vector<int>& g_cols,
                   const std::vector<bool>& has_lower, const std::vector<bool>& has_upper,
-                  const QpOptions& options = {});
+                  const QpOptions& options = {}, std::unique_ptr<KktSystem> kkt = nullptr);
+  // Movable, not copyable (it owns its KKT system).
 
   // Values follow the patterns' order; l and u are read only where bounds exist.
   QpStatus Solve(const double* h_values, const double* g, const double* a_values, const double* b,
@@ -53,6 +75,9 @@ class InteriorPointQp {
   void set_warm_start(bool warm) { warm_start_ = warm; }
   // Iteration budget of the next solves (0: options.max_iterations).
   void set_iteration_limit(int limit) { iteration_limit_ = limit; }
+  // Multipliers for the next warm start in place of the last QP's (sizes m_eq, m_in, n, n).
+  void SetWarmMultipliers(const double* lambda, const double* y_general, const double* z_lower,
+                          const double* z_upper);
   int iterations() const { return iterations_; }
   const Eigen::VectorXd& primal() const { return d_; }
   // Multipliers with H d + g - A' lambda - G' y - z_l + z_u = 0, y, z_l, z_u >= 0.
@@ -61,42 +86,28 @@ class InteriorPointQp {
   const Eigen::VectorXd& lower_multipliers() const { return z_lower_; }
   const Eigen::VectorXd& upper_multipliers() const { return z_upper_; }
   int kkt_dimension() const { return dim_; }
-  int factor_nonzeros() const { return lnz_total_; }
 
  private:
   bool Factorize();
-  void SolveKkt(Eigen::VectorXd& rhs);  // in place
   // Direction for complementarity target rc (per row); fills dd_, dlam_, dt_, dy_.
   bool Direction(const Eigen::VectorXd& rc);
 
   int n_, m_eq_, m_in_, m_rows_;  // m_rows_ = m_in_ + number of bounds
   QpOptions options_;
-  std::vector<int> h_rows_, h_cols_, a_rows_, a_cols_, g_rows_, g_cols_;
   // Bound rows: variable, sign (+1 lower: d >= l, -1 upper: -d >= -u).
   std::vector<int> bound_var_;
   std::vector<double> bound_sign_;
   std::vector<int> lower_row_, upper_row_;  // row of variable i's bound, or -1
-  // KKT in full symmetric CSC with fixed positions for every source entry.
   int dim_;
-  std::vector<int> kp_, ki_;
-  std::vector<double> kx_, kbase_;
-  std::vector<int> pos_h_lo_, pos_h_up_;  // H entries (upper mirror -1 on the diagonal)
-  std::vector<int> pos_a_lo_, pos_a_up_;
-  std::vector<int> pos_diag_;  // diagonal positions
-  // For every general row r, its pattern entries [g_begin_[r], g_begin_[r + 1]) and, for every
-  // ordered pair of them, the KKT position (condensed G' W G block).
-  std::vector<int> g_begin_, g_entry_, pair_begin_, pair_pos_, pair_a_, pair_b_;
-  // LDL data.
-  std::vector<int> lp_, parent_, lnz_, flag_, li_, pattern_, perm_, pinv_;
-  std::vector<double> lx_, dfac_, ywork_;
-  int lnz_total_ = 0;
+  // The products of the residuals and directions: H (both triangles) by row, A and G by row
+  // and by column.
+  GroupedEntries h_by_row_, a_by_row_, a_by_col_, g_by_row_, g_by_col_;
+  std::unique_ptr<KktSystem> kkt_;
   // Current values.
-  const double* hv_ = nullptr;
-  const double* av_ = nullptr;
   const double* gv_ = nullptr;
   // Iterates and work vectors (sized once).
-  Eigen::VectorXd d_, lambda_, t_, y_, w_;
-  Eigen::VectorXd rd_, rp_, rg_, rhs_, dd_, dlam_, dt_, dy_, dt_aff_, dy_aff_, rc_, gd_, hrow_;
+  Eigen::VectorXd d_, lambda_, t_, y_, w_, w_diag_;
+  Eigen::VectorXd rd_, rp_, rg_, rhs_, dd_, dlam_, dt_, dy_, dt_aff_, dy_aff_, rc_, q_, hrow_;
   Eigen::VectorXd y_general_, z_lower_, z_upper_;
   int iterations_ = 0;
   bool warm_start_ = false, solved_ = false;

@@ -28,6 +28,10 @@ struct SqpOptions {
   double qp_tolerance = 1e-8;
   // Floor of the eigenvalues of each stage's Hessian block (convexified exact Hessian).
   double min_eigenvalue = 1e-6;
+  // The interior point's linear algebra: the Riccati recursion over the stages (riccati_kkt.hpp)
+  // or a general sparse LDL' (SuiteSparse). Both solve the same Newton systems.
+  enum class Kkt { kRiccati, kSparseLdl };
+  Kkt kkt = Kkt::kRiccati;
   bool IsValid(std::string* why) const;
 };
 

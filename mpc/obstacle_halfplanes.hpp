@@ -14,6 +14,9 @@
 //
 // Double precision: these constraints shape the plan; they are not a safety verdict.
 // Nearest() uses scratch space: one instance must not be queried from two threads at once.
+// Edge directions, lengths and normals are computed once; Nearest() evaluates the convex parts
+// in the order of a lower bound (the distance to their bounding box) and skips those whose bound
+// exceeds the count-th distance found, which selects exactly the pieces a full scan selects.
 #include <vector>
 
 #include "geometry/map.hpp"
@@ -34,15 +37,25 @@ class ObstacleHalfPlanes {
   HalfPlane ForPiece(int piece, double px, double py, double* distance) const;
 
  private:
-  struct Piece {
-    std::vector<geometry::Point2> vertices;  // CCW; two vertices for a workspace edge
-    bool workspace_edge = false;
+  struct Edge {
+    // Start a, end b, direction d = b - a, |d|^2, unit normal (outward of a part, inward of the
+    // workspace).
+    double ax, ay, bx, by, dx, dy, len2, nx, ny;
   };
+  struct Piece {
+    std::vector<Edge> edges;  // CCW; one edge for a workspace edge
+    bool workspace_edge = false;
+    double min_x, min_y, max_x, max_y;  // bounding box of a convex part
+  };
+  // Distance from p to the piece's bounding box (0 inside): a lower bound of a convex part's
+  // distance as ForPiece computes it.
+  static double BoxDistance(const Piece& pc, double px, double py);
   std::vector<Piece> pieces_;
   double padding_;
-  mutable std::vector<double> distance_;  // scratch of Nearest
+  mutable std::vector<double> distance_, bound_;  // scratch of Nearest
   mutable std::vector<HalfPlane> scratch_;
   mutable std::vector<char> taken_;
+  mutable std::vector<int> order_;
 };
 
 }  // namespace dtmr::mpc

@@ -12,12 +12,15 @@
 #include "common/throw.hpp"
 #include "mpc/interior_point_qp.hpp"
 #include "mpc/nlp_solver.hpp"
+#include "mpc/riccati_kkt.hpp"
 
 namespace dtmr::mpc {
 namespace internal {
 namespace {
 
 constexpr double kBoundInf = 1e19;
+// Interior-point iterations granted to a first QP started from the given multipliers.
+constexpr int kWarmFirstBudget = 8;
 
 class SqpSolver final : public NlpSolver {
  public:
@@ -69,11 +72,18 @@ class SqpSolver final : public NlpSolver {
       h_ = -c_.tail(m_in_);
       l_ = lower_ - z_;
       u_ = upper_ - z_;
-      // From the second iteration on, the QP starts from the previous QP's multipliers, with a
-      // budget of the first QP's iterations; should that not suffice, it is solved cold.
-      const bool warm_qp = result.iterations > 0;
+      // The first QP starts from the given multipliers (in closed loop the previous period's,
+      // shifted: a nearly identical QP), with a budget of kWarmFirstBudget iterations; from the
+      // second iteration on, the QP starts from the previous QP's multipliers with a budget of
+      // the first QP's iterations. Should a warm start not suffice, the QP is solved cold.
+      const bool warm_first = result.iterations == 0 && s->has_multipliers;
+      if (warm_first) {
+        qp_.SetWarmMultipliers(s->lambda_eq.data(), s->lambda_in.data(), s->z_lower.data(),
+                               s->z_upper.data());
+      }
+      const bool warm_qp = result.iterations > 0 || warm_first;
       qp_.set_warm_start(warm_qp);
-      qp_.set_iteration_limit(warm_qp ? first_qp_iterations : 0);
+      qp_.set_iteration_limit(warm_first ? kWarmFirstBudget : warm_qp ? first_qp_iterations : 0);
       QpStatus qs = qp_.Solve(hess_.data(), grad_.data(), jac_.data(), b_.data(),
                               jac_.data() + split_, h_.data(), l_.data(), u_.data());
       result.inner_iterations += qp_.iterations();
@@ -84,7 +94,7 @@ class SqpSolver final : public NlpSolver {
                        h_.data(), l_.data(), u_.data());
         result.inner_iterations += qp_.iterations();
       }
-      if (!warm_qp) first_qp_iterations = std::max(4, qp_.iterations());
+      if (result.iterations == 0) first_qp_iterations = std::max(4, qp_.iterations());
       ++result.iterations;
       if (qs != QpStatus::kSolved) {
         result.status = NlpStatus::kFailed;
@@ -202,9 +212,14 @@ class SqpSolver final : public NlpSolver {
     QpOptions qo;
     qo.max_iterations = options.qp_max_iterations;
     qo.tolerance = options.qp_tolerance;
+    std::unique_ptr<KktSystem> kkt;
+    if (options.kkt == SqpOptions::Kkt::kRiccati) {
+      kkt =
+          MakeRiccatiKkt(p, p.hessian_rows(), p.hessian_cols(), ar, ac, gr, gc, qo.regularization);
+    }
     return InteriorPointQp(p.num_variables(), p.hessian_rows(), p.hessian_cols(),
                            p.num_equalities(), ar, ac, p.num_inequalities(), gr, gc, has_lo, has_up,
-                           qo);
+                           qo, std::move(kkt));
   }
 
   SqpOptions options_;

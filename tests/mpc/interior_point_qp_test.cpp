@@ -6,8 +6,10 @@
 #include <random>
 
 #include <gtest/gtest.h>
+#include <Eigen/LU>
 
 #include "mpc/nlp_solver.hpp"
+#include "mpc/riccati_kkt.hpp"
 #include "mpc/tracking_problem.hpp"
 
 // Counts heap allocations of this test binary (to check that the solve loops allocate nothing).
@@ -136,6 +138,160 @@ TEST(InteriorPointQpTest, WarmStartOnANearbyQpGivesTheSameSolutionInFewerIterati
   // An iteration limit is honoured and reported.
   cold.set_iteration_limit(2);
   EXPECT_EQ(cold.Solve(hv, g1, nullptr, nullptr, gv, h1, l1, nullptr), QpStatus::kMaxIterations);
+}
+
+// A tracking problem with obstacle rows, both acceleration limits and a previous input, and a
+// point z with multipliers, for the KKT systems below.
+struct TrackingQpCase {
+  TrackingProblem problem;
+  std::vector<double> z, lambda;
+  // lb_shift moves the half-planes' offsets (uniform in [-1, 1] + lb_shift) away from the path.
+  explicit TrackingQpCase(int n, double lb_shift = 0.0)
+      : problem(n, 0.1, Limits(), FailureModel::Compose({Loss()}), TrackingOptions{}, 3) {
+    std::mt19937 rng(17);
+    std::uniform_real_distribution<double> uni(-1, 1);
+    for (int k = 0; k <= n; ++k) {
+      ReferenceSample r;
+      r.x = 0.1 * k, r.y = 0.02 * k, r.theta = 0.2, r.v = 1.0, r.omega = 0.1;
+      problem.SetReference(k, r);
+    }
+    for (int k = 1; k <= n; ++k) {
+      for (int j = 0; j < 3; ++j) {
+        const double a = uni(rng) * M_PI;
+        problem.SetHalfPlane(k, j, HalfPlane{std::cos(a), std::sin(a), uni(rng) + lb_shift});
+      }
+    }
+    problem.SetInitialState(State(0.0, 0.1, 0.2));
+    problem.SetPreviousInput(Input(0.5, 0.1));
+    z.resize(problem.num_variables());
+    for (double& v : z) v = uni(rng);
+    lambda.resize(problem.num_equalities());
+    for (double& l : lambda) l = 5.0 * uni(rng);
+  }
+  // The Jacobian at z split into the equality and the inequality pattern (rows from 0).
+  struct Split {
+    std::vector<int> ar, ac;
+    std::vector<double> av;
+    std::vector<int> gr, gc;
+    std::vector<double> gv;
+  };
+  Split SplitJacobian() const {
+    std::vector<double> jv(problem.jacobian_nonzeros());
+    problem.JacobianValues(z.data(), jv.data());
+    const int me = problem.num_equalities();
+    Split s;
+    for (int e = 0; e < problem.jacobian_nonzeros(); ++e) {
+      const int r = problem.jacobian_rows()[e];
+      (r < me ? s.ar : s.gr).push_back(r < me ? r : r - me);
+      (r < me ? s.ac : s.gc).push_back(problem.jacobian_cols()[e]);
+      (r < me ? s.av : s.gv).push_back(jv[e]);
+    }
+    return s;
+  }
+  static RobotLimits Limits() {
+    RobotLimits l;
+    l.a_max = 1.0;
+    l.alpha_max = 2.0;
+    return l;
+  }
+  static FailureTransform Loss() {
+    FailureTransform t{FailureTransform::Type::kSpeedSteeringLoss};
+    t.gain = 0.3;
+    return t;
+  }
+};
+
+TEST(RiccatiKktTest, SolvesTheSameNewtonSystemsAsSparseLdl) {
+  // The condensed Newton system of the SQP's QP at a random point with random positive weights:
+  // the Riccati recursion and SuiteSparse LDL give the same solution, which satisfies the
+  // (unregularised) system.
+  TrackingQpCase c(12);
+  const TrackingProblem& p = c.problem;
+  const int n = p.num_variables(), me = p.num_equalities(), mi = p.num_inequalities();
+  std::vector<double> hv(p.hessian_nonzeros());
+  p.ConvexifiedHessianValues(c.z.data(), c.lambda.data(), 1e-6, hv.data());
+  const auto& [ar, ac, av, gr, gc, gv] = c.SplitJacobian();
+  const double rho = 1e-9;
+  auto riccati = MakeRiccatiKkt(p, p.hessian_rows(), p.hessian_cols(), ar, ac, gr, gc, rho);
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<double> uni(-1, 1), decades(-6, 6);
+  Eigen::VectorXd w_rows(mi), w_diag(n);
+  for (int trial = 0; trial < 5; ++trial) {
+    for (int r = 0; r < mi; ++r) w_rows[r] = std::pow(10.0, decades(rng));
+    for (int i = 0; i < n; ++i) w_diag[i] = trial % 2 ? std::pow(10.0, decades(rng)) : 0.0;
+    Eigen::VectorXd rhs(n + me);
+    for (int i = 0; i < n + me; ++i) rhs[i] = uni(rng);
+    riccati->SetMatrices(hv.data(), av.data(), gv.data());
+    ASSERT_TRUE(riccati->Factorize(w_rows.data(), w_diag.data(), 0.0));
+    Eigen::VectorXd x = rhs;
+    riccati->Solve(x.data());
+    // The residual of the system with the true matrices (delta = 0, rho on the primal).
+    Eigen::MatrixXd k = Eigen::MatrixXd::Zero(n + me, n + me);
+    for (int e = 0; e < p.hessian_nonzeros(); ++e) {
+      const int r = p.hessian_rows()[e], col = p.hessian_cols()[e];
+      k(r, col) += hv[e];
+      if (r != col) k(col, r) += hv[e];
+    }
+    for (std::size_t e = 0; e < ar.size(); ++e) {
+      k(n + ar[e], ac[e]) += av[e];
+      k(ac[e], n + ar[e]) += av[e];
+    }
+    Eigen::MatrixXd g = Eigen::MatrixXd::Zero(mi, n);
+    for (std::size_t e = 0; e < gr.size(); ++e) g(gr[e], gc[e]) += gv[e];
+    k.topLeftCorner(n, n) += g.transpose() * w_rows.asDiagonal() * g;
+    k.topLeftCorner(n, n).diagonal() += w_diag + Eigen::VectorXd::Constant(n, rho);
+    const Eigen::VectorXd residual = k * x - rhs;
+    EXPECT_LT(residual.cwiseAbs().maxCoeff(),
+              1e-8 * (1 + k.cwiseAbs().maxCoeff() * x.cwiseAbs().maxCoeff()))
+        << "trial " << trial;
+    // Against the dense solution of the same matrix.
+    const Eigen::VectorXd dense = k.lu().solve(rhs);
+    EXPECT_LT((dense - x).cwiseAbs().maxCoeff(), 1e-6 * (1 + dense.cwiseAbs().maxCoeff()))
+        << "trial " << trial;
+  }
+}
+
+TEST(RiccatiKktTest, SqpGivesTheSameSolutionWithEitherKktSystem) {
+  TrackingQpCase c(30, -1.5);
+  NlpSolution first, second;
+  for (auto [kkt, s] : {std::pair{SqpOptions::Kkt::kRiccati, &first},
+                        std::pair{SqpOptions::Kkt::kSparseLdl, &second}}) {
+    SqpOptions o;
+    o.kkt = kkt;
+    o.max_iterations = 50;
+    o.tolerance = 1e-9;
+    auto solver = MakeSqpSolver(c.problem, o);
+    s->Resize(c.problem);
+    c.problem.FillFromInputs(std::vector<Input>(30, Input(0.5, 0.1)), s->z.data());
+    const NlpResult r = solver->Solve(c.problem, s);
+    EXPECT_EQ(r.status, NlpStatus::kConverged) << r.iterations << " " << r.message;
+  }
+  EXPECT_GT(first.lambda_in.maxCoeff(), 1e-3);  // some obstacle or rate row is active
+  EXPECT_LT((first.z - second.z).cwiseAbs().maxCoeff(), 1e-7);
+  EXPECT_LT((first.lambda_eq - second.lambda_eq).cwiseAbs().maxCoeff(),
+            1e-6 * (1 + second.lambda_eq.cwiseAbs().maxCoeff()));
+}
+
+TEST(RiccatiKktTest, RejectsAPatternOutsideTheStageStructure) {
+  TrackingQpCase c(5);
+  const TrackingProblem& p = c.problem;
+  // A Hessian entry between x_1 and x_3.
+  const auto s = c.SplitJacobian();
+  std::vector<int> hr = p.hessian_rows(), hc = p.hessian_cols();
+  EXPECT_NO_THROW(MakeRiccatiKkt(p, hr, hc, s.ar, s.ac, s.gr, s.gc, 1e-9));
+  hr.push_back(TrackingProblem::StateIndex(3));
+  hc.push_back(TrackingProblem::StateIndex(1));
+  EXPECT_THROW(MakeRiccatiKkt(p, hr, hc, s.ar, s.ac, s.gr, s.gc, 1e-9), std::invalid_argument);
+  // An inequality row on the states of two stages.
+  std::vector<int> gr = s.gr, gc = s.gc;
+  gr.push_back(0);
+  gc.push_back(TrackingProblem::StateIndex(4));
+  EXPECT_THROW(MakeRiccatiKkt(p, p.hessian_rows(), p.hessian_cols(), s.ar, s.ac, gr, gc, 1e-9),
+               std::invalid_argument);
+  // A dynamics row without its identity entry.
+  std::vector<int> ar(s.ar.begin() + 1, s.ar.end()), ac(s.ac.begin() + 1, s.ac.end());
+  EXPECT_THROW(MakeRiccatiKkt(p, p.hessian_rows(), p.hessian_cols(), ar, ac, s.gr, s.gc, 1e-9),
+               std::invalid_argument);
 }
 
 TEST(InteriorPointQpTest, SqpSolveAllocatesNothing) {

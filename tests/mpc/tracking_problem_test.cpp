@@ -1,6 +1,8 @@
 #include "mpc/tracking_problem.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <numeric>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -235,6 +237,44 @@ TEST(ObstacleHalfPlanesTest, HalfPlanesSeparateTheParts) {
   EXPECT_NEAR(out[0].lb, -1.0 + pad, 1e-12);
   for (int j = 1; j < 5; ++j)
     EXPECT_NEAR(out[j].lb - (out[j].nx * 0 + out[j].ny * 0), -5 + pad, 1e-12);
+}
+
+TEST(ObstacleHalfPlanesTest, NearestSelectsExactlyWhatAFullScanSelects) {
+  // Nearest prunes convex parts by their bounding boxes; the selection (pieces, order, values)
+  // must be that of ForPiece on every piece and a stable selection by distance.
+  std::vector<geometry::Polygon2> blocks;
+  for (int i = 0; i < 10; ++i) {
+    const double x0 = -8.0 + 1.7 * i, y0 = i % 2 ? 0.4 : -2.6;
+    blocks.push_back({{x0, y0}, {x0 + 1.0, y0}, {x0 + 1.0, y0 + 2.2}, {x0 + 0.3, y0 + 2.5}});
+  }
+  blocks.push_back({{-3, 3.5}, {-2, 3.5}, {-2, 4.5}, {-3, 4.5}});  // a duplicate distance pattern
+  blocks.push_back({{2, 3.5}, {3, 3.5}, {3, 4.5}, {2, 4.5}});
+  const geometry::Map map =
+      geometry::Map::Create({{-10, -5}, {10, -5}, {10, 5}, {0, 6}, {-10, 5}}, blocks);
+  ObstacleHalfPlanes planes(map, 0.35);
+  const int m = planes.num_pieces();
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> ux(-11, 11), uy(-6, 7);
+  std::vector<HalfPlane> got(m), want(m);
+  std::vector<double> d(m);
+  for (int trial = 0; trial < 4000; ++trial) {
+    // Random points, points on the symmetry axis (ties) and points on a vertex.
+    double px = ux(rng), py = uy(rng);
+    if (trial % 7 == 0) px = 0.0, py = 4.0;
+    if (trial % 11 == 0) px = blocks[trial % 10][1].x, py = blocks[trial % 10][1].y;
+    const int count = 1 + trial % 6;
+    for (int i = 0; i < m; ++i) want[i] = planes.ForPiece(i, px, py, &d[i]);
+    std::vector<int> order(m);
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return d[a] < d[b]; });
+    planes.Nearest(px, py, count, got.data());
+    for (int j = 0; j < count; ++j) {
+      const HalfPlane& w = want[order[j]];
+      EXPECT_EQ(got[j].nx, w.nx) << trial << " " << j;
+      EXPECT_EQ(got[j].ny, w.ny) << trial << " " << j;
+      EXPECT_EQ(got[j].lb, w.lb) << trial << " " << j;
+    }
+  }
 }
 
 TEST(TrackingOptionsTest, RejectsBadWeights) {
