@@ -18,11 +18,13 @@ double MaxAbs(const Eigen::VectorXd& v) {
   return v.size() == 0 ? 0.0 : v.cwiseAbs().maxCoeff();
 }
 
-// Largest alpha in (0, 1] with v + alpha dv >= 0.
-double StepToBoundary(const Eigen::VectorXd& v, const Eigen::VectorXd& dv) {
+// Largest alpha in (0, 1] with t + alpha dt >= 0 and y + alpha dy >= 0 (same sizes).
+double StepToBoundary(const Eigen::VectorXd& t, const Eigen::VectorXd& dt, const Eigen::VectorXd& y,
+                      const Eigen::VectorXd& dy) {
   double alpha = 1.0;
-  for (Eigen::Index i = 0; i < v.size(); ++i) {
-    if (dv[i] < 0) alpha = std::min(alpha, -v[i] / dv[i]);
+  for (Eigen::Index i = 0; i < t.size(); ++i) {
+    if (dt[i] < 0) alpha = std::min(alpha, -t[i] / dt[i]);
+    if (dy[i] < 0) alpha = std::min(alpha, -y[i] / dy[i]);
   }
   return alpha;
 }
@@ -41,9 +43,19 @@ class SparseLdlKkt final : public KktSystem {
   void SetMatrices(const double* hv, const double* av, const double* gv) override;
   bool Factorize(const double* w_rows, const double* w_diag, double extra) override;
   void Solve(double* x) override;
+  void MultiplyHessian(const double* d, double* out) const override {
+    for (int i = 0; i < n_; ++i) out[i] = h_by_row_.Sum(i, d);
+  }
+  void MultiplyEquality(const double* d, double* out) const override {
+    for (int r = 0; r < m_eq_; ++r) out[r] = a_by_row_.Sum(r, d);
+  }
+  void MultiplyEqualityTransposed(const double* lambda, double* out) const override {
+    for (int i = 0; i < n_; ++i) out[i] = a_by_col_.Sum(i, lambda);
+  }
 
  private:
   int n_, m_eq_, m_in_, dim_;
+  GroupedEntries h_by_row_, a_by_row_, a_by_col_;  // H (both triangles) by row, A by row, column
   double regularization_;
   std::vector<int> kp_, ki_;
   std::vector<double> kx_, kbase_;
@@ -64,6 +76,9 @@ SparseLdlKkt::SparseLdlKkt(int n, const std::vector<int>& h_rows, const std::vec
                            const std::vector<int>& g_begin, const std::vector<int>& g_entry,
                            double regularization)
     : n_(n), m_eq_(m_eq), m_in_(m_in), dim_(n + m_eq), regularization_(regularization) {
+  h_by_row_.Build(n, h_rows, h_cols, true);
+  a_by_row_.Build(m_eq, a_rows, a_cols, false);
+  a_by_col_.Build(n, a_cols, a_rows, false);
   std::vector<std::pair<int, int>> entries;  // (col, row)
   for (int i = 0; i < dim_; ++i) entries.emplace_back(i, i);
   for (std::size_t e = 0; e < h_rows.size(); ++e) {
@@ -141,6 +156,9 @@ SparseLdlKkt::SparseLdlKkt(int n, const std::vector<int>& h_rows, const std::vec
 
 void SparseLdlKkt::SetMatrices(const double* hv, const double* av, const double* gv) {
   gv_ = gv;
+  h_by_row_.SetValues(hv);
+  a_by_row_.SetValues(av);
+  a_by_col_.SetValues(av);
   std::fill(kbase_.begin(), kbase_.end(), 0.0);
   for (std::size_t e = 0; e < pos_h_lo_.size(); ++e) {
     kbase_[pos_h_lo_[e]] += hv[e];
@@ -204,6 +222,7 @@ void GroupedEntries::Build(int groups, const std::vector<int>& group_of,
   for (int i = 0; i < groups; ++i) begin[i + 1] += begin[i];
   entry.resize(begin[groups]);
   index.resize(begin[groups]);
+  value.assign(begin[groups], 0.0);
   std::vector<int> next(begin.begin(), begin.end() - 1);
   for (int e = 0; e < m; ++e) {
     int p = next[group_of[e]]++;
@@ -259,9 +278,6 @@ InteriorPointQp::InteriorPointQp(int n, const std::vector<int>& h_rows,
     DTMR_THROW_UNLESS(g_rows[e] >= 0 && g_rows[e] < m_in && g_cols[e] >= 0 && g_cols[e] < n,
                       "inequality entry (" << g_rows[e] << ", " << g_cols[e] << ") out of range");
   }
-  h_by_row_.Build(n, h_rows, h_cols, true);
-  a_by_row_.Build(m_eq, a_rows, a_cols, false);
-  a_by_col_.Build(n, a_cols, a_rows, false);
   g_by_row_.Build(m_in, g_rows, g_cols, false);
   g_by_col_.Build(n, g_cols, g_rows, false);
   if (!kkt_) {
@@ -269,10 +285,10 @@ InteriorPointQp::InteriorPointQp(int n, const std::vector<int>& h_rows,
                                           g_by_row_.begin, g_by_row_.entry, options.regularization);
   }
 
-  for (Eigen::VectorXd* v : {&d_, &rd_, &dd_, &w_diag_}) v->setZero(n);
-  for (Eigen::VectorXd* v : {&lambda_, &rp_, &dlam_}) v->setZero(m_eq);
+  for (Eigen::VectorXd* v : {&d_, &rd_, &w_diag_, &hd_, &atl_}) v->setZero(n);
+  for (Eigen::VectorXd* v : {&lambda_, &rp_}) v->setZero(m_eq);
   for (Eigen::VectorXd* v :
-       {&t_, &y_, &w_, &rg_, &dt_, &dy_, &dt_aff_, &dy_aff_, &rc_, &q_, &hrow_}) {
+       {&t_, &y_, &w_, &inv_t_, &rg_, &dt_, &dy_, &dt_aff_, &dy_aff_, &rc_, &q_, &hrow_}) {
     v->setZero(m_rows_);
   }
   rhs_.setZero(dim_);
@@ -308,32 +324,33 @@ bool InteriorPointQp::Factorize() {
 
 bool InteriorPointQp::Direction(const Eigen::VectorXd& rc) {
   // rhs = -r_d - G' q - (bound rows) with q = (rc + y o r_g) / t;  -r_p.
-  q_ = (rc.array() + y_.array() * rg_.array()) / t_.array();
+  q_ = (rc.array() + y_.array() * rg_.array()) * inv_t_.array();
   for (int i = 0; i < n_; ++i) {
-    double v = -rd_[i] - g_by_col_.Sum(i, gv_, q_.data());
+    double v = -rd_[i] - g_by_col_.Sum(i, q_.data());
     if (lower_row_[i] >= 0) v -= q_[lower_row_[i]];
     if (upper_row_[i] >= 0) v += q_[upper_row_[i]];
     rhs_[i] = v;
   }
   rhs_.tail(m_eq_) = -rp_;
+  // Solved in place: rhs_ = [dd; -dlam] (read there, no copies).
   kkt_->Solve(rhs_.data());
-  dd_ = rhs_.head(n_);
-  dlam_ = -rhs_.tail(m_eq_);
+  const double* dd = rhs_.data();
   // dt = G dd + r_g, dy = -(rc + y o dt) / t.
-  for (int r = 0; r < m_in_; ++r) dt_[r] = rg_[r] + g_by_row_.Sum(r, gv_, dd_.data());
+  for (int r = 0; r < m_in_; ++r) dt_[r] = rg_[r] + g_by_row_.Sum(r, dd);
   for (std::size_t b = 0; b < bound_var_.size(); ++b) {
     const int r = m_in_ + static_cast<int>(b);
-    dt_[r] = rg_[r] + bound_sign_[b] * dd_[bound_var_[b]];
+    dt_[r] = rg_[r] + bound_sign_[b] * dd[bound_var_[b]];
   }
-  dy_ = -(rc.array() + y_.array() * dt_.array()) / t_.array();
-  return dd_.allFinite() && dlam_.allFinite() && dy_.allFinite();
+  dy_ = -(rc.array() + y_.array() * dt_.array()) * inv_t_.array();
+  return rhs_.allFinite() && dy_.allFinite();
 }
 
 QpStatus InteriorPointQp::Solve(const double* hv, const double* g, const double* av,
                                 const double* b, const double* gv, const double* h, const double* l,
                                 const double* u) {
-  gv_ = gv;
   kkt_->SetMatrices(hv, av, gv);
+  g_by_row_.SetValues(gv);
+  g_by_col_.SetValues(gv);
   for (int r = 0; r < m_in_; ++r) hrow_[r] = h[r];
   for (std::size_t k = 0; k < bound_var_.size(); ++k) {
     const int i = bound_var_[k];
@@ -371,15 +388,17 @@ QpStatus InteriorPointQp::Solve(const double* hv, const double* g, const double*
   const int max_iterations = iteration_limit_ > 0 ? iteration_limit_ : options_.max_iterations;
   for (iterations_ = 0; iterations_ < max_iterations; ++iterations_) {
     // Residuals: r_d = H d + g - A' lambda - G' y - z_l + z_u, r_p = A d - b, r_g = G d - t - h.
+    kkt_->MultiplyHessian(d_.data(), hd_.data());
+    kkt_->MultiplyEqualityTransposed(lambda_.data(), atl_.data());
     for (int i = 0; i < n_; ++i) {
-      double v = g[i] + h_by_row_.Sum(i, hv, d_.data()) - a_by_col_.Sum(i, av, lambda_.data()) -
-                 g_by_col_.Sum(i, gv, y_.data());
+      double v = g[i] + hd_[i] - atl_[i] - g_by_col_.Sum(i, y_.data());
       if (lower_row_[i] >= 0) v -= y_[lower_row_[i]];
       if (upper_row_[i] >= 0) v += y_[upper_row_[i]];
       rd_[i] = v;
     }
-    for (int r = 0; r < m_eq_; ++r) rp_[r] = a_by_row_.Sum(r, av, d_.data()) - b[r];
-    for (int r = 0; r < m_in_; ++r) rg_[r] = g_by_row_.Sum(r, gv, d_.data()) - t_[r] - hrow_[r];
+    kkt_->MultiplyEquality(d_.data(), rp_.data());
+    rp_ -= bvec;
+    for (int r = 0; r < m_in_; ++r) rg_[r] = g_by_row_.Sum(r, d_.data()) - t_[r] - hrow_[r];
     for (std::size_t k = 0; k < bound_var_.size(); ++k) {
       const int r = m_in_ + static_cast<int>(k);
       rg_[r] = bound_sign_[k] * d_[bound_var_[k]] - t_[r] - hrow_[r];
@@ -390,7 +409,8 @@ QpStatus InteriorPointQp::Solve(const double* hv, const double* g, const double*
     const double error = std::max(
         {MaxAbs(rd_) / scale_d, MaxAbs(rp_) / scale_p, MaxAbs(rg_) / scale_g, mu / scale_d});
     if (error <= options_.tolerance) break;
-    w_ = y_.cwiseQuotient(t_);
+    inv_t_ = t_.cwiseInverse();
+    w_ = y_.cwiseProduct(inv_t_);
     if (!Factorize()) {
       // At the very end W spans too many decades to factorise; an iterate within 100 times the
       // tolerance is accepted then (as Ipopt's acceptable level), else the QP failed.
@@ -400,18 +420,17 @@ QpStatus InteriorPointQp::Solve(const double* hv, const double* g, const double*
     // Predictor (affine scaling).
     rc_ = t_.cwiseProduct(y_);
     if (!Direction(rc_)) return QpStatus::kNotFinite;
-    const double alpha_aff = std::min(StepToBoundary(t_, dt_), StepToBoundary(y_, dy_));
+    const double alpha_aff = StepToBoundary(t_, dt_, y_, dy_);
     const double mu_aff = (t_ + alpha_aff * dt_).dot(y_ + alpha_aff * dy_) / m_rows;
     const double sigma = std::pow(mu_aff / mu, 3);
-    // Corrector with centring.
-    dt_aff_ = dt_;
-    dy_aff_ = dy_;
+    // Corrector with centring (the affine directions kept by swapping buffers).
+    dt_aff_.swap(dt_);
+    dy_aff_.swap(dy_);
     rc_ = (t_.array() * y_.array() + dt_aff_.array() * dy_aff_.array() - sigma * mu).matrix();
     if (!Direction(rc_)) return QpStatus::kNotFinite;
-    const double alpha = std::min(
-        1.0, options_.step_fraction * std::min(StepToBoundary(t_, dt_), StepToBoundary(y_, dy_)));
-    d_ += alpha * dd_;
-    lambda_ += alpha * dlam_;
+    const double alpha = std::min(1.0, options_.step_fraction * StepToBoundary(t_, dt_, y_, dy_));
+    d_ += alpha * rhs_.head(n_);
+    lambda_ -= alpha * rhs_.tail(m_eq_);
     t_ += alpha * dt_;
     y_ += alpha * dy_;
   }

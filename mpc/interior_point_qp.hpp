@@ -39,16 +39,21 @@ struct QpOptions {
 enum class QpStatus { kSolved, kMaxIterations, kFactorizationFailed, kNotFinite };
 
 // The entries of a sparse matrix (triplet value indices) grouped by their output index, so that
-// a product is one gathered sum per output (no scattered read-modify-write chains).
+// a product is one gathered sum per output (no scattered read-modify-write chains). The values
+// are copied into group order once per matrix (SetValues), so a sum reads them contiguously.
 struct GroupedEntries {
   std::vector<int> begin, entry, index;  // group i: entries [begin[i], begin[i + 1])
+  std::vector<double> value;             // value[p] = values[entry[p]] of the last SetValues
   // Groups entries e by group_of[e], reading x[index_of[e]]; with `mirror`, also by index_of[e]
   // reading x[group_of[e]] where the two differ (a symmetric matrix from one triangle).
   void Build(int groups, const std::vector<int>& group_of, const std::vector<int>& index_of,
              bool mirror);
-  double Sum(int i, const double* values, const double* x) const {
+  void SetValues(const double* values) {
+    for (std::size_t p = 0; p < entry.size(); ++p) value[p] = values[entry[p]];
+  }
+  double Sum(int i, const double* x) const {
     double s = 0.0;
-    for (int p = begin[i]; p < begin[i + 1]; ++p) s += values[entry[p]] * x[index[p]];
+    for (int p = begin[i]; p < begin[i + 1]; ++p) s += value[p] * x[index[p]];
     return s;
   }
 };
@@ -89,7 +94,7 @@ class InteriorPointQp {
 
  private:
   bool Factorize();
-  // Direction for complementarity target rc (per row); fills dd_, dlam_, dt_, dy_.
+  // Direction for complementarity target rc (per row): rhs_ = [dd; -dlam], dt_, dy_.
   bool Direction(const Eigen::VectorXd& rc);
 
   int n_, m_eq_, m_in_, m_rows_;  // m_rows_ = m_in_ + number of bounds
@@ -99,16 +104,15 @@ class InteriorPointQp {
   std::vector<double> bound_sign_;
   std::vector<int> lower_row_, upper_row_;  // row of variable i's bound, or -1
   int dim_;
-  // The products of the residuals and directions: H (both triangles) by row, A and G by row
-  // and by column.
-  GroupedEntries h_by_row_, a_by_row_, a_by_col_, g_by_row_, g_by_col_;
+  // The products with G of the residuals and directions, by row and by column (H and A: the
+  // KKT system's).
+  GroupedEntries g_by_row_, g_by_col_;
   std::unique_ptr<KktSystem> kkt_;
-  // Current values.
-  const double* gv_ = nullptr;
   // Iterates and work vectors (sized once).
-  Eigen::VectorXd d_, lambda_, t_, y_, w_, w_diag_;
-  Eigen::VectorXd rd_, rp_, rg_, rhs_, dd_, dlam_, dt_, dy_, dt_aff_, dy_aff_, rc_, q_, hrow_;
+  Eigen::VectorXd d_, lambda_, t_, y_, w_, w_diag_, inv_t_;
+  Eigen::VectorXd rd_, rp_, rg_, rhs_, dt_, dy_, dt_aff_, dy_aff_, rc_, q_, hrow_;
   Eigen::VectorXd y_general_, z_lower_, z_upper_;
+  Eigen::VectorXd hd_, atl_;  // H d and A' lambda
   int iterations_ = 0;
   bool warm_start_ = false, solved_ = false;
   int iteration_limit_ = 0;

@@ -23,6 +23,11 @@ class KktSystem {
   virtual bool Factorize(const double* w_rows, const double* w_diag, double extra) = 0;
   // Solves in place with the last factorisation: x = [r1; r2] in, [d; y] out.
   virtual void Solve(double* x) = 0;
+  // Products with the matrices of the last SetMatrices (the interior point's residuals):
+  // out = H d (both triangles, no regularisation), out = A d, out = A' lambda.
+  virtual void MultiplyHessian(const double* d, double* out) const = 0;
+  virtual void MultiplyEquality(const double* d, double* out) const = 0;
+  virtual void MultiplyEqualityTransposed(const double* lambda, double* out) const = 0;
 };
 
 }  // namespace dtmr::mpc::internal

@@ -51,6 +51,7 @@ MpcController::MpcController(std::string name, const Reference& reference, const
   solution_.Resize(problem_);
   previous_.Resize(problem_);
   stage_planes_.resize(std::max(1, problem_.obstacle_rows()));
+  rolled_.setZero(problem_.num_variables());
 }
 
 MpcController::~MpcController() = default;
@@ -229,9 +230,12 @@ Plan MpcController::Solve(const State& observed, double t) {
     plan.inputs.clear();
     warm_ = false;  // next period starts cold
   } else {
-    plan.states = problem_.Rollout(plan.inputs);
-    Eigen::VectorXd rolled(problem_.num_variables());
+    Eigen::VectorXd& rolled = rolled_;
     problem_.FillFromInputs(plan.inputs, rolled.data());
+    plan.states.resize(n + 1);
+    for (int k = 0; k <= n; ++k) {
+      plan.states[k] = rolled.segment<3>(TrackingProblem::StateIndex(k));
+    }
     plan.cost = problem_.Objective(rolled.data());
     double max_slack = 0.0;
     for (int k = 1; k <= n; ++k) max_slack = std::max(max_slack, rolled[problem_.SlackIndex(k)]);

@@ -74,6 +74,7 @@ class MpcController final : public Controller {
   bool has_previous_input_ = false;
   Input previous_input_ = Input::Zero();
   std::vector<HalfPlane> stage_planes_;
+  Eigen::VectorXd rolled_;  // the plan's rollout in the NLP layout
 };
 
 }  // namespace dtmr::mpc

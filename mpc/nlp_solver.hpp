@@ -25,7 +25,11 @@ struct SqpOptions {
   double tolerance = 1e-6;
   bool rti = false;            // real-time iteration: one QP per control period, full step
   int qp_max_iterations = 60;  // interior-point iterations per QP
-  double qp_tolerance = 1e-8;
+  // The interior point's relative tolerance; 0: the SQP's `tolerance`, which is what the KKT
+  // test of the SQP can resolve (measured: 1e-8 instead of 1e-6 costs 2.9 -> 4.7 interior-point
+  // iterations per solve and gives no fewer SQP iterations).
+  double qp_tolerance = 0.0;
+  double QpTolerance() const { return qp_tolerance > 0 ? qp_tolerance : tolerance; }
   // Floor of the eigenvalues of each stage's Hessian block (convexified exact Hessian).
   double min_eigenvalue = 1e-6;
   // The interior point's linear algebra: the Riccati recursion over the stages (riccati_kkt.hpp)

@@ -41,16 +41,16 @@ ObstacleHalfPlanes::ObstacleHalfPlanes(const geometry::Map& map, double padding)
     pieces_.push_back(pc);
   }
   distance_.resize(pieces_.size());
-  bound_.resize(pieces_.size());
   scratch_.resize(pieces_.size());
   taken_.resize(pieces_.size());
-  order_.resize(pieces_.size());
+  evaluated_.resize(pieces_.size());
+  seeds_.reserve(pieces_.size());
 }
 
-double ObstacleHalfPlanes::BoxDistance(const Piece& pc, double px, double py) {
-  const double gx = std::max({pc.min_x - px, px - pc.max_x, 0.0});
-  const double gy = std::max({pc.min_y - py, py - pc.max_y, 0.0});
-  return std::sqrt(gx * gx + gy * gy);
+double ObstacleHalfPlanes::LowerBound2(const Piece& pc, double px, double py) {
+  const double gx = std::max(std::max(pc.min_x - px, px - pc.max_x), 0.0);
+  const double gy = std::max(std::max(pc.min_y - py, py - pc.max_y), 0.0);
+  return gx * gx + gy * gy;
 }
 
 HalfPlane ObstacleHalfPlanes::ForPiece(int piece, double px, double py, double* distance) const {
@@ -101,60 +101,74 @@ void ObstacleHalfPlanes::Nearest(double px, double py, int count, HalfPlane* out
                     "count must be in [0, " << num_pieces() << "], got " << count);
   const int m = num_pieces();
   if (count == 0) return;
-  // Workspace edges always, convex parts in the order of their box bound (insertion sort: a
-  // handful of pieces), until the bound exceeds the count-th smallest distance so far. The
-  // margin covers the rounding of both sides, so a skipped part is strictly farther than every
-  // selected one and the selection equals that of a full scan (non-finite points: full scan).
-  constexpr int kMaxPruned = 64;  // the scratch list of kth() below
+  // Exact distances first for the pieces the last call selected (the previous stage's: usually
+  // the same), then for every other piece unless a lower bound of its distance exceeds the
+  // count-th smallest distance so far: the distance to the bounding box for a convex part, the
+  // signed distance to the line for a workspace edge (ForPiece returns that, or the larger
+  // distance to an endpoint). The margin covers the rounding of both sides, so a skipped piece
+  // is strictly farther than every selected one, and the selection equals that of a full scan
+  // whatever the seeds (non-finite points: full scan).
+  constexpr int kMaxPruned = 64;  // the list `top` below
   const bool finite = std::isfinite(px) && std::isfinite(py) && count <= kMaxPruned;
-  int parts = 0;
-  for (int i = 0; i < m; ++i) {
-    taken_[i] = 0;
-    distance_[i] = std::numeric_limits<double>::infinity();
-    if (pieces_[i].workspace_edge || !finite) {
-      scratch_[i] = ForPiece(i, px, py, &distance_[i]);
-      continue;
+  double top[kMaxPruned];  // the smallest distances so far, sorted
+  int filled = 0, evaluated = 0;
+  auto evaluate = [&](int i) {
+    taken_[i] = 1;
+    evaluated_[evaluated++] = i;
+    scratch_[i] = ForPiece(i, px, py, &distance_[i]);
+    const double d = distance_[i];
+    if (!finite || !(d < std::numeric_limits<double>::infinity())) return;
+    if (filled == count && !(d < top[count - 1])) return;
+    int j = filled < count ? filled++ : count - 1;
+    while (j > 0 && top[j - 1] > d) top[j] = top[j - 1], --j;
+    top[j] = d;
+  };
+  for (int i = 0; i < m; ++i) taken_[i] = 0;
+  if (!finite) {
+    for (int i = 0; i < m; ++i) evaluate(i);
+  } else {
+    for (int i : seeds_) {
+      if (i < m && !taken_[i]) evaluate(i);
     }
-    bound_[i] = BoxDistance(pieces_[i], px, py);
-    int j = parts++;
-    while (j > 0 && bound_[order_[j - 1]] > bound_[i]) order_[j] = order_[j - 1], --j;
-    order_[j] = i;
-  }
-  if (finite) {
-    // The count-th smallest distance among the evaluated pieces (count is small).
-    auto kth = [&] {
-      double top[kMaxPruned];
-      int filled = 0;
-      for (int i = 0; i < m; ++i) {
-        const double d = distance_[i];
-        if (!(d < std::numeric_limits<double>::infinity())) continue;
-        int j = std::min(filled, count);
-        if (j == count && !(d < top[count - 1])) continue;
-        if (j == count) --j;
-        while (j > 0 && top[j - 1] > d) top[j] = top[j - 1], --j;
-        top[j] = d;
-        filled = std::min(filled + 1, count);
-      }
-      return filled < count ? std::numeric_limits<double>::infinity() : top[count - 1];
-    };
-    double threshold = kth();
-    for (int r = 0; r < parts; ++r) {
-      const int i = order_[r];
-      if (bound_[i] - 1e-9 * (1.0 + bound_[i]) > threshold) break;
-      scratch_[i] = ForPiece(i, px, py, &distance_[i]);
-      if (distance_[i] < threshold) threshold = kth();
-    }
-  }
-  // Partial selection sort over the evaluated pieces (skipped ones are at +inf, beyond every
-  // evaluated one; any distance, even a non-finite one, yields `count` pieces).
-  for (int j = 0; j < count; ++j) {
-    int best = -1;
     for (int i = 0; i < m; ++i) {
       if (taken_[i]) continue;
+      if (filled == count) {
+        const double t = top[count - 1];
+        const double tm = t + 1e-9 * (1.0 + std::abs(t));  // the threshold with the margin
+        const Piece& pc = pieces_[i];
+        if (pc.workspace_edge) {
+          const Edge& e = pc.edges[0];
+          const double line = e.nx * (px - e.ax) + e.ny * (py - e.ay);
+          if (line - 1e-9 * (1.0 + std::abs(line)) > tm) continue;
+        } else {
+          // Outside the box by more than 1e-9 the part's distance is at least the box distance
+          // (and positive); compare squares.
+          const double b2 = LowerBound2(pc, px, py);
+          if (tm < 0.0 ? b2 > 1e-18 : b2 > 1e-18 && b2 > tm * tm * (1.0 + 1e-9)) continue;
+        }
+      }
+      evaluate(i);
+    }
+  }
+  // Partial selection sort over the evaluated pieces, in piece order for equal distances (any
+  // distance, even a non-finite one, yields `count` pieces).
+  for (int r = 1; r < evaluated; ++r) {  // insertion sort: a handful of indices
+    const int v = evaluated_[r];
+    int q = r;
+    while (q > 0 && evaluated_[q - 1] > v) evaluated_[q] = evaluated_[q - 1], --q;
+    evaluated_[q] = v;
+  }
+  seeds_.clear();  // capacity num_pieces(): no allocation
+  for (int j = 0; j < count; ++j) {
+    int best = -1;
+    for (int r = 0; r < evaluated; ++r) {
+      const int i = evaluated_[r];
+      if (taken_[i] == 2) continue;
       if (best < 0 || distance_[i] < distance_[best]) best = i;
     }
     out[j] = scratch_[best];
-    taken_[best] = 1;
+    taken_[best] = 2;
+    seeds_.push_back(best);
   }
 }
 

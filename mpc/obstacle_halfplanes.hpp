@@ -14,9 +14,10 @@
 //
 // Double precision: these constraints shape the plan; they are not a safety verdict.
 // Nearest() uses scratch space: one instance must not be queried from two threads at once.
-// Edge directions, lengths and normals are computed once; Nearest() evaluates the convex parts
-// in the order of a lower bound (the distance to their bounding box) and skips those whose bound
-// exceeds the count-th distance found, which selects exactly the pieces a full scan selects.
+// Edge directions, lengths and normals are computed once; Nearest() evaluates first the pieces
+// its last call selected, then skips every piece whose lower bound (the distance to a convex
+// part's bounding box, to a workspace edge's line) exceeds the count-th distance found, which
+// selects exactly the pieces a full scan selects.
 #include <vector>
 
 #include "geometry/map.hpp"
@@ -47,15 +48,16 @@ class ObstacleHalfPlanes {
     bool workspace_edge = false;
     double min_x, min_y, max_x, max_y;  // bounding box of a convex part
   };
-  // Distance from p to the piece's bounding box (0 inside): a lower bound of a convex part's
-  // distance as ForPiece computes it.
-  static double BoxDistance(const Piece& pc, double px, double py);
+  // The squared distance from p to the piece's bounding box (0 inside): a lower bound of a
+  // convex part's distance as ForPiece computes it.
+  static double LowerBound2(const Piece& pc, double px, double py);
   std::vector<Piece> pieces_;
   double padding_;
-  mutable std::vector<double> distance_, bound_;  // scratch of Nearest
+  mutable std::vector<double> distance_;  // scratch of Nearest
   mutable std::vector<HalfPlane> scratch_;
   mutable std::vector<char> taken_;
-  mutable std::vector<int> order_;
+  mutable std::vector<int> seeds_;  // the last selection, evaluated first by the next call
+  mutable std::vector<int> evaluated_;
 };
 
 }  // namespace dtmr::mpc

@@ -52,6 +52,9 @@ class RiccatiKkt final : public KktSystem {
   void SetMatrices(const double* hv, const double* av, const double* gv) override;
   bool Factorize(const double* w_rows, const double* w_diag, double extra) override;
   void Solve(double* x) override;
+  void MultiplyHessian(const double* d, double* out) const override;
+  void MultiplyEquality(const double* d, double* out) const override;
+  void MultiplyEqualityTransposed(const double* lambda, double* out) const override;
 
  private:
   Role RoleOf(int variable) const;
@@ -381,6 +384,60 @@ void RiccatiKkt::Solve(double* x) {
   for (int k = 1; k <= n; ++k) {
     const Blocks& b = work_[k];
     x[slack_[k]] = (x[slack_[k]] - b.hs.dot(Eigen::Map<const Vec3>(x + state_[k]))) / b.sigma;
+  }
+}
+
+// The products use the gathered blocks (base_ holds rho on its diagonal, taken out here) and the
+// identity entries of A, which SetMatrices checked (Factorize fails otherwise).
+void RiccatiKkt::MultiplyHessian(const double* d, double* out) const {
+  const int n = n_stages_;
+  const double rho = regularization_;
+  for (int k = 0; k <= n; ++k) {
+    const Blocks& b = base_[k];
+    const Eigen::Map<const Vec3> dx(d + state_[k]);
+    Eigen::Map<Vec3> ox(out + state_[k]);
+    if (k < n) {
+      Vec5 v;
+      v << dx, Eigen::Map<const Vec2>(d + input_[k]);
+      const Vec5 r = b.h * v - rho * v;
+      ox = r.head<3>();
+      Eigen::Map<Vec2>(out + input_[k]) = r.tail<2>();
+      if (k >= 1) {  // u_k with u_{k-1}: out_{u_k} += c u_{k-1}, out_{u_{k-1}} += c' u_k
+        Eigen::Map<Vec2>(out + input_[k]) += b.c * Eigen::Map<const Vec2>(d + input_[k - 1]);
+        Eigen::Map<Vec2>(out + input_[k - 1]) +=
+            b.c.transpose() * Eigen::Map<const Vec2>(d + input_[k]);
+      }
+    } else {
+      ox = b.h.topLeftCorner<3, 3>() * dx - rho * dx;
+    }
+    if (k >= 1) {
+      const double ds = d[slack_[k]];
+      out[slack_[k]] = (b.sigma - rho) * ds + b.hs.dot(dx);
+      ox += b.hs * ds;
+    }
+  }
+}
+
+void RiccatiKkt::MultiplyEquality(const double* d, double* out) const {
+  Eigen::Map<Vec3>(out + 0) = Eigen::Map<const Vec3>(d + state_[0]);
+  for (int k = 0; k < n_stages_; ++k) {
+    Eigen::Map<Vec3>(out + 3 * (k + 1)) = Eigen::Map<const Vec3>(d + state_[k + 1]) -
+                                          a_[k] * Eigen::Map<const Vec3>(d + state_[k]) -
+                                          b_[k] * Eigen::Map<const Vec2>(d + input_[k]);
+  }
+}
+
+void RiccatiKkt::MultiplyEqualityTransposed(const double* lambda, double* out) const {
+  const int n = n_stages_;
+  for (int k = 0; k <= n; ++k) {
+    Vec3 x = Eigen::Map<const Vec3>(lambda + 3 * k);
+    if (k < n) {
+      const Eigen::Map<const Vec3> next(lambda + 3 * (k + 1));
+      x -= a_[k].transpose() * next;
+      Eigen::Map<Vec2>(out + input_[k]) = -(b_[k].transpose() * next);
+    }
+    Eigen::Map<Vec3>(out + state_[k]) = x;
+    if (k >= 1) out[slack_[k]] = 0.0;
   }
 }
 

@@ -62,8 +62,7 @@ class SqpSolver final : public NlpSolver {
     int first_qp_iterations = 0;
     const int max_it = options_.rti ? 1 : options_.max_iterations;
     p.ObjectiveGradient(z_.data(), grad_.data());
-    p.Constraints(z_.data(), c_.data());
-    p.JacobianValues(z_.data(), jac_.data());
+    p.ConstraintsAndJacobian(z_.data(), c_.data(), jac_.data());
     for (result.iterations = 0; result.iterations < max_it;) {
       // Lagrangian f - lambda' c: HessianValues takes the coefficients of +c, hence -lambda.
       p.ConvexifiedHessianValues(z_.data(), neg_lambda_.data(), options_.min_eigenvalue,
@@ -129,8 +128,7 @@ class SqpSolver final : public NlpSolver {
       }
       // Derivatives at the new point serve the KKT test and the next QP.
       p.ObjectiveGradient(z_.data(), grad_.data());
-      p.Constraints(z_.data(), c_.data());
-      p.JacobianValues(z_.data(), jac_.data());
+      p.ConstraintsAndJacobian(z_.data(), c_.data(), jac_.data());
       if (KktSatisfied()) {
         result.status = NlpStatus::kConverged;
         break;
@@ -211,7 +209,7 @@ class SqpSolver final : public NlpSolver {
     }
     QpOptions qo;
     qo.max_iterations = options.qp_max_iterations;
-    qo.tolerance = options.qp_tolerance;
+    qo.tolerance = options.QpTolerance();
     std::unique_ptr<KktSystem> kkt;
     if (options.kkt == SqpOptions::Kkt::kRiccati) {
       kkt =
@@ -243,7 +241,7 @@ bool SqpOptions::IsValid(std::string* why) const {
   if (max_iterations < 1) return fail("max_iterations must be >= 1");
   if (!(tolerance > 0)) return fail("tolerance must be > 0");
   if (qp_max_iterations < 1) return fail("qp_max_iterations must be >= 1");
-  if (!(qp_tolerance > 0)) return fail("qp_tolerance must be > 0");
+  if (!(qp_tolerance >= 0)) return fail("qp_tolerance must be >= 0 (0: the SQP's tolerance)");
   return true;
 }
 

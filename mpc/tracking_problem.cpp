@@ -309,7 +309,10 @@ void TrackingProblem::Constraints(const double* z, double* c) const {
     const State next = DiscreteNext(model_, x, u, dt_);
     for (int i = 0; i < 3; ++i) c[3 + 3 * k + i] = z[StateIndex(k + 1) + i] - next[i];
   }
-  double* ci = c + num_equalities();
+  InequalityValues(z, c + num_equalities());
+}
+
+void TrackingProblem::InequalityValues(const double* z, double* ci) const {
   for (int k = 1; k <= n_; ++k) {
     const double px = z[StateIndex(k)], py = z[StateIndex(k) + 1], s = z[SlackIndex(k)];
     for (int j = 0; j < m_obs_; ++j) {
@@ -329,12 +332,24 @@ void TrackingProblem::Constraints(const double* z, double* c) const {
 }
 
 void TrackingProblem::JacobianValues(const double* z, double* v) const {
+  ConstraintsAndJacobian(z, nullptr, v);
+}
+
+void TrackingProblem::ConstraintsAndJacobian(const double* z, double* c, double* v) const {
+  if (c != nullptr) {
+    // The dynamics residuals come from the same step evaluation below; the rest as Constraints.
+    for (int i = 0; i < 3; ++i) c[i] = z[i] - x0_[i];
+    InequalityValues(z, c + num_equalities());
+  }
   int p = 0;
   for (int i = 0; i < 3; ++i) v[p++] = 1.0;
   for (int k = 0; k < n_; ++k) {
     const State x(z[StateIndex(k)], z[StateIndex(k) + 1], z[StateIndex(k) + 2]);
     const Input u(z[InputIndex(k)], z[InputIndex(k) + 1]);
     const DiscreteStep d = EvaluateDiscreteStep(model_, x, u, dt_, false);
+    if (c != nullptr) {
+      for (int i = 0; i < 3; ++i) c[3 + 3 * k + i] = z[StateIndex(k + 1) + i] - d.next[i];
+    }
     for (int i = 0; i < 2; ++i) {
       v[p++] = 1.0;
       v[p++] = -1.0;

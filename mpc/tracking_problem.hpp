@@ -133,6 +133,9 @@ class TrackingProblem {
   const std::vector<int>& jacobian_rows() const { return jac_rows_; }
   const std::vector<int>& jacobian_cols() const { return jac_cols_; }
   void JacobianValues(const double* z, double* values) const;
+  // Constraints and JacobianValues together, from one evaluation of each stage's step (the same
+  // values as the two separately).
+  void ConstraintsAndJacobian(const double* z, double* c, double* values) const;
 
   // Hessian of the Lagrangian sigma f + sum lambda_i c_i (lower triangle, row >= col), fixed
   // pattern. Only the equalities are curved; lambda_eq == nullptr gives sigma times the constant
@@ -157,7 +160,8 @@ class TrackingProblem {
   double RequiredSlack(int k, double px, double py) const;
 
  private:
-  int HessianEntry(int r, int c);  // registers (r, c) at build time
+  int HessianEntry(int r, int c);                            // registers (r, c) at build time
+  void InequalityValues(const double* z, double* ci) const;  // the inequality part of Constraints
 
   int n_;
   double dt_;

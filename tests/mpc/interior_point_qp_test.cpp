@@ -248,6 +248,23 @@ TEST(RiccatiKktTest, SolvesTheSameNewtonSystemsAsSparseLdl) {
     const Eigen::VectorXd dense = k.lu().solve(rhs);
     EXPECT_LT((dense - x).cwiseAbs().maxCoeff(), 1e-6 * (1 + dense.cwiseAbs().maxCoeff()))
         << "trial " << trial;
+    // The products of the residuals: H d, A d, A' lambda with the true matrices.
+    const Eigen::VectorXd d = rhs.head(n), lambda = rhs.tail(me);
+    Eigen::VectorXd hd(n), ad(me), atl(n);
+    riccati->MultiplyHessian(d.data(), hd.data());
+    riccati->MultiplyEquality(d.data(), ad.data());
+    riccati->MultiplyEqualityTransposed(lambda.data(), atl.data());
+    Eigen::MatrixXd h = Eigen::MatrixXd::Zero(n, n), a = Eigen::MatrixXd::Zero(me, n);
+    for (int e = 0; e < p.hessian_nonzeros(); ++e) {
+      const int r = p.hessian_rows()[e], col = p.hessian_cols()[e];
+      h(r, col) += hv[e];
+      if (r != col) h(col, r) += hv[e];
+    }
+    for (std::size_t e = 0; e < ar.size(); ++e) a(ar[e], ac[e]) += av[e];
+    EXPECT_LT((hd - h * d).cwiseAbs().maxCoeff(), 1e-12 * (1 + h.cwiseAbs().maxCoeff()));
+    EXPECT_LT((ad - a * d).cwiseAbs().maxCoeff(), 1e-12 * (1 + a.cwiseAbs().maxCoeff()));
+    EXPECT_LT((atl - a.transpose() * lambda).cwiseAbs().maxCoeff(),
+              1e-12 * (1 + a.cwiseAbs().maxCoeff()));
   }
 }
 

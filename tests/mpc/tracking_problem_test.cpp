@@ -167,6 +167,16 @@ TEST_F(ProblemTest, JacobianAndHessianMatchFiniteDifferences) {
   }
 }
 
+TEST_F(ProblemTest, ConstraintsAndJacobianTogetherEqualsThemSeparately) {
+  const int m = problem_.num_equalities() + problem_.num_inequalities();
+  std::vector<double> c1(m), c2(m), j1(problem_.jacobian_nonzeros()), j2(j1.size());
+  problem_.Constraints(z_.data(), c1.data());
+  problem_.JacobianValues(z_.data(), j1.data());
+  problem_.ConstraintsAndJacobian(z_.data(), c2.data(), j2.data());
+  EXPECT_EQ(c1, c2);
+  EXPECT_EQ(j1, j2);
+}
+
 TEST_F(ProblemTest, ConvexifiedHessianIsExactWhereBlocksArePsdAndPsdOtherwise) {
   const int n = problem_.num_variables(), nnz = problem_.hessian_nonzeros();
   auto dense = [&](const std::vector<double>& v) {
