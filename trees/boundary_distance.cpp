@@ -1,5 +1,6 @@
 #include "trees/boundary_distance.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -31,35 +32,49 @@ BoundaryDistanceQuery::BoundaryDistanceQuery(const DecisionTree& tree, const Met
     const auto& boxes = partition_.Boxes(c);
     std::vector<int> box_of_leaf(nodes.size(), -1);
     for (std::size_t b = 0; b < boxes.size(); ++b) box_of_leaf[boxes[b].leaf] = static_cast<int>(b);
+    // Whether tree node n has a non-empty region for controller c, and its labels.
+    std::vector<std::uint64_t> labels(nodes.size(), 0);
+    std::function<std::uint64_t(int)> collect = [&](int n) -> std::uint64_t {
+      const TreeNode& t = nodes[n];
+      std::uint64_t m = 0;
+      if (t.is_leaf()) {
+        m = box_of_leaf[n] >= 0 ? std::uint64_t{1} << t.label : 0;
+      } else if (t.feature == kControllerFeature) {
+        m = collect(((t.left_controllers >> c) & 1u) ? t.left : t.right);
+      } else {
+        m = collect(t.left) | collect(t.right);
+      }
+      return labels[n] = m;
+    };
+    collect(0);
+    // Preorder, empty subtrees and controller splits removed: the left child of an inner node
+    // is the next node.
     Specialised& s = specialised_[c];
-    // Returns the index of the specialised node for tree node n, -1 if its region is empty.
-    std::function<int(int)> build = [&](int n) -> int {
+    std::function<void(int)> emit = [&](int n) {
       const TreeNode& t = nodes[n];
       if (t.is_leaf()) {
-        if (box_of_leaf[n] < 0) return -1;
         Node leaf;
-        leaf.box = box_of_leaf[n];
-        leaf.labels = std::uint64_t{1} << t.label;
+        leaf.child = box_of_leaf[n];
+        leaf.labels = labels[n];
         s.nodes.push_back(leaf);
-        return static_cast<int>(s.nodes.size()) - 1;
+        return;
       }
       if (t.feature == kControllerFeature)
-        return build(((t.left_controllers >> c) & 1u) ? t.left : t.right);
-      const int l = build(t.left);
-      const int r = build(t.right);
-      if (l < 0) return r;
-      if (r < 0) return l;
+        return emit(((t.left_controllers >> c) & 1u) ? t.left : t.right);
+      if (labels[t.left] == 0) return emit(t.right);
+      if (labels[t.right] == 0) return emit(t.left);
+      const int self = static_cast<int>(s.nodes.size());
       Node inner;
       inner.axis = t.feature;
       inner.threshold = t.threshold;
-      inner.left = l;
-      inner.right = r;
-      inner.labels = s.nodes[l].labels | s.nodes[r].labels;
+      inner.labels = labels[n];
       s.nodes.push_back(inner);
-      return static_cast<int>(s.nodes.size()) - 1;
+      emit(t.left);
+      s.nodes[self].child = static_cast<int>(s.nodes.size());
+      emit(t.right);
     };
-    s.root = build(0);
-    DTMR_THROW_UNLESS(s.root >= 0, "controller " << c << " has no non-empty leaf");
+    DTMR_THROW_UNLESS(labels[0] != 0, "controller " << c << " has no non-empty leaf");
+    emit(0);
   }
 }
 
@@ -71,180 +86,208 @@ double BoundaryDistanceQuery::BoxRaw(const double* x, const LeafBox& box) const 
   return internal::Combine(metric_.kind, t[0], t[1], t[2]);
 }
 
-void BoundaryDistanceQuery::Visit(const Specialised& s, const std::vector<LeafBox>& boxes, int n,
-                                  const double* x, std::array<double, kNumAxes> lo,
-                                  std::array<double, kNumAxes> hi,
-                                  std::array<double, kNumAxes> terms, BoundaryResult* out) const {
-  const Node& node = s.nodes[n];
-  double* best = out->label_distance.data();
-  if (node.axis < 0) {
-    const LeafBox& box = boxes[node.box];
-    const double d = BoxRaw(x, box);
-    if (d < best[box.label]) {
-      best[box.label] = d;
-      out->nearest_box[box.label] = node.box;
-    }
-    return;
-  }
-  const double bound = internal::Combine(metric_.kind, terms[0], terms[1], terms[2]);
-  bool useful = false;
-  for (std::uint64_t m = node.labels; m != 0; m &= m - 1)
-    if (bound < best[__builtin_ctzll(m)]) {
-      useful = true;
-      break;
-    }
-  if (!useful) return;
-  const int a = node.axis;
-  const double t = node.threshold;
-  std::array<double, kNumAxes> left_hi = hi, right_lo = lo;
-  left_hi[a] = std::min(hi[a], t);
-  right_lo[a] = std::max(lo[a], t);
-  std::array<double, kNumAxes> left_terms = terms, right_terms = terms;
-  left_terms[a] = internal::AxisTerm(metric_.kind, metric_.weights[a],
-                                     internal::AxisGap(a, x[a], lo[a], left_hi[a]));
-  right_terms[a] = internal::AxisTerm(metric_.kind, metric_.weights[a],
-                                      internal::AxisGap(a, x[a], right_lo[a], hi[a]));
-  if (x[a] <= t) {
-    Visit(s, boxes, node.left, x, lo, left_hi, left_terms, out);
-    Visit(s, boxes, node.right, x, right_lo, hi, right_terms, out);
-  } else {
-    Visit(s, boxes, node.right, x, right_lo, hi, right_terms, out);
-    Visit(s, boxes, node.left, x, lo, left_hi, left_terms, out);
-  }
+namespace {
+
+// The per-axis term and its combination for a metric fixed at compile time (the same operations
+// as internal::AxisTerm and internal::Combine, so the values are bit for bit the brute force's).
+template <MetricKind kKind>
+inline double Term(double weight, double gap) {
+  const double g = weight * gap;
+  return kKind == MetricKind::kL2 ? g * g : g;
+}
+template <MetricKind kKind>
+inline double Combine(const double* t) {
+  return kKind == MetricKind::kL2 ? t[0] + t[1] + t[2] : std::max(t[0], std::max(t[1], t[2]));
 }
 
+// Labels with a code <= `label` (all labels for 63).
+inline std::uint64_t UpTo(int label) {
+  return label >= 63 ? ~std::uint64_t{0} : (std::uint64_t{2} << label) - 1;
+}
+
+}  // namespace
+
+// One search: the query point, the region of the node being visited (restored on return) and
+// the per-axis terms of its bound, and what is sought:
+//  - kNearestOther (Query): the nearest box of another label (ties: lowest label code, then
+//    lowest box index) and the labels within `limit`;
+//  - kAllLabels (QueryAllLabels): per label the nearest box (ties: lowest box index).
+template <MetricKind kKind, bool kAllLabels>
 struct BoundaryDistanceQuery::Search {
+  const Node* nodes;
   const double* x;
+  const double* w;
   std::uint64_t own_bit;
-  double limit;  // raw (squared for L2) conservative radius
-  double best = std::numeric_limits<double>::infinity();  // raw, nearest other label
-  int best_label = -1;
-  int best_box = -1;
-  std::uint64_t within;
-  bool Useful(std::uint64_t labels, double bound) const;
-};
+  double lo[kNumAxes], hi[kNumAxes], terms[kNumAxes];
+  // kNearestOther
+  double limit = 0, best = std::numeric_limits<double>::infinity();
+  int best_label = -1, best_box = -1;
+  std::uint64_t within = 0;
+  // kAllLabels (the result's arrays)
+  double* label_best = nullptr;
+  int* label_box = nullptr;
 
-// Whether a region with this bound may improve the search: a nearer other label (or an equally
-// near one with a lower code), or a label not yet known to be within the radius.
-inline bool BoundaryDistanceQuery::Search::Useful(std::uint64_t labels, double bound) const {
-  const std::uint64_t others = labels & ~own_bit;
-  if (others == 0) return false;
-  if (bound < best) return true;
-  if (bound == best && best_label >= 0 && (others & ((std::uint64_t{1} << best_label) - 1)))
-    return true;
-  return (others & ~within) != 0 && bound <= limit;
-}
-
-// Depth-first, near child first; lo/hi/terms describe node n's region and are restored on return.
-// The caller has checked that node n is useful. At a leaf the region is the leaf's box, so the
-// bound is its distance (the same operations as BoxRaw, bit for bit).
-void BoundaryDistanceQuery::VisitNearest(const Specialised& s, int n, double* lo, double* hi,
-                                         double* terms, Search* q) const {
-  const Node& node = s.nodes[n];
-  const MetricKind kind = metric_.kind;
-  if (node.axis < 0) {
-    const double d = internal::Combine(kind, terms[0], terms[1], terms[2]);
-    const int label = __builtin_ctzll(node.labels);
-    if (d <= q->limit) q->within |= node.labels;
-    if (d < q->best || (d == q->best && label < q->best_label)) {
-      q->best = d;
-      q->best_label = label;
-      q->best_box = node.box;
+  // Whether a region with this bound and labels may change the result. Equal bounds count, as
+  // an equal distance may still win a tie.
+  bool Useful(std::uint64_t labels, double bound) const {
+    const std::uint64_t others = labels & ~own_bit;
+    if (others == 0) return false;
+    if constexpr (kAllLabels) {
+      for (std::uint64_t m = others; m != 0; m &= m - 1)
+        if (bound <= label_best[__builtin_ctzll(m)]) return true;
+      return false;
+    } else {
+      if (bound < best) return true;
+      if (bound == best && best_label >= 0 && (others & UpTo(best_label))) return true;
+      return (others & ~within) != 0 && bound <= limit;
     }
-    return;
   }
-  const int a = node.axis;
-  const double t = node.threshold, p = q->x[a];
-  const double old_lo = lo[a], old_hi = hi[a], old_term = terms[a], w = metric_.weights[a];
-  const bool near_left = p <= t;
-  for (int side = 0; side < 2; ++side) {
-    const bool left = (side == 0) == near_left;
-    if (left)
-      hi[a] = std::min(old_hi, t), lo[a] = old_lo;
-    else
-      lo[a] = std::max(old_lo, t), hi[a] = old_hi;
-    terms[a] = internal::AxisTerm(kind, w, internal::AxisGap(a, p, lo[a], hi[a]));
-    const int child = left ? node.left : node.right;
-    if (q->Useful(s.nodes[child].labels, internal::Combine(kind, terms[0], terms[1], terms[2])))
-      VisitNearest(s, child, lo, hi, terms, q);
+
+  void Leaf(const Node& node) {
+    const double d = Combine<kKind>(terms);
+    const int label = __builtin_ctzll(node.labels), box = node.child;
+    if constexpr (kAllLabels) {
+      if (d < label_best[label] || (d == label_best[label] && box < label_box[label]))
+        label_best[label] = d, label_box[label] = box;
+    } else {
+      if (d <= limit) within |= node.labels;
+      if (d < best ||
+          (d == best && (label < best_label || (label == best_label && box < best_box)))) {
+        best = d, best_label = label, best_box = box;
+      }
+    }
   }
-  lo[a] = old_lo;
-  hi[a] = old_hi;
-  terms[a] = old_term;
-}
+
+  // Depth-first, near child first; the caller has checked that node n is useful. At a leaf the
+  // region is the leaf's box, so the bound is its distance (BoxRaw's operations, bit for bit).
+  void Visit(int n) {
+    const Node& node = nodes[n];
+    if (node.axis < 0) return Leaf(node);
+    const int a = node.axis;
+    const double t = node.threshold, p = x[a];
+    const double old_lo = lo[a], old_hi = hi[a], old_term = terms[a];
+    // An inner node's split lies strictly inside its region (an empty side was removed), so the
+    // children's intervals are [lo, t] and [t, hi]. On a line axis the child on p's side keeps
+    // the node's gap and the other one's gap is |p - t|: AxisGap's values, bit for bit.
+    const bool near_left = p <= t;
+    const int near = near_left ? n + 1 : node.child, far = near_left ? node.child : n + 1;
+    (near_left ? hi[a] : lo[a]) = t;
+    if (a == 2) terms[a] = Term<kKind>(w[a], internal::AxisGap(a, p, lo[a], hi[a]));
+    if (Useful(nodes[near].labels, Combine<kKind>(terms))) Visit(near);
+    lo[a] = near_left ? t : old_lo;
+    hi[a] = near_left ? old_hi : t;
+    terms[a] = a == 2 ? Term<kKind>(w[a], internal::AxisGap(a, p, lo[a], hi[a]))
+                      : Term<kKind>(w[a], near_left ? t - p : p - t);
+    if (Useful(nodes[far].labels, Combine<kKind>(terms))) Visit(far);
+    lo[a] = old_lo;
+    hi[a] = old_hi;
+    terms[a] = old_term;
+  }
+
+  // Descends to x's leaf as Predict does (same thresholds, same path; x stays inside the region,
+  // so every term on the path is 0), noting each far sibling; then searches the siblings from the
+  // deepest (usually nearest) up, each with its region: the path region at its depth (restored
+  // level by level) narrowed to its side. Returns x's box.
+  int Run() {
+    const double inf = std::numeric_limits<double>::infinity();
+    struct Level {
+      int sibling, axis;
+      bool left_taken;
+      double threshold, saved;
+    };
+    constexpr int kMaxDepth = 256;
+    Level path[kMaxDepth];
+    int depth = 0;
+    lo[0] = lo[1] = -inf, lo[2] = -std::numbers::pi;
+    hi[0] = hi[1] = inf, hi[2] = std::numbers::pi;
+    terms[0] = terms[1] = terms[2] = 0.0;
+    int n = 0;
+    while (nodes[n].axis >= 0) {
+      const Node& node = nodes[n];
+      const int a = node.axis;
+      const double t = node.threshold;
+      const bool left = x[a] <= t;
+      if (depth < kMaxDepth) {
+        Level& f = path[depth++];
+        f.sibling = left ? node.child : n + 1;
+        f.axis = a, f.left_taken = left, f.threshold = t;
+        f.saved = left ? hi[a] : lo[a];
+      }
+      (left ? hi[a] : lo[a]) = t;
+      n = left ? n + 1 : node.child;
+    }
+    const int own_box = nodes[n].child;
+    own_bit = nodes[n].labels;
+    if (depth == kMaxDepth) {
+      FromRoot();  // deeper than the fixed path (not for trees of sane depth)
+      return own_box;
+    }
+    for (int k = depth - 1; k >= 0; --k) {
+      const Level& f = path[k];
+      const int a = f.axis;
+      // The region at level k: undo its narrowing on the path, then narrow to the sibling's side;
+      // the other axes' terms are 0 (x is inside the region).
+      (f.left_taken ? hi[a] : lo[a]) = f.saved;
+      const std::uint64_t labels = nodes[f.sibling].labels;
+      if ((labels & ~own_bit) == 0) continue;
+      // As in Visit: the sibling's interval is [t, hi] or [lo, t], its line gap |x - t|.
+      const double region = f.left_taken ? lo[a] : hi[a];
+      const double sib_lo = f.left_taken ? f.threshold : lo[a];
+      const double sib_hi = f.left_taken ? hi[a] : f.threshold;
+      const double term =
+          a == 2 ? Term<kKind>(w[a], internal::AxisGap(a, x[a], sib_lo, sib_hi))
+                 : Term<kKind>(w[a], f.left_taken ? f.threshold - x[a] : x[a] - f.threshold);
+      if (!Useful(labels, term)) continue;
+      lo[a] = sib_lo, hi[a] = sib_hi;
+      terms[a] = term;
+      Visit(f.sibling);
+      terms[a] = 0.0;
+      (f.left_taken ? lo[a] : hi[a]) = region;
+    }
+    return own_box;
+  }
+
+  // The plain search from the root (own_bit set by the caller).
+  void FromRoot() {
+    const double inf = std::numeric_limits<double>::infinity();
+    lo[0] = lo[1] = -inf, lo[2] = -std::numbers::pi;
+    hi[0] = hi[1] = inf, hi[2] = std::numbers::pi;
+    terms[0] = terms[1] = terms[2] = 0.0;
+    if (Useful(nodes[0].labels, 0.0)) Visit(0);
+  }
+};
 
 void BoundaryDistanceQuery::Query(const double* x, int controller, double radius,
                                   BoundaryResult* out) const {
   DTMR_THROW_UNLESS(controller >= 0 && controller < tree_.num_controllers(),
                     "controller code " << controller);
+  if (metric_.kind == MetricKind::kL2)
+    QueryNearest<MetricKind::kL2>(x, controller, radius, out);
+  else
+    QueryNearest<MetricKind::kLinf>(x, controller, radius, out);
+}
+
+template <MetricKind kKind>
+void BoundaryDistanceQuery::QueryNearest(const double* x, int controller, double radius,
+                                         BoundaryResult* out) const {
   const double inf = std::numeric_limits<double>::infinity();
-  const Specialised& s = specialised_[controller];
-  // Descend to x's leaf as Predict does (same thresholds, same path as Leaf(); x stays inside the
-  // region, so every term on the path is 0), setting aside each far sibling with its region and
-  // bound; then search the siblings from the deepest (usually nearest) up, pruning with the
-  // bounds found so far.
-  struct Pending {
-    int node;
-    double bound;
-    double lo[kNumAxes], hi[kNumAxes], terms[kNumAxes];
-  };
-  constexpr int kMaxPending = 256;
-  Pending pending[kMaxPending];
-  int top = 0;
-  double lo[kNumAxes] = {-inf, -inf, -std::numbers::pi};
-  double hi[kNumAxes] = {inf, inf, std::numbers::pi};
-  int n = s.root;
-  while (s.nodes[n].axis >= 0) {
-    const Node& node = s.nodes[n];
-    const int a = node.axis;
-    const double t = node.threshold;
-    const bool left = x[a] <= t;
-    if (top < kMaxPending) {
-      Pending& f = pending[top++];
-      for (int i = 0; i < kNumAxes; ++i) f.lo[i] = lo[i], f.hi[i] = hi[i], f.terms[i] = 0.0;
-      if (left)
-        f.node = node.right, f.lo[a] = std::max(lo[a], t);
-      else
-        f.node = node.left, f.hi[a] = std::min(hi[a], t);
-      f.terms[a] = internal::AxisTerm(metric_.kind, metric_.weights[a],
-                                      internal::AxisGap(a, x[a], f.lo[a], f.hi[a]));
-      f.bound = f.terms[a];  // the other terms are 0 (for L2 and L-infinity alike)
-    }
-    if (left)
-      hi[a] = std::min(hi[a], t), n = node.left;
-    else
-      lo[a] = std::max(lo[a], t), n = node.right;
-  }
-  const LeafBox& own = partition_.Boxes(controller)[s.nodes[n].box];
-  out->leaf = own.leaf;
-  out->label = own.label;
-  out->label_distance.clear();
-  out->nearest_box.clear();
-  Search q;
+  Search<kKind, false> q;
+  q.nodes = specialised_[controller].nodes.data();
   q.x = x;
-  q.own_bit = std::uint64_t{1} << own.label;
+  q.w = metric_.weights.data();
   const double limit = radius * (1 + 16 * std::numeric_limits<double>::epsilon());
-  q.limit = metric_.kind == MetricKind::kL2
+  q.limit = kKind == MetricKind::kL2
                 ? limit * limit * (1 + 4 * std::numeric_limits<double>::epsilon())
                 : limit;
-  q.within = q.own_bit;
-  if (top == kMaxPending) {
-    // Deeper than the fixed stack (not for trees of sane depth): plain search from the root.
-    double rlo[kNumAxes] = {-inf, -inf, -std::numbers::pi};
-    double rhi[kNumAxes] = {inf, inf, std::numbers::pi};
-    double terms[kNumAxes] = {0.0, 0.0, 0.0};
-    if (q.Useful(s.nodes[s.root].labels, 0.0)) VisitNearest(s, s.root, rlo, rhi, terms, &q);
-  } else {
-    // n is x's own leaf: its label is the predicted one, nothing to record.
-    while (top > 0) {
-      Pending& f = pending[--top];
-      if (q.Useful(s.nodes[f.node].labels, f.bound))
-        VisitNearest(s, f.node, f.lo, f.hi, f.terms, &q);
-    }
-  }
-  out->within_radius = q.within;
+  const int own = q.Run();
+  const LeafBox& box = partition_.Boxes(controller)[own];
+  out->leaf = box.leaf;
+  out->label = box.label;
+  out->label_distance.clear();
+  out->nearest_box.clear();
+  out->within_radius = q.within | q.own_bit;
   out->nearest_other_label = q.best_label;
-  out->distance = q.best_label < 0 ? inf : internal::Finish(metric_.kind, q.best);
+  out->distance = q.best_label < 0 ? inf : internal::Finish(kKind, q.best);
   out->witness = {x[0], x[1], x[2]};
   out->witness_verified = false;
   if (q.best_label >= 0) SetWitness(x, controller, q.best_box, out);
@@ -254,14 +297,28 @@ void BoundaryDistanceQuery::QueryAllLabels(const double* x, int controller,
                                            BoundaryResult* out) const {
   DTMR_THROW_UNLESS(controller >= 0 && controller < tree_.num_controllers(),
                     "controller code " << controller);
+  if (metric_.kind == MetricKind::kL2)
+    QueryAll<MetricKind::kL2>(x, controller, out);
+  else
+    QueryAll<MetricKind::kLinf>(x, controller, out);
+}
+
+template <MetricKind kKind>
+void BoundaryDistanceQuery::QueryAll(const double* x, int controller, BoundaryResult* out) const {
   const double inf = std::numeric_limits<double>::infinity();
   out->label_distance.assign(tree_.num_labels(), inf);
   out->nearest_box.assign(tree_.num_labels(), -1);
-  const Specialised& s = specialised_[controller];
-  const std::array<double, kNumAxes> lo{-inf, -inf, -std::numbers::pi};
-  const std::array<double, kNumAxes> hi{inf, inf, std::numbers::pi};
-  Visit(s, partition_.Boxes(controller), s.root, x, lo, hi, {0.0, 0.0, 0.0}, out);
-  Finish(x, controller, out);
+  Search<kKind, true> q;
+  q.nodes = specialised_[controller].nodes.data();
+  q.x = x;
+  q.w = metric_.weights.data();
+  q.label_best = out->label_distance.data();
+  q.label_box = out->nearest_box.data();
+  const int own = q.Run();
+  const LeafBox& box = partition_.Boxes(controller)[own];
+  out->label_distance[box.label] = 0.0;
+  out->nearest_box[box.label] = own;
+  FinishWith(x, controller, box.leaf, box.label, out);
 }
 
 void BoundaryDistanceQuery::QueryBruteForce(const double* x, int controller,
@@ -281,9 +338,15 @@ void BoundaryDistanceQuery::QueryBruteForce(const double* x, int controller,
 }
 
 void BoundaryDistanceQuery::Finish(const double* x, int controller, BoundaryResult* out) const {
+  const int leaf = tree_.Leaf(x, controller);
+  FinishWith(x, controller, leaf, tree_.nodes()[leaf].label, out);
+}
+
+void BoundaryDistanceQuery::FinishWith(const double* x, int controller, int leaf, int label,
+                                       BoundaryResult* out) const {
   const double inf = std::numeric_limits<double>::infinity();
-  out->leaf = tree_.Leaf(x, controller);
-  out->label = tree_.nodes()[out->leaf].label;
+  out->leaf = leaf;
+  out->label = label;
   out->distance = inf;
   out->nearest_other_label = -1;
   out->witness_verified = false;

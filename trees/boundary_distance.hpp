@@ -10,9 +10,13 @@
 // search uses bounds that are monotone in floating point). The witness is a point inside the
 // nearest box (on its closed faces, or one ulp inside an open face), checked by prediction.
 //
-// The search is a pruned depth-first walk of the tree specialised to each controller: a subtree
-// is skipped when its region's lower bound is no better than the best distance found so far for
-// every label that occurs under it. Query() allocates nothing once the result has been sized.
+// The search walks the tree specialised to each controller (preorder, no controller splits, no
+// empty subtrees): it descends to x's leaf as Predict does, then searches the far siblings of
+// that path from the deepest up, depth-first and near child first, skipping a subtree when its
+// region's lower bound exceeds the best distance found so far for every label under it (equal
+// bounds are searched: ties between boxes of a label go to the lowest box index, between labels
+// to the lowest code, exactly as in the brute-force scan, so the witness is the brute force's
+// too). Query() allocates nothing once the result has been sized.
 #include <array>
 #include <cstdint>
 #include <vector>
@@ -69,26 +73,27 @@ class BoundaryDistanceQuery {
   const DecisionTree& tree() const { return tree_; }
 
  private:
+  // The tree specialised to one controller, in preorder (an inner node's left child is the next
+  // node), without controller splits and empty subtrees.
   struct Node {
-    int axis = -1;  // -1: leaf
     double threshold = 0;
-    int left = -1, right = -1;
-    int box = -1;  // leaf: index into partition_.Boxes(controller)
-    std::uint64_t labels = 0;
+    std::uint64_t labels = 0;  // labels of the leaves below
+    int axis = -1;             // -1: leaf
+    int child = -1;            // inner: the right child; leaf: index into Boxes(controller)
   };
   struct Specialised {
-    std::vector<Node> nodes;
-    int root = -1;
+    std::vector<Node> nodes;  // root: nodes[0]
   };
   double BoxRaw(const double* x, const LeafBox& box) const;
-  struct Search;  // state of one Query
-  void Visit(const Specialised& s, const std::vector<LeafBox>& boxes, int n, const double* x,
-             std::array<double, kNumAxes> lo, std::array<double, kNumAxes> hi,
-             std::array<double, kNumAxes> terms, BoundaryResult* out) const;
-  void VisitNearest(const Specialised& s, int n, double* lo, double* hi, double* terms,
-                    Search* search) const;
+  template <MetricKind kKind, bool kAllLabels>
+  struct Search;  // state of one query
+  template <MetricKind kKind>
+  void QueryNearest(const double* x, int controller, double radius, BoundaryResult* out) const;
+  template <MetricKind kKind>
+  void QueryAll(const double* x, int controller, BoundaryResult* out) const;
   void SetWitness(const double* x, int controller, int box, BoundaryResult* out) const;
   void Finish(const double* x, int controller, BoundaryResult* out) const;
+  void FinishWith(const double* x, int controller, int leaf, int label, BoundaryResult* out) const;
 
   const DecisionTree& tree_;
   Metric metric_;

@@ -202,6 +202,20 @@ void BM_BoundaryAllLabels(benchmark::State& state) {
 }
 BENCHMARK(BM_BoundaryAllLabels)->Arg(0)->Arg(1);
 
+// The three-argument Query (distance to every label), which the run-time loop calls every
+// period, on the ~1000-leaf tree.
+void BM_BoundaryAllLabelsLargeTree(benchmark::State& state) {
+  BoundaryResult r;
+  Percentiles(
+      state,
+      [&](const Workload& w, std::size_t q) {
+        w.l2->Query(w.queries.x[q].data(), w.queries.controller[q], &r);
+        benchmark::DoNotOptimize(r.distance);
+      },
+      1);
+}
+BENCHMARK(BM_BoundaryAllLabelsLargeTree);
+
 void BM_BoundaryBruteForce(benchmark::State& state) {
   const bool linf = state.range(0) == 1;
   BoundaryResult r;

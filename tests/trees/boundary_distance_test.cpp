@@ -9,6 +9,7 @@
 #include <bit>
 #include <cmath>
 #include <numbers>
+#include <random>
 
 namespace dtmr::trees {
 namespace {
@@ -104,6 +105,7 @@ RC_GTEST_PROP(BoundaryDistanceProperty, PrunedSearchEqualsBruteForceAndWitnessFl
       RC_ASSERT(std::bit_cast<std::uint64_t>(fast.label_distance[l]) ==
                 std::bit_cast<std::uint64_t>(brute.label_distance[l]));
     RC_ASSERT(fast.nearest_other_label == brute.nearest_other_label);
+    RC_ASSERT(fast.witness == brute.witness);
     if (fast.nearest_other_label >= 0) {
       RC_ASSERT(fast.witness_verified);
       RC_ASSERT(r.tree.Predict(fast.witness.data(), c) != fast.label);
@@ -153,6 +155,7 @@ RC_GTEST_PROP(BoundaryDistanceProperty, FastQueryEqualsBruteForce, ()) {
     RC_ASSERT(std::bit_cast<std::uint64_t>(fast.distance) ==
               std::bit_cast<std::uint64_t>(brute.distance));
     RC_ASSERT(fast.nearest_other_label == brute.nearest_other_label);  // ties: lowest code
+    RC_ASSERT(fast.witness == brute.witness);  // ties between boxes: the lowest index
     if (fast.nearest_other_label >= 0) RC_ASSERT(fast.witness_verified);
     const std::uint64_t inner = query.LabelsWithin(brute, radius);
     const std::uint64_t outer = query.LabelsWithin(brute, radius * (1 + 1e-12));
@@ -223,6 +226,86 @@ RC_GTEST_PROP(BoundaryDistanceProperty, InvariantUnderRelabellingControllers, ()
     RC_ASSERT(a.label_distance == b.label_distance);
     RC_ASSERT(a.witness == b.witness);
   }
+}
+
+// The randomized differential test of the search against the brute-force scan over all boxes,
+// on trees of 30 to ~2000 leaves (noisy clusters of 4 labels, 3 controllers), with queries on
+// thresholds, on box corners, outside the data and arbitrary ones: per-label distances, the
+// nearest other label, its distance and witness (ties between boxes of a label go to the lowest
+// box index in both), and the labels within radii (against the brute force's distances with the
+// same conservative rule).
+TEST(BoundaryDistanceTest, SearchEqualsBruteForceOnRandomTrees) {
+  std::mt19937_64 rng(2024);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  int compared = 0;
+  for (int trial = 0; trial < 12; ++trial) {
+    SampleSet s;
+    s.controller_names = {"a", "b", "c"};
+    s.label_names = {"f0", "f1", "f2", "f3"};
+    const int n = 400 << (trial % 4);  // 400 .. 3200 samples
+    const double noise = 0.1 + 0.1 * (trial % 3);
+    for (int i = 0; i < n; ++i) {
+      const int c = static_cast<int>(rng() % 3), y = static_cast<int>(rng() % 4);
+      std::array<double, 3> x{0.3 * (y % 2) * (c + 1) + noise * gauss(rng),
+                              0.3 * (y / 2) - 0.1 * c + noise * gauss(rng), noise * 3 * gauss(rng)};
+      if (trial % 2) {  // grid-snapped: ties between faces and queries on thresholds
+        x[0] = std::round(x[0] * 8) / 8, x[1] = std::round(x[1] * 8) / 8;
+      }
+      x[2] = WrapAngle(x[2]);
+      s.Add(x, c, y);
+    }
+    TreeOptions o;
+    o.min_samples_leaf = 1 + trial % 3;
+    const DecisionTree tree = DecisionTree::Fit(s, o);
+    Metric m;
+    m.kind = trial % 3 == 2 ? MetricKind::kLinf : MetricKind::kL2;
+    m.weights = {1.0 + trial % 2, 2.0, 0.5 + 0.25 * (trial % 3)};
+    const BoundaryDistanceQuery q(tree, m);
+    BoundaryResult fast, all, brute;
+    for (int k = 0; k < 400; ++k) {
+      const int c = static_cast<int>(rng() % 3);
+      std::array<double, 3> x{uni(rng), uni(rng), 3.14 * uni(rng)};
+      const auto& boxes = q.partition().Boxes(c);
+      const LeafBox& b = boxes[rng() % boxes.size()];
+      if (k % 4 == 1) {  // a corner of a box (finite coordinates only)
+        for (int a = 0; a < 3; ++a) {
+          const double v = (rng() % 2) ? b.hi[a] : internal::NextUp(b.lo[a]);
+          if (std::isfinite(v)) x[a] = v;
+        }
+      } else if (k % 4 == 2) {
+        x[0] *= 20, x[1] *= 20;  // far outside the data
+      } else if (k % 4 == 3) {
+        x[0] = std::round(x[0] * 16) / 16, x[1] = std::round(x[1] * 16) / 16;  // on thresholds
+      }
+      if (!(x[2] > -kPi)) x[2] = kPi;
+      const double radius = (k % 5) * 0.05 * (1 + trial % 2);
+      q.QueryBruteForce(x.data(), c, &brute);
+      q.QueryAllLabels(x.data(), c, &all);
+      q.Query(x.data(), c, radius, &fast);
+      ASSERT_EQ(all.label, brute.label);
+      ASSERT_EQ(fast.label, brute.label);
+      ASSERT_EQ(all.leaf, brute.leaf);
+      for (int l = 0; l < tree.num_labels(); ++l) {
+        ASSERT_EQ(std::bit_cast<std::uint64_t>(all.label_distance[l]),
+                  std::bit_cast<std::uint64_t>(brute.label_distance[l]))
+            << "trial " << trial << " query " << k << " label " << l;
+      }
+      for (const BoundaryResult* r : {&all, &fast}) {
+        ASSERT_EQ(r->nearest_other_label, brute.nearest_other_label) << trial << " " << k;
+        ASSERT_EQ(std::bit_cast<std::uint64_t>(r->distance),
+                  std::bit_cast<std::uint64_t>(brute.distance));
+        ASSERT_EQ(r->witness, brute.witness) << trial << " " << k;
+        ASSERT_EQ(r->witness_verified, brute.witness_verified);
+      }
+      const std::uint64_t inner = q.LabelsWithin(brute, radius);
+      const std::uint64_t outer = q.LabelsWithin(brute, radius * (1 + 1e-12));
+      ASSERT_EQ(inner & ~fast.within_radius, 0u) << trial << " " << k;
+      ASSERT_EQ(fast.within_radius & ~outer, 0u) << trial << " " << k;
+      ++compared;
+    }
+  }
+  EXPECT_EQ(compared, 12 * 400);
 }
 
 TEST(BoundaryDistanceTest, NextUpIsNextafter) {
