@@ -1,0 +1,81 @@
+#pragma once
+// Plausible sets with stated coverage: label-conditional split conformal on the score of the true
+// failure, for both uncertainty schemes.
+//
+// Scores of a label y at an evidence window x of controller c (lower is more plausible):
+//   - kNN (the paper's perturbation scheme, calibrated): d_y(x) / delta*(x), with d_y the
+//     distance to the nearest training sample of label y and controller c, and delta*(x) the
+//     perturbation distance of the training sample nearest to x (trees/knn_perturbation.hpp).
+//     The paper's set is {y : d_y <= delta*}, i.e. a threshold of 1 on this score;
+//   - boundary (exact): the box distance from x to the nearest region of label y in the tree's
+//     partition for controller c (0 inside it; trees/boundary_distance.hpp).
+// The metric is the tree's (weights 1 / training std per axis, circular on dtheta) for both.
+//
+// Calibration, per controller and label (Mondrian conformal): from each calibration episode
+// (never used for fitting), for each controller c and label y, one clean window of c whose true
+// failure is y, drawn uniformly among the episode's such windows; the n_cy scores of y at those
+// windows give the threshold q_cy = the ceil((n_cy + 1)(1 - a))-th smallest. The plausible set at
+// a window x of controller c is {y : score_y(x) <= q_cy} (plus the detection). For a window drawn
+// the same way from a fresh episode exchangeable with the calibration ones, with controller c and
+// true failure y, P(y in the set) >= 1 - a, for every (c, y) on its own. Conditioning on the
+// controller keeps the guarantee when the run-time loop deploys the controllers in other
+// proportions than the calibration episodes did. Windows of one episode are dependent, hence one
+// per episode and cell. A cell with too few calibration episodes for the level
+// (n_cy < (1 - a) / a) gets q_cy = +inf: y is always plausible under c.
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "recovery/training_episode.hpp"
+#include "trees/boundary_distance.hpp"
+#include "trees/decision_tree.hpp"
+#include "trees/knn_perturbation.hpp"
+
+namespace dtmr::recovery {
+
+enum class Uncertainty { kKnn, kBoundary };
+const char* ToString(Uncertainty scheme);  // "knn", "boundary"
+
+// The scores of every label at one window; `scores` holds one value per label.
+void LabelScores(Uncertainty scheme, const trees::KnnPerturbation& knn,
+                 const trees::BoundaryDistanceQuery& boundary, const double* alpha, int controller,
+                 double* scores);
+
+class PlausibleSetCalibration {
+ public:
+  PlausibleSetCalibration() = default;
+  // Scores the calibration windows: per calibration episode, controller and label one window,
+  // drawn with `seed` (reservoir sampling over the episode's windows in time order).
+  static PlausibleSetCalibration Fit(const std::vector<LabelledWindow>& windows,
+                                     const std::vector<bool>& is_calibration, int num_controllers,
+                                     int num_labels, const trees::KnnPerturbation& knn,
+                                     const trees::BoundaryDistanceQuery& boundary,
+                                     std::uint64_t seed);
+
+  int num_controllers() const { return static_cast<int>(scores_[0].size()); }
+  int num_labels() const { return scores_[0].empty() ? 0 : static_cast<int>(scores_[0][0].size()); }
+  // The sorted calibration scores of label y at windows of controller c whose failure is y.
+  const std::vector<double>& scores(Uncertainty scheme, int controller, int label) const {
+    return scores_[static_cast<int>(scheme)][controller][label];
+  }
+  // q_cy at miscoverage a, [controller][label] (+inf with too few scores for the level).
+  std::vector<std::vector<double>> Thresholds(Uncertainty scheme, double a) const;
+  // The calibration windows of the rarest label (over all controllers), and the number of
+  // (controller, label) cells with fewer than `needed` windows.
+  long MinimumLabelCount() const;
+  int CellsBelow(long needed) const;
+
+  // calibration.json. Strict parse; bad input throws InputError naming `file` and the key.
+  std::string ToJson(const std::vector<std::string>& controllers,
+                     const std::vector<std::string>& labels) const;
+  static PlausibleSetCalibration FromJson(const std::string& text, const std::string& file,
+                                          const std::vector<std::string>& controllers,
+                                          const std::vector<std::string>& labels);
+
+ private:
+  // [scheme][controller][label] -> sorted scores.
+  std::array<std::vector<std::vector<std::vector<double>>>, 2> scores_;
+};
+
+}  // namespace dtmr::recovery
