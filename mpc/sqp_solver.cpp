@@ -12,12 +12,15 @@
 #include "common/throw.hpp"
 #include "mpc/interior_point_qp.hpp"
 #include "mpc/nlp_solver.hpp"
+#include "mpc/riccati_kkt.hpp"
 
 namespace dtmr::mpc {
 namespace internal {
 namespace {
 
 constexpr double kBoundInf = 1e19;
+// Interior-point iterations granted to a first QP started from the given multipliers.
+constexpr int kWarmFirstBudget = 8;
 
 class SqpSolver final : public NlpSolver {
  public:
@@ -59,8 +62,7 @@ class SqpSolver final : public NlpSolver {
     int first_qp_iterations = 0;
     const int max_it = options_.rti ? 1 : options_.max_iterations;
     p.ObjectiveGradient(z_.data(), grad_.data());
-    p.Constraints(z_.data(), c_.data());
-    p.JacobianValues(z_.data(), jac_.data());
+    p.ConstraintsAndJacobian(z_.data(), c_.data(), jac_.data());
     for (result.iterations = 0; result.iterations < max_it;) {
       // Lagrangian f - lambda' c: HessianValues takes the coefficients of +c, hence -lambda.
       p.ConvexifiedHessianValues(z_.data(), neg_lambda_.data(), options_.min_eigenvalue,
@@ -69,11 +71,18 @@ class SqpSolver final : public NlpSolver {
       h_ = -c_.tail(m_in_);
       l_ = lower_ - z_;
       u_ = upper_ - z_;
-      // From the second iteration on, the QP starts from the previous QP's multipliers, with a
-      // budget of the first QP's iterations; should that not suffice, it is solved cold.
-      const bool warm_qp = result.iterations > 0;
+      // The first QP starts from the given multipliers (in closed loop the previous period's,
+      // shifted: a nearly identical QP), with a budget of kWarmFirstBudget iterations; from the
+      // second iteration on, the QP starts from the previous QP's multipliers with a budget of
+      // the first QP's iterations. Should a warm start not suffice, the QP is solved cold.
+      const bool warm_first = result.iterations == 0 && s->has_multipliers;
+      if (warm_first) {
+        qp_.SetWarmMultipliers(s->lambda_eq.data(), s->lambda_in.data(), s->z_lower.data(),
+                               s->z_upper.data());
+      }
+      const bool warm_qp = result.iterations > 0 || warm_first;
       qp_.set_warm_start(warm_qp);
-      qp_.set_iteration_limit(warm_qp ? first_qp_iterations : 0);
+      qp_.set_iteration_limit(warm_first ? kWarmFirstBudget : warm_qp ? first_qp_iterations : 0);
       QpStatus qs = qp_.Solve(hess_.data(), grad_.data(), jac_.data(), b_.data(),
                               jac_.data() + split_, h_.data(), l_.data(), u_.data());
       result.inner_iterations += qp_.iterations();
@@ -84,7 +93,7 @@ class SqpSolver final : public NlpSolver {
                        h_.data(), l_.data(), u_.data());
         result.inner_iterations += qp_.iterations();
       }
-      if (!warm_qp) first_qp_iterations = std::max(4, qp_.iterations());
+      if (result.iterations == 0) first_qp_iterations = std::max(4, qp_.iterations());
       ++result.iterations;
       if (qs != QpStatus::kSolved) {
         result.status = NlpStatus::kFailed;
@@ -119,8 +128,7 @@ class SqpSolver final : public NlpSolver {
       }
       // Derivatives at the new point serve the KKT test and the next QP.
       p.ObjectiveGradient(z_.data(), grad_.data());
-      p.Constraints(z_.data(), c_.data());
-      p.JacobianValues(z_.data(), jac_.data());
+      p.ConstraintsAndJacobian(z_.data(), c_.data(), jac_.data());
       if (KktSatisfied()) {
         result.status = NlpStatus::kConverged;
         break;
@@ -201,10 +209,15 @@ class SqpSolver final : public NlpSolver {
     }
     QpOptions qo;
     qo.max_iterations = options.qp_max_iterations;
-    qo.tolerance = options.qp_tolerance;
+    qo.tolerance = options.QpTolerance();
+    std::unique_ptr<KktSystem> kkt;
+    if (options.kkt == SqpOptions::Kkt::kRiccati) {
+      kkt =
+          MakeRiccatiKkt(p, p.hessian_rows(), p.hessian_cols(), ar, ac, gr, gc, qo.regularization);
+    }
     return InteriorPointQp(p.num_variables(), p.hessian_rows(), p.hessian_cols(),
                            p.num_equalities(), ar, ac, p.num_inequalities(), gr, gc, has_lo, has_up,
-                           qo);
+                           qo, std::move(kkt));
   }
 
   SqpOptions options_;
@@ -228,7 +241,7 @@ bool SqpOptions::IsValid(std::string* why) const {
   if (max_iterations < 1) return fail("max_iterations must be >= 1");
   if (!(tolerance > 0)) return fail("tolerance must be > 0");
   if (qp_max_iterations < 1) return fail("qp_max_iterations must be >= 1");
-  if (!(qp_tolerance > 0)) return fail("qp_tolerance must be > 0");
+  if (!(qp_tolerance >= 0)) return fail("qp_tolerance must be >= 0 (0: the SQP's tolerance)");
   return true;
 }
 
