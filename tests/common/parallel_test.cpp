@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
 #include <stdexcept>
+#include <thread>
 #include <vector>
 
 namespace dtmr {
@@ -29,6 +31,9 @@ TEST(ParallelForTest, RethrowsTheFirstFailureAndStops) {
                            [&](std::size_t i) {
                              ++ran;
                              if (i == 10) throw std::runtime_error("job 10");
+                             // Slow later jobs, so that a loaded machine that descheduled the
+                             // failing thread does not let the other one finish them all.
+                             if (i > 10) std::this_thread::sleep_for(std::chrono::microseconds(20));
                            }),
                std::runtime_error);
   EXPECT_LT(ran.load(), 100000);

@@ -106,6 +106,11 @@ RC_GTEST_PROP(SelectionTest, ObeysTheRule, ()) {
         RC_FAIL("fail-safe with a safe candidate");
       case SelectionRule::kDetection:
         RC_FAIL("the rule never returns the dt-only marker");
+      case SelectionRule::kDwell:
+      case SelectionRule::kFallback:
+      case SelectionRule::kNoSafeAction:
+      case SelectionRule::kWarmup:
+        RC_FAIL("the rule returns only the paper's rules; the loop adds the others");
     }
   }
 }
