@@ -42,7 +42,8 @@ void LabelScores(Uncertainty scheme, const trees::KnnPerturbation& knn,
     for (int l = 0; l < knn.num_labels(); ++l) scores[l] = scores[l] / radius;
     return;
   }
-  trees::BoundaryResult r;
+  // Reused per thread: the loop calls this every period, and a fresh result allocates.
+  thread_local trees::BoundaryResult r;
   boundary.QueryAllLabels(alpha, controller, &r);
   std::copy(r.label_distance.begin(), r.label_distance.end(), scores);
 }
