@@ -54,13 +54,12 @@ int RunBounds(const BoundsCommandOptions& o) {
 }
 
 struct CertifyCommandOptions {
-  std::string scenario, model, bounds, out;
-  int stride = 10;
+  std::string scenario, model, bounds, out, replay, footprint = "disc";
+  int stride = 10, sides = 16;
   std::uint64_t seed = 1;
 };
 
-int RunCertify(const CertifyCommandOptions& o) {
-  const sim::Scenario scenario = sim::LoadScenario(o.scenario);
+reach::DeviationBounds LoadBounds(const CertifyCommandOptions& o, const sim::Scenario& scenario) {
   if (o.model.empty() == o.bounds.empty())
     throw InputError("command line", 0, "--model/--bounds",
                      "give exactly one of --model DIR or --bounds FILE");
@@ -72,11 +71,41 @@ int RunCertify(const CertifyCommandOptions& o) {
                      "is " + std::to_string(bounds.horizon_steps()) + ", the scenario's is " +
                          std::to_string(scenario.HorizonSteps()));
   }
+  return bounds;
+}
+
+// --replay CERT_DIR: the reference runs again, every logged state, verdict and plan confirmed.
+int RunReplay(const CertifyCommandOptions& o, const sim::Scenario& scenario,
+              const reach::DeviationBounds& bounds) {
+  Progress progress("replay");
+  const auto report = verify::Replay(scenario, bounds, o.replay, [&](int done, int total) {
+    progress.Update(done, total, std::to_string(done) + "/" + std::to_string(total) + " pairs");
+  });
+  for (const auto& m : report.mismatches) std::cerr << "dtmr certify --replay: " << m << "\n";
+  std::cout << "replayed " << report.pairs << " reference runs, " << report.steps << " steps, "
+            << report.certificates << " certificates: "
+            << (report.mismatches.empty()
+                    ? "every state, verdict and plan reproduced bit for bit"
+                    : std::to_string(report.mismatches.size()) + " mismatches")
+            << "\n";
+  return report.mismatches.empty() ? 0 : 1;
+}
+
+int RunCertify(const CertifyCommandOptions& o) {
+  const sim::Scenario scenario = sim::LoadScenario(o.scenario);
+  if (o.out.empty() == o.replay.empty())
+    throw InputError("command line", 0, "--out/--replay", "give exactly one of --out or --replay");
+  const auto bounds = LoadBounds(o, scenario);
+  if (!o.replay.empty()) return RunReplay(o, scenario, bounds);
   verify::CertifyOptions co;
   co.stride = o.stride;
   co.seed = o.seed;
+  if (!reach::ParseFootprintShape(o.footprint, &co.footprint.shape))
+    throw InputError("command line", 0, "--footprint",
+                     "must be disc or square, got " + o.footprint);
+  co.footprint.sides = o.sides;
   std::string why;
-  if (!co.IsValid(&why)) throw InputError("command line", 0, "--stride", why);
+  if (!co.IsValid(&why)) throw InputError("command line", 0, "--stride/--sides", why);
   Progress progress("certify");
   const auto report = verify::Certify(scenario, bounds, co, o.out, [&](int done, int total) {
     progress.Update(done, total, std::to_string(done) + "/" + std::to_string(total) + " pairs");
@@ -90,8 +119,7 @@ int RunCertify(const CertifyCommandOptions& o) {
   std::cout << "certified " << report.pairs.size() << " pairs, " << report.steps.size()
             << " steps: " << safe << " safe, " << unsafe << " unsafe, " << other << " undecided\n";
   if (!report.note.empty()) std::cout << report.note << "\n";
-  std::cout << "wrote " << o.out
-            << "/{summary.md,summary.csv,verdicts.csv,trusted_inputs.json,bounds.json"
+  std::cout << "wrote " << o.out << "/{summary.md,summary.csv,verdicts.csv,run.json,bounds.json"
             << (report.certificates_written ? ",certificates/" : "") << "}\n";
   return 0;
 }
@@ -116,9 +144,13 @@ void AddCertifyCommands(CLI::App& app, Context& context) {
   certify->add_option("--scenario", co->scenario, "scenario YAML")->required();
   certify->add_option("--model", co->model, "model directory (reads MODEL_DIR/bounds.json)");
   certify->add_option("--bounds", co->bounds, "bounds.json (instead of --model)");
-  certify->add_option("--out", co->out, "certificate directory")->required();
+  certify->add_option("--out", co->out, "certificate directory to write");
+  certify->add_option("--replay", co->replay,
+                      "CERT_DIR of an earlier run: re-solve it and confirm it bit for bit");
   certify->add_option("--stride", co->stride, "certify every stride-th control period");
   certify->add_option("--seed", co->seed, "seed of the reference runs");
+  certify->add_option("--footprint", co->footprint, "disc (circumscribed polygon) | square");
+  certify->add_option("--sides", co->sides, "sides of the disc footprint: 8, 12 or 16");
   certify->callback([co, &context] { context.exit_code = RunCertify(*co); });
 }
 

@@ -16,5 +16,6 @@ void AddTreeCommands(CLI::App& app, Context& context);      // tree fit|predict|
 void AddRecoveryCommands(CLI::App& app, Context& context);  // train, run, explain, campaign
 void AddCertifyCommands(CLI::App& app, Context& context);   // bounds, certify
 void AddCheckCommands(CLI::App& app, Context& context);     // check
+void AddTrustedCommand(CLI::App& app, Context& context);    // trusted
 
 }  // namespace dtmr::cli

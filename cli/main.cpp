@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   dtmr::cli::AddRecoveryCommands(app, context);
   dtmr::cli::AddCertifyCommands(app, context);
   dtmr::cli::AddCheckCommands(app, context);
+  dtmr::cli::AddTrustedCommand(app, context);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -2,8 +2,8 @@
 # they link dtmr::geometry_exact, which adds CGAL (and its -frounding-math) to their compile
 # lines only. Everything else sees double-precision value types and is compiled without it.
 dtmr_add_library(NAME geometry
-  SOURCES map.cpp exact.cpp clearance.cpp fcl_bridge.cpp
-  PUBLIC_DEPS dtmr::common
+  SOURCES map.cpp exact.cpp clearance.cpp fcl_bridge.cpp chord_margin.cpp
+  PUBLIC_DEPS dtmr::common dtmr_dep::gmp
   PRIVATE_DEPS CGAL::CGAL fcl Eigen3::Eigen)
 
 add_library(dtmr_geometry_exact INTERFACE)

@@ -1,7 +1,7 @@
 #pragma once
 // dtmr-check: the independent certificate checker. Trusted base: this file, checker.cpp,
-// check_main.cpp, GMP (exact rationals) and nlohmann-json (a JSON parser, not geometry). It uses
-// nothing else of dtmr. What a valid certificate proves: proofs/SOUNDNESS.md.
+// check_main.cpp, sha256.hpp/.cpp, GMP (exact rationals) and nlohmann-json (a JSON tokenizer, not
+// geometry). It uses nothing else of dtmr. What a valid certificate proves: proofs/SOUNDNESS.md.
 #include <map>
 #include <string>
 #include <vector>
@@ -12,32 +12,50 @@ namespace dtmr::proofs {
 
 enum class CheckStatus { kValid, kInvalid, kUnreadable };
 
+// What a certificate states (filled in as far as it could be read).
+struct Statement {
+  std::string scenario, controller, failure, verdict, time;
+  std::string state;  // the state [x, y, theta] as written (JSON text)
+  long step = -1;
+  std::string ToString() const;  // "safe: c0 under f2 at step 40 of paper_sim"
+};
+
 struct CheckResult {
   CheckStatus status = CheckStatus::kUnreadable;
-  std::string reason;   // first reason for kInvalid / kUnreadable; the statement for kValid
-  std::string verdict;  // "safe" | "unsafe" when readable
+  std::string reason;  // first reason for kInvalid / kUnreadable
+  Statement statement;
 };
 
 using Q = mpq_class;
 struct QPoint {
   Q x, y;
+  friend QPoint operator+(const QPoint& a, const QPoint& b) { return {a.x + b.x, a.y + b.y}; }
+  friend QPoint operator-(const QPoint& a, const QPoint& b) { return {a.x - b.x, a.y - b.y}; }
+  friend QPoint operator*(const Q& s, const QPoint& a) { return {s * a.x, s * a.y}; }
+  friend bool operator==(const QPoint& a, const QPoint& b) { return a.x == b.x && a.y == b.y; }
+  Q Dot(const QPoint& o) const { return x * o.x + y * o.y; }
+  QPoint Perp() const { return {-y, x}; }  // turned by +90 degrees
 };
+using QPolygon = std::vector<QPoint>;
 
-// The trusted inputs (trusted_inputs.json, or a scenario converted by `dtmr check`).
+// The trusted inputs (trusted.json, written by `dtmr trusted` and reviewed by a person).
 struct TrustedInputs {
+  std::string scenario, scenario_digest, bounds_digest;
   Q robot_radius, v_max, omega_max, dt;
-  std::vector<QPoint> workspace;
-  std::vector<std::vector<QPoint>> obstacles;
-  struct Failure {
-    Q traction, steering, speed_loss, yaw_drift;
-  };
-  std::map<std::string, Failure> failures;
+  QPolygon workspace;               // simple, counter-clockwise
+  std::vector<QPolygon> obstacles;  // simple, counter-clockwise
+  // Per failure: traction, steering, speed_loss, yaw_drift, wind_x, wind_y.
+  std::map<std::string, std::map<std::string, Q>> failures;
+  std::map<std::string, std::string> controllers;  // name -> the failure model it plans with
 };
 
-// The trusted deviation bounds (bounds.json); a null sigma is kept as "unbounded".
+// The trusted deviation bounds (bounds.json). `plan_chord`: sigma_a/sigma_b are the half-widths
+// along/across the plan's chords, else along x/y. A null sigma is kept as "unbounded".
 struct TrustedBounds {
+  bool plan_chord = false;
+  std::string digest;  // SHA-256 of the file's bytes
   struct Pair {
-    std::vector<Q> sigma_x, sigma_y;
+    std::vector<Q> sigma_a, sigma_b;
     bool bounded = true;
   };
   std::map<std::pair<std::string, std::string>, Pair> pairs;
@@ -48,14 +66,14 @@ bool ParseTrustedInputs(const std::string& text, TrustedInputs* out, std::string
 bool ParseTrustedBounds(const std::string& text, TrustedBounds* out, std::string* error);
 
 // Checks one certificate. `trusted` and `bounds` may be null (then the certificate proves its
-// own statement about the map and sigmas it contains).
+// own statement about the map, plan and sigmas it contains).
 CheckResult CheckCertificate(const std::string& text, const TrustedInputs* trusted,
                              const TrustedBounds* bounds);
 
 // The command line shared by dtmr-check and `dtmr check`:
-//   [--trusted FILE] [--bounds FILE] CERTIFICATE...
-// Exit 0 all valid, 1 any invalid (first reason per file on stderr), 2 any unreadable or usage.
-// `trusted_text` (may be empty) supplies trusted inputs already converted by the caller.
+//   [--trusted FILE --bounds FILE] [--run CERT_DIR] [--] [CERTIFICATE...]
+// Exit 0 all valid, 1 any invalid, 2 any unreadable or a usage error. `trusted_text` (may be
+// empty) supplies trusted inputs already converted by the caller (then --trusted is an error).
 int CheckMain(const std::vector<std::string>& args, const std::string& trusted_text = "",
               const std::string& trusted_name = "");
 

@@ -1,7 +1,6 @@
 #include "reach/rational.hpp"
 
 #include <cmath>
-#include <limits>
 
 #include "common/throw.hpp"
 
@@ -36,13 +35,6 @@ bool ParseRational(const std::string& text, mpq_class* value) {
   *value = mpq_class(n, d);
   value->canonicalize();
   return true;
-}
-
-double RoundUpToDouble(const mpq_class& value) {
-  double d = value.get_d();  // truncates towards zero; +-inf beyond the double range
-  if (!std::isfinite(d)) return value > 0 ? INFINITY : -std::numeric_limits<double>::max();
-  if (mpq_class(d) < value) d = std::nextafter(d, INFINITY);
-  return d;
 }
 
 }  // namespace dtmr::reach

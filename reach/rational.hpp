@@ -5,6 +5,8 @@
 
 #include <string>
 
+#include "geometry/chord_margin.hpp"
+
 namespace dtmr::reach {
 
 // "p/q" in lowest terms ("p" when q = 1). Precondition: finite.
@@ -14,6 +16,6 @@ std::string RationalString(const mpq_class& value);
 // otherwise.
 bool ParseRational(const std::string& text, mpq_class* value);
 // The smallest double >= value (+infinity above the double range).
-double RoundUpToDouble(const mpq_class& value);
+using geometry::RoundUpToDouble;
 
 }  // namespace dtmr::reach

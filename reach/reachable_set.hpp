@@ -1,27 +1,28 @@
 #pragma once
-// Exact reachable polygons and the closed-set safety test (CGAL Epeck; include only where needed).
+// Exact reachable polygons and the closed-set safety test (CGAL Epeck). Internal to reach/ and to
+// the certificate writer: include it only in translation units that link dtmr::geometry_exact.
+// The public, CGAL-free interface is reach/safe_set.hpp.
 //
-// For a prediction x_p(0..N) and per-axis bounds sigma(0..N), box k is centred at x_p(k) with
-// half-widths sigma_x(k) + s, sigma_y(k) + s, where s = robot radius + chord margin. Piece k
-// (k = 0..N-1) is the convex hull of boxes k and k+1; the reachable set is the union of the pieces.
-//
-// Why this covers the robot's footprint (docs/certificates.md has the derivation):
-//  - the true position at t + k dt lies in the box of half-widths sigma(k) (deviation bound);
-//  - between samples the true path stays within the chord margin of the straight chord joining two
-//    such positions, and the chord lies in the hull of the two sigma-boxes (convexity);
-//  - the disc of radius r + m around any such point lies in the square of half-width r + m, and
-//    growing both boxes by that square before the hull is the same as growing the hull (Minkowski
-//    sums distribute over convex hulls). The square is a superset of the disc (it is the axis-
-//    aligned bounding box of the disc), so the inflation is sound, and its corners are exact.
-// Every coordinate is an exact sum of doubles: nothing is rounded.
+// Box k, the deviation tube at step k, is {p_k + s d_k + t perp(d_k) : |s| <= a_k, |t| <= b_k}:
+//  - frame axes: d_k = (1, 0), a_k = sigma_x(k), b_k = sigma_y(k);
+//  - frame plan-chord: d_k the plan's chord at step k (the exact difference of the plan's doubles,
+//    (1, 0) if it is zero; reach::PlanChord), a_k and b_k doubles (within 1e-12 of the least)
+//    with a_k^2 |d_k|^2 >= sigma_along(k)^2 and b_k^2 |d_k|^2 >= sigma_across(k)^2, checked
+//    exactly: box k holds every point whose along and across deviations are within the sigmas.
+// Piece k (k = 0..N-1) is hull(box k u box k+1) + F, F the footprint polygon (the robot's disc
+// grown by the chord margin, circumscribed); the reachable set is the union of the pieces.
+// Why this covers the robot's footprint between the samples: proofs/SOUNDNESS.md. Every
+// coordinate is exact: nothing is rounded.
 #include <CGAL/Bbox_2.h>
 
+#include <array>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "geometry/exact.hpp"
 #include "geometry/map.hpp"
+#include "reach/safe_set.hpp"
 
 namespace dtmr::reach {
 
@@ -29,88 +30,127 @@ using geometry::ExactPoint;
 using geometry::ExactPolygon;
 using geometry::FT;
 
-// dt^2 v w / 8: the largest distance between an arc driven for dt at speed <= v and turn rate
-// <= w (lateral acceleration <= v w) and its chord. Exact on the doubles.
-FT ChordMargin(double dt, double speed_bound, double turn_rate_bound);
+// Exact conversions between GMP rationals and Epeck numbers.
+FT ToFt(const mpq_class& q);
+mpq_class ToMpq(const FT& x);
 
-// The motion bounds of a failure's effective model over one period, and its chord margin:
-// |a| <= v_e |omega_e| with v_e = traction v <= traction v_max and
-// |omega_e| <= steering omega_max max(1, |1 - speed_loss v_max|) + |yaw_drift| (the factor is
-// linear in v, so its extremes are at v = 0 and v = v_max); wind adds no acceleration. Exact.
-struct MotionBounds {
-  FT dt, speed, turn_rate, chord_margin;
+namespace internal {
+struct ExactFootprint {
+  double radius = 0;
+  mpq_class chord_margin;
+  FootprintOptions options;
+  FT grow;                   // r + m
+  ExactPolygon polygon;      // strictly convex, counter-clockwise, around the origin
+  std::array<FT, 4> bounds;  // of the polygon: xmin, ymin, xmax, ymax
+  std::vector<geometry::Kernel::Vector_2> offsets, edges;  // its vertices and edges as vectors
 };
-MotionBounds ComputeMotionBounds(double dt, double v_max, double omega_max, double traction,
-                                 double steering, double speed_loss, double yaw_drift);
+}  // namespace internal
 
-struct ReachableBox {
+struct ReachableBox {  // {center + s d + t perp(d) : |s| <= a, |t| <= b}
   ExactPoint center;
-  FT half_x, half_y;
+  FT dx, dy, a, b;
+};
+
+// Where a vertex of a piece comes from: corner `corner` of box (step + box), plus footprint
+// vertex `footprint`. Corners 0..3 are (-a, -b), (+a, -b), (+a, +b), (-a, +b) in the box's frame.
+struct VertexSource {
+  int box = 0, corner = 0, footprint = 0;
 };
 
 struct ReachablePiece {
-  int step = 0;               // joins boxes step and step + 1
-  ExactPolygon hull;          // convex, counter-clockwise
-  FT xmin, ymin, xmax, ymax;  // exact bounding box
-  CGAL::Bbox_2 bbox;          // outward-rounded double box of the same (a filter only)
+  int step = 0;                       // joins boxes step and step + 1
+  ExactPolygon hull;                  // convex, counter-clockwise (see ReachableSet::Hull)
+  std::vector<VertexSource> sources;  // one per vertex of hull
+  FT xmin, ymin, xmax, ymax;          // exact bounding box
+  CGAL::Bbox_2 bbox;                  // outward-rounded double box of the same (a filter only)
+  // Until the hull is needed: the hull of the two boxes, to be summed with the footprint.
+  std::vector<ExactPoint> core;
+  std::vector<VertexSource> core_sources;
 };
 
+// A point q of piece k written as q = (1 - lambda) from + lambda to + offset, with `from` in box
+// k, `to` in box k + 1 and `offset` in the footprint: the certificate's collision witness.
+struct PieceCoordinates {
+  FT lambda;
+  ExactPoint from, to, offset;
+};
+
+// Not for concurrent use: hulls are built lazily (copying or moving is fine).
 class ReachableSet {
  public:
   // Throws std::invalid_argument for N < 1, mismatched lengths, negative or non-finite values.
+  // With `pieces` >= 1 only pieces 0..pieces-1 are built (boxes 0..pieces, their chords still
+  // taken from the whole prediction): the run-time loop's shorter safety horizon.
   static ReachableSet Build(const std::vector<geometry::Point2>& prediction,
-                            const std::vector<double>& sigma_x, const std::vector<double>& sigma_y,
-                            double robot_radius, const FT& chord_margin);
+                            const std::vector<double>& sigma_a, const std::vector<double>& sigma_b,
+                            TubeFrame frame, const Footprint& footprint, int pieces = -1);
+  TubeFrame frame() const { return frame_; }
   const std::vector<ReachableBox>& boxes() const { return boxes_; }
-  const std::vector<ReachablePiece>& pieces() const { return pieces_; }
-  // The exact interval of lambda in [0, 1] for which `q` lies in the box
-  // (1 - lambda) B_k + lambda B_{k+1} (piece k is the union of those boxes); nullopt if q is
-  // not in piece k.
-  std::optional<FT> LambdaOf(int piece, const ExactPoint& q) const;
+  // Every piece with its hull built.
+  const std::vector<ReachablePiece>& pieces() const;
+  // The pieces with their bounding boxes; a hull may still be unbuilt (the sum of the boxes'
+  // hull with the footprint is built on first use: most pieces are decided by their boxes).
+  const std::vector<ReachablePiece>& bounds() const { return pieces_; }
+  const ExactPolygon& Hull(int piece) const;
+  const Footprint& footprint() const { return footprint_; }
+  // The plan-chord scales a_k, b_k (doubles, see above); empty in frame axes.
+  const std::vector<double>& scale_a() const { return scale_a_; }
+  const std::vector<double>& scale_b() const { return scale_b_; }
+  ExactPoint Corner(int box, int corner) const;
+  // nullopt if q is not in piece k.
+  std::optional<PieceCoordinates> Coordinates(int piece, const ExactPoint& q) const;
 
  private:
+  explicit ReachableSet(Footprint footprint) : footprint_(std::move(footprint)) {}
+  TubeFrame frame_ = TubeFrame::kAxes;
+  Footprint footprint_;
   std::vector<ReachableBox> boxes_;
-  std::vector<ReachablePiece> pieces_;
+  mutable std::vector<ReachablePiece> pieces_;  // hulls built lazily (Hull); not shared
+  std::vector<double> scale_a_, scale_b_;
 };
 
 // The free space: the workspace (convex or not) and the obstacles' convex parts, converted once.
+// For certificates also the convex hull of the workspace, split into convex parts that are free
+// (a convex partition of the workspace) or walls (of the pockets hull minus workspace).
 class ExactFreeSpace {
  public:
   explicit ExactFreeSpace(const geometry::Map& map);
   struct Part {
-    int obstacle = -1;
-    ExactPolygon polygon;  // convex, counter-clockwise
+    int obstacle = -1;     // its obstacle (-1: a part of the workspace's hull)
+    int index = 0;         // its index among that obstacle's parts (or among the walls)
+    ExactPolygon polygon;  // strictly convex, counter-clockwise
     FT xmin, ymin, xmax, ymax;
     CGAL::Bbox_2 bbox;
   };
   const ExactPolygon& workspace() const { return workspace_; }
   bool workspace_convex() const { return workspace_convex_; }
   const std::vector<Part>& parts() const { return parts_; }
+  const ExactPolygon& hull() const { return hull_; }
+  const std::vector<Part>& walls() const { return walls_; }
+  const std::vector<ExactPolygon>& free_parts() const { return free_parts_; }
 
  private:
-  ExactPolygon workspace_;
+  ExactPolygon workspace_, hull_;
   bool workspace_convex_ = false;
-  std::vector<Part> parts_;
+  std::vector<Part> parts_, walls_;
+  std::vector<ExactPolygon> free_parts_;
 };
 
-enum class Verdict { kSafe, kUnsafe, kUnknown, kNumericalFailure };
-const char* ToString(Verdict verdict);
-
-// a x + b y over the piece <= c <= a x + b y over the part, strict on one side.
+// a x + b y over the piece <= c <= a x + b y over the part; strict on one side for an obstacle
+// part, possibly touching for a wall part (obstacle -1: the workspace is closed).
 struct SeparationWitness {
-  int piece = 0, part = 0;
+  int piece = 0, obstacle = 0, part = 0;
   FT a, b, c;
 };
-// A point of piece `piece` (with its lambda) inside obstacle part `part`, or, for part == -1,
-// outside the workspace.
+// A point of piece `piece` inside obstacle `obstacle`, or (obstacle -1) outside the workspace.
 struct CollisionWitness {
-  int piece = 0, part = -1;
+  int piece = 0, obstacle = -1, part = -1;
   ExactPoint point;
-  FT lambda;
+  PieceCoordinates where;
 };
 
 struct SafetyOptions {
-  bool collect_witnesses = false;  // every separation line of pairs whose exact boxes meet
+  bool collect_witnesses = false;  // every separating line of pairs whose exact boxes meet
   bool stop_at_first_collision = true;
 };
 

@@ -1,35 +1,40 @@
 #include "reach/safe_set.hpp"
 
 #include <algorithm>
-
 #include <cmath>
 
 #include "common/throw.hpp"
+#include "reach/reachable_set.hpp"
 
 namespace dtmr::reach {
+
+namespace {
+
+// Worse verdicts override better ones: safe < unknown < unsafe < numerical failure.
+int Rank(Verdict v) {
+  switch (v) {
+    case Verdict::kSafe:
+      return 0;
+    case Verdict::kUnknown:
+      return 1;
+    case Verdict::kUnsafe:
+      return 2;
+    case Verdict::kNumericalFailure:
+      return 3;
+  }
+  return 3;
+}
+
+}  // namespace
 
 SafeSetResult SafeControllerSet(const std::vector<CandidatePlan>& candidates,
                                 const std::vector<std::string>& plausible_failures,
                                 const DeviationBounds& bounds,
-                                const std::map<std::string, FT>& chord_margins, double robot_radius,
-                                const ExactFreeSpace& free_space, int check_steps) {
+                                const std::map<std::string, Footprint>& footprints,
+                                const FreeSpace& free_space, int check_steps) {
   for (const auto& f : plausible_failures) {
-    DTMR_THROW_UNLESS(chord_margins.count(f), "no chord margin for failure " << f);
+    DTMR_THROW_UNLESS(footprints.count(f), "no footprint (chord margin) for failure " << f);
   }
-  // Worse verdicts override better ones: safe < unknown < unsafe < numerical failure.
-  auto rank = [](Verdict v) {
-    switch (v) {
-      case Verdict::kSafe:
-        return 0;
-      case Verdict::kUnknown:
-        return 1;
-      case Verdict::kUnsafe:
-        return 2;
-      case Verdict::kNumericalFailure:
-        return 3;
-    }
-    return 3;
-  };
   SafeSetResult out;
   for (const auto& c : candidates) {
     ControllerSafety s;
@@ -54,18 +59,13 @@ SafeSetResult SafeControllerSet(const std::vector<CandidatePlan>& candidates,
                : !b->Bounded() ? "unbounded sigma"
                                : "horizon differs");
       } else {
-        const std::size_t n = check_steps >= 1
-                                  ? std::min<std::size_t>(c.prediction.size(), check_steps + 1)
-                                  : c.prediction.size();
-        const std::vector<geometry::Point2> points(c.prediction.begin(), c.prediction.begin() + n);
-        const std::vector<double> sx(b->sigma_x.begin(), b->sigma_x.begin() + n);
-        const std::vector<double> sy(b->sigma_y.begin(), b->sigma_y.begin() + n);
-        const auto set = ReachableSet::Build(points, sx, sy, robot_radius, chord_margins.at(f));
-        const auto r = CheckReachableSet(set, free_space);
+        const auto set = ReachableSet::Build(c.prediction, b->sigma_x, b->sigma_y, bounds.frame(),
+                                             footprints.at(f), check_steps);
+        const auto r = CheckReachableSet(set, free_space.exact());
         v = r.verdict;
         why = "under " + f + ": " + r.summary;
       }
-      if (rank(v) > rank(s.verdict)) {
+      if (Rank(v) > Rank(s.verdict)) {
         s.verdict = v;
         s.summary = why;
       }

@@ -8,7 +8,6 @@
 
 #include "common/exact_double.hpp"
 #include "common/input_error.hpp"
-#include "reach/reachable_set.hpp"
 #include "reach/safe_set.hpp"
 #include "recovery/training.hpp"
 #include "sim/controller_factory.hpp"
@@ -36,8 +35,8 @@ std::string JoinNames(const std::vector<std::string>& names) {
 }  // namespace
 
 struct RecoveryLoop::ExactState {
-  reach::ExactFreeSpace free_space;
-  std::map<std::string, reach::FT> chord_margins;  // per failure label
+  reach::FreeSpace free_space;
+  std::map<std::string, reach::Footprint> footprints;  // per failure label: radius + chord margin
 };
 
 RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
@@ -67,14 +66,16 @@ RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
     }
   }
   // Exact free space and, per failure the model knows, the chord margin of its motion bounds.
-  exact_.reset(new ExactState{reach::ExactFreeSpace(scenario.map), {}});
+  exact_.reset(new ExactState{reach::FreeSpace(scenario.map), {}});
   for (const auto& label : model.tree().label_names()) {
     if (label != "nominal" && !scenario.FindFailure(label)) continue;
     const mpc::FailureModel m = scenario.ModelOf(label);
-    exact_->chord_margins[label] =
-        reach::ComputeMotionBounds(scenario.dt, scenario.robot.v_max, scenario.robot.omega_max,
-                                   m.traction(), m.steering(), m.speed_loss(), m.yaw_drift())
-            .chord_margin;
+    exact_->footprints.emplace(
+        label, reach::Footprint(scenario.robot.radius,
+                                reach::ComputeMotionBounds(
+                                    scenario.dt, scenario.robot.v_max, scenario.robot.omega_max,
+                                    m.traction(), m.steering(), m.speed_loss(), m.yaw_drift())
+                                    .chord_margin));
   }
   latest_eta_.resize(controllers_.size());
   last_solved_.assign(controllers_.size(), -2);
@@ -131,9 +132,10 @@ std::string RecoveryLoop::FailSafeVerdict(const mpc::State& observed,
     sigma[k] = wind * t + 3 * scenario_.noise.process_xy * std::sqrt(t) +
                3 * scenario_.noise.measurement_xy;
   }
-  const auto set =
-      reach::ReachableSet::Build(pts, sigma, sigma, scenario_.robot.radius, reach::FT(0));
-  return reach::ToString(reach::CheckReachableSet(set, exact_->free_space).verdict);
+  const reach::Footprint square(scenario_.robot.radius, 0, {reach::FootprintShape::kSquare});
+  return reach::ToString(
+      reach::DecidePlan(pts, sigma, sigma, reach::TubeFrame::kAxes, square, exact_->free_space)
+          .verdict);
 }
 
 void RecoveryLoop::StopAction(const mpc::State& observed, sim::Action* action) const {
@@ -276,8 +278,8 @@ sim::Action RecoveryLoop::Act(const mpc::State& observed, double t) {
       plans.push_back(std::move(plan));
     }
     const reach::SafeSetResult safety =
-        reach::SafeControllerSet(reach_plans, rec.plausible, model_.bounds(), exact_->chord_margins,
-                                 scenario_.robot.radius, exact_->free_space, safety_steps_);
+        reach::SafeControllerSet(reach_plans, rec.plausible, model_.bounds(), exact_->footprints,
+                                 exact_->free_space, safety_steps_);
     for (std::size_t i = 0; i < candidates.size(); ++i) {
       const auto& verdict = safety.controllers[i];
       states[i].safe = verdict.verdict == reach::Verdict::kSafe;

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "common/throw.hpp"
+#include "geometry/chord_margin.hpp"
 
 namespace dtmr::sim {
 
@@ -30,10 +31,6 @@ Action FixedControllerPolicy::Act(const mpc::State& observed, double t) {
   return a;
 }
 
-double ChordMargin(double h, double v_max, double omega_max) {
-  return h * h * v_max * omega_max / 8.0;
-}
-
 EpisodeResult RunEpisode(const Scenario& scenario, Policy& policy, const EpisodeOptions& options) {
   const mpc::FailureModel failure = scenario.ModelOf(options.failure);
   const mpc::State start = options.use_start_override ? options.start : scenario.start;
@@ -45,7 +42,7 @@ EpisodeResult RunEpisode(const Scenario& scenario, Policy& policy, const Episode
   const double v_bound = scenario.robot.v_max + std::hypot(failure.wind_x(), failure.wind_y());
   const double w_bound =
       scenario.robot.omega_max * failure.steering() + std::abs(failure.yaw_drift());
-  const double margin = ChordMargin(h, v_bound, w_bound);
+  const double margin = geometry::ChordMargin(h, v_bound, w_bound);
   const double radius = scenario.robot.radius;
 
   EpisodeResult result;

@@ -88,11 +88,6 @@ struct EpisodeResult {
   double end_time = 0;
 };
 
-// The margin that covers the gap between a sub-step chord and the arc the robot drives: the
-// footprint centre deviates from the chord by at most h^2 |a|_max / 8, with the lateral
-// acceleration |a| <= |v_e| |omega_e| (wind adds no acceleration). See docs/simulation.md.
-double ChordMargin(double h, double v_max, double omega_max);
-
 EpisodeResult RunEpisode(const Scenario& scenario, Policy& policy, const EpisodeOptions& options);
 
 }  // namespace dtmr::sim

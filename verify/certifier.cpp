@@ -6,7 +6,9 @@
 
 #include "common/atomic_file.hpp"
 #include "common/exact_double.hpp"
+#include "common/input_error.hpp"
 #include "common/throw.hpp"
+#include "proofs/sha256.hpp"
 #include "reach/rational.hpp"
 #include "reach/reachable_set.hpp"
 #include "sim/controller_factory.hpp"
@@ -16,7 +18,7 @@
 namespace dtmr::verify {
 
 namespace fs = std::filesystem;
-using reach::FT;
+using nlohmann::json;
 
 bool CampaignOptions::IsValid(std::string* why) const {
   if (episodes < 0) {
@@ -35,7 +37,7 @@ bool CertifyOptions::IsValid(std::string* why) const {
     if (why) *why = "stride must be >= 1, got " + std::to_string(stride);
     return false;
   }
-  return true;
+  return footprint.IsValid(why);
 }
 
 void RecordEpisode(const sim::EpisodeResult& episode, const std::string& controller,
@@ -98,7 +100,7 @@ reach::DeviationRecorder CollectDeviations(const sim::Scenario& scenario,
 
 namespace {
 
-MotionBounds ComputeMotionBounds(const sim::Scenario& scenario, const std::string& failure) {
+reach::MotionBounds MotionOf(const sim::Scenario& scenario, const std::string& failure) {
   const mpc::FailureModel m = scenario.ModelOf(failure);
   return reach::ComputeMotionBounds(scenario.dt, scenario.robot.v_max, scenario.robot.omega_max,
                                     m.traction(), m.steering(), m.speed_loss(), m.yaw_drift());
@@ -111,95 +113,109 @@ std::string CsvField(const std::string& s) {
   return out + "\"";
 }
 
-}  // namespace
+std::string FootprintName(const reach::FootprintOptions& o) {
+  return o.shape == reach::FootprintShape::kSquare ? "square" : "disc" + std::to_string(o.sides);
+}
 
-CertifyReport Certify(const sim::Scenario& scenario, const reach::DeviationBounds& bounds,
-                      const CertifyOptions& options, const std::string& out_dir,
-                      const std::function<void(int, int)>& progress) {
-  std::string why;
-  DTMR_THROW_UNLESS(options.IsValid(&why), "invalid certify options: " << why);
-  CertifyReport report;
-  report.certificates_written = options.write_certificates && MapIsCheckable(scenario.map, &why);
-  if (options.write_certificates && !report.certificates_written) {
-    report.note = "no certificates written: " + why +
-                  " (dtmr-check takes convex polygons only); verdicts are still exact";
+std::string CertificateName(const std::string& c, const std::string& f, int step) {
+  return "certificates/" + c + "__" + f + "__step" + std::to_string(step) + ".json";
+}
+
+json StateJson(const mpc::State& x) {
+  return json::array({reach::ExactRationalString(x[0]), reach::ExactRationalString(x[1]),
+                      reach::ExactRationalString(x[2])});
+}
+
+json PlanJson(const std::vector<geometry::Point2>& plan) {
+  json a = json::array();
+  for (const auto& p : plan)
+    a.push_back({reach::ExactRationalString(p.x), reach::ExactRationalString(p.y)});
+  return a;
+}
+
+// Everything one pair's steps are decided with.
+struct PairContext {
+  const sim::Scenario& scenario;
+  const reach::FreeSpace& free_space;
+  const reach::DeviationBounds& bounds;
+  std::string controller, failure;
+  reach::MotionBounds motion;
+  reach::Footprint footprint;
+  bool write = false;
+  fs::path out;
+};
+
+// The verdict of one step of the reference run, and its certificate (written if `ctx.write`).
+StepVerdict DecideStep(const PairContext& ctx, const std::vector<ReferenceStep>& run, int k) {
+  const sim::Scenario& scenario = ctx.scenario;
+  StepVerdict v;
+  v.controller = ctx.controller;
+  v.failure = ctx.failure;
+  v.step = k;
+  v.time = k * scenario.dt;
+  const auto& plan = run[k].plan;
+  const reach::PairBounds* sigma = ctx.bounds.Find(ctx.controller, ctx.failure);
+  bool finite = plan.size() >= 2;
+  for (const auto& p : plan) finite = finite && std::isfinite(p.x) && std::isfinite(p.y);
+  if (!finite) {
+    v.verdict = reach::ToString(reach::Verdict::kNumericalFailure);
+    v.summary = "no usable, finite plan at this step";
+    return v;
   }
-  const fs::path out(out_dir);
-  EnsureDirectory(out);
-  if (report.certificates_written) EnsureDirectory(out / "certificates");
-  const reach::ExactFreeSpace free_space(scenario.map);
-  const auto failures = scenario.FailureNames(/*training_only=*/true);
-  const int total = static_cast<int>(scenario.controllers.size() * failures.size());
-  int done = 0;
-  for (const auto& spec : scenario.controllers) {
-    auto controller = sim::MakeController(scenario, spec);
-    for (const auto& failure : failures) {
-      PairSummary pair;
-      pair.controller = spec.name;
-      pair.failure = failure;
-      const MotionBounds motion = ComputeMotionBounds(scenario, failure);
-      const reach::PairBounds* sigma = bounds.Find(spec.name, failure);
-      controller->Reset();
-      sim::FixedControllerPolicy policy(*controller, "none");
-      sim::EpisodeOptions eo;
-      eo.failure = failure;
-      eo.onset = 0.0;
-      eo.seed = options.seed;
-      const auto run = sim::RunEpisode(scenario, policy, eo);
-      for (std::size_t k = 0; k < run.steps.size(); k += options.stride) {
-        const auto& s = run.steps[k];
-        StepVerdict v;
-        v.controller = spec.name;
-        v.failure = failure;
-        v.step = static_cast<int>(k);
-        v.time = s.t;
-        std::vector<geometry::Point2> prediction;
-        bool finite = mpc::IsUsable(s.status) && s.predicted.size() >= 2;
-        for (const auto& x : s.predicted) {
-          finite = finite && std::isfinite(x[0]) && std::isfinite(x[1]);
-          prediction.push_back({x[0], x[1]});
-        }
-        if (!finite) {
-          v.verdict = reach::ToString(reach::Verdict::kNumericalFailure);
-          v.summary = "no usable, finite plan at this step";
-        } else if (!sigma || !sigma->Bounded() || sigma->sigma_x.size() != prediction.size()) {
-          v.verdict = reach::ToString(reach::Verdict::kUnknown);
-          v.summary = !sigma ? "no deviation bounds for this pair"
-                      : !sigma->Bounded()
-                          ? "deviation bounds unbounded (too few episodes for the level)"
-                          : "bounds and plan differ in horizon length";
-        } else {
-          const auto set = reach::ReachableSet::Build(prediction, sigma->sigma_x, sigma->sigma_y,
-                                                      scenario.robot.radius, motion.chord_margin);
-          reach::SafetyOptions so;
-          so.collect_witnesses = report.certificates_written;
-          const auto result = reach::CheckReachableSet(set, free_space, so);
-          v.verdict = reach::ToString(result.verdict);
-          v.summary = result.summary;
-          if (report.certificates_written) {
-            const CertificateStatement st{scenario.name, spec.name, failure, v.step, v.time};
-            const auto cert = MakeCertificate(st, scenario.map, scenario.obstacle_names, prediction,
-                                              sigma->sigma_x, sigma->sigma_y, scenario.robot.radius,
-                                              motion, result);
-            v.certificate = "certificates/" + spec.name + "__" + failure + "__step" +
-                            std::to_string(k) + ".json";
-            WriteFileAtomically(out / v.certificate, cert.dump() + "\n");
-          }
-        }
-        ++pair.steps;
-        if (v.verdict == "safe") ++pair.safe;
-        if (v.verdict == "unsafe") {
-          ++pair.unsafe;
-          if (pair.first_unsafe_time < 0) pair.first_unsafe_time = v.time;
-        }
-        if (v.verdict == "unknown") ++pair.unknown;
-        if (v.verdict == "numerical_failure") ++pair.numerical_failure;
-        report.steps.push_back(std::move(v));
-      }
-      report.pairs.push_back(pair);
-      if (progress) progress(++done, total);
-    }
+  if (!sigma || !sigma->Bounded() || sigma->sigma_x.size() != plan.size()) {
+    v.verdict = reach::ToString(reach::Verdict::kUnknown);
+    v.summary = !sigma              ? "no deviation bounds for this pair"
+                : !sigma->Bounded() ? "deviation bounds unbounded (too few episodes for the level)"
+                                    : "bounds and plan differ in horizon length";
+    return v;
   }
+  const auto set = reach::ReachableSet::Build(plan, sigma->sigma_x, sigma->sigma_y,
+                                              ctx.bounds.frame(), ctx.footprint);
+  reach::SafetyOptions so;
+  so.collect_witnesses = ctx.write;
+  const auto result = reach::CheckReachableSet(set, ctx.free_space.exact(), so);
+  v.verdict = reach::ToString(result.verdict);
+  v.summary = result.summary;
+  if (ctx.write) {
+    const CertificateStatement st{scenario.name, scenario.digest, ctx.controller, ctx.failure, k,
+                                  scenario.dt,   run[k].observed};
+    const auto cert =
+        MakeCertificate(st, scenario.map, scenario.obstacle_names, ctx.free_space.exact(), plan,
+                        sigma->sigma_x, sigma->sigma_y, set, ctx.motion, result);
+    v.certificate = CertificateName(ctx.controller, ctx.failure, k);
+    WriteFileAtomically(ctx.out / v.certificate, cert.dump() + "\n");
+  }
+  return v;
+}
+
+// One pair: its reference run, a verdict every stride steps, and its entry of run.json.
+json CertifyPair(const PairContext& ctx, const CertifyOptions& options, CertifyReport* report) {
+  const auto run = RunReference(ctx.scenario, ctx.controller, ctx.failure, options.seed);
+  PairSummary pair;
+  pair.controller = ctx.controller;
+  pair.failure = ctx.failure;
+  json states = json::array(), verdicts = json::array();
+  for (const auto& s : run) states.push_back(StateJson(s.observed));
+  for (std::size_t k = 0; k < run.size(); k += options.stride) {
+    StepVerdict v = DecideStep(ctx, run, static_cast<int>(k));
+    ++pair.steps;
+    if (v.verdict == "safe") ++pair.safe;
+    if (v.verdict == "unsafe" && pair.unsafe++ == 0) pair.first_unsafe_time = v.time;
+    if (v.verdict == "unknown") ++pair.unknown;
+    if (v.verdict == "numerical_failure") ++pair.numerical_failure;
+    verdicts.push_back(v.verdict);
+    report->steps.push_back(std::move(v));
+  }
+  report->pairs.push_back(pair);
+  return {{"controller", ctx.controller},
+          {"failure", ctx.failure},
+          {"states", std::move(states)},
+          {"verdicts", std::move(verdicts)}};
+}
+
+void WriteTables(const sim::Scenario& scenario, const reach::DeviationBounds& bounds,
+                 const CertifyOptions& options, const CertifyReport& report,
+                 const std::vector<std::string>& failures, const fs::path& out) {
   std::ostringstream verdicts, summary, md;
   verdicts << "controller,failure,step,t,verdict,certificate,summary\n";
   for (const auto& v : report.steps) {
@@ -210,40 +226,206 @@ CertifyReport Certify(const sim::Scenario& scenario, const reach::DeviationBound
   md << "# dtmr certify: " << scenario.name << "\n\n"
      << "Every " << options.stride << "th control period of each reference run (controller c "
      << "under failure f from t = 0, seed " << options.seed
-     << "); bounds: " << reach::ToString(bounds.estimator()) << ".\n\n";
+     << "); bounds: " << reach::ToString(bounds.estimator()) << ", tube frame "
+     << reach::ToString(bounds.frame()) << "; footprint "
+     << reach::ToString(options.footprint.shape) << ".\n\n";
   if (!report.note.empty()) md << report.note << "\n\n";
   md << "| controller \\ failure |";
   for (const auto& f : failures) md << " " << f << " |";
   md << "\n|---|";
   for (std::size_t i = 0; i < failures.size(); ++i) md << "---|";
   md << "\n";
-  std::size_t idx = 0;
-  for (const auto& spec : scenario.controllers) {
-    md << "| " << spec.name << " |";
-    for (std::size_t i = 0; i < failures.size(); ++i, ++idx) {
-      const auto& p = report.pairs[idx];
-      summary << p.controller << "," << p.failure << "," << p.steps << "," << p.safe << ","
-              << p.unsafe << "," << p.unknown << "," << p.numerical_failure << ","
-              << (p.first_unsafe_time < 0 ? std::string("") : FormatDouble(p.first_unsafe_time))
-              << "\n";
-      md << " " << p.safe << "/" << p.steps << " safe";
-      if (p.unsafe) md << ", first unsafe t = " << p.first_unsafe_time << " s";
-      if (p.unknown + p.numerical_failure)
-        md << ", " << p.unknown + p.numerical_failure << " undecided";
-      md << " |";
-    }
-    md << "\n";
+  for (std::size_t idx = 0; idx < report.pairs.size(); ++idx) {
+    const auto& p = report.pairs[idx];
+    if (idx % failures.size() == 0) md << "| " << p.controller << " |";
+    summary << p.controller << "," << p.failure << "," << p.steps << "," << p.safe << ","
+            << p.unsafe << "," << p.unknown << "," << p.numerical_failure << ","
+            << (p.first_unsafe_time < 0 ? std::string("") : FormatDouble(p.first_unsafe_time))
+            << "\n";
+    md << " " << p.safe << "/" << p.steps << " safe";
+    if (p.unsafe) md << ", first unsafe t = " << p.first_unsafe_time << " s";
+    if (p.unknown + p.numerical_failure)
+      md << ", " << p.unknown + p.numerical_failure << " undecided";
+    md << " |" << (idx % failures.size() + 1 == failures.size() ? "\n" : "");
   }
   WriteFileAtomically(out / "verdicts.csv", verdicts.str());
   WriteFileAtomically(out / "summary.csv", summary.str());
   WriteFileAtomically(out / "summary.md", md.str());
-  WriteFileAtomically(out / "trusted_inputs.json", TrustedInputsJson(scenario));
+}
+
+}  // namespace
+
+std::vector<std::string> CertifiedControllers(const sim::Scenario& scenario) {
+  std::vector<std::string> names;
+  for (const auto& spec : scenario.controllers) names.push_back(spec.name);
+  return names;
+}
+
+std::vector<ReferenceStep> RunReference(const sim::Scenario& scenario,
+                                        const std::string& controller, const std::string& failure,
+                                        std::uint64_t seed) {
+  auto c = sim::MakeController(scenario, controller);
+  sim::FixedControllerPolicy policy(*c, "none");
+  sim::EpisodeOptions eo;
+  eo.failure = failure;
+  eo.onset = 0.0;
+  eo.seed = seed;
+  const auto episode = sim::RunEpisode(scenario, policy, eo);
+  std::vector<ReferenceStep> run;
+  for (const auto& s : episode.steps) {
+    ReferenceStep r;
+    r.observed = s.observed;
+    if (mpc::IsUsable(s.status)) {
+      for (const auto& x : s.predicted) r.plan.push_back({x[0], x[1]});
+    }
+    run.push_back(std::move(r));
+  }
+  return run;
+}
+
+CertifyReport Certify(const sim::Scenario& scenario, const reach::DeviationBounds& bounds,
+                      const CertifyOptions& options, const std::string& out_dir,
+                      const std::function<void(int, int)>& progress) {
+  std::string why;
+  DTMR_THROW_UNLESS(options.IsValid(&why), "invalid certify options: " << why);
+  CertifyReport report;
+  report.certificates_written = options.write_certificates;
+  const fs::path out(out_dir);
+  EnsureDirectory(out);
+  if (report.certificates_written) EnsureDirectory(out / "certificates");
+  const reach::FreeSpace free_space(scenario.map);
+  const auto failures = scenario.FailureNames(/*training_only=*/true);
+  const auto controllers = CertifiedControllers(scenario);
+  const int total = static_cast<int>(controllers.size() * failures.size());
+  json pairs = json::array();
+  int done = 0;
+  for (const auto& c : controllers) {
+    for (const auto& f : failures) {
+      const reach::MotionBounds motion = MotionOf(scenario, f);
+      const PairContext ctx{
+          scenario,
+          free_space,
+          bounds,
+          c,
+          f,
+          motion,
+          reach::Footprint(scenario.robot.radius, motion.chord_margin, options.footprint),
+          report.certificates_written,
+          out};
+      pairs.push_back(CertifyPair(ctx, options, &report));
+      if (progress) progress(++done, total);
+    }
+  }
+  const json run = {{"format", "dtmr-certify-run"},
+                    {"version", 1},
+                    {"scenario", scenario.name},
+                    {"scenario_digest", scenario.digest},
+                    {"seed", options.seed},
+                    {"stride", options.stride},
+                    {"dt", reach::ExactRationalString(scenario.dt)},
+                    {"footprint", FootprintName(options.footprint)},
+                    {"pairs", std::move(pairs)}};
+  WriteFileAtomically(out / "run.json", run.dump() + "\n");
+  WriteTables(scenario, bounds, options, report, failures, out);
   WriteFileAtomically(out / "bounds.json", bounds.ToJson());
   return report;
 }
 
-std::string TrustedInputsJson(const sim::Scenario& scenario) {
-  using nlohmann::json;
+std::string MatchCertificate(const std::string& certificate_text, const sim::Scenario& scenario,
+                             const std::vector<ReferenceStep>& run) {
+  json c;
+  try {
+    c = json::parse(certificate_text);
+    const json& st = c.at("statement");
+    if (st.at("scenario") != scenario.name || st.at("scenario_digest") != scenario.digest)
+      return "another scenario";
+    const long step = st.at("step").get<long>();
+    if (step < 0 || step >= static_cast<long>(run.size()))
+      return "step " + std::to_string(step) + " is not in the reference run";
+    if (st.at("state") != StateJson(run[step].observed))
+      return "the state at step " + std::to_string(step) + " is not the reference run's";
+    if (c.at("prediction") != PlanJson(run[step].plan))
+      return "the plan at step " + std::to_string(step) + " is not the controller's re-solved one";
+  } catch (const json::exception& e) {
+    return std::string("unreadable: ") + e.what();
+  }
+  return "";
+}
+
+ReplayReport Replay(const sim::Scenario& scenario, const reach::DeviationBounds& bounds,
+                    const std::string& cert_dir, const std::function<void(int, int)>& progress) {
+  const fs::path dir(cert_dir);
+  const std::string file = (dir / "run.json").string();
+  json run;
+  try {
+    run = json::parse(ReadFileToString(file));
+  } catch (const json::exception& e) {
+    throw InputError(file, 0, "", std::string("not valid JSON: ") + e.what());
+  }
+  if (!run.is_object() || run.value("format", "") != "dtmr-certify-run" ||
+      run.value("version", 0) != 1 || !run.contains("pairs") || !run["pairs"].is_array())
+    throw InputError(file, 0, "format", "must be dtmr-certify-run, version 1");
+  if (run.value("scenario_digest", "") != scenario.digest)
+    throw InputError(file, 0, "scenario_digest", "is not the digest of " + scenario.file);
+  CertifyOptions options;
+  options.seed = run.value("seed", std::uint64_t{1});
+  options.stride = run.value("stride", 0);
+  const std::string footprint = run.value("footprint", "");
+  for (int sides : {8, 12, 16}) {
+    if (footprint == "disc" + std::to_string(sides)) options.footprint.sides = sides;
+  }
+  if (footprint == "square") options.footprint.shape = reach::FootprintShape::kSquare;
+  std::string why;
+  if (!options.IsValid(&why) || FootprintName(options.footprint) != footprint)
+    throw InputError(file, 0, "stride/footprint", "not a stride >= 1 and a footprint: " + why);
+  const reach::FreeSpace free_space(scenario.map);
+  ReplayReport report;
+  const int total = static_cast<int>(run["pairs"].size());
+  for (const auto& p : run["pairs"]) {
+    const std::string c = p.value("controller", ""), f = p.value("failure", "");
+    if (!scenario.FindController(c) || (f != "nominal" && !scenario.FindFailure(f)))
+      throw InputError(file, 0, "pairs", "names an unknown pair " + c + "/" + f);
+    const auto ref = RunReference(scenario, c, f, options.seed);
+    ++report.pairs;
+    auto mismatch = [&](const std::string& what) {
+      report.mismatches.push_back(c + "/" + f + ": " + what);
+    };
+    json states = json::array();
+    for (const auto& s : ref) states.push_back(StateJson(s.observed));
+    if (p.value("states", json()) != states)
+      mismatch("the logged states are not the replayed run's");
+    const json verdicts = p.value("verdicts", json::array());
+    const reach::MotionBounds motion = MotionOf(scenario, f);
+    const PairContext ctx{
+        scenario,
+        free_space,
+        bounds,
+        c,
+        f,
+        motion,
+        reach::Footprint(scenario.robot.radius, motion.chord_margin, options.footprint),
+        false,
+        dir};
+    for (std::size_t k = 0, s = 0; k < ref.size(); k += options.stride, ++s) {
+      ++report.steps;
+      const StepVerdict v = DecideStep(ctx, ref, static_cast<int>(k));
+      const std::string listed = s < verdicts.size() ? verdicts[s].dump() : "nothing";
+      if (listed != json(v.verdict).dump())
+        mismatch("step " + std::to_string(k) + " is listed " + listed + ", replayed " + v.verdict);
+      if (v.verdict != "safe" && v.verdict != "unsafe") continue;
+      const fs::path cert = dir / CertificateName(c, f, static_cast<int>(k));
+      ++report.certificates;
+      const std::string m = fs::is_regular_file(cert)
+                                ? MatchCertificate(ReadFileToString(cert), scenario, ref)
+                                : "missing";
+      if (!m.empty()) mismatch(CertificateName(c, f, static_cast<int>(k)) + ": " + m);
+    }
+    if (progress) progress(report.pairs, total);
+  }
+  return report;
+}
+
+std::string TrustedInputsJson(const sim::Scenario& scenario, const std::string& bounds_text) {
   auto r = [](double v) { return json(reach::ExactRationalString(v)); };
   auto polygon = [&](const geometry::Polygon2& poly) {
     json a = json::array();
@@ -252,8 +434,10 @@ std::string TrustedInputsJson(const sim::Scenario& scenario) {
   };
   json j;
   j["format"] = "dtmr-trusted-inputs";
-  j["version"] = 1;
+  j["version"] = 2;
   j["scenario"] = scenario.name;
+  j["scenario_digest"] = scenario.digest;
+  j["bounds_digest"] = proofs::Sha256Hex(bounds_text);
   j["robot_radius"] = r(scenario.robot.radius);
   j["v_max"] = r(scenario.robot.v_max);
   j["omega_max"] = r(scenario.robot.omega_max);
@@ -269,12 +453,15 @@ std::string TrustedInputsJson(const sim::Scenario& scenario) {
   json failures = json::object();
   for (const auto& name : scenario.FailureNames(false)) {
     const auto m = scenario.ModelOf(name);
-    failures[name] = {{"traction", r(m.traction())},
-                      {"steering", r(m.steering())},
-                      {"speed_loss", r(m.speed_loss())},
-                      {"yaw_drift", r(m.yaw_drift())}};
+    failures[name] = {{"traction", r(m.traction())},     {"steering", r(m.steering())},
+                      {"speed_loss", r(m.speed_loss())}, {"yaw_drift", r(m.yaw_drift())},
+                      {"wind_x", r(m.wind_x())},         {"wind_y", r(m.wind_y())}};
   }
   j["failures"] = std::move(failures);
+  json controllers = json::object();
+  for (const auto& c : CertifiedControllers(scenario))
+    controllers[c] = {{"model", scenario.FindController(c)->model}};
+  j["controllers"] = std::move(controllers);
   return j.dump(1) + "\n";
 }
 

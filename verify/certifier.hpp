@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "reach/deviation_bounds.hpp"
+#include "reach/safe_set.hpp"
 #include "sim/runner.hpp"
 #include "sim/scenario.hpp"
 
@@ -33,6 +34,7 @@ struct CertifyOptions {
   int stride = 10;         // certify every stride-th control period of the reference run
   std::uint64_t seed = 1;  // seed of the reference runs
   bool write_certificates = true;
+  reach::FootprintOptions footprint;  // the robot's disc as a circumscribed polygon (or square)
   bool IsValid(std::string* why) const;
 };
 
@@ -58,16 +60,52 @@ struct CertifyReport {
   std::string note;  // why certificates were not written, if they were not
 };
 
-// Certifies along the reference task: for each pair (c, f), c is run under f (failure from t = 0,
-// the scenario's start, seed `options.seed`); every stride-th prediction is inflated by
-// sigma[c][f] and checked exactly. Writes, into `out_dir`: certificates/*.json, verdicts.csv,
-// summary.csv, summary.md, trusted_inputs.json and bounds.json (a copy of the bounds used).
+// The controllers that are certified, in order. Certification treats every controller alike:
+// a controller joins (the fail-safe stop, say) by being in this list.
+std::vector<std::string> CertifiedControllers(const sim::Scenario& scenario);
+
+// The reference run of a pair: `controller` deployed under `failure` from the scenario's start
+// (failure from t = 0, seed `seed`), with a freshly built controller, so that it is reproduced
+// bit for bit (warm starts included) by running it again.
+struct ReferenceStep {
+  mpc::State observed = mpc::State::Zero();  // the state the controller planned from
+  std::vector<geometry::Point2> plan;        // its prediction x_p(0..N); empty if unusable
+};
+std::vector<ReferenceStep> RunReference(const sim::Scenario& scenario,
+                                        const std::string& controller, const std::string& failure,
+                                        std::uint64_t seed);
+
+// Certifies along the reference task: for each pair (c, f), every stride-th prediction of c's
+// reference run under f is inflated by sigma[c][f] and the footprint of f and decided exactly.
+// Writes into `out_dir`: certificates/<c>__<f>__step<k>.json, run.json (the reference runs'
+// states and verdicts, for `dtmr check --run` and `dtmr certify --replay`), verdicts.csv,
+// summary.csv, summary.md and bounds.json (a copy of the bounds used). The trusted inputs are not
+// written here: `dtmr trusted` writes them, apart from the certificates.
 CertifyReport Certify(const sim::Scenario& scenario, const reach::DeviationBounds& bounds,
                       const CertifyOptions& options, const std::string& out_dir,
                       const std::function<void(int, int)>& progress = {});
 
-// The trusted inputs of the checker as JSON (exact rationals): the map, the robot, dt and every
-// failure's effective-model parameters. `dtmr check --scenario` and dtmr-check --trusted use it.
-std::string TrustedInputsJson(const sim::Scenario& scenario);
+// Why a certificate is not the one its reference run gives ("" if it is): its scenario, step,
+// state and prediction must be the run's, bit for bit. Outside the trusted base.
+std::string MatchCertificate(const std::string& certificate_text, const sim::Scenario& scenario,
+                             const std::vector<ReferenceStep>& run);
+
+struct ReplayReport {
+  int pairs = 0, steps = 0, certificates = 0;
+  std::vector<std::string> mismatches;  // one line each; empty: the run is reproduced
+};
+
+// `dtmr certify --replay CERT_DIR`: re-runs every pair's reference run named in CERT_DIR/run.json
+// (its seed and stride), and confirms the logged states, the verdicts (recomputed with `bounds`
+// and the run's footprint) and each certificate's statement, state and plan bit for bit. Bad
+// input (no run.json, another scenario) throws InputError.
+ReplayReport Replay(const sim::Scenario& scenario, const reach::DeviationBounds& bounds,
+                    const std::string& cert_dir,
+                    const std::function<void(int, int)>& progress = {});
+
+// The trusted inputs of the checker as JSON (version 2, exact rationals): the scenario's name and
+// digest, the digest of the bounds file's bytes, the map, the robot, dt, every failure's
+// effective-model parameters and every certified controller's model. `dtmr trusted` writes it.
+std::string TrustedInputsJson(const sim::Scenario& scenario, const std::string& bounds_text);
 
 }  // namespace dtmr::verify

@@ -9,6 +9,7 @@
 
 #include <cmath>
 
+#include "geometry/chord_margin.hpp"
 #include "proofs/checker.hpp"
 #include "reach/reachable_set.hpp"
 #include "verify/certificate.hpp"
@@ -23,8 +24,14 @@ struct Scene {
   std::vector<geometry::Point2> prediction;
   std::vector<double> sigma_x, sigma_y;
   geometry::Map map = geometry::Map::Create({{-5, -10}, {20, -10}, {20, 10}, {-5, 10}}, {});
-  reach::FT margin = reach::ChordMargin(0.1, 1.5, 1.0);
+  reach::Footprint square{
+      0.3, geometry::ExactChordMargin(0.1, 1.5, 1.0), {reach::FootprintShape::kSquare}};
 };
+
+reach::ReachableSet Build(const Scene& s, const reach::Footprint& f,
+                          reach::TubeFrame frame = reach::TubeFrame::kAxes) {
+  return reach::ReachableSet::Build(s.prediction, s.sigma_x, s.sigma_y, frame, f);
+}
 
 Scene MakeScene() {
   Scene s;
@@ -38,7 +45,7 @@ Scene MakeScene() {
   // allows (bisection on its offset) plus 1 mm: their boxes overlap the pieces, so most pairs
   // need the separating-axis test, as near a narrow passage.
   const geometry::Polygon2 workspace{{-5, -10}, {20, -10}, {20, 10}, {-5, 10}};
-  const auto set = reach::ReachableSet::Build(s.prediction, s.sigma_x, s.sigma_y, 0.3, s.margin);
+  const auto set = Build(s, s.square);
   auto diamond = [](double cx, double cy) {
     return geometry::Polygon2{{cx, cy - 0.5}, {cx + 0.5, cy}, {cx, cy + 0.5}, {cx - 0.5, cy}};
   };
@@ -65,12 +72,12 @@ void BM_BuildAndDecide(benchmark::State& state) {
   reach::SafetyOptions options;
   options.collect_witnesses = state.range(0) != 0;
   for (auto _ : state) {
-    const auto set = reach::ReachableSet::Build(s.prediction, s.sigma_x, s.sigma_y, 0.3, s.margin);
+    const auto set = Build(s, s.square);
     const auto result = reach::CheckReachableSet(set, free_space, options);
     if (result.verdict != reach::Verdict::kSafe) state.SkipWithError("scene should be safe");
     benchmark::DoNotOptimize(result.exact_tests);
   }
-  const auto set = reach::ReachableSet::Build(s.prediction, s.sigma_x, s.sigma_y, 0.3, s.margin);
+  const auto set = Build(s, s.square);
   const auto r = reach::CheckReachableSet(set, free_space, options);
   state.counters["box_rejections"] = r.box_rejections;
   state.counters["sat_tests"] = r.exact_tests;
@@ -80,17 +87,36 @@ BENCHMARK(BM_BuildAndDecide)->Arg(0)->Arg(1)->ArgName("witnesses")->Unit(benchma
 void BM_BuildOnly(benchmark::State& state) {
   const Scene s = MakeScene();
   for (auto _ : state) {
-    auto set = reach::ReachableSet::Build(s.prediction, s.sigma_x, s.sigma_y, 0.3, s.margin);
+    auto set = Build(s, s.square);
     benchmark::DoNotOptimize(set);
   }
 }
 BENCHMARK(BM_BuildOnly)->Unit(benchmark::kMicrosecond);
 
+// The tighter tubes on the same scene and sigmas: footprint square (0) or disc16 (1), frame axes
+// (0) or plan-chord (1, the sigmas read as along / across half-widths).
+void BM_BuildAndDecideTube(benchmark::State& state) {
+  const Scene s = MakeScene();
+  const reach::ExactFreeSpace free_space(s.map);
+  const reach::Footprint f(
+      0.3, s.square.chord_margin(),
+      {state.range(0) ? reach::FootprintShape::kDisc : reach::FootprintShape::kSquare});
+  const auto frame = state.range(1) ? reach::TubeFrame::kPlanChord : reach::TubeFrame::kAxes;
+  for (auto _ : state) {
+    const auto result = reach::CheckReachableSet(Build(s, f, frame), free_space);
+    benchmark::DoNotOptimize(result.exact_tests);
+  }
+}
+BENCHMARK(BM_BuildAndDecideTube)
+    ->ArgsProduct({{0, 1}, {0, 1}})
+    ->ArgNames({"disc", "plan_chord"})
+    ->Unit(benchmark::kMicrosecond);
+
 // Reference, same inputs: the generic CGAL hull of the 8 corners per piece (what Build did first).
 // Corners of one box share coordinates, so Epeck's interval filter fails on many comparisons.
 void BM_BuildWithGenericHull(benchmark::State& state) {
   const Scene s = MakeScene();
-  const reach::FT grow = reach::FT(0.3) + s.margin;
+  const reach::FT grow = reach::ToFt(mpq_class(0.3) + s.square.chord_margin());
   for (auto _ : state) {
     std::vector<std::array<reach::ExactPoint, 4>> corners;
     for (std::size_t k = 0; k < s.prediction.size(); ++k) {
@@ -117,7 +143,7 @@ BENCHMARK(BM_BuildWithGenericHull)->Unit(benchmark::kMicrosecond);
 void BM_RegularizedBooleanReference(benchmark::State& state) {
   const Scene s = MakeScene();
   const reach::ExactFreeSpace free_space(s.map);
-  const auto set = reach::ReachableSet::Build(s.prediction, s.sigma_x, s.sigma_y, 0.3, s.margin);
+  const auto set = Build(s, s.square);
   for (auto _ : state) {
     int hits = 0;
     for (const auto& piece : set.pieces()) {
@@ -133,11 +159,14 @@ std::string CertificateText(const Scene& s) {
   const reach::ExactFreeSpace free_space(s.map);
   reach::SafetyOptions options;
   options.collect_witnesses = true;
-  const auto set = reach::ReachableSet::Build(s.prediction, s.sigma_x, s.sigma_y, 0.3, s.margin);
+  const auto set = Build(s, s.square);
   const auto result = reach::CheckReachableSet(set, free_space, options);
-  verify::MotionBounds motion{reach::FT(0.1), reach::FT(1.5), reach::FT(1.0), s.margin};
-  return verify::MakeCertificate({"bench", "c", "f", 0, 0.0}, s.map, {}, s.prediction, s.sigma_x,
-                                 s.sigma_y, 0.3, motion, result)
+  const reach::MotionBounds motion{mpq_class(0.1), mpq_class(1.5), mpq_class(1.0),
+                                   s.square.chord_margin()};
+  verify::CertificateStatement st{"bench", "", "c", "f", 0, 0.1, {}};
+  st.state << s.prediction[0].x, s.prediction[0].y, 0;
+  return verify::MakeCertificate(st, s.map, {}, free_space, s.prediction, s.sigma_x, s.sigma_y, set,
+                                 motion, result)
       .dump();
 }
 

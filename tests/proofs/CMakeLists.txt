@@ -1,6 +1,23 @@
-# The checker library links only GMP and nlohmann-json; this test also links verify/ to produce
-# certificates of the shipped scenario, and reach/ as the oracle of mutated statements.
-dtmr_add_test(NAME proofs_checker_test SOURCES checker_test.cpp
-  DEPS dtmr::proofs dtmr::verify nlohmann_json::nlohmann_json)
-add_dependencies(proofs_checker_test dtmr-check)
+# The checker library links only GMP and nlohmann-json; its tests also link verify/ (and reach/'s
+# exact interface, for the relabelling oracle). The corpus of certificates is generated once per
+# build by the proofs_corpus fixture (make_corpus skips the work when nothing changed), so that
+# no test regenerates it.
+add_executable(make_corpus make_corpus.cpp)
+target_link_libraries(make_corpus PRIVATE dtmr::verify dtmr::sha256)
+dtmr_set_warnings(make_corpus)
+add_test(NAME proofs_corpus
+         COMMAND make_corpus ${CMAKE_CURRENT_BINARY_DIR}/corpus ${PROJECT_SOURCE_DIR})
+set_tests_properties(proofs_corpus PROPERTIES FIXTURES_SETUP proofs_corpus TIMEOUT 1500)
+
+foreach(t checker attack)
+  add_executable(proofs_${t}_test ${t}_test.cpp)
+  target_link_libraries(proofs_${t}_test PRIVATE dtmr::proofs dtmr::verify dtmr::geometry_exact
+                        nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
+  target_compile_definitions(proofs_${t}_test PRIVATE DTMR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                      DTMR_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  dtmr_set_warnings(proofs_${t}_test)
+  add_dependencies(proofs_${t}_test dtmr-check dtmr)
+  gtest_discover_tests(proofs_${t}_test DISCOVERY_TIMEOUT 60
+                       PROPERTIES FIXTURES_REQUIRED proofs_corpus LABELS proofs)
+endforeach()
 dtmr_add_test(NAME proofs_sha256_test SOURCES sha256_test.cpp DEPS dtmr::sha256)

@@ -1,4 +1,4 @@
 dtmr_add_test(NAME reach_deviation_bounds_test SOURCES deviation_bounds_test.cpp DEPS dtmr::reach)
 dtmr_add_test(NAME reach_safe_set_test SOURCES safe_set_test.cpp DEPS dtmr::reach)
 dtmr_add_test(NAME reach_reachable_set_test SOURCES reachable_set_test.cpp
-  DEPS dtmr::reach rapidcheck rapidcheck_gtest)
+  DEPS dtmr::reach dtmr::geometry_exact rapidcheck rapidcheck_gtest)

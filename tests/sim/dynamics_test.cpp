@@ -3,6 +3,7 @@
 
 #include <cmath>
 
+#include "geometry/chord_margin.hpp"
 #include "mpc/unicycle.hpp"
 #include "sim/runner.hpp"
 
@@ -119,7 +120,7 @@ TEST(DynamicsTest, ChordMarginCoversTheArc) {
       for (double h : {0.001, 0.01, 0.1}) {
         const double s = std::sin(w * h / 4);  // 1 - cos(x) = 2 sin^2(x / 2), no cancellation
         const double sagitta = v / w * 2 * s * s;
-        EXPECT_LE(sagitta, sim::ChordMargin(h, v, w) * (1 + 1e-12));
+        EXPECT_LE(sagitta, geometry::ChordMargin(h, v, w) * (1 + 1e-12));
       }
     }
   }

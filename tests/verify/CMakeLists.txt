@@ -1,4 +1,8 @@
-dtmr_add_test(NAME verify_certifier_test SOURCES certifier_test.cpp DEPS dtmr::verify)
+dtmr_add_test(NAME verify_certifier_test SOURCES certifier_test.cpp
+  DEPS dtmr::verify dtmr::proofs nlohmann_json::nlohmann_json)
+# The tube gain on the shipped scenario (docs/certificates.md): four footprint x frame kinds along
+# the same reference runs with bounds from the same episodes. About a minute: labelled long.
+dtmr_add_test(NAME verify_tube_gain_test SOURCES tube_gain_test.cpp DEPS dtmr::verify LABELS long)
 add_test(NAME verify_cli_end_to_end
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_end_to_end.sh $<TARGET_FILE:dtmr>
                  $<TARGET_FILE:dtmr-check> ${PROJECT_SOURCE_DIR}

@@ -2,11 +2,17 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
+
+#include <nlohmann/json.hpp>
 
 #include "common/atomic_file.hpp"
 #include "common/input_error.hpp"
+#include "proofs/checker.hpp"
+#include "proofs/sha256.hpp"
 #include "reach/deviation_bounds.hpp"
+#include "reach/rational.hpp"
 #include "sim/controller_factory.hpp"
 #include "sim/random.hpp"
 
@@ -75,7 +81,8 @@ TEST(Certifier, ConformalBoundsCoverFreshEpisodes) {
 }
 
 TEST(Certifier, CertifiesEveryPairAndWritesTheTables) {
-  const auto s = Shipped();
+  auto s = Shipped();
+  s.duration = 12.0;  // reference runs of 120 steps keep the test quick
   CampaignOptions co;
   co.episodes = 2;
   co.duration = 15;
@@ -96,10 +103,11 @@ TEST(Certifier, CertifiesEveryPairAndWritesTheTables) {
     }
   }
   EXPECT_GT(certificates, 0);
-  for (const char* f :
-       {"verdicts.csv", "summary.csv", "summary.md", "trusted_inputs.json", "bounds.json"}) {
+  for (const char* f : {"verdicts.csv", "summary.csv", "summary.md", "run.json", "bounds.json"}) {
     EXPECT_TRUE(fs::exists(dir / f)) << f;
   }
+  // The certifier does not write the trusted inputs next to its certificates (dtmr trusted does).
+  EXPECT_FALSE(fs::exists(dir / "trusted_inputs.json"));
   // Unbounded sigmas (conformal with too few episodes) make every verdict unknown, not safe.
   reach::BoundsOptions conformal;
   conformal.estimator = reach::Estimator::kConformal;
@@ -110,16 +118,32 @@ TEST(Certifier, CertifiesEveryPairAndWritesTheTables) {
   for (const auto& v : unknown.steps) EXPECT_EQ(v.verdict, "unknown") << v.summary;
 }
 
-// A non-convex obstacle: verdicts are still exact (through its convex partition), but the checker
-// takes convex polygons only, so no certificates are written and the report says why.
-TEST(Certifier, NonConvexMapGetsVerdictsButNoCertificates) {
+// A small non-convex map: an L-shaped obstacle and a notched workspace, two controllers.
+sim::Scenario NonConvexMap() {
   std::string yaml = ReadFileToString(std::string(DTMR_SOURCE_DIR) + "/scenarios/paper_sim.yaml");
-  const auto begin = yaml.find("obstacles:");
-  const auto end = yaml.find("failure_onset:");
-  yaml.replace(begin, end - begin, R"(obstacles:
+  auto replace = [&](const std::string& from, const std::string& to, const std::string& with) {
+    const auto begin = yaml.find(from), end = yaml.find(to);
+    yaml.replace(begin, end - begin, with);
+  };
+  replace(
+      "workspace:", "failure_onset:",
+      R"(workspace: [[-2, -5], [27, -5], [27, 5], [14, 5], [14, 4], [12.5, 4], [12.5, 5], [-2, 5]]
+obstacles:
   - {name: ell, polygon: [[9.0, 1.0], [12.0, 1.0], [12.0, 2.0], [10.0, 2.0], [10.0, 4.0], [9.0, 4.0]]}
 )");
-  const auto s = sim::ParseScenario(yaml, "ell.yaml");
+  replace("controllers:", "nominal_controller:", R"(controllers:
+  c0: {type: mpc, model: nominal, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5, safety_margin: 0.05}}
+  pp: {type: pure_pursuit, model: nominal}
+)");
+  auto s = sim::ParseScenario(yaml, "ell.yaml");
+  s.duration = 12.0;  // reference runs of 120 steps keep the tests quick
+  return s;
+}
+
+// Non-convex maps are certified end to end: the certificates carry the convex partitions, and
+// the independent checker accepts them against the trusted inputs.
+TEST(Certifier, NonConvexMapIsCertifiedEndToEnd) {
+  const auto s = NonConvexMap();
   ASSERT_EQ(s.map.obstacle_parts().size(), 2u);
   CampaignOptions co;
   co.episodes = 1;
@@ -130,15 +154,101 @@ TEST(Certifier, NonConvexMapGetsVerdictsButNoCertificates) {
   const fs::path dir = fs::path(DTMR_BINARY_DIR) / "tests" / "verify" / "nonconvex_out";
   fs::remove_all(dir);
   const auto report = Certify(s, bounds, opt, dir.string());
-  EXPECT_FALSE(report.certificates_written);
-  EXPECT_NE(report.note.find("not convex"), std::string::npos) << report.note;
-  EXPECT_FALSE(fs::exists(dir / "certificates"));
-  int decided = 0;
+  EXPECT_TRUE(report.certificates_written) << report.note;
+  proofs::TrustedInputs trusted;
+  proofs::TrustedBounds tb;
+  std::string error;
+  ASSERT_TRUE(proofs::ParseTrustedInputs(TrustedInputsJson(s, bounds.ToJson()), &trusted, &error))
+      << error;
+  ASSERT_TRUE(proofs::ParseTrustedBounds(bounds.ToJson(), &tb, &error)) << error;
+  int checked = 0;
   for (const auto& v : report.steps) {
-    decided += v.verdict == "safe" || v.verdict == "unsafe";
-    EXPECT_TRUE(v.certificate.empty());
+    if (v.certificate.empty()) continue;
+    const auto r = proofs::CheckCertificate(ReadFileToString(dir / v.certificate), &trusted, &tb);
+    EXPECT_EQ(r.status, proofs::CheckStatus::kValid) << v.certificate << ": " << r.reason;
+    EXPECT_EQ(r.statement.verdict, v.verdict);
+    ++checked;
   }
-  EXPECT_GT(decided, 0);
+  EXPECT_GT(checked, 10);
+}
+
+// --replay re-solves every reference run and confirms the logged states, the verdicts and each
+// certificate's plan bit for bit; it finds a tampered plan, state or verdict.
+TEST(Certifier, ReplayReproducesTheRunAndFindsTampering) {
+  const auto s = NonConvexMap();
+  CampaignOptions co;
+  co.episodes = 1;
+  co.duration = 10;
+  const auto bounds = reach::DeviationBounds::Estimate(CollectDeviations(s, co), {});
+  CertifyOptions opt;
+  opt.stride = 60;
+  opt.footprint.shape = reach::FootprintShape::kSquare;
+  const fs::path dir = fs::path(DTMR_BINARY_DIR) / "tests" / "verify" / "replay_out";
+  fs::remove_all(dir);
+  const auto report = Certify(s, bounds, opt, dir.string());
+  const auto replay = Replay(s, bounds, dir.string());
+  EXPECT_TRUE(replay.mismatches.empty()) << replay.mismatches.front();
+  EXPECT_EQ(replay.pairs, static_cast<int>(report.pairs.size()));
+  EXPECT_EQ(replay.steps, static_cast<int>(report.steps.size()));
+  // A plan moved by 1e-9 m in one certificate, a logged state, a verdict: each found.
+  const StepVerdict* decided = nullptr;
+  for (const auto& v : report.steps) decided = v.certificate.empty() ? decided : &v;
+  ASSERT_NE(decided, nullptr);
+  const fs::path cert = dir / decided->certificate;
+  const std::string original = ReadFileToString(cert);
+  nlohmann::json j = nlohmann::json::parse(original);
+  j["prediction"][7][0] = reach::ExactRationalString(std::nextafter(
+      reach::RoundUpToDouble(mpq_class(j["prediction"][7][0].get<std::string>())), 1e9));
+  WriteFileAtomically(cert, j.dump());
+  EXPECT_EQ(Replay(s, bounds, dir.string()).mismatches.size(), 1u);
+  WriteFileAtomically(cert, original);
+  const std::string run = ReadFileToString(dir / "run.json");
+  nlohmann::json r = nlohmann::json::parse(run);
+  r["pairs"][0]["states"][3][2] = "1";
+  r["pairs"][1]["verdicts"][0] = r["pairs"][1]["verdicts"][0] == "safe" ? "unsafe" : "safe";
+  WriteFileAtomically(dir / "run.json", r.dump());
+  EXPECT_EQ(Replay(s, bounds, dir.string()).mismatches.size(), 2u);
+  // Another scenario's run is bad input.
+  EXPECT_THROW(Replay(Shipped(), bounds, dir.string()), InputError);
+}
+
+// The trusted inputs name the scenario by its digest and pin the bounds file by its digest.
+TEST(Certifier, TrustedInputsPinTheScenarioAndTheBounds) {
+  const auto s = Shipped();
+  const auto j = nlohmann::json::parse(TrustedInputsJson(s, "bounds bytes"));
+  EXPECT_EQ(j["scenario_digest"], s.digest);
+  EXPECT_EQ(j["bounds_digest"], proofs::Sha256Hex("bounds bytes"));
+  EXPECT_EQ(j["controllers"]["c4"]["model"], "f4");
+  EXPECT_EQ(j["failures"]["f4"]["wind_y"], reach::ExactRationalString(-0.45));
+  EXPECT_EQ(j["controllers"].size(), CertifiedControllers(s).size());
+}
+
+// With the same bounds, the disc footprint (inside the square) certifies every step that the
+// square does, and more where the square's corners reach an obstacle.
+TEST(Certifier, TheDiscFootprintNeverCertifiesLessThanTheSquare) {
+  const auto s = NonConvexMap();
+  CampaignOptions co;
+  co.episodes = 1;
+  co.duration = 10;
+  const auto bounds = reach::DeviationBounds::Estimate(CollectDeviations(s, co), {});
+  CertifyOptions square, disc;
+  square.stride = disc.stride = 5;
+  square.write_certificates = disc.write_certificates = false;
+  square.footprint.shape = reach::FootprintShape::kSquare;
+  const fs::path dir = fs::path(DTMR_BINARY_DIR) / "tests" / "verify" / "footprints_out";
+  const auto a = Certify(s, bounds, square, (dir / "square").string());
+  const auto b = Certify(s, bounds, disc, (dir / "disc").string());
+  ASSERT_EQ(a.steps.size(), b.steps.size());
+  int safe_a = 0, safe_b = 0;
+  for (std::size_t i = 0; i < a.steps.size(); ++i) {
+    if (a.steps[i].verdict == "safe") {
+      EXPECT_EQ(b.steps[i].verdict, "safe") << i;
+    }
+    safe_a += a.steps[i].verdict == "safe";
+    safe_b += b.steps[i].verdict == "safe";
+  }
+  std::cout << "[ footprint] safe steps: square " << safe_a << ", disc16 " << safe_b << " of "
+            << a.steps.size() << "\n";
 }
 
 TEST(Certifier, RejectsBadOptions) {
