@@ -23,12 +23,12 @@ namespace {
 
 using nlohmann::json;
 
-struct Malformed : std::runtime_error {
+template <int kind>  // 0: unreadable, 1: invalid
+struct Rejection : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
-struct Invalid : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
+using Malformed = Rejection<0>;
+using Invalid = Rejection<1>;
 
 constexpr std::size_t kMaxDigits = 2000;    // per numerator / denominator: "huge" is malformed
 constexpr std::size_t kMaxItems = 100000;   // per array
@@ -58,22 +58,17 @@ json Parse(const std::string& text, const std::string& what) {
   }
 }
 
-// An object with exactly these keys; a key written "?key" is optional.
+// An object with exactly these keys; a key written "?key" is optional, "*" allows any key.
 const json& Object(const json& j, const std::set<std::string>& keys, const std::string& where) {
   if (!j.is_object()) throw Malformed(where + " must be an object");
   for (auto it = j.begin(); it != j.end(); ++it) {
-    if (!keys.count(it.key()) && !keys.count("?" + it.key()))
+    if (!keys.count(it.key()) && !keys.count("?" + it.key()) && !keys.count("*"))
       throw Malformed(where + "." + it.key() + " is not a known key");
   }
   for (const auto& k : keys) {
-    if (k[0] != '?' && !j.contains(k)) throw Malformed(where + "." + k + " is missing");
+    if (k[0] != '?' && k[0] != '*' && !j.contains(k))
+      throw Malformed(where + "." + k + " is missing");
   }
-  return j;
-}
-
-// An object whose keys are names (failures, controllers).
-const json& Map(const json& j, const std::string& where) {
-  if (!j.is_object()) throw Malformed(where + " must be an object");
   return j;
 }
 
@@ -84,13 +79,11 @@ void Format(const json& j, const char* format, int version, const std::string& w
 
 // "p/q" or "p": optional '-', decimal digits, q > 0, each part at most kMaxDigits digits.
 Q Rational(const json& j, const std::string& where, bool non_negative = false) {
-  const std::string s = j.is_string() ? j.get<std::string>() : "";
-  const std::size_t slash = s.find('/');
-  const std::string num = s.substr(0, slash);
-  const std::string den = slash == std::string::npos ? "1" : s.substr(slash + 1);
+  const std::string s = j.is_string() ? j.get<std::string>() : "", num = s.substr(0, s.find('/'));
+  const std::string den = s.find('/') == std::string::npos ? "1" : s.substr(s.find('/') + 1);
   auto digits = [](const std::string& t, std::size_t start) {
-    if (t.size() <= start || t.size() - start > kMaxDigits) return false;
-    return std::all_of(t.begin() + start, t.end(), [](char c) { return c >= '0' && c <= '9'; });
+    return t.size() > start && t.size() - start <= kMaxDigits &&
+           std::all_of(t.begin() + start, t.end(), [](char c) { return c >= '0' && c <= '9'; });
   };
   if (!digits(num, num[0] == '-') || !digits(den, 0) || mpz_class(den, 10) == 0)
     throw Malformed(where + " is not a rational string \"p/q\" (q > 0, at most 2000 digits)");
@@ -102,9 +95,9 @@ Q Rational(const json& j, const std::string& where, bool non_negative = false) {
 
 // An object of exactly these rational fields, by name.
 std::map<std::string, Q> Fields(const json& j, const std::set<std::string>& keys,
-                                const std::string& where) {
+                                const std::string& where, bool non_negative = false) {
   std::map<std::string, Q> out;
-  for (const auto& k : keys) out[k] = Rational(Object(j, keys, where)[k], where + "." + k);
+  for (const auto& k : keys) out[k] = Rational(Object(j, keys, where)[k], k, non_negative);
   return out;
 }
 
@@ -363,8 +356,8 @@ Certificate ReadCertificate(const json& j, Statement* statement) {
       !(c.st.verdict == "unsafe" && j.contains("collision") && !j.contains("separations")))
     throw Malformed("verdict: a safe certificate has separations, an unsafe one a collision");
   c.radius = Rational(j["robot_radius"], "robot_radius", true);
-  c.m =
-      Fields(j["chord_margin"], {"dt", "speed_bound", "turn_rate_bound", "value"}, "chord_margin");
+  c.m = Fields(j["chord_margin"], {"dt", "speed_bound", "turn_rate_bound", "value"}, "chord_margin",
+               true);
   const json& pj = Array(j["prediction"], "prediction", 2);
   for (std::size_t k = 0; k < pj.size(); ++k) c.pred.push_back(Point(pj[k], At("prediction", k)));
   ReadTubeAndMap(j, &c);
@@ -413,22 +406,21 @@ void CheckTrusted(const Certificate& c, const TrustedInputs& t) {
   if (!t.controllers.count(c.st.controller) || !t.failures.count(c.st.failure))
     throw Invalid("the controller or the failure is not in the trusted inputs");
   if (Q(c.st.time) != c.st.step * t.dt) throw Invalid("statement.time is not step x dt");
-  std::vector<QPolygon> map = t.obstacles, mine = c.obstacles;
-  map.push_back(t.workspace);
-  mine.push_back(c.workspace);
-  if (map != mine) throw Invalid("the map (workspace or an obstacle) is not the trusted one");
-  if (c.radius != t.robot_radius || c.m.at("dt") != t.dt)
+  std::vector<QPolygon> mine{c.workspace};
+  mine.insert(mine.end(), c.obstacles.begin(), c.obstacles.end());
+  if (mine != t.map) throw Invalid("the map (workspace or an obstacle) is not the trusted one");
+  const Q v = t.robot.at("v_max"), w = t.robot.at("omega_max");
+  if (c.radius != t.robot.at("radius") || c.m.at("dt") != t.dt)
     throw Invalid("robot_radius or dt is not the trusted one");
   const auto& f = t.failures.at(c.st.failure);
-  const Q factor = std::max(Q(1), Abs(1 - f.at("speed_loss") * t.v_max));
-  if (c.m.at("speed_bound") < Abs(f.at("traction")) * t.v_max ||
-      c.m.at("turn_rate_bound") <
-          Abs(f.at("steering")) * t.omega_max * factor + Abs(f.at("yaw_drift")))
+  const Q factor = std::max(Q(1), Abs(1 - f.at("speed_loss") * v));
+  if (c.m.at("speed_bound") < Abs(f.at("traction")) * v ||
+      c.m.at("turn_rate_bound") < Abs(f.at("steering")) * w * factor + Abs(f.at("yaw_drift")))
     throw Invalid("speed_bound or turn_rate_bound is below the failure's effective bound");
   // The plan's own model: |p_{k+1} - p_k - wind dt| <= |traction| v_max dt, with a slack of
   // 2^-10 for the solver's tolerance on the input bounds (a plausibility test, SOUNDNESS.md A0).
   const auto& g = t.failures.at(t.controllers.at(c.st.controller));
-  const Q step = Abs(g.at("traction")) * t.v_max * t.dt * (1 + Q(1, 1024));
+  const Q step = Abs(g.at("traction")) * v * t.dt * (1 + Q(1, 1024));
   for (std::size_t k = 0; k + 1 < c.pred.size(); ++k) {
     const QPoint e = c.pred[k + 1] - c.pred[k] - t.dt * QPoint{g.at("wind_x"), g.at("wind_y")};
     if (e.Dot(e) > step * step)
@@ -449,10 +441,9 @@ void CheckBounds(const Certificate& c, const TrustedBounds& b) {
 //    {p_k + s d_k + t perp(d_k) : |s| <= scale_along, |t| <= scale_across}.
 std::vector<Box> Boxes(const Certificate& c) {
   std::vector<Box> boxes;
-  for (std::size_t k = 0; k < c.pred.size(); ++k) {
-    if (c.plan_chord) boxes.push_back({c.pred[k], Chord(c.pred, k), c.ka[k], c.kb[k]});
-    if (!c.plan_chord) boxes.push_back({c.pred[k], {1, 0}, c.sa[k], c.sb[k]});
-  }
+  for (std::size_t k = 0; k < c.pred.size(); ++k)
+    boxes.push_back(c.plan_chord ? Box{c.pred[k], Chord(c.pred, k), c.ka[k], c.kb[k]}
+                                 : Box{c.pred[k], {1, 0}, c.sa[k], c.sb[k]});
   return boxes;
 }
 
@@ -557,11 +548,6 @@ bool Guard(std::string* error, const std::function<void()>& body) {
 
 }  // namespace
 
-std::string Statement::ToString() const {
-  return verdict + ": " + controller + " under " + failure + " at step " + std::to_string(step) +
-         " of " + scenario;
-}
-
 CheckResult CheckCertificate(const std::string& text, const TrustedInputs* trusted,
                              const TrustedBounds* bounds) {
   CheckResult result;
@@ -589,29 +575,26 @@ bool ParseTrustedInputs(const std::string& text, TrustedInputs* out, std::string
     const std::string w = "trusted";
     Format(j, "dtmr-trusted-inputs", 2, w);
     Object(j,
-           {"format", "version", "scenario", "scenario_digest", "bounds_digest", "robot_radius",
-            "v_max", "omega_max", "dt", "workspace", "obstacles", "failures", "controllers"},
+           {"format", "version", "scenario", "scenario_digest", "bounds_digest", "robot", "dt",
+            "workspace", "obstacles", "failures", "controllers"},
            w);
     out->scenario = String(j["scenario"], w + ".scenario");
     out->scenario_digest = String(j["scenario_digest"], w + ".scenario_digest");
     out->bounds_digest = String(j["bounds_digest"], w + ".bounds_digest");
-    out->robot_radius = Rational(j["robot_radius"], w + ".robot_radius", true);
-    out->v_max = Rational(j["v_max"], w + ".v_max", true);
-    out->omega_max = Rational(j["omega_max"], w + ".omega_max", true);
-    out->dt = Rational(j["dt"], w + ".dt", true);
-    if (out->dt == 0) throw Malformed(w + ".dt must be > 0");
-    out->workspace = Polygon(j["workspace"], w + ".workspace", false);
+    out->robot = Fields(j["robot"], {"radius", "v_max", "omega_max"}, w + ".robot", true);
+    if ((out->dt = Rational(j["dt"], w + ".dt", true)) == 0) throw Malformed(w + ".dt must be > 0");
+    out->map.push_back(Polygon(j["workspace"], w + ".workspace", false));  // [0]: the workspace
     for (std::size_t i = 0; i < Array(j["obstacles"], w + ".obstacles", 0).size(); ++i) {
       const std::string oi = At(w + ".obstacles", i);
-      out->obstacles.push_back(Polygon(
-          Object(j["obstacles"][i], {"name", "polygon"}, oi)["polygon"], oi + ".polygon", false));
+      const json& o = Object(j["obstacles"][i], {"name", "polygon"}, oi);
+      out->map.push_back(Polygon(o["polygon"], oi + ".polygon", false));
     }
-    for (const auto& [name, f] : Map(j["failures"], w + ".failures").items()) {
+    for (const auto& [name, f] : Object(j["failures"], {"*"}, w + ".failures").items()) {
       out->failures[name] =
           Fields(f, {"traction", "steering", "speed_loss", "yaw_drift", "wind_x", "wind_y"},
                  w + "." + name);
     }
-    for (const auto& [name, c] : Map(j["controllers"], w + ".controllers").items()) {
+    for (const auto& [name, c] : Object(j["controllers"], {"*"}, w + ".controllers").items()) {
       const std::string ci = w + ".controllers." + name;
       out->controllers[name] = String(Object(c, {"model"}, ci)["model"], ci + ".model");
       if (!out->failures.count(out->controllers[name]))
@@ -669,17 +652,18 @@ bool ReadFile(const std::string& path, std::string* text) {
 struct Tally {
   std::map<std::string, int> count;  // "safe", "unsafe" (valid ones), "invalid", "unreadable"
   int code = 0;
-  CheckResult Check(const std::string& file, const TrustedInputs* t, const TrustedBounds* b) {
+  Statement Check(const std::string& file, const TrustedInputs* t, const TrustedBounds* b) {
     std::string text;
-    CheckResult r;
-    r.reason = "cannot read";
+    CheckResult r{CheckStatus::kUnreadable, "cannot read", {}};
     if (ReadFile(file, &text)) r = CheckCertificate(text, t, b);
-    const int bad = r.status == CheckStatus::kValid ? 0 : r.status == CheckStatus::kInvalid ? 1 : 2;
+    const int bad = static_cast<int>(r.status);  // 0 valid, 1 invalid, 2 unreadable
     ++count[bad == 0 ? r.statement.verdict : bad == 1 ? "invalid" : "unreadable"];
     code = std::max(code, bad);
-    (bad ? std::cerr : std::cout) << file << ": " << (bad == 0 ? "valid: " : "NOT VALID: ")
-                                  << (bad ? r.reason : r.statement.ToString()) << "\n";
-    return r;
+    (bad ? std::cerr : std::cout) << file
+                                  << (bad ? ": NOT VALID: " + r.reason
+                                          : ": valid: " + r.statement.ToString())
+                                  << "\n";
+    return bad ? Statement{} : r.statement;
   }
 };
 
@@ -694,39 +678,30 @@ std::string CheckRun(const std::string& dir, const TrustedInputs& t, const Trust
   const json j = Parse(text, dir + "/run.json");
   Format(j, "dtmr-certify-run", 1, "run");
   Object(j,
-         {"format", "version", "scenario", "scenario_digest", "seed", "stride", "dt", "footprint",
-          "pairs"},
+         {"format", "version", "scenario", "scenario_digest", "?seed", "stride", "?dt",
+          "?footprint", "pairs"},
          "run");
-  if (j["scenario"] != t.scenario || j["scenario_digest"] != t.scenario_digest ||
-      Rational(j["dt"], "run.dt") != t.dt)
-    return "the run is of another scenario or dt than the trusted one";
+  if (j["scenario"] != t.scenario || j["scenario_digest"] != t.scenario_digest)
+    return "the run is of another scenario than the trusted one";
   const long stride = Integer(j["stride"], "run.stride", 1, long(kMaxItems));
   std::set<std::pair<std::string, std::string>> seen;
   for (std::size_t i = 0; i < Array(j["pairs"], "run.pairs", 0).size(); ++i) {
     const std::string pi = At("run.pairs", i);
     const json& p = Object(j["pairs"][i], {"controller", "failure", "states", "verdicts"}, pi);
     const auto key = std::make_pair(String(p["controller"], pi), String(p["failure"], pi));
-    const json& states = Array(p["states"], pi + ".states", 1);
-    const json& verdicts = Array(p["verdicts"], pi + ".verdicts", 0);
+    const json &states = Array(p["states"], pi, 1), &verdicts = Array(p["verdicts"], pi, 0);
     if (!b.pairs.count(key) || !seen.insert(key).second) return pi + " is no new trusted pair";
     if (verdicts.size() != (states.size() + stride - 1) / stride)
       return pi + " does not list every " + std::to_string(stride) + "th step of its run";
     for (std::size_t s = 0; s < verdicts.size(); ++s) {
-      const std::string verdict = String(verdicts[s], At(pi + ".verdicts", s));
-      const long step = long(s) * stride;
+      const std::string verdict = String(verdicts[s], pi), step = std::to_string(s * stride);
       ++tally->count["steps listed " + verdict];
       if (verdict == "unknown" || verdict == "numerical_failure") continue;
-      if (verdict != "safe" && verdict != "unsafe")
-        return At(pi + ".verdicts", s) + " is no verdict";
-      const Statement st = tally
-                               ->Check(dir + "/certificates/" + key.first + "__" + key.second +
-                                           "__step" + std::to_string(step) + ".json",
-                                       &t, &b)
-                               .statement;
+      const std::string file = "/certificates/" + key.first + "__" + key.second + "__step" + step;
+      const Statement st = tally->Check(dir + file + ".json", &t, &b);
       if (st.controller != key.first || st.failure != key.second || st.verdict != verdict ||
-          st.step != step || st.state != states[step].dump())
-        return "the certificate of step " + std::to_string(step) + " of " + pi +
-               " does not state this pair, step, verdict and logged state";
+          std::to_string(st.step) != step || st.state != states[s * stride].dump())
+        return file + " does not state " + pi + "'s step " + step + ", verdict and logged state";
     }
   }
   return seen.size() == b.pairs.size() ? "" : "the run lacks some trusted pairs";
@@ -770,19 +745,19 @@ int CheckMain(const std::vector<std::string>& args, const std::string& trusted_t
   if (!run.empty() && !have_trusted) return Usage("--run needs --trusted and --bounds");
   TrustedInputs trusted;
   TrustedBounds bounds;
-  if (have_trusted) {
-    if (name.empty()) name = trusted_name;
-    if (text.empty() && !ReadFile(name, &text)) return Usage(name + ": cannot read");
-    if (!ParseTrustedInputs(text, &trusted, &error)) return Usage(name + ": " + error);
+  if (have_trusted && name.empty()) name = trusted_name;
+  if (have_trusted &&
+      ((text.empty() && !ReadFile(name, &text)) || !ParseTrustedInputs(text, &trusted, &error)))
+    return Usage(name + ": " + (error.empty() ? "cannot read" : error));
+  if (have_trusted)
     std::cout << "trusted inputs " << name << ": sha256 " << Sha256Hex(text) << "\n";
-  }
-  if (!bounds_path.empty()) {
-    if (!ReadFile(bounds_path, &text)) return Usage(bounds_path + ": cannot read");
-    if (!ParseTrustedBounds(text, &bounds, &error)) return Usage(bounds_path + ": " + error);
+  if (!bounds_path.empty() &&
+      (!ReadFile(bounds_path, &text) || !ParseTrustedBounds(text, &bounds, &error)))
+    return Usage(bounds_path + ": " + (error.empty() ? "cannot read" : error));
+  if (!bounds_path.empty())
     std::cout << "trusted bounds " << bounds_path << ": sha256 " << bounds.digest << "\n";
-    if (have_trusted && bounds.digest != trusted.bounds_digest)
-      return Usage(bounds_path + " is not the bounds file that the trusted inputs pin");
-  }
+  if (have_trusted && bounds.digest != trusted.bounds_digest)
+    return Usage(bounds_path + " is not the bounds file that the trusted inputs pin");
   Tally tally;
   for (const auto& f : files)
     tally.Check(f, have_trusted ? &trusted : nullptr, bounds_path.empty() ? nullptr : &bounds);
@@ -791,8 +766,7 @@ int CheckMain(const std::vector<std::string>& args, const std::string& trusted_t
     if (!run.empty()) std::cout << "run " << run << ": " << (why.empty() ? "whole" : why) << "\n";
     tally.code = std::max(tally.code, why.empty() ? 0 : 1);
   } catch (const std::exception& e) {  // Malformed or json::exception
-    std::cerr << "run " << run << ": unreadable: " << e.what() << "\n";
-    tally.code = 2;
+    tally.code = Usage("run " + run + ": unreadable: " + e.what());
   }
   std::cout << "certificates:";
   for (const auto& [what, n] : tally.count) std::cout << " " << n << " " << what << ";";

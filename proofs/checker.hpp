@@ -17,7 +17,10 @@ struct Statement {
   std::string scenario, controller, failure, verdict, time;
   std::string state;  // the state [x, y, theta] as written (JSON text)
   long step = -1;
-  std::string ToString() const;  // "safe: c0 under f2 at step 40 of paper_sim"
+  std::string ToString() const {  // "safe: c0 under f2 at step 40 of paper_sim"
+    return verdict + ": " + controller + " under " + failure + " at step " + std::to_string(step) +
+           " of " + scenario;
+  }
 };
 
 struct CheckResult {
@@ -41,9 +44,9 @@ using QPolygon = std::vector<QPoint>;
 // The trusted inputs (trusted.json, written by `dtmr trusted` and reviewed by a person).
 struct TrustedInputs {
   std::string scenario, scenario_digest, bounds_digest;
-  Q robot_radius, v_max, omega_max, dt;
-  QPolygon workspace;               // simple, counter-clockwise
-  std::vector<QPolygon> obstacles;  // simple, counter-clockwise
+  std::map<std::string, Q> robot;  // radius, v_max, omega_max
+  Q dt;
+  std::vector<QPolygon> map;  // the workspace, then the obstacles: simple, counter-clockwise
   // Per failure: traction, steering, speed_loss, yaw_drift, wind_x, wind_y.
   std::map<std::string, std::map<std::string, Q>> failures;
   std::map<std::string, std::string> controllers;  // name -> the failure model it plans with

@@ -438,9 +438,9 @@ std::string TrustedInputsJson(const sim::Scenario& scenario, const std::string& 
   j["scenario"] = scenario.name;
   j["scenario_digest"] = scenario.digest;
   j["bounds_digest"] = proofs::Sha256Hex(bounds_text);
-  j["robot_radius"] = r(scenario.robot.radius);
-  j["v_max"] = r(scenario.robot.v_max);
-  j["omega_max"] = r(scenario.robot.omega_max);
+  j["robot"] = {{"radius", r(scenario.robot.radius)},
+                {"v_max", r(scenario.robot.v_max)},
+                {"omega_max", r(scenario.robot.omega_max)}};
   j["dt"] = r(scenario.dt);
   j["workspace"] = polygon(scenario.map.workspace());
   json obstacles = json::array();
