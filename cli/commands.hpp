@@ -17,5 +17,6 @@ void AddRecoveryCommands(CLI::App& app, Context& context);  // train, run, expla
 void AddCertifyCommands(CLI::App& app, Context& context);   // bounds, certify
 void AddCheckCommands(CLI::App& app, Context& context);     // check
 void AddTrustedCommand(CLI::App& app, Context& context);    // trusted
+void AddAuditCommand(CLI::App& app, Context& context);      // audit
 
 }  // namespace dtmr::cli

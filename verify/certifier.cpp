@@ -87,7 +87,7 @@ reach::DeviationRecorder CollectDeviations(const sim::Scenario& scenario,
                                                jitter.Uniform(-1, 1) * tr.start_jitter_xy,
                                                jitter.Uniform(-1, 1) * tr.start_jitter_theta);
         controller->Reset();
-        sim::FixedControllerPolicy policy(*controller, "none");
+        sim::FixedControllerPolicy policy(*controller, scenario.reference, "none");
         const auto result = sim::RunEpisode(scenario, policy, eo);
         RecordEpisode(result, spec.name, failure, &recorder);
         if (progress) progress(++done, total);
@@ -265,7 +265,7 @@ std::vector<ReferenceStep> RunReference(const sim::Scenario& scenario,
                                         const std::string& controller, const std::string& failure,
                                         std::uint64_t seed) {
   auto c = sim::MakeController(scenario, controller);
-  sim::FixedControllerPolicy policy(*c, "none");
+  sim::FixedControllerPolicy policy(*c, scenario.reference, "none");
   sim::EpisodeOptions eo;
   eo.failure = failure;
   eo.onset = 0.0;

@@ -34,7 +34,7 @@ inline std::vector<reach::DeviationRecorder> RecordEpisodes(
                                                jitter.Uniform(-1, 1) * tr.start_jitter_xy,
                                                jitter.Uniform(-1, 1) * tr.start_jitter_theta);
         controller->Reset();
-        sim::FixedControllerPolicy policy(*controller, "none");
+        sim::FixedControllerPolicy policy(*controller, scenario.reference, "none");
         const auto result = sim::RunEpisode(scenario, policy, eo);
         for (auto& r : recorders) RecordEpisode(result, spec.name, failure, &r);
       }
