@@ -1,5 +1,6 @@
 #include "verify/certifier.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <sstream>
@@ -68,10 +69,11 @@ reach::DeviationRecorder CollectDeviations(const sim::Scenario& scenario,
                                                            : scenario.duration;
   reach::DeviationRecorder recorder(scenario.HorizonSteps());
   const auto failures = scenario.FailureNames(/*training_only=*/true);
-  const int total = static_cast<int>(scenario.controllers.size() * failures.size()) * episodes;
+  const auto controllers = CertifiedControllers(scenario);
+  const int total = static_cast<int>(controllers.size() * failures.size()) * episodes;
   int done = 0, pair = 0;
-  for (const auto& spec : scenario.controllers) {
-    auto controller = sim::MakeController(scenario, spec);
+  for (const auto& name : controllers) {
+    auto controller = sim::MakeController(scenario, name);
     for (const auto& failure : failures) {
       for (int e = 0; e < episodes; ++e) {
         const std::uint64_t seed = options.seed + 7919ULL * pair + e;
@@ -89,7 +91,7 @@ reach::DeviationRecorder CollectDeviations(const sim::Scenario& scenario,
         controller->Reset();
         sim::FixedControllerPolicy policy(*controller, scenario.reference, "none");
         const auto result = sim::RunEpisode(scenario, policy, eo);
-        RecordEpisode(result, spec.name, failure, &recorder);
+        RecordEpisode(result, name, failure, &recorder);
         if (progress) progress(++done, total);
       }
       ++pair;
@@ -256,9 +258,7 @@ void WriteTables(const sim::Scenario& scenario, const reach::DeviationBounds& bo
 }  // namespace
 
 std::vector<std::string> CertifiedControllers(const sim::Scenario& scenario) {
-  std::vector<std::string> names;
-  for (const auto& spec : scenario.controllers) names.push_back(spec.name);
-  return names;
+  return sim::LibraryControllerNames(scenario);  // the scenario's, then the stop
 }
 
 std::vector<ReferenceStep> RunReference(const sim::Scenario& scenario,
@@ -383,7 +383,9 @@ ReplayReport Replay(const sim::Scenario& scenario, const reach::DeviationBounds&
   const int total = static_cast<int>(run["pairs"].size());
   for (const auto& p : run["pairs"]) {
     const std::string c = p.value("controller", ""), f = p.value("failure", "");
-    if (!scenario.FindController(c) || (f != "nominal" && !scenario.FindFailure(f)))
+    const auto known = CertifiedControllers(scenario);
+    if (std::find(known.begin(), known.end(), c) == known.end() ||
+        (f != "nominal" && !scenario.FindFailure(f)))
       throw InputError(file, 0, "pairs", "names an unknown pair " + c + "/" + f);
     const auto ref = RunReference(scenario, c, f, options.seed);
     ++report.pairs;
@@ -460,7 +462,8 @@ std::string TrustedInputsJson(const sim::Scenario& scenario, const std::string& 
   j["failures"] = std::move(failures);
   json controllers = json::object();
   for (const auto& c : CertifiedControllers(scenario))
-    controllers[c] = {{"model", scenario.FindController(c)->model}};
+    controllers[c] = {{"model", c == sim::kStopController ? std::string("nominal")
+                                                          : scenario.FindController(c)->model}};
   j["controllers"] = std::move(controllers);
   return j.dump(1) + "\n";
 }

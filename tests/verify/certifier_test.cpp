@@ -87,7 +87,8 @@ TEST(Certifier, CertifiesEveryPairAndWritesTheTables) {
   co.episodes = 2;
   co.duration = 15;
   const auto bounds = reach::DeviationBounds::Estimate(CollectDeviations(s, co), {});
-  EXPECT_EQ(bounds.pairs().size(), s.controllers.size() * s.FailureNames(true).size());
+  // Every library controller, the fail-safe stop included, under every training failure.
+  EXPECT_EQ(bounds.pairs().size(), (s.controllers.size() + 1) * s.FailureNames(true).size());
   const fs::path dir = fs::path(DTMR_BINARY_DIR) / "tests" / "verify" / "certify_out";
   fs::remove_all(dir);
   CertifyOptions opt;
@@ -170,6 +171,51 @@ TEST(Certifier, NonConvexMapIsCertifiedEndToEnd) {
     ++checked;
   }
   EXPECT_GT(checked, 10);
+}
+
+// The fail-safe is certified like any controller (issue 11.5): the stop (mpc::BrakeController,
+// its plan the exact closed-form braking rollout) has its own tube per failure, a reference run
+// per failure and certificates that the independent checker accepts against the trusted inputs.
+TEST(Certifier, TheFailSafeStopIsCertifiedUnderEveryFailure) {
+  const auto s = NonConvexMap();
+  CampaignOptions co;
+  co.episodes = 1;
+  co.duration = 10;
+  const auto bounds = reach::DeviationBounds::Estimate(CollectDeviations(s, co), {});
+  const fs::path dir = fs::path(DTMR_BINARY_DIR) / "tests" / "verify" / "stop_out";
+  fs::remove_all(dir);
+  CertifyOptions opt;
+  opt.stride = 40;
+  const auto report = Certify(s, bounds, opt, dir.string());
+  proofs::TrustedInputs trusted;
+  proofs::TrustedBounds tb;
+  std::string error;
+  ASSERT_TRUE(proofs::ParseTrustedInputs(TrustedInputsJson(s, bounds.ToJson()), &trusted, &error))
+      << error;
+  ASSERT_TRUE(proofs::ParseTrustedBounds(bounds.ToJson(), &tb, &error)) << error;
+  EXPECT_EQ(trusted.controllers.at(sim::kStopController), "nominal");
+  for (const auto& f : s.FailureNames(true)) {
+    ASSERT_NE(bounds.Find(sim::kStopController, f), nullptr) << f;
+    int safe = 0;
+    for (const auto& v : report.steps) {
+      if (v.controller != sim::kStopController || v.failure != f) continue;
+      ASSERT_FALSE(v.certificate.empty()) << f << " step " << v.step << ": " << v.summary;
+      const auto r = proofs::CheckCertificate(ReadFileToString(dir / v.certificate), &trusted, &tb);
+      EXPECT_EQ(r.status, proofs::CheckStatus::kValid) << v.certificate << ": " << r.reason;
+      EXPECT_EQ(r.statement.controller, sim::kStopController);
+      safe += v.verdict == "safe";
+    }
+    // The stop from the start pose, far from every obstacle, is safe under every failure.
+    EXPECT_GT(safe, 0) << f;
+  }
+  // The whole run, the stop's pairs included, checks; and replay reproduces the stop's plans.
+  const fs::path trusted_file = dir / "trusted.json", bounds_file = dir / "bounds.json";
+  WriteFileAtomically(trusted_file, TrustedInputsJson(s, ReadFileToString(bounds_file)));
+  EXPECT_EQ(proofs::CheckMain({"--trusted", trusted_file.string(), "--bounds", bounds_file.string(),
+                               "--run", dir.string()}),
+            0);
+  const auto replay = Replay(s, bounds, dir.string());
+  EXPECT_TRUE(replay.mismatches.empty()) << replay.mismatches.front();
 }
 
 // --replay re-solves every reference run and confirms the logged states, the verdicts and each

@@ -18,8 +18,8 @@ inline std::vector<reach::DeviationRecorder> RecordEpisodes(
   std::vector<reach::DeviationRecorder> recorders;
   for (auto f : frames) recorders.emplace_back(scenario.HorizonSteps(), f);
   int pair = 0;
-  for (const auto& spec : scenario.controllers) {
-    auto controller = sim::MakeController(scenario, spec);
+  for (const auto& name : CertifiedControllers(scenario)) {
+    auto controller = sim::MakeController(scenario, name);
     for (const auto& failure : scenario.FailureNames(/*training_only=*/true)) {
       for (int e = 0; e < episodes; ++e) {
         const std::uint64_t s = seed + 7919ULL * pair + e;
@@ -36,7 +36,7 @@ inline std::vector<reach::DeviationRecorder> RecordEpisodes(
         controller->Reset();
         sim::FixedControllerPolicy policy(*controller, scenario.reference, "none");
         const auto result = sim::RunEpisode(scenario, policy, eo);
-        for (auto& r : recorders) RecordEpisode(result, spec.name, failure, &r);
+        for (auto& r : recorders) RecordEpisode(result, name, failure, &r);
       }
       ++pair;
     }
