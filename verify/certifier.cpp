@@ -147,6 +147,22 @@ struct PairContext {
   fs::path out;
 };
 
+PairContext MakePairContext(const sim::Scenario& scenario, const reach::FreeSpace& free_space,
+                            const reach::DeviationBounds& bounds, const std::string& controller,
+                            const std::string& failure, const reach::FootprintOptions& footprint,
+                            bool write, const fs::path& out) {
+  const reach::MotionBounds motion = MotionOf(scenario, failure);
+  return {scenario,
+          free_space,
+          bounds,
+          controller,
+          failure,
+          motion,
+          reach::Footprint(scenario.robot.radius, motion.chord_margin, footprint),
+          write,
+          out};
+}
+
 // The verdict of one step of the reference run, and its certificate (written if `ctx.write`).
 StepVerdict DecideStep(const PairContext& ctx, const std::vector<ReferenceStep>& run, int k) {
   const sim::Scenario& scenario = ctx.scenario;
@@ -301,17 +317,8 @@ CertifyReport Certify(const sim::Scenario& scenario, const reach::DeviationBound
   int done = 0;
   for (const auto& c : controllers) {
     for (const auto& f : failures) {
-      const reach::MotionBounds motion = MotionOf(scenario, f);
-      const PairContext ctx{
-          scenario,
-          free_space,
-          bounds,
-          c,
-          f,
-          motion,
-          reach::Footprint(scenario.robot.radius, motion.chord_margin, options.footprint),
-          report.certificates_written,
-          out};
+      const PairContext ctx = MakePairContext(scenario, free_space, bounds, c, f, options.footprint,
+                                              report.certificates_written, out);
       pairs.push_back(CertifyPair(ctx, options, &report));
       if (progress) progress(++done, total);
     }
@@ -397,17 +404,8 @@ ReplayReport Replay(const sim::Scenario& scenario, const reach::DeviationBounds&
     if (p.value("states", json()) != states)
       mismatch("the logged states are not the replayed run's");
     const json verdicts = p.value("verdicts", json::array());
-    const reach::MotionBounds motion = MotionOf(scenario, f);
-    const PairContext ctx{
-        scenario,
-        free_space,
-        bounds,
-        c,
-        f,
-        motion,
-        reach::Footprint(scenario.robot.radius, motion.chord_margin, options.footprint),
-        false,
-        dir};
+    const PairContext ctx =
+        MakePairContext(scenario, free_space, bounds, c, f, options.footprint, false, dir);
     for (std::size_t k = 0, s = 0; k < ref.size(); k += options.stride, ++s) {
       ++report.steps;
       const StepVerdict v = DecideStep(ctx, ref, static_cast<int>(k));

@@ -119,6 +119,15 @@ TEST(Certifier, CertifiesEveryPairAndWritesTheTables) {
   for (const auto& v : unknown.steps) EXPECT_EQ(v.verdict, "unknown") << v.summary;
 }
 
+// The checker's trusted inputs and bounds for `s` and `bounds`, as dtmr trusted writes them.
+void ParseTrusted(const sim::Scenario& s, const reach::DeviationBounds& bounds,
+                  proofs::TrustedInputs* trusted, proofs::TrustedBounds* tb) {
+  std::string error;
+  ASSERT_TRUE(proofs::ParseTrustedInputs(TrustedInputsJson(s, bounds.ToJson()), trusted, &error))
+      << error;
+  ASSERT_TRUE(proofs::ParseTrustedBounds(bounds.ToJson(), tb, &error)) << error;
+}
+
 // A small non-convex map: an L-shaped obstacle and a notched workspace, two controllers.
 sim::Scenario NonConvexMap() {
   std::string yaml = ReadFileToString(std::string(DTMR_SOURCE_DIR) + "/scenarios/paper_sim.yaml");
@@ -158,10 +167,7 @@ TEST(Certifier, NonConvexMapIsCertifiedEndToEnd) {
   EXPECT_TRUE(report.certificates_written) << report.note;
   proofs::TrustedInputs trusted;
   proofs::TrustedBounds tb;
-  std::string error;
-  ASSERT_TRUE(proofs::ParseTrustedInputs(TrustedInputsJson(s, bounds.ToJson()), &trusted, &error))
-      << error;
-  ASSERT_TRUE(proofs::ParseTrustedBounds(bounds.ToJson(), &tb, &error)) << error;
+  ASSERT_NO_FATAL_FAILURE(ParseTrusted(s, bounds, &trusted, &tb));
   int checked = 0;
   for (const auto& v : report.steps) {
     if (v.certificate.empty()) continue;
@@ -189,10 +195,7 @@ TEST(Certifier, TheFailSafeStopIsCertifiedUnderEveryFailure) {
   const auto report = Certify(s, bounds, opt, dir.string());
   proofs::TrustedInputs trusted;
   proofs::TrustedBounds tb;
-  std::string error;
-  ASSERT_TRUE(proofs::ParseTrustedInputs(TrustedInputsJson(s, bounds.ToJson()), &trusted, &error))
-      << error;
-  ASSERT_TRUE(proofs::ParseTrustedBounds(bounds.ToJson(), &tb, &error)) << error;
+  ASSERT_NO_FATAL_FAILURE(ParseTrusted(s, bounds, &trusted, &tb));
   EXPECT_EQ(trusted.controllers.at(sim::kStopController), "nominal");
   for (const auto& f : s.FailureNames(true)) {
     ASSERT_NE(bounds.Find(sim::kStopController, f), nullptr) << f;
