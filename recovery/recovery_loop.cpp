@@ -11,7 +11,6 @@
 #include "common/exact_double.hpp"
 #include "common/input_error.hpp"
 #include "common/throw.hpp"
-#include "reach/reachable_set.hpp"
 #include "reach/safe_set.hpp"
 #include "recovery/training_episode.hpp"
 
@@ -54,8 +53,8 @@ const char* ToString(EvidenceSource source) {
 }
 
 struct RecoveryLoop::ExactState {
-  reach::ExactFreeSpace free_space;
-  std::map<std::string, reach::FT> chord_margins;  // per failure label
+  reach::FreeSpace free_space;
+  std::map<std::string, reach::Footprint> footprints;  // per failure label: radius + chord margin
 };
 
 struct RecoveryLoop::Candidate {
@@ -95,13 +94,15 @@ RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
     DTMR_THROW_UNLESS(model.LabelCode(f) >= 0, "the model has no failure '" << f << "'");
   }
   // Exact free space and, per failure the model knows, the chord margin of its motion bounds.
-  exact_.reset(new ExactState{reach::ExactFreeSpace(scenario.map), {}});
+  exact_.reset(new ExactState{reach::FreeSpace(scenario.map), {}});
   for (const auto& label : model.tree().label_names()) {
     const mpc::FailureModel m = scenario.ModelOf(label);
-    exact_->chord_margins[label] =
-        reach::ComputeMotionBounds(scenario.dt, scenario.robot.v_max, scenario.robot.omega_max,
-                                   m.traction(), m.steering(), m.speed_loss(), m.yaw_drift())
-            .chord_margin;
+    exact_->footprints.emplace(
+        label, reach::Footprint(scenario.robot.radius,
+                                reach::ComputeMotionBounds(
+                                    scenario.dt, scenario.robot.v_max, scenario.robot.omega_max,
+                                    m.traction(), m.steering(), m.speed_loss(), m.yaw_drift())
+                                    .chord_margin));
   }
   latest_eta_.resize(scenario.controllers.size());
   safety_steps_ =
@@ -210,9 +211,8 @@ RecoveryLoop::Candidate RecoveryLoop::Evaluate(int c, const mpc::State& observed
   reach::CandidatePlan rp;
   rp.controller = bank_.name(c);
   for (const auto& x : out.plan.states) rp.prediction.push_back({x[0], x[1]});
-  const reach::SafeSetResult r =
-      reach::SafeControllerSet({rp}, plausible, model_.bounds(), exact_->chord_margins,
-                               scenario_.robot.radius, exact_->free_space, safety_steps_);
+  const reach::SafeSetResult r = reach::SafeControllerSet(
+      {rp}, plausible, model_.bounds(), exact_->footprints, exact_->free_space, safety_steps_);
   out.verdict = r.controllers[0].verdict;
   out.why = r.controllers[0].summary;
   return out;
