@@ -9,8 +9,8 @@
 
 namespace dtmr {
 
-// Calls `write` with a stream on a temporary file, then renames it to `path`. Throws
-// std::runtime_error (naming the path) if the file cannot be written.
+// Calls `write` with a stream on a temporary file, then renames it to `path`. Throws InputError
+// (naming the path and why) if the file cannot be written.
 void WriteFileAtomically(const std::filesystem::path& path,
                          const std::function<void(std::ostream&)>& write);
 
@@ -21,7 +21,16 @@ void WriteFileAtomically(const std::filesystem::path& path, const std::string& c
 // exists and is not a directory.
 void EnsureDirectory(const std::filesystem::path& dir);
 
-// Reads a whole file; throws InputError (file, "cannot read") if it cannot be opened.
+// Checks, before any work, that the output file `path` can be created: its directory exists and is
+// writable, and `path` is not a directory. Throws InputError naming the path otherwise.
+void CheckOutputFile(const std::filesystem::path& path);
+
+// Checks, before any work, that `dir` is a writable directory or can be created (with its missing
+// parents) by EnsureDirectory. Throws InputError naming it otherwise.
+void CheckOutputDirectory(const std::filesystem::path& dir);
+
+// Reads a whole file; throws InputError (file, "cannot read", "is a directory") if it cannot be
+// read.
 std::string ReadFileToString(const std::filesystem::path& path);
 
 }  // namespace dtmr

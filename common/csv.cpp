@@ -1,5 +1,6 @@
 #include "common/csv.hpp"
 
+#include <cmath>
 #include <set>
 #include <sstream>
 
@@ -24,6 +25,10 @@ std::vector<std::string> SplitCells(const std::string& line) {
 }
 
 }  // namespace
+
+std::string FormatCell(double value) {
+  return std::isfinite(value) ? FormatDouble(value) : "";
+}
 
 CsvTable CsvTable::Parse(const std::string& text, const std::string& file) {
   CsvTable table;

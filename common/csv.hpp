@@ -8,6 +8,10 @@
 
 namespace dtmr {
 
+// A number as a CSV cell: the round-trip decimal of a finite value, the empty cell for NaN or an
+// infinity (no file dtmr writes holds "nan"; CsvTable::Number refuses both).
+std::string FormatCell(double value);
+
 class CsvTable {
  public:
   // Parses `text`; `file` is used only in messages. Throws InputError on an empty input, a header

@@ -1,0 +1,9 @@
+#include "common/version.hpp"
+
+namespace dtmr {
+
+const char* Version() {
+  return DTMR_VERSION;
+}
+
+}  // namespace dtmr
