@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "cli/commands.hpp"
+#include "cli/options.hpp"
 #include "cli/progress.hpp"
 #include "common/atomic_file.hpp"
 #include "common/input_error.hpp"
@@ -23,16 +24,10 @@ struct BoundsCommandOptions {
 };
 
 int RunBounds(const BoundsCommandOptions& o) {
+  CheckOutputFile(o.out);  // before the episodes, not after
   const sim::Scenario scenario = sim::LoadScenario(o.scenario);
   reach::BoundsOptions bo;
-  if (o.estimator == "max") {
-    bo.estimator = reach::Estimator::kMax;
-  } else if (o.estimator == "conformal") {
-    bo.estimator = reach::Estimator::kConformal;
-  } else {
-    throw InputError("command line", 0, "--estimator",
-                     "must be max or conformal, got " + o.estimator);
-  }
+  bo.estimator = ParseEstimator(o.estimator, "--estimator");
   bo.alpha = o.alpha;
   std::string why;
   if (!bo.IsValid(&why)) throw InputError("command line", 0, "--alpha", why);
@@ -60,6 +55,7 @@ struct CertifyCommandOptions {
 };
 
 int RunCertify(const CertifyCommandOptions& o) {
+  CheckOutputDirectory(o.out);
   const sim::Scenario scenario = sim::LoadScenario(o.scenario);
   if (o.model.empty() == o.bounds.empty())
     throw InputError("command line", 0, "--model/--bounds",
@@ -104,10 +100,13 @@ void AddCertifyCommands(CLI::App& app, Context& context) {
       "bounds", "Deviation bounds sigma[c][f][k] from simulated episodes (bounds.json)");
   bounds->add_option("--scenario", bo->scenario, "scenario YAML")->required();
   bounds->add_option("--out", bo->out, "bounds.json to write")->required();
-  bounds->add_option("--episodes", bo->episodes, "episodes per pair (default: training.episodes)");
-  bounds->add_option("--estimator", bo->estimator, "max | conformal");
-  bounds->add_option("--alpha", bo->alpha, "conformal miscoverage (level 1 - alpha)");
-  bounds->add_option("--seed", bo->seed, "base seed");
+  bounds->add_option("--episodes", bo->episodes, "episodes per pair (default: training.episodes)")
+      ->check(IntegerIn(1, 1000000));
+  bounds->add_option("--estimator", bo->estimator, "max | conformal")
+      ->check(OneOf({"max", "conformal"}));
+  bounds->add_option("--alpha", bo->alpha, "conformal miscoverage (level 1 - alpha)")
+      ->check(NumberIn(0, 1, true, true));
+  bounds->add_option("--seed", bo->seed, "base seed")->check(Seed());
   bounds->callback([bo, &context] { context.exit_code = RunBounds(*bo); });
 
   auto co = std::make_shared<CertifyCommandOptions>();
@@ -117,8 +116,9 @@ void AddCertifyCommands(CLI::App& app, Context& context) {
   certify->add_option("--model", co->model, "model directory (reads MODEL_DIR/bounds.json)");
   certify->add_option("--bounds", co->bounds, "bounds.json (instead of --model)");
   certify->add_option("--out", co->out, "certificate directory")->required();
-  certify->add_option("--stride", co->stride, "certify every stride-th control period");
-  certify->add_option("--seed", co->seed, "seed of the reference runs");
+  certify->add_option("--stride", co->stride, "certify every stride-th control period")
+      ->check(IntegerIn(1, 1000000));
+  certify->add_option("--seed", co->seed, "seed of the reference runs")->check(Seed());
   certify->callback([co, &context] { context.exit_code = RunCertify(*co); });
 }
 

@@ -10,9 +10,12 @@
 
 #include "cli/commands.hpp"
 #include "cli/embedded_scenarios.hpp"
+#include "cli/options.hpp"
 #include "cli/pipeline.hpp"
+#include "cli/progress.hpp"
 #include "common/atomic_file.hpp"
 #include "common/exact_double.hpp"
+#include "common/json.hpp"
 #include "sim/episode_io.hpp"
 
 namespace dtmr::cli {
@@ -62,14 +65,14 @@ std::string Study(const std::string& name, const std::string& yaml, const fs::pa
   o.tree.min_samples_leaf = 5;
   const fs::path model_dir = reuse_model.empty() ? dir / "model" : out / reuse_model / "model";
   if (reuse_model.empty()) {
-    std::cerr << "[demo] " << name << ": training\n";
+    if (!Progress::quiet()) std::cerr << "[demo] " << name << ": training\n";
     TrainModel(scenario, yaml, o, model_dir.string());
   }
   const auto model = recovery::Model::Load(model_dir, &scenario);
-  const auto manifest = nlohmann::json::parse(ReadFileToString(model_dir / "manifest.json"));
+  const auto manifest = ReadJsonFile(model_dir / "manifest.json");
   std::vector<sim::PlotPath> paths;
   for (auto& run : runs) {
-    std::cerr << "[demo] " << name << ": " << run.label << "\n";
+    if (!Progress::quiet()) std::cerr << "[demo] " << name << ": " << run.label << "\n";
     const auto outcome = RunPolicy(scenario, model.get(), run.spec, nullptr);
     run.result = outcome.episode;
     run.has_decisions = outcome.loop != nullptr;
@@ -108,21 +111,23 @@ std::string Study(const std::string& name, const std::string& yaml, const fs::pa
 }
 
 NamedRun Run(const std::string& label, const std::string& color, const std::string& dir,
-             const std::string& failure, const std::string& policy,
-             const std::string& uncertainty = "knn") {
+             const std::string& failure, recovery::PolicyKind policy) {
   NamedRun r;
   r.label = label;
   r.color = color;
   r.dir = "runs/" + dir;
   r.spec.failure = failure;
   r.spec.policy = policy;
-  r.spec.uncertainty = uncertainty;
   return r;
 }
 
 int RunDemo(const DemoArgs& args) {
   const fs::path out = args.out;
+  CheckOutputDirectory(out);
   EnsureDirectory(out);
+  using recovery::PolicyKind;
+  const PolicyKind none = PolicyKind::kNone, dt_only = PolicyKind::kDtOnly,
+                   full_knn = PolicyKind::kFullKnn, full_boundary = PolicyKind::kFullBoundary;
   std::ostringstream report;
   report << "# dtmr demo\n\n"
          << "The studies of Peddi & Bezzo reproduced in simulation from fresh models trained with "
@@ -134,32 +139,31 @@ int RunDemo(const DemoArgs& args) {
   const std::string green = "#2ca02c", red = "#d62728", magenta = "#e377c2", blue = "#1f77b4",
                     cyan = "#17becf";
   report << Study("paper_sim", kPaperSimYaml, out, args,
-                  {Run("nominal", green, "nominal", "nominal", "none"),
-                   Run("no correction", red, "none_f4", "f4", "none"),
-                   Run("dt-only", magenta, "dt_only_f4", "f4", "dt-only"),
-                   Run("full (kNN)", blue, "full_knn_f4", "f4", "full", "knn"),
-                   Run("full (boundary)", cyan, "full_boundary_f4", "f4", "full", "boundary")},
+                  {Run("nominal", green, "nominal", "nominal", none),
+                   Run("no correction", red, "none_f4", "f4", none),
+                   Run("dt-only", magenta, "dt_only_f4", "f4", dt_only),
+                   Run("full (kNN)", blue, "full_knn_f4", "f4", full_knn),
+                   Run("full (boundary)", cyan, "full_boundary_f4", "f4", full_boundary)},
                   "The simulation study: from (0, 0) to (25, 0) through a chicane, failure f4 "
                   "(wind pushing the robot towards the pillar) from t = 2 s.");
-  report << Study(
-      "paper_sim_unknown", kPaperSimYaml, out, args,
-      {Run("no correction", red, "none_unknown", "unknown", "none"),
-       Run("full (kNN)", blue, "full_knn_unknown", "unknown", "full", "knn"),
-       Run("full (boundary)", cyan, "full_boundary_unknown", "unknown", "full", "boundary")},
-      "The untrained failure: a 20% steering loss, between f2 (30%) and f5 (10%). "
-      "No controller is tuned for it; the loop selects among the safe ones by their "
-      "run-time deviations.",
-      "paper_sim");
+  report << Study("paper_sim_unknown", kPaperSimYaml, out, args,
+                  {Run("no correction", red, "none_unknown", "unknown", none),
+                   Run("full (kNN)", blue, "full_knn_unknown", "unknown", full_knn),
+                   Run("full (boundary)", cyan, "full_boundary_unknown", "unknown", full_boundary)},
+                  "The untrained failure: a 20% steering loss, between f2 (30%) and f5 (10%). "
+                  "No controller is tuned for it; the loop selects among the safe ones by their "
+                  "run-time deviations.",
+                  "paper_sim");
   report << Study("jackal_lab", kJackalLabYaml, out, args,
-                  {Run("nominal", green, "nominal", "nominal", "none"),
-                   Run("no correction", red, "none_s30", "s30", "none"),
-                   Run("full (kNN)", blue, "full_knn_s30", "s30", "full", "knn")},
+                  {Run("nominal", green, "nominal", "nominal", none),
+                   Run("no correction", red, "none_s30", "s30", none),
+                   Run("full (kNN)", blue, "full_knn_s30", "s30", full_knn)},
                   "The first hardware experiment: a Jackal from (-2.5, 0) to (2.5, 0) in the "
                   "lab, 30% steering loss from t = 1 s.");
   report << Study("jackal_ellipse", kJackalEllipseYaml, out, args,
-                  {Run("nominal", green, "nominal", "nominal", "none"),
-                   Run("no correction", red, "none_s30", "s30", "none"),
-                   Run("full (kNN)", blue, "full_knn_s30", "s30", "full", "knn")},
+                  {Run("nominal", green, "nominal", "nominal", none),
+                   Run("no correction", red, "none_s30", "s30", none),
+                   Run("full (kNN)", blue, "full_knn_s30", "s30", full_knn)},
                   "The second hardware experiment: an ellipse patrol around the lab's centre, "
                   "30% steering loss from t = 1 s.");
   WriteFileAtomically(out / "report.md", report.str());
@@ -176,8 +180,10 @@ void AddDemoCommand(CLI::App& app, Context& context) {
   demo->add_option("--out", a->out, "Output directory")->capture_default_str();
   demo->add_option("--episodes", a->episodes, "Training episodes per controller-failure pair")
       ->capture_default_str()
-      ->check(CLI::Range(1, 1000));
-  demo->add_option("--seed", a->seed, "Base seed of the training episodes")->capture_default_str();
+      ->check(IntegerIn(1, 1000));
+  demo->add_option("--seed", a->seed, "Base seed of the training episodes")
+      ->capture_default_str()
+      ->check(Seed());
   demo->callback([a, &context] { context.exit_code = RunDemo(*a); });
 }
 

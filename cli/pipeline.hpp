@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "recovery/model.hpp"
+#include "recovery/policy.hpp"
 #include "recovery/recovery_loop.hpp"
 #include "recovery/training.hpp"
 #include "sim/runner.hpp"
@@ -18,14 +19,19 @@ namespace dtmr::cli {
 recovery::TrainingResult TrainModel(const sim::Scenario& scenario, const std::string& scenario_text,
                                     recovery::TrainingOptions options, const std::string& out);
 
-// One episode under a policy: "none" (the nominal controller), "dt-only" or "full".
+// One episode under a policy (recovery/policy.hpp).
 struct RunSpec {
-  std::string failure = "nominal", policy = "full", uncertainty = "knn";
+  std::string failure = "nominal";
+  recovery::PolicyKind policy = recovery::PolicyKind::kFullKnn;
   std::uint64_t seed = 1;
-  double onset = -1;  // < 0: the scenario's failure_onset
+  double onset = -1;  // < 0: the scenario's failure_onset; else in [0, duration]
   bool trust_detection = false;
   std::vector<std::string> add_failures;
 };
+
+// Checks a RunSpec against the scenario and the model (the failure, the onset, the operator's
+// failures) before any work; InputError naming the flag otherwise.
+void CheckRunSpec(const sim::Scenario& scenario, const recovery::Model* model, const RunSpec& spec);
 
 struct RunOutcome {
   sim::EpisodeResult episode;

@@ -8,9 +8,12 @@
 #include <sstream>
 
 #include "cli/commands.hpp"
+#include "cli/options.hpp"
 #include "cli/pipeline.hpp"
 #include "cli/progress.hpp"
+#include "common/angle.hpp"
 #include "common/atomic_file.hpp"
+#include "common/csv.hpp"
 #include "common/exact_double.hpp"
 #include "common/input_error.hpp"
 #include "common/parallel.hpp"
@@ -40,34 +43,45 @@ recovery::TrainingResult TrainModel(const sim::Scenario& scenario, const std::st
   return result;
 }
 
-recovery::Uncertainty ParseUncertainty(const std::string& u) {
-  if (u == "knn") return recovery::Uncertainty::kKnn;
-  if (u == "boundary") return recovery::Uncertainty::kBoundary;
-  throw InputError("command line", 0, "--uncertainty", "expected knn or boundary, got '" + u + "'");
+void CheckRunSpec(const sim::Scenario& scenario, const recovery::Model* model,
+                  const RunSpec& spec) {
+  scenario.ModelOf(spec.failure);  // names the known failures if it is not one
+  CheckOnset(scenario, spec.onset);
+  if (spec.policy == recovery::PolicyKind::kNone) return;
+  if (!model) {
+    throw InputError("command line", 0, "--model",
+                     std::string("required for --policy ") + recovery::ToString(spec.policy));
+  }
+  for (const auto& f : spec.add_failures) {
+    if (model->LabelCode(f) < 0) {
+      std::string known;
+      for (const auto& l : model->tree().label_names()) known += (known.empty() ? "" : ", ") + l;
+      throw InputError("command line", 0, "--add-failure",
+                       "the model has no failure '" + f + "' (known: " + known + ")");
+    }
+  }
 }
 
 RunOutcome RunPolicy(const sim::Scenario& scenario, const recovery::Model* model,
                      const RunSpec& spec, const std::function<void(double)>& on_step) {
-  scenario.ModelOf(spec.failure);
+  CheckRunSpec(scenario, model, spec);
   sim::EpisodeOptions o;
   o.failure = spec.failure;
   o.seed = spec.seed;
   o.onset = spec.onset >= 0 ? spec.onset : scenario.failure_onset;
   o.on_step = on_step;
   RunOutcome out;
-  if (spec.policy == "none") {
+  if (spec.policy == recovery::PolicyKind::kNone) {
     auto c = sim::MakeController(scenario, scenario.nominal_controller);
     sim::FixedControllerPolicy policy(*c, "none");
     out.episode = sim::RunEpisode(scenario, policy, o);
     return out;
   }
-  if (spec.policy != "dt-only" && spec.policy != "full") {
-    throw InputError("command line", 0, "--policy",
-                     "expected none, dt-only or full, got '" + spec.policy + "'");
-  }
   recovery::RecoveryOptions ro;
-  ro.mode = spec.policy == "full" ? recovery::Mode::kFull : recovery::Mode::kDtOnly;
-  ro.uncertainty = ParseUncertainty(spec.uncertainty);
+  ro.mode = recovery::IsFull(spec.policy) ? recovery::Mode::kFull : recovery::Mode::kDtOnly;
+  ro.uncertainty = spec.policy == recovery::PolicyKind::kFullBoundary
+                       ? recovery::Uncertainty::kBoundary
+                       : recovery::Uncertainty::kKnn;
   ro.trust_detection = spec.trust_detection;
   ro.add_failures = spec.add_failures;
   out.loop = std::make_unique<recovery::RecoveryLoop>(scenario, *model, ro);
@@ -92,25 +106,21 @@ struct TrainArgs {
 };
 
 int RunTrain(const TrainArgs& a) {
+  // Everything is checked before the first episode runs.
+  CheckOutputDirectory(a.out);
   const std::string text = ReadFileToString(a.scenario);
   const sim::Scenario scenario = sim::ParseScenario(text, a.scenario);
   recovery::TrainingOptions o;
   o.episodes = a.episodes;
   o.seed = a.seed;
   o.threads = a.threads;
-  if (a.bounds == "max") {
-    o.bounds.estimator = reach::Estimator::kMax;
-  } else if (a.bounds == "conformal") {
-    o.bounds.estimator = reach::Estimator::kConformal;
-  } else {
-    throw InputError("command line", 0, "--bounds",
-                     "expected max or conformal, got '" + a.bounds + "'");
-  }
+  o.bounds.estimator = ParseEstimator(a.bounds, "--bounds");
   o.bounds.alpha = a.alpha;
   std::string why;
   if (!o.bounds.IsValid(&why)) throw InputError("command line", 0, "--alpha", why);
   o.tree.max_depth = a.max_depth;
   o.tree.min_samples_leaf = a.min_leaf;
+  if (!o.tree.IsValid(&why)) throw InputError("command line", 0, "tree options", why);
   const auto r = TrainModel(scenario, text, o, a.out);
   std::cout << "trained on " << r.episodes_run << " episodes (" << r.episodes_collided
             << " collided), " << r.samples.size() << " samples; tree: " << r.tree.num_leaves()
@@ -121,22 +131,27 @@ int RunTrain(const TrainArgs& a) {
 
 struct RunArgs {
   std::string scenario, model, out;
+  std::string policy, uncertainty = "knn";  // as given; spec.policy is parsed from them
   RunSpec spec;
 };
 
 int RunRun(const RunArgs& a) {
+  CheckOutputDirectory(a.out);
   const sim::Scenario scenario = sim::LoadScenario(a.scenario);
   std::unique_ptr<recovery::Model> model;
-  if (a.spec.policy != "none") model = recovery::Model::Load(a.model, &scenario);
+  // A model given is checked even when the policy does not use it.
+  if (!a.model.empty()) model = recovery::Model::Load(a.model, &scenario);
+  CheckRunSpec(scenario, model.get(), a.spec);
   Progress progress("run");
   const auto run = RunPolicy(scenario, model.get(), a.spec, [&](double t) {
     progress.Update(t, scenario.duration, "t = " + FormatDouble(t) + " s");
   });
   progress.Done();
+  const std::string policy = recovery::ToString(a.spec.policy);
   WriteRun(a.out, scenario, model.get(), run,
-           scenario.name + ": " + a.spec.policy + " under " + a.spec.failure);
+           scenario.name + ": " + policy + " under " + a.spec.failure);
   const auto& r = run.episode;
-  std::cout << a.spec.policy << " under " << a.spec.failure << ": "
+  std::cout << policy << " under " << a.spec.failure << ": "
             << (r.collided       ? "collided"
                 : r.reached_goal ? "reached the goal"
                                  : "did not reach the goal")
@@ -152,11 +167,6 @@ struct ExplainArgs {
 };
 
 int RunExplain(const ExplainArgs& a) {
-  const auto model = recovery::Model::Load(a.model, nullptr);
-  const int code = model->ControllerCode(a.controller);
-  if (code < 0)
-    throw InputError("command line", 0, "--controller",
-                     "the model has no controller '" + a.controller + "'");
   std::array<double, 3> x{};
   std::istringstream is(a.obs);
   std::string cell;
@@ -170,7 +180,15 @@ int RunExplain(const ExplainArgs& a) {
   }
   if (n != 3)
     throw InputError("command line", 0, "--obs", "expected DX,DY,DTHETA, got '" + a.obs + "'");
-  x[2] = trees::WrapAngle(x[2]);
+  x[2] = WrapAngle(x[2]);
+  const auto model = recovery::Model::Load(a.model, nullptr);
+  const int code = model->ControllerCode(a.controller);
+  if (code < 0) {
+    std::string known;
+    for (const auto& c : model->tree().controller_names()) known += (known.empty() ? "" : ", ") + c;
+    throw InputError("command line", 0, "--controller",
+                     "the model has no controller '" + a.controller + "' (known: " + known + ")");
+  }
   const auto& tree = model->tree();
   const auto& labels = tree.label_names();
   const int label = tree.Predict(x.data(), code);
@@ -241,6 +259,16 @@ int RunCampaign(const CampaignArgs& a) {
   if (a.seeds < 1) {
     throw InputError("command line", 0, "--seeds", "must be >= 1, got " + std::to_string(a.seeds));
   }
+  CheckOutputDirectory(a.out);
+  std::vector<recovery::PolicyKind> policies;
+  for (const auto& p : a.policies) {
+    const auto parsed = recovery::ParsePolicy(p);
+    if (!parsed) {
+      throw InputError("command line", 0, "--policies",
+                       "unknown policy '" + p + "' (" + recovery::PolicyNames() + ")");
+    }
+    policies.push_back(*parsed);
+  }
   const sim::Scenario scenario = sim::LoadScenario(a.scenario);
   const auto model = recovery::Model::Load(a.model, &scenario);
   std::vector<std::string> failures = a.failures;
@@ -249,16 +277,13 @@ int RunCampaign(const CampaignArgs& a) {
   }
   for (const auto& f : failures) scenario.ModelOf(f);
   struct Cell {
-    std::string failure, policy;
+    std::string failure;
+    recovery::PolicyKind policy;
     int seed_index;
   };
   std::vector<Cell> cells;
   for (const auto& f : failures) {
-    for (const auto& p : a.policies) {
-      if (p != "none" && p != "dt-only" && p != "full-knn" && p != "full-boundary") {
-        throw InputError("command line", 0, "--policies",
-                         "unknown policy '" + p + "' (none, dt-only, full-knn, full-boundary)");
-      }
+    for (const auto p : policies) {
       for (int s = 0; s < a.seeds; ++s) cells.push_back({f, p, s});
     }
   }
@@ -269,8 +294,7 @@ int RunCampaign(const CampaignArgs& a) {
       [&](std::size_t i) {
         RunSpec spec;
         spec.failure = cells[i].failure;
-        spec.policy = cells[i].policy.rfind("full", 0) == 0 ? "full" : cells[i].policy;
-        spec.uncertainty = cells[i].policy == "full-boundary" ? "boundary" : "knn";
+        spec.policy = cells[i].policy;
         spec.seed = sim::DeriveSeed(a.seed, cells[i].seed_index);  // same seeds for every policy
         results[i] = RunPolicy(scenario, model.get(), spec, nullptr).episode;
       },
@@ -298,11 +322,12 @@ int RunCampaign(const CampaignArgs& a) {
   runs << "failure,policy,seed,collided,reached_goal,time_to_goal,min_clearance,mean_tracking_"
           "error,fail_safe_steps\n";
   for (const auto& f : failures) {
-    for (const auto& p : a.policies) {
+    for (const auto policy : policies) {
+      const std::string p = recovery::ToString(policy);
       int n = 0, collided = 0, reached = 0, fail_safe = 0;
       std::vector<double> times, errors;
       for (std::size_t i = 0; i < cells.size(); ++i) {
-        if (cells[i].failure != f || cells[i].policy != p) continue;
+        if (cells[i].failure != f || cells[i].policy != policy) continue;
         const auto& r = results[i];
         ++n;
         collided += r.collided;
@@ -311,8 +336,8 @@ int RunCampaign(const CampaignArgs& a) {
         if (r.reached_goal) times.push_back(r.time_to_goal);
         errors.push_back(r.mean_tracking_error);
         runs << f << ',' << p << ',' << r.seed << ',' << r.collided << ',' << r.reached_goal << ','
-             << (r.reached_goal ? FormatDouble(r.time_to_goal) : "") << ','
-             << FormatDouble(r.min_clearance) << ',' << FormatDouble(r.mean_tracking_error) << ','
+             << (r.reached_goal ? FormatCell(r.time_to_goal) : "") << ','
+             << FormatCell(r.min_clearance) << ',' << FormatCell(r.mean_tracking_error) << ','
              << r.fail_safe_steps << '\n';
       }
       const std::optional<Interval> c = WilsonInterval(collided, n), g = WilsonInterval(reached, n),
@@ -325,8 +350,7 @@ int RunCampaign(const CampaignArgs& a) {
           csv << ",,,";
           continue;
         }
-        csv << ',' << FormatDouble(i->value) << ',' << FormatDouble(i->lo) << ','
-            << FormatDouble(i->hi);
+        csv << ',' << FormatCell(i->value) << ',' << FormatCell(i->lo) << ',' << FormatCell(i->hi);
       }
       csv << '\n';
       md << "| " << f << " | " << p << " | " << Fmt(c, 2) << " | " << Fmt(g, 2) << " | "
@@ -347,17 +371,25 @@ void AddRecoveryCommands(CLI::App& app, Context& context) {
                                        "failure, the tree, delta and sigma");
   train->add_option("--scenario", t->scenario, "Scenario YAML")->required();
   train->add_option("--out", t->out, "Model directory")->required();
-  train->add_option("--episodes", t->episodes,
-                    "Episodes per controller-failure pair (default: the scenario's)");
-  train->add_option("--seed", t->seed, "Base seed");
-  train->add_option("--threads", t->threads, "Worker threads (default: all cores)");
+  train
+      ->add_option("--episodes", t->episodes,
+                   "Episodes per controller-failure pair (default: the scenario's)")
+      ->check(IntegerIn(1, 1000000));
+  train->add_option("--seed", t->seed, "Base seed")->check(Seed());
+  train->add_option("--threads", t->threads, "Worker threads (default: all cores)")
+      ->check(IntegerIn(0, kMaxThreads));
   train->add_option("--bounds", t->bounds, "Deviation-bound estimator: max or conformal")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(OneOf({"max", "conformal"}));
   train->add_option("--alpha", t->alpha, "Conformal miscoverage (level 1 - alpha)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(NumberIn(0, 1, true, true));
   train->add_option("--max-depth", t->max_depth, "Tree depth limit (<0: none)")
-      ->capture_default_str();
-  train->add_option("--min-samples-leaf", t->min_leaf, "Tree leaf size")->capture_default_str();
+      ->capture_default_str()
+      ->check(IntegerIn(-1, 10000));
+  train->add_option("--min-samples-leaf", t->min_leaf, "Tree leaf size")
+      ->capture_default_str()
+      ->check(IntegerIn(1, 1000000));
   train->callback([t, &context] { context.exit_code = RunTrain(*t); });
 
   auto r = std::make_shared<RunArgs>();
@@ -366,18 +398,25 @@ void AddRecoveryCommands(CLI::App& app, Context& context) {
   run->add_option("--model", r->model,
                   "Model directory (from dtmr train); not needed for --policy none");
   run->add_option("--failure", r->spec.failure, "Failure to inject")->required();
-  run->add_option("--policy", r->spec.policy, "none | dt-only | full")->required();
-  run->add_option("--uncertainty", r->spec.uncertainty, "knn | boundary")->capture_default_str();
-  run->add_option("--seed", r->spec.seed, "Episode seed");
-  run->add_option("--onset", r->spec.onset, "Failure onset [s] (default: the scenario's)");
+  run->add_option("--policy", r->policy, "none | dt-only | full (also full-knn, full-boundary)")
+      ->required()
+      ->check(PolicyName(true));
+  run->add_option("--uncertainty", r->uncertainty, "knn | boundary (for --policy full)")
+      ->capture_default_str()
+      ->check(OneOf({"knn", "boundary"}));
+  run->add_option("--seed", r->spec.seed, "Episode seed")->check(Seed());
+  run->add_option("--onset", r->spec.onset, "Failure onset [s] (default: the scenario's)")
+      ->check(NumberIn(0, 1e9));
   run->add_flag("--trust-detection", r->spec.trust_detection,
                 "Operator: the plausible set is the detection alone");
   run->add_option("--add-failure", r->spec.add_failures,
                   "Operator: a failure that is always plausible (repeatable)");
   run->add_option("--out", r->out, "Run directory")->required();
   run->callback([r, &context] {
-    if (r->spec.policy != "none" && r->model.empty()) {
-      throw InputError("command line", 0, "--model", "required for --policy " + r->spec.policy);
+    r->spec.policy = RunPolicyOf(r->policy, r->uncertainty);
+    if (r->spec.policy != recovery::PolicyKind::kNone && r->model.empty()) {
+      throw InputError("command line", 0, "--model",
+                       "required for --policy " + r->policy + " (see `dtmr run --help`)");
     }
     context.exit_code = RunRun(*r);
   });
@@ -396,12 +435,16 @@ void AddRecoveryCommands(CLI::App& app, Context& context) {
       app.add_subcommand("campaign", "Monte Carlo over seeds x failures x policies");
   campaign->add_option("--scenario", c->scenario, "Scenario YAML")->required();
   campaign->add_option("--model", c->model, "Model directory")->required();
-  campaign->add_option("--seeds", c->seeds, "Seeds per failure and policy")->capture_default_str();
-  campaign->add_option("--seed", c->seed, "Base seed");
+  campaign->add_option("--seeds", c->seeds, "Seeds per failure and policy")
+      ->capture_default_str()
+      ->check(IntegerIn(1, 100000));
+  campaign->add_option("--seed", c->seed, "Base seed")->check(Seed());
   campaign->add_option("--failures", c->failures, "Failures (default: all listed)");
   campaign->add_option("--policies", c->policies, "none dt-only full-knn full-boundary")
-      ->capture_default_str();
-  campaign->add_option("--threads", c->threads, "Worker threads (default: all cores)");
+      ->capture_default_str()
+      ->check(PolicyName(false));
+  campaign->add_option("--threads", c->threads, "Worker threads (default: all cores)")
+      ->check(IntegerIn(0, kMaxThreads));
   campaign->add_option("--out", c->out, "Output directory")->required();
   campaign->callback([c, &context] { context.exit_code = RunCampaign(*c); });
 }

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "cli/commands.hpp"
+#include "cli/options.hpp"
 #include "cli/progress.hpp"
 #include "common/atomic_file.hpp"
 #include "common/input_error.hpp"
@@ -25,6 +26,7 @@ sim::EpisodeResult Simulate(const sim::Scenario& scenario, const std::string& co
                             const std::string& failure, std::uint64_t seed, double onset,
                             const std::string& label) {
   scenario.ModelOf(failure);  // validates the name before any work
+  CheckOnset(scenario, onset);
   auto controller = sim::MakeController(scenario, controller_name);
   sim::FixedControllerPolicy policy(*controller, "none");
   sim::EpisodeOptions options;
@@ -51,6 +53,7 @@ void PrintSummary(const sim::EpisodeResult& r) {
 }
 
 int RunSimulate(const SimulateOptions& o) {
+  CheckOutputDirectory(o.out);
   const sim::Scenario scenario = sim::LoadScenario(o.scenario);
   const std::string controller = o.controller.empty() ? scenario.nominal_controller : o.controller;
   const auto result = Simulate(scenario, controller, o.failure, o.seed, o.onset, "simulate");
@@ -71,8 +74,9 @@ void AddSimulateCommands(CLI::App& app, Context& context) {
   sim->add_option("--failure", opts->failure, "Failure to inject (nominal or a key of failures:)");
   sim->add_option("--controller", opts->controller,
                   "Controller to deploy (default: the nominal one)");
-  sim->add_option("--seed", opts->seed, "Episode seed (noise)");
-  sim->add_option("--onset", opts->onset, "Failure onset time [s] (default: the scenario's)");
+  sim->add_option("--seed", opts->seed, "Episode seed (noise)")->check(Seed());
+  sim->add_option("--onset", opts->onset, "Failure onset time [s] (default: the scenario's)")
+      ->check(NumberIn(0, 1e9));
   sim->add_option("--out", opts->out, "Output directory")->required();
   sim->callback([opts, &context] { context.exit_code = RunSimulate(*opts); });
 }

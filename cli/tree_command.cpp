@@ -2,10 +2,12 @@
 #include <algorithm>
 #include <cmath>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <sstream>
 
 #include "cli/commands.hpp"
+#include "cli/options.hpp"
 #include "common/atomic_file.hpp"
 #include "common/exact_double.hpp"
 #include "common/input_error.hpp"
@@ -24,6 +26,7 @@ struct TreeFitOptions {
 };
 
 int RunTreeFit(const TreeFitOptions& o) {
+  CheckOutputFile(o.out);
   trees::TreeOptions options;
   if (o.criterion == "gini")
     options.criterion = trees::Criterion::kGini;
@@ -52,8 +55,8 @@ int RunTreeFit(const TreeFitOptions& o) {
       options.class_weights[it - samples.label_names.begin()] = w;
     }
   }
-  const std::string why = options.Validate(static_cast<int>(samples.label_names.size()));
-  if (!why.empty()) throw InputError("command line", 0, "options", why);
+  std::string why;
+  if (!options.IsValid(&why)) throw InputError("command line", 0, "options", why);
   if (samples.controller_names.size() > trees::TreeOptions::kMaxControllersForSubsetSearch)
     throw InputError(o.samples, 0, "controller", "more than 16 controllers");
   const trees::DecisionTree tree = trees::DecisionTree::Fit(samples, options);
@@ -65,6 +68,7 @@ int RunTreeFit(const TreeFitOptions& o) {
 
 int RunTreePredict(const std::string& tree_file, const std::string& samples_file,
                    const std::string& out) {
+  if (!out.empty()) CheckOutputFile(out);
   const trees::DecisionTree tree = trees::DecisionTree::Load(tree_file);
   trees::SampleReadOptions read;
   read.require_label = false;
@@ -104,8 +108,8 @@ trees::Metric ParseMetric(const std::string& kind, const std::vector<double>& we
       throw InputError("command line", 0, "--weights", "needs 3 values WDX,WDY,WDTHETA");
     for (int a = 0; a < trees::kNumAxes; ++a) m.weights[a] = weights[a];
   }
-  const std::string why = m.Validate();
-  if (!why.empty()) throw InputError("command line", 0, "--weights", why);
+  std::string why;
+  if (!m.IsValid(&why)) throw InputError("command line", 0, "--weights", why);
   return m;
 }
 
@@ -117,6 +121,7 @@ std::string LabelSet(std::uint64_t mask, const std::vector<std::string>& names) 
 }
 
 int RunTreeMargin(const MarginOptions& o) {
+  if (!o.out.empty()) CheckOutputFile(o.out);
   const trees::DecisionTree tree = trees::DecisionTree::Load(o.tree);
   const trees::Metric metric = ParseMetric(o.metric, o.weights, tree.metric_weights());
   if (!(std::isfinite(o.radius) && o.radius >= 0))
@@ -161,6 +166,7 @@ int RunTreeKnn(const KnnCommandOptions& o) {
   if (o.neighbors < 1)
     throw InputError("command line", 0, "--neighbors",
                      "must be >= 1, got " + std::to_string(o.neighbors));
+  if (!o.out.empty()) CheckOutputFile(o.out);
   const trees::SampleSet train = trees::ReadSamples(o.samples);
   trees::KnnOptions options;
   options.neighbors = o.neighbors;
@@ -196,11 +202,15 @@ void AddTreeCommands(CLI::App& app, Context& context) {
   fit->add_option("--samples", fit_options->samples, "CSV dx,dy,dtheta,controller,failure")
       ->required();
   fit->add_option("--out", fit_options->out, "output tree.json")->required();
-  fit->add_option("--max-depth", fit_options->max_depth, "maximum depth (default unlimited)");
-  fit->add_option("--min-samples-leaf", fit_options->min_samples_leaf, "minimum samples per leaf");
+  fit->add_option("--max-depth", fit_options->max_depth, "maximum depth (default unlimited: -1)")
+      ->check(IntegerIn(-1, 10000));
+  fit->add_option("--min-samples-leaf", fit_options->min_samples_leaf, "minimum samples per leaf")
+      ->check(IntegerIn(1, 1000000000));
   fit->add_option("--min-samples-split", fit_options->min_samples_split,
-                  "minimum samples to split a node");
-  fit->add_option("--criterion", fit_options->criterion, "gini or entropy");
+                  "minimum samples to split a node")
+      ->check(IntegerIn(2, 1000000000));
+  fit->add_option("--criterion", fit_options->criterion, "gini or entropy")
+      ->check(OneOf({"gini", "entropy"}));
   fit->add_option("--class-weights", fit_options->class_weights,
                   "per-label weights NAME=W,NAME=W (others 1)")
       ->delimiter(',');
@@ -223,13 +233,17 @@ void AddTreeCommands(CLI::App& app, Context& context) {
   margin->add_option("--tree", margin_options->tree, "tree.json")->required();
   margin->add_option("--samples", margin_options->samples, "CSV dx,dy,dtheta,controller")
       ->required();
-  margin->add_option("--metric", margin_options->metric, "l2 (default) or linf");
-  margin->add_option("--radius", margin_options->radius,
-                     "labels within this distance are listed (default 0)");
+  margin->add_option("--metric", margin_options->metric, "l2 (default) or linf")
+      ->check(OneOf({"l2", "linf"}));
+  margin
+      ->add_option("--radius", margin_options->radius,
+                   "labels within this distance are listed (default 0)")
+      ->check(NumberIn(0, std::numeric_limits<double>::infinity()));
   margin
       ->add_option("--weights", margin_options->weights,
                    "per-axis weights WDX,WDY,WDTHETA (default: the tree's metric_weights)")
-      ->delimiter(',');
+      ->delimiter(',')
+      ->check(NumberIn(0, std::numeric_limits<double>::infinity(), true));
   margin->add_option("--out", margin_options->out, "output CSV (default: stdout)");
   margin->callback(
       [margin_options, &context] { context.exit_code = RunTreeMargin(*margin_options); });
@@ -239,11 +253,14 @@ void AddTreeCommands(CLI::App& app, Context& context) {
   knn->add_option("--samples", knn_options->samples, "training CSV dx,dy,dtheta,controller,failure")
       ->required();
   knn->add_option("--queries", knn_options->queries, "CSV dx,dy,dtheta,controller")->required();
-  knn->add_option("--neighbors", knn_options->neighbors, "N_s (default 10)");
-  knn->add_option("--metric", knn_options->metric, "l2 (default) or linf");
+  knn->add_option("--neighbors", knn_options->neighbors, "N_s (default 10)")
+      ->check(IntegerIn(1, 100000));
+  knn->add_option("--metric", knn_options->metric, "l2 (default) or linf")
+      ->check(OneOf({"l2", "linf"}));
   knn->add_option("--weights", knn_options->weights,
                   "per-axis weights WDX,WDY,WDTHETA (default: 1 / training std)")
-      ->delimiter(',');
+      ->delimiter(',')
+      ->check(NumberIn(0, std::numeric_limits<double>::infinity(), true));
   knn->add_option("--out", knn_options->out, "output CSV (default: stdout)");
   knn->callback([knn_options, &context] { context.exit_code = RunTreeKnn(*knn_options); });
 }

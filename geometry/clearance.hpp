@@ -17,7 +17,13 @@ bool PointInPolygon(const Point2& p, const Polygon2& polygon);
 
 class ClearanceField {
  public:
+  // `map` must outlive the field (it is kept by pointer). Copies share the map.
   explicit ClearanceField(const Map& map);
+  explicit ClearanceField(Map&&) = delete;  // would keep a pointer to a temporary
+  ClearanceField(const ClearanceField&) = default;
+  ClearanceField& operator=(const ClearanceField&) = default;
+  ClearanceField(ClearanceField&&) = default;
+  ClearanceField& operator=(ClearanceField&&) = default;
 
   // Signed clearance of a point: distance to the nearest obstacle or workspace boundary, negative
   // (minus that distance) inside an obstacle or outside the workspace.

@@ -16,6 +16,8 @@ class FclObstacleSet {
  public:
   explicit FclObstacleSet(const Map& map);
   ~FclObstacleSet();
+  FclObstacleSet(const FclObstacleSet&) = delete;  // owns FCL geometry: move only
+  FclObstacleSet& operator=(const FclObstacleSet&) = delete;
   FclObstacleSet(FclObstacleSet&&) noexcept;
   FclObstacleSet& operator=(FclObstacleSet&&) noexcept;
 

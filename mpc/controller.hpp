@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "common/class_semantics.hpp"
 #include "mpc/unicycle.hpp"
 
 namespace dtmr::mpc {
@@ -31,8 +32,12 @@ struct Plan {
   double solve_seconds = 0.0;
 };
 
+// Controllers keep warm-start state and references to the reference path and the map: they are
+// identities, held by pointer, never copied or moved.
 class Controller {
  public:
+  Controller() = default;
+  DTMR_NO_COPY_NO_MOVE(Controller);
   virtual ~Controller() = default;
   virtual const std::string& name() const = 0;
   // The failure model the controller plans with.

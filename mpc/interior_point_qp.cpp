@@ -45,7 +45,8 @@ InteriorPointQp::InteriorPointQp(int n, const std::vector<int>& h_rows,
       a_cols_(a_cols),
       g_rows_(g_rows),
       g_cols_(g_cols) {
-  DTMR_THROW_UNLESS(options.IsValid(), "invalid QP options");
+  std::string why;
+  DTMR_THROW_UNLESS(options.IsValid(&why), "invalid QP options: " << why);
   DTMR_THROW_UNLESS(h_rows.size() == h_cols.size() && a_rows.size() == a_cols.size() &&
                         g_rows.size() == g_cols.size(),
                     "pattern row and column arrays differ in length");

@@ -13,9 +13,12 @@
 // constructor, each iteration refactorises numerically (quasi-definite matrices factorise stably
 // under any symmetric permutation, so LDL needs no pivoting). Solve() allocates nothing.
 // H must be positive semidefinite (the SQP passes its Gauss-Newton Hessian).
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
+
+#include "common/class_semantics.hpp"
 
 namespace dtmr::mpc::internal {
 
@@ -25,9 +28,13 @@ struct QpOptions {
   double regularization = 1e-9;  // rho and delta of the quasi-definite matrix
   double step_fraction = 0.995;  // fraction of the step to the boundary
   double warm_floor = 1e-6;      // warm start: least slack and dual
-  bool IsValid() const {
-    return max_iterations > 0 && tolerance > 0 && regularization > 0 && step_fraction > 0 &&
-           step_fraction < 1;
+  bool IsValid(std::string* why) const {
+    const bool valid = max_iterations > 0 && tolerance > 0 && regularization > 0 &&
+                       step_fraction > 0 && step_fraction < 1;
+    if (!valid && why) {
+      *why = "max_iterations, tolerance and regularization must be > 0, step_fraction in (0, 1)";
+    }
+    return valid;
   }
 };
 
@@ -42,6 +49,8 @@ class InteriorPointQp {
                   const std::vector<int>& g_rows, const std::vector<int>& g_cols,
                   const std::vector<bool>& has_lower, const std::vector<bool>& has_upper,
                   const QpOptions& options = {});
+  // hv_, av_, gv_ point into the caller's arrays during one Solve only: moving is safe.
+  DTMR_MOVE_ONLY(InteriorPointQp);
 
   // Values follow the patterns' order; l and u are read only where bounds exist.
   QpStatus Solve(const double* h_values, const double* g, const double* a_values, const double* b,

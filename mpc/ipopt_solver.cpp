@@ -7,6 +7,7 @@
 #include <coin/IpSolveStatistics.hpp>
 #include <coin/IpTNLP.hpp>
 
+#include "common/class_semantics.hpp"
 #include "common/throw.hpp"
 #include "mpc/nlp_solver.hpp"
 
@@ -23,6 +24,7 @@ std::mutex& IpoptMutex() {
 class TrackingTnlp final : public Ipopt::TNLP {
  public:
   TrackingTnlp(const TrackingProblem& p, NlpSolution* s) : p_(p), s_(s) {}
+  DTMR_NO_COPY_NO_MOVE(TrackingTnlp);  // refers to one solve's problem and solution
 
   bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac, Ipopt::Index& nnz_h,
                     IndexStyleEnum& style) override {

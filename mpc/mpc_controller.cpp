@@ -16,10 +16,6 @@ int ObstacleRows(const geometry::Map& map, int max_obstacles) {
 
 }  // namespace
 
-const char* ToString(MpcBackend backend) {
-  return backend == MpcBackend::kSqp ? "sqp" : "ipopt";
-}
-
 bool MpcOptions::IsValid(std::string* why) const {
   auto fail = [&](const std::string& m) {
     if (why) *why = m;

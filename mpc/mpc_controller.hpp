@@ -10,15 +10,13 @@
 
 #include "geometry/map.hpp"
 #include "mpc/controller.hpp"
+#include "mpc/mpc_backend.hpp"
 #include "mpc/nlp_solver.hpp"
 #include "mpc/obstacle_halfplanes.hpp"
 #include "mpc/reference.hpp"
 #include "mpc/tracking_problem.hpp"
 
 namespace dtmr::mpc {
-
-enum class MpcBackend { kSqp, kIpopt };
-const char* ToString(MpcBackend backend);
 
 struct MpcOptions {
   MpcBackend backend = MpcBackend::kSqp;
@@ -34,9 +32,11 @@ struct MpcOptions {
 
 class MpcController final : public Controller {
  public:
-  // `reference` and `map` must outlive the controller.
+  // `reference` must outlive the controller (it is kept by reference; the map is converted).
   MpcController(std::string name, const Reference& reference, const geometry::Map& map,
                 const RobotLimits& limits, FailureModel model, MpcOptions options);
+  MpcController(std::string, Reference&&, const geometry::Map&, const RobotLimits&, FailureModel,
+                MpcOptions) = delete;  // would keep a reference to a temporary
   ~MpcController() override;
 
   const std::string& name() const override { return name_; }

@@ -14,6 +14,7 @@
 
 #include <Eigen/Core>
 
+#include "common/class_semantics.hpp"
 #include "mpc/tracking_problem.hpp"
 
 namespace dtmr::mpc {
@@ -56,6 +57,8 @@ struct NlpResult {
 
 class NlpSolver {
  public:
+  NlpSolver() = default;
+  DTMR_NO_COPY_NO_MOVE(NlpSolver);  // solvers own factorisations / an Ipopt application
   virtual ~NlpSolver() = default;
   // `solution` holds the initial point (and multipliers if has_multipliers) and receives the
   // result. The problem's structure must be the one the solver was built for.

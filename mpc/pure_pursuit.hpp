@@ -22,8 +22,11 @@ struct PurePursuitOptions {
 
 class PurePursuit final : public Controller {
  public:
+  // `reference` must outlive the controller (it is kept by reference).
   PurePursuit(std::string name, const Reference& reference, const RobotLimits& limits,
               FailureModel model, PurePursuitOptions options);
+  PurePursuit(std::string, Reference&&, const RobotLimits&, FailureModel,
+              PurePursuitOptions) = delete;  // would keep a reference to a temporary
 
   const std::string& name() const override { return name_; }
   const FailureModel& model() const override { return model_; }

@@ -102,10 +102,4 @@ State FailureModel::Integrate(const State& x, const Input& u, double dt, int sub
   return s;
 }
 
-double WrapAngle(double angle) {
-  double a = std::fmod(angle + M_PI, 2.0 * M_PI);
-  if (a <= 0) a += 2.0 * M_PI;
-  return a - M_PI;
-}
-
 }  // namespace dtmr::mpc

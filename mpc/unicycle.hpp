@@ -20,6 +20,8 @@
 
 #include <Eigen/Core>
 
+#include "common/angle.hpp"
+
 namespace dtmr::mpc {
 
 using State = Eigen::Vector3d;  // x [m], y [m], theta [rad]
@@ -89,7 +91,7 @@ class FailureModel {
   double wind_x_ = 0.0, wind_y_ = 0.0;
 };
 
-// Wraps an angle into (-pi, pi].
-double WrapAngle(double angle);
+// Wraps an angle into (-pi, pi]: the one definition in common/angle.hpp.
+using dtmr::WrapAngle;
 
 }  // namespace dtmr::mpc

@@ -8,6 +8,7 @@
 
 #include "common/atomic_file.hpp"
 #include "common/input_error.hpp"
+#include "common/json.hpp"
 #include "common/throw.hpp"
 #include "reach/rational.hpp"
 
@@ -168,12 +169,7 @@ std::string DeviationBounds::ToJson() const {
 
 DeviationBounds DeviationBounds::FromJson(const std::string& text, const std::string& file) {
   using nlohmann::json;
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::exception& e) {
-    throw InputError(file, 0, "", std::string("not valid JSON: ") + e.what());
-  }
+  const json j = ParseJsonStrict(text, file);
   auto fail = [&](const std::string& key, const std::string& reason) -> InputError {
     return InputError(file, 0, key, reason);
   };

@@ -12,7 +12,8 @@ std::vector<PreFilterClass> PreFilterPieces(const geometry::FclObstacleSet& obst
                                             const std::vector<double>& sigma_x,
                                             const std::vector<double>& sigma_y, double grow,
                                             const PreFilterOptions& options) {
-  DTMR_THROW_UNLESS(options.IsValid(), "pre-filter tolerance must be > 0");
+  std::string why;
+  DTMR_THROW_UNLESS(options.IsValid(&why), "invalid pre-filter options: " << why);
   const std::size_t n1 = prediction.size();
   DTMR_THROW_UNLESS(n1 >= 2 && sigma_x.size() == n1 && sigma_y.size() == n1,
                     "prediction and sigma lengths must match and be >= 2");

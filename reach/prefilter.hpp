@@ -4,6 +4,7 @@
 // and the double rounding of the inputs; everything else is "undecided". It never decides a safe
 // verdict: CheckReachableSet is exact and always runs for a "safe" answer. A "clearly hitting"
 // piece can end a run-time safety check early (dropping a controller is the conservative side).
+#include <string>
 #include <vector>
 
 #include "geometry/fcl_bridge.hpp"
@@ -15,7 +16,11 @@ enum class PreFilterClass { kClearlyFar, kClearlyHitting, kUndecided };
 
 struct PreFilterOptions {
   double tolerance = 1e-4;  // [m] margin on both answers
-  bool IsValid() const { return tolerance > 0; }
+  bool IsValid(std::string* why) const {
+    if (tolerance > 0) return true;
+    if (why) *why = "tolerance must be > 0";
+    return false;
+  }
 };
 
 // One class per piece k (boxes k and k+1, half-widths sigma + robot_radius + chord_margin).

@@ -4,27 +4,28 @@
 
 #include "common/atomic_file.hpp"
 #include "common/input_error.hpp"
+#include "common/json.hpp"
 
 namespace dtmr::recovery {
 
 Model::Model(trees::DecisionTree tree, trees::SampleSet samples, reach::DeviationBounds bounds,
              int neighbors, int deviation_steps, double median_delta)
-    : tree_(std::move(tree)),
+    : tree_(std::make_unique<const trees::DecisionTree>(std::move(tree))),
       samples_(std::move(samples)),
       bounds_(std::move(bounds)),
       deviation_steps_(deviation_steps),
       median_delta_(median_delta) {
   trees::KnnOptions knn;
   knn.neighbors = neighbors;
-  knn.metric.weights = tree_.metric_weights();
+  knn.metric.weights = tree_->metric_weights();
   knn_ = std::make_unique<trees::KnnPerturbation>(samples_, knn);
   trees::Metric metric;
-  metric.weights = tree_.metric_weights();
-  boundary_ = std::make_unique<trees::BoundaryDistanceQuery>(tree_, metric);
+  metric.weights = tree_->metric_weights();
+  boundary_ = std::make_unique<trees::BoundaryDistanceQuery>(*tree_, metric);
 }
 
 int Model::ControllerCode(const std::string& name) const {
-  const auto& n = tree_.controller_names();
+  const auto& n = tree_->controller_names();
   for (std::size_t i = 0; i < n.size(); ++i) {
     if (n[i] == name) return static_cast<int>(i);
   }
@@ -32,7 +33,7 @@ int Model::ControllerCode(const std::string& name) const {
 }
 
 int Model::LabelCode(const std::string& name) const {
-  const auto& n = tree_.label_names();
+  const auto& n = tree_->label_names();
   for (std::size_t i = 0; i < n.size(); ++i) {
     if (n[i] == name) return static_cast<int>(i);
   }
@@ -45,23 +46,32 @@ std::unique_ptr<Model> Model::Load(const std::filesystem::path& dir,
     throw InputError(dir.string(), 0, "", "model directory not found");
   }
   const auto manifest_path = (dir / "manifest.json").string();
-  nlohmann::json m;
-  try {
-    m = nlohmann::json::parse(ReadFileToString(manifest_path));
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(manifest_path, 0, "", std::string("not valid JSON: ") + e.what());
-  }
-  auto get_int = [&](const char* key) {
+  const nlohmann::json m = ReadJsonFile(manifest_path);
+  if (!m.is_object()) throw InputError(manifest_path, 0, "", "expected a JSON object");
+  // The same ranges as the scenario keys recovery.neighbors and recovery.deviation_steps.
+  auto get_int = [&](const char* key, int lo, int hi) {
     if (!m.contains(key) || !m[key].is_number_integer()) {
       throw InputError(manifest_path, 0, key, "missing or not an integer");
     }
+    // A non-negative literal parses as unsigned: compare without narrowing.
+    const bool in_range =
+        m[key].is_number_unsigned()
+            ? m[key].get<std::uint64_t>() <= static_cast<std::uint64_t>(hi) &&
+                  m[key].get<std::uint64_t>() >= static_cast<std::uint64_t>(lo)
+            : m[key].get<std::int64_t>() >= lo && m[key].get<std::int64_t>() <= hi;
+    if (!in_range) {
+      throw InputError(manifest_path, 0, key,
+                       "must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                           "], got " + m[key].dump());
+    }
     return m[key].get<int>();
   };
-  if (!m.contains("median_delta") || !m["median_delta"].is_number()) {
-    throw InputError(manifest_path, 0, "median_delta", "missing or not a number");
+  if (!m.contains("median_delta") || !m["median_delta"].is_number() ||
+      !(m["median_delta"].get<double>() >= 0)) {
+    throw InputError(manifest_path, 0, "median_delta", "missing or not a number >= 0");
   }
-  const int neighbors = get_int("neighbors");
-  const int lag = get_int("deviation_steps");
+  const int neighbors = get_int("neighbors", 1, 100000);
+  const int lag = get_int("deviation_steps", 1, 1000);
   trees::DecisionTree tree = trees::DecisionTree::Load(dir / "tree.json");
   trees::SampleReadOptions read;
   read.controller_names = tree.controller_names();

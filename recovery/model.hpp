@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "common/class_semantics.hpp"
 #include "reach/deviation_bounds.hpp"
 #include "sim/scenario.hpp"
 #include "trees/boundary_distance.hpp"
@@ -17,8 +18,12 @@
 
 namespace dtmr::recovery {
 
+// Movable, not copyable. The boundary-distance query keeps a reference to the tree, so the tree
+// lives on the heap at a fixed address: a move hands over the pointers and every reference stays
+// valid (a moved-from Model may only be destroyed or assigned to).
 class Model {
  public:
+  DTMR_MOVE_ONLY(Model);
   // `scenario` may be null (e.g. `dtmr explain`): then only the files' own consistency is checked.
   static std::unique_ptr<Model> Load(const std::filesystem::path& dir,
                                      const sim::Scenario* scenario);
@@ -26,7 +31,7 @@ class Model {
   Model(trees::DecisionTree tree, trees::SampleSet samples, reach::DeviationBounds bounds,
         int neighbors, int deviation_steps, double median_delta);
 
-  const trees::DecisionTree& tree() const { return tree_; }
+  const trees::DecisionTree& tree() const { return *tree_; }
   const trees::SampleSet& samples() const { return samples_; }
   const trees::KnnPerturbation& knn() const { return *knn_; }
   const trees::BoundaryDistanceQuery& boundary() const { return *boundary_; }
@@ -38,7 +43,7 @@ class Model {
   int LabelCode(const std::string& name) const;
 
  private:
-  trees::DecisionTree tree_;
+  std::unique_ptr<const trees::DecisionTree> tree_;  // referenced by boundary_: declared first
   trees::SampleSet samples_;
   reach::DeviationBounds bounds_;
   std::unique_ptr<trees::KnnPerturbation> knn_;

@@ -12,6 +12,7 @@
 #include "common/exact_double.hpp"
 #include "common/input_error.hpp"
 #include "common/parallel.hpp"
+#include "common/throw.hpp"
 #include "sim/controller_factory.hpp"
 #include "sim/random.hpp"
 #include "trees/knn_perturbation.hpp"
@@ -123,8 +124,8 @@ TrainingResult Train(const sim::Scenario& scenario, const TrainingOptions& optio
     throw InputError(scenario.file, 0, "recovery.deviation_steps",
                      "training produced no samples (episodes shorter than the deviation lag?)");
   }
-  const std::string why = options.tree.Validate(static_cast<int>(failures.size()));
-  if (!why.empty()) throw InputError("command line", 0, "tree options", why);
+  std::string why;  // the caller validates the tree options before any episode runs
+  DTMR_THROW_UNLESS(options.tree.IsValid(&why), "invalid tree options: " << why);
   result.tree = trees::DecisionTree::Fit(result.samples, options.tree);
   trees::KnnOptions knn;
   knn.neighbors = scenario.recovery.neighbors;

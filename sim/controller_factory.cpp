@@ -1,5 +1,6 @@
 #include "sim/controller_factory.hpp"
 
+#include "common/class_semantics.hpp"
 #include "common/input_error.hpp"
 #include "mpc/mpc_controller.hpp"
 #include "mpc/pure_pursuit.hpp"
@@ -12,6 +13,7 @@ class ParamReader {
  public:
   ParamReader(const Scenario& scenario, const ControllerSpec& spec)
       : scenario_(scenario), spec_(spec), left_(spec.params) {}
+  DTMR_NO_COPY_NO_MOVE(ParamReader);  // holds references for the duration of one build
 
   void Take(const std::string& name, double* value) {
     auto it = left_.find(name);
@@ -32,7 +34,8 @@ class ParamReader {
   }
   void Finish() const {
     if (!left_.empty())
-      Fail(left_.begin()->first, "unknown parameter for a " + spec_.type + " controller");
+      Fail(left_.begin()->first,
+           std::string("unknown parameter for a ") + ToString(spec_.type) + " controller");
   }
 
  private:
@@ -47,7 +50,7 @@ std::unique_ptr<mpc::Controller> MakeController(const Scenario& scenario,
                                                 const ControllerSpec& spec) {
   const mpc::FailureModel model = scenario.ModelOf(spec.model);
   ParamReader params(scenario, spec);
-  if (spec.type == "pure_pursuit") {
+  if (spec.type == ControllerType::kPurePursuit) {
     mpc::PurePursuitOptions o;
     o.speed = scenario.reference.speed();
     o.horizon_steps = scenario.HorizonSteps();
@@ -64,10 +67,10 @@ std::unique_ptr<mpc::Controller> MakeController(const Scenario& scenario,
     return std::make_unique<mpc::PurePursuit>(spec.name, scenario.reference, scenario.robot, model,
                                               o);
   }
-  if (spec.type == "mpc") {
+  if (spec.type == ControllerType::kMpc) {
     // Parameter names map 1:1 to the option fields (docs/mpc.md).
     mpc::MpcOptions o;
-    o.backend = spec.backend == "ipopt" ? mpc::MpcBackend::kIpopt : mpc::MpcBackend::kSqp;
+    o.backend = spec.backend;
     o.horizon_steps = scenario.HorizonSteps();
     o.dt = scenario.dt;
     mpc::TrackingOptions& t = o.tracking;
@@ -104,8 +107,9 @@ std::unique_ptr<mpc::Controller> MakeController(const Scenario& scenario,
     return std::make_unique<mpc::MpcController>(spec.name, scenario.reference, scenario.map,
                                                 scenario.robot, model, o);
   }
-  throw InputError(scenario.file, spec.line, "controllers." + spec.name + ".type",
-                   "controller type '" + spec.type + "' is not available in this build");
+  throw InputError(
+      scenario.file, spec.line, "controllers." + spec.name + ".type",
+      std::string("controller type '") + ToString(spec.type) + "' is not available in this build");
 }
 
 std::unique_ptr<mpc::Controller> MakeController(const Scenario& scenario, const std::string& name) {

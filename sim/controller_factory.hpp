@@ -11,9 +11,13 @@
 
 namespace dtmr::sim {
 
+// The controller keeps a reference to `scenario.reference`: the scenario must outlive it (the
+// overloads for a temporary scenario are deleted).
 std::unique_ptr<mpc::Controller> MakeController(const Scenario& scenario,
                                                 const ControllerSpec& spec);
 // By name; throws InputError listing the known controllers if absent.
 std::unique_ptr<mpc::Controller> MakeController(const Scenario& scenario, const std::string& name);
+std::unique_ptr<mpc::Controller> MakeController(Scenario&&, const ControllerSpec&) = delete;
+std::unique_ptr<mpc::Controller> MakeController(Scenario&&, const std::string&) = delete;
 
 }  // namespace dtmr::sim

@@ -4,8 +4,10 @@
 #include <sstream>
 
 #include "common/atomic_file.hpp"
+#include "common/csv.hpp"
 #include "common/exact_double.hpp"
 #include "common/svg.hpp"
+#include "common/version.hpp"
 
 namespace dtmr::sim {
 
@@ -78,6 +80,10 @@ nlohmann::json SummaryJson(const Scenario& scenario, const EpisodeResult& r) {
   j["failure"] = r.failure;
   j["controller"] = r.controller;
   j["seed"] = r.seed;
+  j["onset"] = r.onset;
+  j["dtmr_version"] = Version();
+  j["scenario_file"] = scenario.file;
+  j["scenario_digest"] = scenario.digest;  // SHA-256 of the scenario file's bytes
   j["collided"] = r.collided;
   j["collision_time"] = r.collided ? nlohmann::json(r.collision_time) : nlohmann::json(nullptr);
   j["reached_goal"] = r.reached_goal;
@@ -107,7 +113,7 @@ std::string TrajectoryCsv(const EpisodeResult& r) {
     } else {
       os << ",,";
     }
-    os << ',' << FormatDouble(s.clearance) << ',' << mpc::ToString(s.status) << ','
+    os << ',' << FormatCell(s.clearance) << ',' << mpc::ToString(s.status) << ','
        << (s.fail_safe ? 1 : 0) << '\n';
   }
   return os.str();

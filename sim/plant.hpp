@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "common/class_semantics.hpp"
 #include "mpc/unicycle.hpp"
 #include "sim/random.hpp"
 #include "sim/scenario.hpp"
@@ -12,8 +13,12 @@ namespace dtmr::sim {
 
 class Plant {
  public:
+  // `scenario` must outlive the plant (it is kept by reference).
   Plant(const Scenario& scenario, mpc::FailureModel failure, double onset, const mpc::State& start,
         std::uint64_t seed);
+  Plant(Scenario&&, mpc::FailureModel, double, const mpc::State&,
+        std::uint64_t) = delete;  // would keep a reference to a temporary
+  DTMR_NO_COPY_NO_MOVE(Plant);
 
   const mpc::State& state() const { return state_; }
   double time() const { return time_; }

@@ -52,6 +52,7 @@ EpisodeResult RunEpisode(const Scenario& scenario, Policy& policy, const Episode
   result.policy = policy.name();
   result.failure = options.failure;
   result.seed = options.seed;
+  result.onset = options.onset;
   result.min_clearance = std::numeric_limits<double>::infinity();
   result.fine_path.push_back(plant.state());
   double sum_track = 0, sum_path = 0, progress = 0;

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "common/class_semantics.hpp"
 #include "geometry/clearance.hpp"
 #include "mpc/controller.hpp"
 #include "sim/plant.hpp"
@@ -23,8 +24,12 @@ struct Action {
   bool fail_safe = false;
 };
 
+// Policies keep references to controllers, models and scenarios, and state between periods: they
+// are identities, never copied or moved.
 class Policy {
  public:
+  Policy() = default;
+  DTMR_NO_COPY_NO_MOVE(Policy);
   virtual ~Policy() = default;
   virtual std::string name() const = 0;
   // Decides from the observed state at time t.
@@ -35,6 +40,7 @@ class Policy {
 // inputs of the last usable plan are (shifted by one period), else the robot stops.
 class FixedControllerPolicy final : public Policy {
  public:
+  // `controller` must outlive the policy (it is kept by reference).
   explicit FixedControllerPolicy(mpc::Controller& controller, std::string policy_name = "none");
   std::string name() const override { return policy_name_; }
   Action Act(const mpc::State& observed, double t) override;
@@ -73,6 +79,7 @@ struct StepRecord {
 struct EpisodeResult {
   std::string policy, failure, controller;
   std::uint64_t seed = 0;
+  double onset = 0;  // failure onset [s] the episode ran with
   std::vector<StepRecord> steps;
   std::vector<mpc::State> fine_path;  // every RK4 sub-step state
   bool collided = false;

@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <map>
 #include <set>
 
 #include "common/atomic_file.hpp"
@@ -137,6 +138,34 @@ class Reader {
 
   const std::string& file() const { return file_; }
 
+  // yaml-cpp keeps the last of two equal keys without a word: walk every mapping of the document
+  // (through sequences, to `depth` levels) and refuse a key seen twice in one mapping, and a key
+  // that is not a plain scalar. Aliases are walked where they are used; `budget` bounds the walk
+  // so that nested aliases cannot make it exponential.
+  void RejectDuplicateKeys(const YAML::Node& node, const std::string& key, int depth,
+                           long* budget) const {
+    if (--*budget < 0) Fail(node, key, "document too large (more than a million nodes)");
+    if (depth > 64) Fail(node, key, "nested more than 64 levels deep");
+    if (node.IsSequence()) {
+      for (std::size_t i = 0; i < node.size(); ++i) {
+        RejectDuplicateKeys(node[i], key + "[" + std::to_string(i) + "]", depth + 1, budget);
+      }
+    } else if (node.IsMap()) {
+      std::map<std::string, int> seen;  // key -> line
+      for (const auto& entry : node) {
+        if (!entry.first.IsScalar()) Fail(entry.first, key, "a key must be a plain name");
+        const std::string name = entry.first.Scalar();
+        const int line = entry.first.Mark().line + 1;
+        const auto [it, inserted] = seen.emplace(name, line);
+        if (!inserted) {
+          Fail(entry.first, Join(key, name),
+               "duplicate key (first given on line " + std::to_string(it->second) + ")");
+        }
+        RejectDuplicateKeys(entry.second, Join(key, name), depth + 1, budget);
+      }
+    }
+  }
+
  private:
   std::string file_;
 };
@@ -219,20 +248,25 @@ ControllerSpec ParseController(const Reader& r, const std::string& name, const Y
   c.name = name;
   c.line = node.Mark().line + 1;
   r.ExpectMap(node, key, {"type", "model", "backend", "params"});
-  c.type = r.String(node["type"], key + ".type");
-  if (c.type != "pure_pursuit" && c.type != "mpc") {
+  const std::string type = r.String(node["type"], key + ".type");
+  const auto parsed_type = ParseControllerType(type);
+  if (!parsed_type) {
     r.Fail(node["type"], key + ".type",
-           "unknown controller type '" + c.type + "' (known: mpc, pure_pursuit)");
+           "unknown controller type '" + type + "' (known: mpc, pure_pursuit)");
   }
+  c.type = *parsed_type;
   c.model = r.String(node["model"], key + ".model");
   if (node["backend"]) {
-    c.backend = r.String(node["backend"], key + ".backend");
-    if (c.type != "mpc") r.Fail(node["backend"], key + ".backend", "only an mpc has a back end");
-    if (c.backend != "sqp" && c.backend != "ipopt") {
+    const std::string backend = r.String(node["backend"], key + ".backend");
+    if (c.type != ControllerType::kMpc)
+      r.Fail(node["backend"], key + ".backend", "only an mpc has a back end");
+    const auto parsed_backend = mpc::ParseMpcBackend(backend);
+    if (!parsed_backend) {
       r.Fail(node["backend"], key + ".backend",
-             "unknown back end '" + c.backend + "' (known: sqp, ipopt)");
+             "unknown back end '" + backend + "' (known: sqp, ipopt)");
     }
-  } else if (c.type == "mpc") {
+    c.backend = *parsed_backend;
+  } else if (c.type == ControllerType::kMpc) {
     r.Fail(node, key + ".backend", "missing (sqp or ipopt)");
   }
   if (node["params"]) {
@@ -248,6 +282,17 @@ ControllerSpec ParseController(const Reader& r, const std::string& name, const Y
 }
 
 }  // namespace
+
+const char* ToString(ControllerType type) {
+  return type == ControllerType::kPurePursuit ? "pure_pursuit" : "mpc";
+}
+
+std::optional<ControllerType> ParseControllerType(std::string_view name) {
+  for (ControllerType t : {ControllerType::kPurePursuit, ControllerType::kMpc}) {
+    if (name == ToString(t)) return t;
+  }
+  return std::nullopt;
+}
 
 int Scenario::HorizonSteps() const {
   return static_cast<int>(std::lround(horizon / dt));
@@ -296,6 +341,8 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& file) {
     throw InputError(file, e.mark.line + 1, "", "YAML syntax error: " + e.msg);
   }
   if (!root.IsDefined() || root.IsNull()) throw InputError(file, 0, "", "empty scenario");
+  long budget = 1000000;
+  r.RejectDuplicateKeys(root, "", 0, &budget);
   r.ExpectMap(root, "",
               {"name",
                "description",
@@ -331,8 +378,31 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& file) {
   if (std::abs(steps - std::round(steps)) > 1e-9 * steps) {
     r.Fail(root["horizon"], "horizon", "must be a whole number of dt steps");
   }
+  if (steps > Scenario::kMaxHorizonSteps) {
+    r.Fail(root["horizon"], "horizon",
+           "horizon / dt must be at most " + std::to_string(Scenario::kMaxHorizonSteps) +
+               " steps, got " + FormatDouble(steps));
+  }
   s.duration = r.Positive(root["duration"], "duration");
-  if (root["substeps"]) s.substeps = r.Integer(root["substeps"], "substeps", 1, 1000);
+  if (root["substeps"])
+    s.substeps = r.Integer(root["substeps"], "substeps", 1, Scenario::kMaxSubsteps);
+  const auto check_episode_length = [&](const YAML::Node& node, const std::string& key,
+                                        double duration) {
+    const double periods = std::floor(duration / s.dt + 1e-9);
+    if (periods < 1) r.Fail(node, key, "must be at least one dt");
+    if (periods > Scenario::kMaxEpisodeSteps) {
+      r.Fail(node, key,
+             key + " / dt must be at most " + std::to_string(Scenario::kMaxEpisodeSteps) +
+                 " control periods, got " + FormatDouble(periods));
+    }
+    if (periods * s.substeps > static_cast<double>(Scenario::kMaxEpisodeSubsteps)) {
+      r.Fail(node, key,
+             key + " / dt * substeps must be at most " +
+                 std::to_string(Scenario::kMaxEpisodeSubsteps) + " plant sub-steps, got " +
+                 FormatDouble(periods * s.substeps));
+    }
+  };
+  check_episode_length(root["duration"], "duration", s.duration);
 
   const YAML::Node robot = root["robot"];
   if (!robot) r.Fail(root, "robot", "missing");
@@ -537,7 +607,10 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& file) {
     if (n["start_jitter_theta"])
       s.training.start_jitter_theta =
           r.NonNegative(n["start_jitter_theta"], "training.start_jitter_theta");
-    if (n["duration"]) s.training.duration = r.Positive(n["duration"], "training.duration");
+    if (n["duration"]) {
+      s.training.duration = r.Positive(n["duration"], "training.duration");
+      check_episode_length(n["duration"], "training.duration", s.training.duration);
+    }
   }
   return s;
 }

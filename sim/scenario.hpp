@@ -5,9 +5,11 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "geometry/map.hpp"
+#include "mpc/mpc_backend.hpp"
 #include "mpc/reference.hpp"
 #include "mpc/unicycle.hpp"
 
@@ -21,13 +23,17 @@ struct FailureSpec {
   int line = 0;
 };
 
+enum class ControllerType { kPurePursuit, kMpc };
+const char* ToString(ControllerType type);  // "pure_pursuit", "mpc": the names in scenario files
+std::optional<ControllerType> ParseControllerType(std::string_view name);
+
 // A controller as written in the scenario. `params` are the numeric options of its type (MPC
 // weights, pursuit gains); the factory that builds it validates them and rejects unknown names.
 struct ControllerSpec {
   std::string name;
-  std::string type;     // "pure_pursuit" | "mpc"
-  std::string model;    // failure it is tuned for: "nominal" or a key of `failures`
-  std::string backend;  // MPC back end: "sqp" | "ipopt" (empty for pure_pursuit)
+  ControllerType type = ControllerType::kMpc;
+  std::string model;  // failure it is tuned for: "nominal" or a key of `failures`
+  mpc::MpcBackend backend = mpc::MpcBackend::kSqp;  // MPC back end (unused for pure_pursuit)
   std::map<std::string, double> params;
   std::map<std::string, int> param_lines;
   int line = 0;
@@ -66,6 +72,15 @@ struct TrainingSpec {
 };
 
 struct Scenario {
+  // Stated maxima (docs/scenarios.md), so that no scenario asks for unbounded work or memory:
+  // MPC horizon steps (horizon / dt), control periods of an episode (duration / dt, also for
+  // training.duration), RK4 sub-steps per period, and sub-steps of an episode (the fine path kept
+  // for the collision check and the figures).
+  static constexpr int kMaxHorizonSteps = 1000;
+  static constexpr int kMaxEpisodeSteps = 100000;
+  static constexpr int kMaxSubsteps = 1000;
+  static constexpr long kMaxEpisodeSubsteps = 1000000;
+
   std::string file;
   std::string digest;  // SHA-256 (hex) of the scenario file's bytes: what outputs name it by
   std::string name;

@@ -10,20 +10,22 @@
 
 namespace dtmr::trees {
 
-std::string Metric::Validate() const {
-  std::ostringstream why;
+bool Metric::IsValid(std::string* why) const {
   for (int a = 0; a < kNumAxes; ++a)
     if (!(std::isfinite(weights[a]) && weights[a] > 0)) {
-      why << "weight of " << FeatureName(a) << " must be positive and finite, got " << weights[a];
-      break;
+      std::ostringstream reason;
+      reason << "weight of " << FeatureName(a) << " must be positive and finite, got "
+             << weights[a];
+      if (why) *why = reason.str();
+      return false;
     }
-  return why.str();
+  return true;
 }
 
 BoundaryDistanceQuery::BoundaryDistanceQuery(const DecisionTree& tree, const Metric& metric)
     : tree_(tree), metric_(metric), partition_(tree) {
-  const std::string why = metric.Validate();
-  DTMR_THROW_UNLESS(why.empty(), why);
+  std::string why;
+  DTMR_THROW_UNLESS(metric.IsValid(&why), why);
   DTMR_THROW_UNLESS(tree.num_labels() <= kMaxLabels, "too many labels");
   const auto& nodes = tree.nodes();
   specialised_.resize(tree.num_controllers());

@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "common/class_semantics.hpp"
 #include "trees/box_partition.hpp"
 #include "trees/decision_tree.hpp"
 #include "trees/metric.hpp"
@@ -42,6 +43,7 @@ class BoundaryDistanceQuery {
  public:
   // Keeps a reference to `tree`, which must outlive the query object.
   BoundaryDistanceQuery(const DecisionTree& tree, const Metric& metric);
+  BoundaryDistanceQuery(DecisionTree&&, const Metric&) = delete;  // a temporary tree would dangle
 
   // The per-control-period query: the nearest other label, its distance and witness, and the
   // labels within `radius`. Prunes a subtree unless it may hold a nearer other label or a label
@@ -67,6 +69,9 @@ class BoundaryDistanceQuery {
   const BoxPartition& partition() const { return partition_; }
   const Metric& metric() const { return metric_; }
   const DecisionTree& tree() const { return tree_; }
+
+  // Copies and moves would be harmless but are never needed: declared away.
+  DTMR_NO_COPY_NO_MOVE(BoundaryDistanceQuery);
 
  private:
   struct Node {

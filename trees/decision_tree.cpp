@@ -9,6 +9,7 @@
 #include "common/atomic_file.hpp"
 #include "common/exact_double.hpp"
 #include "common/input_error.hpp"
+#include "common/json.hpp"
 #include "common/throw.hpp"
 
 namespace dtmr::trees {
@@ -17,24 +18,22 @@ const char* CriterionName(Criterion c) {
   return c == Criterion::kGini ? "gini" : "entropy";
 }
 
-std::string TreeOptions::Validate(int num_labels) const {
-  std::ostringstream why;
+bool TreeOptions::IsValid(std::string* why) const {
+  std::ostringstream reason;
   if (min_samples_leaf < 1)
-    why << "min_samples_leaf must be >= 1, got " << min_samples_leaf;
+    reason << "min_samples_leaf must be >= 1, got " << min_samples_leaf;
   else if (min_samples_split < 2)
-    why << "min_samples_split must be >= 2, got " << min_samples_split;
+    reason << "min_samples_split must be >= 2, got " << min_samples_split;
   else if (max_depth == 0)
-    why << "max_depth must be positive or negative (unlimited), got 0";
-  else if (!class_weights.empty() && static_cast<int>(class_weights.size()) != num_labels)
-    why << "class_weights has " << class_weights.size() << " entries for " << num_labels
-        << " labels";
+    reason << "max_depth must be positive or negative (unlimited), got 0";
   else
     for (double w : class_weights)
       if (!(std::isfinite(w) && w > 0)) {
-        why << "class weight " << w << " is not positive and finite";
+        reason << "class weight " << w << " is not positive and finite";
         break;
       }
-  return why.str();
+  if (why) *why = reason.str();
+  return reason.str().empty();
 }
 
 namespace internal {
@@ -78,8 +77,11 @@ DecisionTree DecisionTree::Fit(const SampleSet& s, const TreeOptions& options) {
   DTMR_THROW_UNLESS(s.labelled() && s.size() > 0, "Fit needs labelled, non-empty samples");
   const int k = static_cast<int>(s.label_names.size());
   const int num_controllers = static_cast<int>(s.controller_names.size());
-  const std::string why = options.Validate(k);
-  DTMR_THROW_UNLESS(why.empty(), why);
+  std::string why;
+  DTMR_THROW_UNLESS(options.IsValid(&why), why);
+  DTMR_THROW_UNLESS(
+      options.class_weights.empty() || static_cast<int>(options.class_weights.size()) == k,
+      "class_weights has " << options.class_weights.size() << " entries for " << k << " labels");
   DTMR_THROW_UNLESS(num_controllers <= TreeOptions::kMaxControllersForSubsetSearch,
                     "at most " << TreeOptions::kMaxControllersForSubsetSearch
                                << " controllers for the exhaustive subset search, got "
@@ -611,17 +613,7 @@ void DecisionTree::Save(const std::filesystem::path& path) const {
 }
 
 DecisionTree DecisionTree::Load(const std::filesystem::path& path) {
-  const std::string text = ReadFileToString(path);
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    // Byte offset -> line for the message.
-    const std::size_t at = std::min<std::size_t>(e.byte, text.size());
-    const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + at, '\n'));
-    throw InputError(path.string(), line, "", std::string("invalid JSON: ") + e.what());
-  }
-  return FromJson(j, path.string());
+  return FromJson(ReadJsonFile(path), path.string());
 }
 
 }  // namespace dtmr::trees

@@ -41,8 +41,9 @@ struct TreeOptions {
   // Exhaustive subset search is over at most this many controllers present at a node.
   static constexpr int kMaxControllersForSubsetSearch = 16;
 
-  // Empty string if valid, else the reason.
-  std::string Validate(int num_labels) const;
+  // Whether the options are valid; if not and `why` is given, the reason. (That class_weights has
+  // one entry per label is checked by Fit against the samples.)
+  bool IsValid(std::string* why) const;
 };
 
 struct TreeNode {

@@ -12,9 +12,12 @@
 
 namespace dtmr::trees {
 
-std::string KnnOptions::Validate() const {
-  if (neighbors < 1) return "neighbors (N_s) must be >= 1, got " + std::to_string(neighbors);
-  return metric.Validate();
+bool KnnOptions::IsValid(std::string* why) const {
+  if (neighbors < 1) {
+    if (why) *why = "neighbors (N_s) must be >= 1, got " + std::to_string(neighbors);
+    return false;
+  }
+  return metric.IsValid(why);
 }
 
 std::array<double, kNumAxes> InverseStdWeights(const SampleSet& s) {
@@ -98,8 +101,8 @@ bool KnnPerturbation::HasController(int c) const {
 
 KnnPerturbation::KnnPerturbation(const SampleSet& train, const KnnOptions& options)
     : options_(options) {
-  const std::string why = options.Validate();
-  DTMR_THROW_UNLESS(why.empty(), why);
+  std::string why;
+  DTMR_THROW_UNLESS(options.IsValid(&why), why);
   DTMR_THROW_UNLESS(train.labelled() && train.size() > 0, "kNN needs labelled samples");
   num_labels_ = static_cast<int>(train.label_names.size());
   DTMR_THROW_UNLESS(num_labels_ <= kMaxLabels, "too many labels: " << num_labels_);

@@ -32,7 +32,7 @@ namespace dtmr::trees {
 struct KnnOptions {
   int neighbors = 10;  // N_s >= 1; capped at the size of a controller's sample group
   Metric metric;
-  std::string Validate() const;
+  bool IsValid(std::string* why) const;
 };
 
 struct KnnResult {
@@ -49,6 +49,8 @@ class KnnPerturbation {
   // `train` must be labelled; every controller code of a query must have samples.
   KnnPerturbation(const SampleSet& train, const KnnOptions& options);
   ~KnnPerturbation();
+  KnnPerturbation(const KnnPerturbation&) = delete;  // owns kd-trees over its own copies
+  KnnPerturbation& operator=(const KnnPerturbation&) = delete;
   KnnPerturbation(KnnPerturbation&&) noexcept;
   KnnPerturbation& operator=(KnnPerturbation&&) noexcept;
 

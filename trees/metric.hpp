@@ -23,8 +23,8 @@ struct Metric {
   // Multiplies each axis' difference; the default of a fitted tree is 1 / (training std).
   std::array<double, kNumAxes> weights{1.0, 1.0, 1.0};
 
-  // Empty if valid, else the reason (weights positive and finite).
-  std::string Validate() const;
+  // Whether the weights are positive and finite; if not and `why` is given, the reason.
+  bool IsValid(std::string* why) const;
 };
 
 namespace internal {

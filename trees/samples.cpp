@@ -27,13 +27,6 @@ int FeatureIndex(const std::string& name) {
   return -1;
 }
 
-double WrapAngle(double angle) {
-  constexpr double kPi = std::numbers::pi;
-  double a = std::remainder(angle, 2 * kPi);  // in [-pi, pi]
-  if (a <= -kPi) a += 2 * kPi;
-  return a;
-}
-
 void SampleSet::Add(const std::array<double, kNumAxes>& point, int controller_code,
                     int label_code) {
   DTMR_THROW_UNLESS(

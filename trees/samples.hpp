@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "common/angle.hpp"
+
 namespace dtmr::trees {
 
 inline constexpr int kNumAxes = 3;            // dx, dy, dtheta: the continuous features
@@ -21,8 +23,8 @@ const char* FeatureName(int feature);
 // Inverse of FeatureName; -1 if unknown.
 int FeatureIndex(const std::string& name);
 
-// Wraps an angle to (-pi, pi] (the convention of dtheta).
-double WrapAngle(double angle);
+// Wraps an angle to (-pi, pi] (the convention of dtheta): the one definition in common/angle.hpp.
+using dtmr::WrapAngle;
 
 struct SampleSet {
   std::vector<std::string> controller_names;  // code -> name

@@ -1,38 +1,19 @@
 // The dtmr program as a user runs it: exit codes, one-line reasons on stderr, output files.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
-#include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "common/atomic_file.hpp"
+#include "tests/cli/run_dtmr.hpp"
 
 namespace dtmr {
 namespace {
 
 namespace fs = std::filesystem;
-
-struct CommandResult {
-  int code;
-  std::string out, err;
-};
-
-CommandResult Dtmr(const std::string& args) {
-  // ctest runs the tests of this file in parallel processes: one scratch directory per call.
-  std::string tmpl = (fs::temp_directory_path() / "dtmr_cli_XXXXXX").string();
-  const fs::path dir = ::mkdtemp(tmpl.data());
-  const std::string cmd = std::string(DTMR_EXE) + " " + args + " >" + (dir / "out").string() +
-                          " 2>" + (dir / "err").string();
-  const int status = std::system(cmd.c_str());
-  CommandResult result{WIFEXITED(status) ? WEXITSTATUS(status) : -1, ReadFileToString(dir / "out"),
-                       ReadFileToString(dir / "err")};
-  fs::remove_all(dir);
-  return result;
-}
-
-const std::string kScenarios = std::string(DTMR_SOURCE_DIR) + "/scenarios/";
+using cli_test::CommandResult;
+using cli_test::Dtmr;
+using cli_test::kScenarios;
 
 TEST(CliTest, HelpListsTheCommands) {
   const CommandResult r = Dtmr("--help");
@@ -105,9 +86,14 @@ TEST(CliTest, RecoveryCommandsRejectBadInputWithExitTwo) {
                          "paper_sim.yaml --failure f4 --policy full --out /tmp/dtmr_never");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("--model"), std::string::npos) << r.err;
+  // The policy is refused for itself, while parsing: not because the model is missing.
   r = Dtmr("run --scenario " + kScenarios +
            "paper_sim.yaml --failure f4 --policy sometimes --model /nonexistent --out /tmp/x");
   EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--policy"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("'sometimes'"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("none, dt-only, full"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("model directory"), std::string::npos) << r.err;
   r = Dtmr("explain --model /nonexistent --controller c0 --obs 0,0,0");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("/nonexistent: model directory not found"), std::string::npos) << r.err;

@@ -48,7 +48,7 @@ EpisodeRun RunController(const Scenario& s, const std::string& controller,
 
 TEST(ClosedLoopTest, NominalMpcReachesTheGoalOnPaperSim) {
   const Scenario s = LoadScenario(kPaperSim);
-  ASSERT_EQ(s.FindController(s.nominal_controller)->type, "mpc");
+  ASSERT_EQ(s.FindController(s.nominal_controller)->type, ControllerType::kMpc);
   const EpisodeRun run = RunController(s, s.nominal_controller, "nominal");
   EXPECT_TRUE(run.result.reached_goal);
   EXPECT_FALSE(run.result.collided);
@@ -104,7 +104,9 @@ TEST(ClosedLoopTest, BackEndsGiveTheSameClosedLoop) {
   const Scenario s = LoadScenario(kPaperSim);
   std::vector<std::vector<mpc::State>> paths;
   for (const auto& [backend, rti] :
-       std::vector<std::pair<std::string, double>>{{"sqp", 0.0}, {"ipopt", 0.0}, {"sqp", 1.0}}) {
+       std::vector<std::pair<mpc::MpcBackend, double>>{{mpc::MpcBackend::kSqp, 0.0},
+                                                       {mpc::MpcBackend::kIpopt, 0.0},
+                                                       {mpc::MpcBackend::kSqp, 1.0}}) {
     ControllerSpec spec = *s.FindController("c2");
     spec.backend = backend;
     if (rti > 0) spec.params["rti"] = rti;
@@ -116,8 +118,8 @@ TEST(ClosedLoopTest, BackEndsGiveTheSameClosedLoop) {
     o.duration = 12.0;  // through the first bend
     o.seed = 3;
     const EpisodeResult r = RunEpisode(s, policy, o);
-    EXPECT_FALSE(r.collided) << backend;
-    EXPECT_EQ(r.unusable_plans, 0) << backend;
+    EXPECT_FALSE(r.collided) << ToString(backend);
+    EXPECT_EQ(r.unusable_plans, 0) << ToString(backend);
     std::vector<mpc::State> path;
     for (const StepRecord& step : r.steps) path.push_back(step.state);
     paths.push_back(path);
@@ -153,11 +155,11 @@ TEST(ControllerFactoryTest, MpcParamsAreCheckedWithFileAndLine) {
   spec.params["rti"] = 2.0;
   EXPECT_THROW(MakeController(s, spec), dtmr::InputError);
   spec = *s.FindController("c2");
-  spec.backend = "ipopt";
+  spec.backend = mpc::MpcBackend::kIpopt;
   spec.params["rti"] = 1.0;  // RTI is an SQP mode
   EXPECT_THROW(MakeController(s, spec), dtmr::InputError);
   spec = *s.FindController("c2");
-  spec.backend = "ipopt";
+  spec.backend = mpc::MpcBackend::kIpopt;
   spec.params["max_iterations"] = 50;
   auto c = MakeController(s, spec);
   auto* m = dynamic_cast<mpc::MpcController*>(c.get());

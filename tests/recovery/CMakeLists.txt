@@ -5,3 +5,4 @@ dtmr_add_test(NAME recovery_test
 dtmr_add_test(NAME recovery_integration_test
   SOURCES recovery_integration_test.cpp
   DEPS dtmr::recovery)
+dtmr_add_test(NAME recovery_lifetime_test SOURCES lifetime_test.cpp DEPS dtmr::recovery)

@@ -161,7 +161,7 @@ TEST(DecisionTreeTest, InvalidTreeFilesAreInputErrors) {
     edit(j);
     return LoadError(j.dump());
   };
-  EXPECT_NE(LoadError("{ \"format\": ").find("invalid JSON"), std::string::npos);
+  EXPECT_NE(LoadError("{ \"format\": ").find("not valid JSON"), std::string::npos);
   EXPECT_NE(with([](auto& j) { j.erase("labels"); }).find("'labels': missing"), std::string::npos);
   EXPECT_NE(with([](auto& j) { j["nodes"][0]["left"] = 0; }).find("nodes[0].left"),
             std::string::npos);

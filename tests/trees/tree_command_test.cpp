@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "common/csv.hpp"
 
@@ -79,6 +80,38 @@ TEST_F(TreeCommandTest, FitPredictMarginKnn) {
   EXPECT_EQ(margin.Cell(0, margin.Column("nearest_other_label")), "motor");
   EXPECT_EQ(margin.Cell(0, margin.Column("labels_within_radius")), "nominal");
   EXPECT_EQ(margin.Cell(4, margin.Column("labels_within_radius")), "motor;nominal");  // dx 0.4
+}
+
+// The paper's kNN scheme from the command line, on data whose answer is known by hand: with
+// N_s = 2 every sample's delta is the distance 1 to its neighbour; a query next to (0, 0, 0) has
+// delta* = 1 and sees only "nominal"; a query half-way between the groups is 4.5 from the nearest
+// sample of each, so the radius is 4.5 and both labels count (the radius is inclusive).
+TEST_F(TreeCommandTest, KnnReportsDeltaPlausibleSetAndRadius) {
+  Write("knn_train.csv",
+        "dx,dy,dtheta,controller,failure\n0,0,0,a,nominal\n1,0,0,a,nominal\n"
+        "10,0,0,a,motor\n11,0,0,a,motor\n");
+  Write("knn_queries.csv", "dx,dy,dtheta,controller\n0.25,0,0,a\n5.5,0,0,a\n10.5,0,0,a\n");
+  for (const std::string metric : {"l2", "linf"}) {
+    const RunResult r = Dtmr("tree knn --samples " + Path("knn_train.csv") + " --queries " +
+                             Path("knn_queries.csv") + " --neighbors 2 --metric " + metric +
+                             " --weights 1,1,1 --out " + Path("knn.csv"));
+    ASSERT_EQ(r.code, 0) << r.output;
+    const dtmr::CsvTable knn = dtmr::CsvTable::Read(Path("knn.csv"));
+    ASSERT_EQ(knn.rows(), 3u);
+    ASSERT_EQ(knn.header(), (std::vector<std::string>{"delta", "plausible", "radius"}));
+    EXPECT_EQ(knn.Cell(0, 0), "1") << metric;
+    EXPECT_EQ(knn.Cell(0, 1), "nominal") << metric;
+    EXPECT_EQ(knn.Cell(0, 2), "1") << metric;
+    EXPECT_EQ(knn.Cell(1, 0), "1") << metric;
+    EXPECT_EQ(knn.Cell(1, 1), "motor;nominal") << metric;
+    EXPECT_EQ(knn.Cell(1, 2), "4.5") << metric;
+    EXPECT_EQ(knn.Cell(2, 1), "motor") << metric;
+  }
+  // Without --out, the same table on stdout.
+  const RunResult r = Dtmr("tree knn --samples " + Path("knn_train.csv") + " --queries " +
+                           Path("knn_queries.csv") + " --neighbors 2 --weights 1,1,1");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_EQ(r.output, "delta,plausible,radius\n1,nominal,1\n1,motor;nominal,4.5\n1,motor,1\n");
 }
 
 TEST_F(TreeCommandTest, BadInputExitsWithCode2AndNamesFileAndLine) {
