@@ -384,7 +384,7 @@ void AddRecoveryCommands(CLI::App& app, Context& context) {
   train->add_option("--alpha", t->alpha, "Conformal miscoverage (level 1 - alpha)")
       ->capture_default_str()
       ->check(NumberIn(0, 1, true, true));
-  train->add_option("--max-depth", t->max_depth, "Tree depth limit (<0: none)")
+  train->add_option("--max-depth", t->max_depth, "Tree depth limit (-1: none)")
       ->capture_default_str()
       ->check(IntegerIn(-1, 10000));
   train->add_option("--min-samples-leaf", t->min_leaf, "Tree leaf size")

@@ -4,5 +4,5 @@ dtmr_add_test(NAME recovery_test
 # Trains a small model on paper_sim (a minute on two cores) and runs the loop end to end.
 dtmr_add_test(NAME recovery_integration_test
   SOURCES recovery_integration_test.cpp
-  DEPS dtmr::recovery)
+  DEPS dtmr::recovery LABELS slow)
 dtmr_add_test(NAME recovery_lifetime_test SOURCES lifetime_test.cpp DEPS dtmr::recovery)
