@@ -17,6 +17,10 @@ using nlohmann::json;
 class DuplicateKeyCheck {
  public:
   explicit DuplicateKeyCheck(const std::string& file) : file_(file) {}
+  // nlohmann stores the callback in a std::function, which copies it; a copy refers to the same
+  // file name, which outlives the one parse it is used for. Never assigned.
+  DuplicateKeyCheck(const DuplicateKeyCheck&) = default;
+  DuplicateKeyCheck& operator=(const DuplicateKeyCheck&) = delete;
 
   bool operator()(int /*depth*/, json::parse_event_t event, json& parsed) {
     switch (event) {

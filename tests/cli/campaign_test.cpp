@@ -112,7 +112,11 @@ TEST(CampaignTest, TablesReportTheIntervalsOfTheEpisodesInRunsCsv) {
   r = Dtmr("run --quiet --scenario " + kTiny + " --model " + model +
            " --failure wind --policy full-boundary --onset 1 --out " + dir / "run");
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_TRUE(fs::exists(fs::path(dir / "run") / "decisions.csv"));
+  for (const char* f : {"decisions.csv", "trajectory.csv", "summary.json"}) {
+    const std::string text = ReadFileToString(fs::path(dir / "run") / f);
+    EXPECT_FALSE(text.empty()) << f;
+    EXPECT_EQ(text.find("nan"), std::string::npos) << f;
+  }
   r = Dtmr("campaign --scenario " + kTiny + " --model " + model +
            " --seeds 1 --policies none full --out " + dir / "c2");
   EXPECT_EQ(r.code, 2);
