@@ -117,6 +117,7 @@ int main(int argc, char** argv) {
   dtmr::cli::AddRecoveryCommands(app, context);
   dtmr::cli::AddCertifyCommands(app, context);
   dtmr::cli::AddCheckCommands(app, context);
+  dtmr::cli::AddAuditCommand(app, context);
   // Every command takes --quiet (no progress display); option callbacks run before the command's.
   std::vector<CLI::App*> leaves;
   for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) {

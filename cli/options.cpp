@@ -90,10 +90,12 @@ CLI::Validator OneOf(std::vector<std::string> names) {
       "{" + list + "}");
 }
 
-CLI::Validator PolicyName(bool allow_full) {
+CLI::Validator PolicyName(bool allow_full, bool allow_none) {
   std::vector<std::string> names;
-  for (recovery::PolicyKind p : recovery::kAllPolicies) names.push_back(recovery::ToString(p));
-  if (allow_full) names.insert(names.begin() + 2, "full");
+  for (recovery::PolicyKind p : recovery::kAllPolicies) {
+    if (allow_none || p != recovery::PolicyKind::kNone) names.push_back(recovery::ToString(p));
+  }
+  if (allow_full) names.insert(names.end() - 2, "full");
   return OneOf(names);
 }
 
@@ -105,16 +107,61 @@ void CheckOnset(const sim::Scenario& scenario, double onset) {
   }
 }
 
+namespace {
+
+constexpr reach::Estimator kEstimators[] = {reach::Estimator::kMax, reach::Estimator::kConformal,
+                                            reach::Estimator::kJointConformal};
+constexpr reach::TubeFrame kFrames[] = {reach::TubeFrame::kAxes, reach::TubeFrame::kPlanChord};
+
+template <class Enum, std::size_t N>
+std::vector<std::string> NamesOf(const Enum (&values)[N]) {
+  std::vector<std::string> names;
+  for (Enum v : values) names.push_back(reach::ToString(v));
+  return names;
+}
+
+template <class Enum, std::size_t N>
+Enum ParseNamed(const Enum (&values)[N], const std::string& name, const std::string& flag) {
+  std::string list;
+  for (Enum v : values) {
+    if (name == reach::ToString(v)) return v;
+    list += (list.empty() ? "" : ", ") + std::string(reach::ToString(v));
+  }
+  throw InputError("command line", 0, flag, "must be one of " + list + ", got '" + name + "'");
+}
+
+}  // namespace
+
+CLI::Validator EstimatorName() {
+  return OneOf(NamesOf(kEstimators));
+}
+
+CLI::Validator FrameName() {
+  return OneOf(NamesOf(kFrames));
+}
+
 reach::Estimator ParseEstimator(const std::string& name, const std::string& flag) {
-  if (name == "max") return reach::Estimator::kMax;
-  if (name == "conformal") return reach::Estimator::kConformal;
-  throw InputError("command line", 0, flag, "must be one of max, conformal, got '" + name + "'");
+  return ParseNamed(kEstimators, name, flag);
+}
+
+reach::TubeFrame ParseFrame(const std::string& name, const std::string& flag) {
+  return ParseNamed(kFrames, name, flag);
+}
+
+CLI::Validator UncertaintyName() {
+  std::vector<std::string> names;
+  for (recovery::Uncertainty u : recovery::kAllUncertainties) names.push_back(ToString(u));
+  return OneOf(names);
 }
 
 recovery::PolicyKind RunPolicyOf(const std::string& policy, const std::string& uncertainty) {
   if (policy == "full") {
-    return uncertainty == "boundary" ? recovery::PolicyKind::kFullBoundary
-                                     : recovery::PolicyKind::kFullKnn;
+    const auto u = recovery::ParseUncertainty(uncertainty);
+    if (!u) {  // UncertaintyName() refuses it while parsing
+      throw InputError("command line", 0, "--uncertainty",
+                       "must be one of knn, boundary, got '" + uncertainty + "'");
+    }
+    return recovery::PolicyOf(recovery::Mode::kFull, *u);
   }
   const auto p = recovery::ParsePolicy(policy);
   if (!p) {  // PolicyName(true) refuses it while parsing; a caller that skipped that gets this

@@ -27,12 +27,21 @@ CLI::Validator OneOf(std::vector<std::string> names);
 
 // The policies of `dtmr campaign --policies` (none, dt-only, full-knn, full-boundary); `run`
 // also accepts `full`, whose uncertainty scheme --uncertainty chooses.
-CLI::Validator PolicyName(bool allow_full);
+// `allow_none` false: the loop's policies only (dtmr audit).
+CLI::Validator PolicyName(bool allow_full, bool allow_none = true);
+// knn, boundary.
+CLI::Validator UncertaintyName();
 // The policy named by `run --policy NAME [--uncertainty knn|boundary]`.
 recovery::PolicyKind RunPolicyOf(const std::string& policy, const std::string& uncertainty);
 
-// The deviation-bound estimator named by `flag` (max | conformal; OneOf checked it).
+// The deviation-bound estimators (max, conformal, joint-conformal) and tube frames (axes,
+// plan-chord), named as reach::ToString names them.
+CLI::Validator EstimatorName();
+CLI::Validator FrameName();
+// The estimator / frame named by `flag`; InputError naming the flag for anything else (the
+// validators above refuse it while parsing).
 reach::Estimator ParseEstimator(const std::string& name, const std::string& flag);
+reach::TubeFrame ParseFrame(const std::string& name, const std::string& flag);
 
 // An --onset given (>= 0) must lie in [0, the scenario's duration]; InputError otherwise.
 void CheckOnset(const sim::Scenario& scenario, double onset);

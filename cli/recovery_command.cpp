@@ -31,7 +31,7 @@ namespace dtmr::cli {
 
 namespace fs = std::filesystem;
 
-recovery::TrainingResult TrainModel(const sim::Scenario& scenario, const std::string& scenario_text,
+recovery::TrainingResult TrainModel(const sim::Scenario& scenario,
                                     recovery::TrainingOptions options, const std::string& out) {
   Progress progress("train");
   options.progress = [&](int done, int total) {
@@ -39,7 +39,7 @@ recovery::TrainingResult TrainModel(const sim::Scenario& scenario, const std::st
   };
   auto result = recovery::Train(scenario, options);
   progress.Done();
-  recovery::WriteModel(out, scenario, scenario_text, options, result);
+  recovery::WriteModel(out, scenario, options, result);
   return result;
 }
 
@@ -73,25 +73,24 @@ RunOutcome RunPolicy(const sim::Scenario& scenario, const recovery::Model* model
   RunOutcome out;
   if (spec.policy == recovery::PolicyKind::kNone) {
     auto c = sim::MakeController(scenario, scenario.nominal_controller);
-    sim::FixedControllerPolicy policy(*c, "none");
+    sim::FixedControllerPolicy policy(*c, scenario.reference, "none");
     out.episode = sim::RunEpisode(scenario, policy, o);
     return out;
   }
   recovery::RecoveryOptions ro;
-  ro.mode = recovery::IsFull(spec.policy) ? recovery::Mode::kFull : recovery::Mode::kDtOnly;
-  ro.uncertainty = spec.policy == recovery::PolicyKind::kFullBoundary
-                       ? recovery::Uncertainty::kBoundary
-                       : recovery::Uncertainty::kKnn;
+  ro.mode = recovery::ModeOf(spec.policy);
+  ro.uncertainty = recovery::UncertaintyOf(spec.policy);
   ro.trust_detection = spec.trust_detection;
   ro.add_failures = spec.add_failures;
+  ro.plausible_alpha = spec.plausible_alpha;
   out.loop = std::make_unique<recovery::RecoveryLoop>(scenario, *model, ro);
   out.episode = sim::RunEpisode(scenario, *out.loop, o);
   return out;
 }
 
 void WriteRun(const fs::path& dir, const sim::Scenario& scenario, const recovery::Model* model,
-              const RunOutcome& run, const std::string& title) {
-  sim::WriteEpisode(dir, scenario, run.episode, title);
+              const RunOutcome& run, const std::string& title, bool plans) {
+  sim::WriteEpisode(dir, scenario, run.episode, title, {plans});
   if (run.loop)
     recovery::WriteDecisions(dir, scenario, *run.loop, model->tree().label_names(), title);
 }
@@ -99,9 +98,9 @@ void WriteRun(const fs::path& dir, const sim::Scenario& scenario, const recovery
 namespace {
 
 struct TrainArgs {
-  std::string scenario, out, bounds = "max";
-  int episodes = 0, threads = 0, max_depth = 12, min_leaf = 5;
-  double alpha = 0.1;
+  std::string scenario, out, bounds = "joint-conformal", frame = "axes";
+  int episodes = 0, calibration_episodes = 0, threads = 0, max_depth = 12, min_leaf = 5;
+  double alpha = 0.05;
   std::uint64_t seed = 1;
 };
 
@@ -112,20 +111,25 @@ int RunTrain(const TrainArgs& a) {
   const sim::Scenario scenario = sim::ParseScenario(text, a.scenario);
   recovery::TrainingOptions o;
   o.episodes = a.episodes;
+  o.calibration_episodes = a.calibration_episodes;
   o.seed = a.seed;
   o.threads = a.threads;
   o.bounds.estimator = ParseEstimator(a.bounds, "--bounds");
+  o.bounds.frame = ParseFrame(a.frame, "--frame");
   o.bounds.alpha = a.alpha;
   std::string why;
   if (!o.bounds.IsValid(&why)) throw InputError("command line", 0, "--alpha", why);
   o.tree.max_depth = a.max_depth;
   o.tree.min_samples_leaf = a.min_leaf;
   if (!o.tree.IsValid(&why)) throw InputError("command line", 0, "tree options", why);
-  const auto r = TrainModel(scenario, text, o, a.out);
+  const auto r = TrainModel(scenario, o, a.out);
   std::cout << "trained on " << r.episodes_run << " episodes (" << r.episodes_collided
             << " collided), " << r.samples.size() << " samples; tree: " << r.tree.num_leaves()
-            << " leaves, depth " << r.tree.depth() << "; " << r.seconds << " s; wrote " << a.out
-            << "/{samples.csv,tree.json,bounds.json,manifest.json}\n";
+            << " leaves, depth " << r.tree.depth() << "; nominal weight " << r.nominal_weight
+            << ", false alarms on the calibration windows "
+            << FormatDouble(static_cast<double>(r.calibration_false_alarms) /
+                            std::max<long>(1, r.calibration_nominal_windows))
+            << "; " << r.seconds << " s; wrote " << a.out << "\n";
   return 0;
 }
 
@@ -149,7 +153,7 @@ int RunRun(const RunArgs& a) {
   progress.Done();
   const std::string policy = recovery::ToString(a.spec.policy);
   WriteRun(a.out, scenario, model.get(), run,
-           scenario.name + ": " + policy + " under " + a.spec.failure);
+           scenario.name + ": " + policy + " under " + a.spec.failure, a.spec.plans);
   const auto& r = run.episode;
   std::cout << policy << " under " << a.spec.failure << ": "
             << (r.collided       ? "collided"
@@ -373,17 +377,28 @@ void AddRecoveryCommands(CLI::App& app, Context& context) {
   train->add_option("--out", t->out, "Model directory")->required();
   train
       ->add_option("--episodes", t->episodes,
-                   "Episodes per controller-failure pair (default: the scenario's)")
+                   "Fit episodes per failure label (default: the scenario's training.episodes)")
+      ->check(IntegerIn(1, 1000000));
+  train
+      ->add_option("--calibration-episodes", t->calibration_episodes,
+                   "Calibration episodes per failure label (default: the scenario's "
+                   "training.calibration_episodes)")
       ->check(IntegerIn(1, 1000000));
   train->add_option("--seed", t->seed, "Base seed")->check(Seed());
   train->add_option("--threads", t->threads, "Worker threads (default: all cores)")
       ->check(IntegerIn(0, kMaxThreads));
-  train->add_option("--bounds", t->bounds, "Deviation-bound estimator: max or conformal")
+  train
+      ->add_option("--bounds", t->bounds,
+                   "Deviation-tube estimator written to bounds.json: max, conformal (per step) "
+                   "or joint-conformal (whole plans); all three are written as bounds-*.json")
       ->capture_default_str()
-      ->check(OneOf({"max", "conformal"}));
-  train->add_option("--alpha", t->alpha, "Conformal miscoverage (level 1 - alpha)")
+      ->check(EstimatorName());
+  train->add_option("--alpha", t->alpha, "Tube miscoverage of the conformal estimators")
       ->capture_default_str()
       ->check(NumberIn(0, 1, true, true));
+  train->add_option("--frame", t->frame, "Tube frame: axes or plan-chord")
+      ->capture_default_str()
+      ->check(FrameName());
   train->add_option("--max-depth", t->max_depth, "Tree depth limit (-1: none)")
       ->capture_default_str()
       ->check(IntegerIn(-1, 10000));
@@ -403,7 +418,7 @@ void AddRecoveryCommands(CLI::App& app, Context& context) {
       ->check(PolicyName(true));
   run->add_option("--uncertainty", r->uncertainty, "knn | boundary (for --policy full)")
       ->capture_default_str()
-      ->check(OneOf({"knn", "boundary"}));
+      ->check(UncertaintyName());
   run->add_option("--seed", r->spec.seed, "Episode seed")->check(Seed());
   run->add_option("--onset", r->spec.onset, "Failure onset [s] (default: the scenario's)")
       ->check(NumberIn(0, 1e9));
@@ -411,6 +426,11 @@ void AddRecoveryCommands(CLI::App& app, Context& context) {
                 "Operator: the plausible set is the detection alone");
   run->add_option("--add-failure", r->spec.add_failures,
                   "Operator: a failure that is always plausible (repeatable)");
+  run->add_option("--plausible-alpha", r->spec.plausible_alpha,
+                  "Miscoverage of the plausible sets, in (0, 1) (default: the scenario's "
+                  "recovery.plausible_alpha)")
+      ->check(NumberIn(0, 1, true, true));
+  run->add_flag("--plans", r->spec.plans, "Also write plans.csv: every period's plan x_p(0..N)");
   run->add_option("--out", r->out, "Run directory")->required();
   run->callback([r, &context] {
     r->spec.policy = RunPolicyOf(r->policy, r->uncertainty);

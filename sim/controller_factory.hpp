@@ -11,11 +11,19 @@
 
 namespace dtmr::sim {
 
+// The built-in fail-safe stop (mpc::BrakeController, planning with the nominal model): part of
+// every controller library, so that a stopped robot has a plan, evidence and deviation bounds like
+// any other. No scenario controller may take this name.
+inline constexpr const char* kStopController = "stop";
+
+// The run-time controller library: the scenario's controllers in file order, then the stop.
+std::vector<std::string> LibraryControllerNames(const Scenario& scenario);
+
 // The controller keeps a reference to `scenario.reference`: the scenario must outlive it (the
 // overloads for a temporary scenario are deleted).
 std::unique_ptr<mpc::Controller> MakeController(const Scenario& scenario,
                                                 const ControllerSpec& spec);
-// By name; throws InputError listing the known controllers if absent.
+// By name (kStopController included); throws InputError listing the known controllers if absent.
 std::unique_ptr<mpc::Controller> MakeController(const Scenario& scenario, const std::string& name);
 std::unique_ptr<mpc::Controller> MakeController(Scenario&&, const ControllerSpec&) = delete;
 std::unique_ptr<mpc::Controller> MakeController(Scenario&&, const std::string&) = delete;

@@ -52,7 +52,7 @@ void ExpectCells(const CsvTable& t, std::size_t row, const std::string& value_co
 TEST(CampaignTest, TablesReportTheIntervalsOfTheEpisodesInRunsCsv) {
   ScratchDir dir("campaign");
   const std::string model = dir / "model", out = dir / "campaign";
-  CommandResult r = Dtmr("train --quiet --scenario " + kTiny + " --episodes 1 --out " + model);
+  CommandResult r = Dtmr("train --quiet --scenario " + kTiny + " --episodes 2 --out " + model);
   ASSERT_EQ(r.code, 0) << r.err;
   r = Dtmr("campaign --quiet --scenario " + kTiny + " --model " + model +
            " --seeds 4 --failures s30 wind --policies none dt-only full-knn --out " + out);

@@ -119,6 +119,37 @@ TEST(Issue12NumbersTest, TrainOptionsAreCheckedBeforeAnyEpisode) {
   EXPECT_FALSE(fs::exists(out / "m"));  // nothing ran, nothing was written
 }
 
+// The flags of issues 9 and 10 (train's tubes and calibration, run's plausible sets, audit).
+TEST(Issue12NumbersTest, TubeCalibrationAndAuditFlagsHaveRanges) {
+  ScratchDir out("newflags");
+  const std::string train = "train --scenario " + kTiny + " --out " + out / "m";
+  ExpectUsage(train + " --calibration-episodes 0", {"--calibration-episodes", "[1, 1000000]"});
+  for (const std::string alpha : {"0", "1", "-0.1", "nan"}) {
+    ExpectUsage(train + " --alpha " + alpha, {"--alpha", "(0, 1)"});
+  }
+  ExpectUsage(train + " --bounds joint", {"--bounds", "max, conformal, joint-conformal"});
+  ExpectUsage(train + " --frame chord", {"--frame", "axes, plan-chord", "'chord'"});
+  const std::string run =
+      "run --scenario " + kTiny + " --failure s30 --policy none --out " + out / "r";
+  for (const std::string alpha : {"0", "1", "1.5", "inf"}) {
+    ExpectUsage(run + " --plausible-alpha " + alpha, {"--plausible-alpha", "(0, 1)"});
+  }
+  const std::string audit =
+      "audit --scenario " + kTiny + " --model /nonexistent --out " + out / "a";
+  ExpectUsage(audit + " --episodes 0", {"--episodes", "[1, 1000000]"});
+  ExpectUsage(audit + " --seed -1", {"--seed", "[0, 18446744073709551615]"});
+  ExpectUsage(audit + " --threads -2", {"--threads", "[0, 1024]"});
+  ExpectUsage(audit + " --policy none", {"--policy", "dt-only, full, full-knn, full-boundary"});
+  ExpectUsage(audit + " --uncertainty knm", {"--uncertainty", "knn, boundary"});
+  ExpectUsage(audit + " --plausible-alpha 1", {"--plausible-alpha", "(0, 1)"});
+  ExpectUsage(audit, {"/nonexistent: model directory not found"});
+  EXPECT_TRUE(fs::is_empty(out.path()));
+  // The output directory before the model (and before any episode).
+  WriteFileAtomically(out / "plain", "x");
+  ExpectUsage("audit --scenario " + kTiny + " --model /nonexistent --out " + out / "plain/a",
+              {"plain", "not a directory"});
+}
+
 TEST(Issue12NumbersTest, TreeAndBoundsOptionsHaveRanges) {
   ScratchDir out("tree");
   WriteFileAtomically(out / "s.csv", "dx,dy,dtheta,controller,failure\n0,0,0,a,x\n1,0,0,a,y\n");
@@ -212,6 +243,16 @@ struct TreeFiles {
   const std::string manifest = R"({"neighbors": 3, "deviation_steps": 5, "median_delta": 0.1})";
 };
 
+// Found by the merge of issue 10's training: one fit episode per label leaves a controller of
+// tiny.yaml without a clean window, and the kNN scheme then had no samples for it (exit 3).
+TEST(Issue12ExitThreeTest, AControllerWithoutTrainingWindowsIsNamed) {
+  ScratchDir dir("fewepisodes");
+  ExpectUsage("train --quiet --scenario " + kTiny +
+                  " --episodes 1 --calibration-episodes 1 --seed 1 --out " + dir / "m",
+              {"tiny.yaml: key 'training.episodes': no clean fit window under controller"});
+  EXPECT_FALSE(fs::exists(dir / "m"));
+}
+
 TEST(Issue12ExitThreeTest, OutOfRangeNumbersInTreeJsonAreExitTwo) {
   ScratchDir dir("tree1e400");
   TreeFiles files(dir);
@@ -281,6 +322,39 @@ TEST(Issue12DuplicateKeysTest, EveryJsonFileRefusesAKeyGivenTwice) {
   ExpectUsage("certify --scenario " + kTiny + " --bounds " + dir / "dup_bounds.json" + " --out " +
                   dir / "cert",
               {"dup_bounds.json: key 'pairs[0].controller': duplicate key"});
+}
+
+// calibration.json (version 2) and bounds.json version 2, in a model trained by dtmr itself.
+TEST(Issue12DuplicateKeysTest, CalibrationAndTubesOfATrainedModelAreReadStrictly) {
+  ScratchDir dir("dupcal");
+  const CommandResult t = Dtmr("train --quiet --scenario " + kTiny +
+                               " --episodes 2 --calibration-episodes 2 --out " + dir / "m");
+  ASSERT_EQ(t.code, 0) << t.err;
+  const fs::path m = dir / "m";
+  const std::string explain = "explain --model " + m.string() + " --controller c0 --obs 0,0,0";
+  ASSERT_EQ(Dtmr(explain).code, 0);
+  const std::string calibration = ReadFileToString(m / "calibration.json");
+  const std::string bounds = ReadFileToString(m / "bounds.json");
+  auto with = [](std::string text, const std::string& from, const std::string& to) {
+    const auto at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    if (at != std::string::npos) text.replace(at, from.size(), to);
+    return text;
+  };
+  WriteFileAtomically(m / "calibration.json",
+                      with(calibration, "\"format\":", "\"version\": 2, \"format\":"));
+  ExpectUsage(explain, {"calibration.json: key 'version': duplicate key"});
+  WriteFileAtomically(m / "calibration.json",
+                      with(calibration, "\"version\": 2", "\"version\": 1e400"));
+  ExpectUsage(explain, {"calibration.json: not valid JSON"});
+  WriteFileAtomically(m / "calibration.json",
+                      with(calibration, "\"format\":", "\"extra\": 1, \"format\":"));
+  ExpectUsage(explain, {"calibration.json: key 'extra': unknown key"});
+  WriteFileAtomically(m / "calibration.json", calibration);
+  ASSERT_EQ(Dtmr(explain).code, 0);
+  WriteFileAtomically(m / "bounds.json",
+                      with(bounds, "\"frame\":", "\"frame\": \"axes\", \"frame\":"));
+  ExpectUsage(explain, {"bounds.json: key 'frame': duplicate key"});
 }
 
 // --- Messages -----------------------------------------------------------------------------------

@@ -1,6 +1,6 @@
 # The parser fuzz test (tests/fuzz/fuzz_main.cpp): base inputs written by dtmr itself, then a
-# deterministic corpus of mutated scenarios, trees, samples, bounds, manifests, certificates and
-# trusted inputs (2300 in all), each fed to the dtmr command that reads it; every run must end by
+# deterministic corpus of mutated scenarios, trees, samples, bounds, manifests, calibrations, certificates and
+# trusted inputs (2500 in all), each fed to the dtmr command that reads it; every run must end by
 # itself with exit 0, 1 or 2. Label `fuzz`.
 add_executable(dtmr_fuzz fuzz_main.cpp)
 target_compile_definitions(dtmr_fuzz PRIVATE DTMR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -17,7 +17,7 @@ set_tests_properties(fuzz_corpus PROPERTIES FIXTURES_SETUP dtmr_fuzz_corpus LABE
 # Inputs per kind; DTMR_FUZZ_SCALE (a percentage, default 100) scales them, e.g. for a slower
 # sanitizer build.
 set(DTMR_FUZZ_SCALE 100 CACHE STRING "Percentage of the fuzz corpus to run")
-foreach(entry scenario:700 tree:400 samples:300 bounds:300 manifest:100 certificate:300 trusted:200)
+foreach(entry scenario:700 tree:400 samples:300 bounds:300 manifest:100 calibration:200 certificate:300 trusted:200)
   string(REPLACE ":" ";" parts ${entry})
   list(GET parts 0 kind)
   list(GET parts 1 count)

@@ -7,8 +7,9 @@
 //   dtmr_fuzz --dtmr EXE --corpus DIR --kind KIND --count N [--seed S] [--timeout SECONDS]
 //             [--jobs J] [--keep DIR] [--log FILE]
 //
-// KIND: scenario, tree, samples, bounds, manifest, certificate, trusted. Failing inputs are copied
-// to --keep (default: the working directory's dtmr_fuzz_failures/) with the command to reproduce.
+// KIND: scenario, tree, samples, bounds, manifest, calibration, certificate, trusted. Failing
+// inputs are copied to --keep (default: the working directory's dtmr_fuzz_failures/) with the
+// command to reproduce.
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -332,6 +333,7 @@ class Fuzzer {
     if (kind == "samples") return {m / "samples.csv", corpus_ / "queries.csv"};
     if (kind == "bounds") return {m / "bounds.json"};
     if (kind == "manifest") return {m / "manifest.json"};
+    if (kind == "calibration") return {m / "calibration.json"};
     if (kind == "certificate") {
       std::vector<fs::path> some;
       for (std::size_t i = 0; i < certificates_.size(); i += 1 + certificates_.size() / 6) {
@@ -419,6 +421,18 @@ class Fuzzer {
     } else if (kind == "manifest") {
       ModelDirWith(m, model, "manifest.json", text);
       a = {"explain", "--model", model, "--controller", "c2", "--obs", "0.1,0.1,-0.1", "--json"};
+    } else if (kind == "calibration") {
+      // Model::Load reads calibration.json for every command that loads a model; run also
+      // computes the plausible sets' thresholds from it.
+      ModelDirWith(m, model, "calibration.json", text);
+      if (variant == 0) {
+        a = {"explain", "--model", model, "--controller", "c0", "--obs", "0.05,0,0.1", "--json"};
+      } else {
+        a = {"run",      "--quiet", "--scenario",    tiny,
+             "--model",  model,     "--failure",     "wind",
+             "--policy", "full",    "--uncertainty", variant == 1 ? "knn" : "boundary",
+             "--out",    out};
+      }
     } else if (kind == "certificate") {
       a = {"check", "--trusted", trusted, "--bounds", bounds, in};
     } else if (kind == "trusted") {

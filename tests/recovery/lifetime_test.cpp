@@ -28,7 +28,8 @@ Model MakeModel() {
   recorder.AddEpisode("c0", "nominal", {{{0, 0}, {0, 0}, {0, 0}}, {}, {}},
                       {{0, 0}, {0, 0}, {0, 0}});
   auto bounds = reach::DeviationBounds::Estimate(recorder, reach::BoundsOptions{});
-  return Model(std::move(tree), std::move(s), std::move(bounds), 3, 1, 0.5);
+  return Model(std::move(tree), std::move(s), std::move(bounds), PlausibleSetCalibration(), 3, 1,
+               0.5);
 }
 
 static_assert(!std::is_copy_constructible_v<Model> && !std::is_copy_assignable_v<Model>);

@@ -1,0 +1,208 @@
+#include "recovery/calibration.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <tuple>
+
+#include <nlohmann/json.hpp>
+
+#include "common/input_error.hpp"
+#include "common/json.hpp"
+#include "common/throw.hpp"
+#include "reach/deviation_bounds.hpp"
+#include "reach/rational.hpp"
+
+namespace dtmr::recovery {
+
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+std::uint64_t SplitMix(std::uint64_t* state) {
+  std::uint64_t z = (*state += 0x9E3779B97F4A7C15ull);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+}  // namespace
+
+void LabelScores(Uncertainty scheme, const trees::KnnPerturbation& knn,
+                 const trees::BoundaryDistanceQuery& boundary, const double* alpha, int controller,
+                 double* scores) {
+  if (scheme == Uncertainty::kKnn) {
+    trees::KnnResult r;
+    knn.Query(alpha, controller, &r);
+    knn.LabelDistances(alpha, controller, scores);
+    // delta* is 0 only for N_s = 1 on a sample: then every other label is infinitely far.
+    const double radius = std::max(r.radius, std::numeric_limits<double>::min());
+    for (int l = 0; l < knn.num_labels(); ++l) scores[l] = scores[l] / radius;
+    return;
+  }
+  trees::BoundaryResult r;
+  boundary.QueryAllLabels(alpha, controller, &r);
+  std::copy(r.label_distance.begin(), r.label_distance.end(), scores);
+}
+
+PlausibleSetCalibration PlausibleSetCalibration::Fit(const std::vector<LabelledWindow>& windows,
+                                                     const std::vector<bool>& is_calibration,
+                                                     int num_controllers, int num_labels,
+                                                     const trees::KnnPerturbation& knn,
+                                                     const trees::BoundaryDistanceQuery& boundary,
+                                                     std::uint64_t seed) {
+  DTMR_THROW_UNLESS(windows.size() == is_calibration.size(), "one flag per window");
+  // Reservoir sampling per (episode, label) over the calibration windows, in their order.
+  struct Draw {
+    std::size_t window = 0;
+    long seen = 0;
+  };
+  std::map<std::tuple<int, int, int>, Draw> draws;  // (episode, controller, label)
+  std::uint64_t rng = seed;
+  for (std::size_t i = 0; i < windows.size(); ++i) {
+    if (!is_calibration[i] || windows[i].label < 0) continue;
+    Draw& d = draws[{windows[i].episode, windows[i].evidence.controller, windows[i].label}];
+    ++d.seen;
+    if (SplitMix(&rng) % static_cast<std::uint64_t>(d.seen) == 0) d.window = i;
+  }
+  PlausibleSetCalibration out;
+  for (auto& s : out.scores_) {
+    s.assign(num_controllers, std::vector<std::vector<double>>(num_labels));
+  }
+  std::vector<double> scores(num_labels);
+  for (const auto& [key, d] : draws) {
+    const LabelledWindow& w = windows[d.window];
+    const int c = w.evidence.controller;
+    DTMR_THROW_UNLESS(c >= 0 && c < num_controllers, "controller " << c << " out of range");
+    for (Uncertainty scheme : {Uncertainty::kKnn, Uncertainty::kBoundary}) {
+      LabelScores(scheme, knn, boundary, w.evidence.alpha.data(), c, scores.data());
+      out.scores_[static_cast<int>(scheme)][c][w.label].push_back(scores[w.label]);
+    }
+  }
+  for (auto& s : out.scores_) {
+    for (auto& per_controller : s) {
+      for (auto& v : per_controller) std::sort(v.begin(), v.end());
+    }
+  }
+  return out;
+}
+
+std::vector<std::vector<double>> PlausibleSetCalibration::Thresholds(Uncertainty scheme,
+                                                                     double a) const {
+  DTMR_THROW_UNLESS(a > 0 && a < 1, "miscoverage must be in (0, 1), got " << a);
+  std::vector<std::vector<double>> q;
+  for (const auto& per_controller : scores_[static_cast<int>(scheme)]) {
+    q.emplace_back();
+    for (const auto& s : per_controller) {
+      const long n = static_cast<long>(s.size());
+      const long rank = reach::ConformalRank(n, a);
+      q.back().push_back(n == 0 || rank > n ? kInf : s[std::max<long>(rank, 1) - 1]);
+    }
+  }
+  return q;
+}
+
+long PlausibleSetCalibration::MinimumLabelCount() const {
+  long n = std::numeric_limits<long>::max();
+  for (int l = 0; l < num_labels(); ++l) {
+    long total = 0;
+    for (const auto& per_controller : scores_[0]) total += per_controller[l].size();
+    n = std::min(n, total);
+  }
+  return num_labels() == 0 ? 0 : n;
+}
+
+int PlausibleSetCalibration::CellsBelow(long needed) const {
+  int cells = 0;
+  for (const auto& per_controller : scores_[0]) {
+    for (const auto& v : per_controller) cells += static_cast<long>(v.size()) < needed;
+  }
+  return cells;
+}
+
+std::string PlausibleSetCalibration::ToJson(const std::vector<std::string>& controllers,
+                                            const std::vector<std::string>& labels) const {
+  using nlohmann::json;
+  json j;
+  j["format"] = "dtmr-calibration";
+  j["version"] = 2;
+  j["score"] = {{"knn", "distance to the label's nearest training sample / delta*"},
+                {"boundary", "exact box distance to the label's nearest region"}};
+  j["unit"] = "one window per calibration episode, controller and label";
+  json by = json::object();
+  for (Uncertainty scheme : {Uncertainty::kKnn, Uncertainty::kBoundary}) {
+    json per_controller = json::object();
+    for (std::size_t c = 0; c < controllers.size(); ++c) {
+      json per = json::object();
+      for (std::size_t l = 0; l < labels.size(); ++l) {
+        json a = json::array();
+        for (double v : scores_[static_cast<int>(scheme)][c][l]) {
+          a.push_back(std::isfinite(v) ? json(reach::ExactRationalString(v)) : json());
+        }
+        per[labels[l]] = std::move(a);
+      }
+      per_controller[controllers[c]] = std::move(per);
+    }
+    by[ToString(scheme)] = std::move(per_controller);
+  }
+  j["scores"] = std::move(by);
+  return j.dump(1) + "\n";
+}
+
+PlausibleSetCalibration PlausibleSetCalibration::FromJson(
+    const std::string& text, const std::string& file, const std::vector<std::string>& controllers,
+    const std::vector<std::string>& labels) {
+  using nlohmann::json;
+  const json j = ParseJsonStrict(text, file);
+  auto fail = [&](const std::string& key, const std::string& why) {
+    return InputError(file, 0, key, why);
+  };
+  if (!j.is_object()) throw fail("", "expected a JSON object");
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    if (it.key() != "format" && it.key() != "version" && it.key() != "score" &&
+        it.key() != "unit" && it.key() != "scores") {
+      throw fail(it.key(), "unknown key");
+    }
+  }
+  if (j.value("format", json()) != "dtmr-calibration") {
+    throw fail("format", "must be \"dtmr-calibration\"");
+  }
+  if (j.value("version", json()) != 2) throw fail("version", "must be 2");
+  if (!j.contains("scores") || !j["scores"].is_object()) throw fail("scores", "must be an object");
+  PlausibleSetCalibration out;
+  for (Uncertainty scheme : {Uncertainty::kKnn, Uncertainty::kBoundary}) {
+    const std::string key = std::string("scores.") + ToString(scheme);
+    const json& by_controller = j["scores"].value(ToString(scheme), json());
+    if (!by_controller.is_object()) {
+      throw fail(key, "must be an object with one object per controller");
+    }
+    auto& dst = out.scores_[static_cast<int>(scheme)];
+    dst.assign(controllers.size(), std::vector<std::vector<double>>(labels.size()));
+    for (auto ct = by_controller.begin(); ct != by_controller.end(); ++ct) {
+      const auto c = std::find(controllers.begin(), controllers.end(), ct.key());
+      const std::string ckey = key + "." + ct.key();
+      if (c == controllers.end()) throw fail(ckey, "not a controller of the model");
+      if (!ct->is_object()) throw fail(ckey, "must be an object with one array per failure");
+      for (auto it = ct->begin(); it != ct->end(); ++it) {
+        const auto l = std::find(labels.begin(), labels.end(), it.key());
+        const std::string lkey = ckey + "." + it.key();
+        if (l == labels.end()) throw fail(lkey, "not a failure of the model");
+        if (!it->is_array()) throw fail(lkey, "must be an array");
+        auto& v = dst[c - controllers.begin()][l - labels.begin()];
+        for (const json& e : *it) {
+          mpq_class q;
+          if (e.is_null()) {
+            v.push_back(kInf);
+          } else if (e.is_string() && reach::ParseRational(e.get<std::string>(), &q) && q >= 0) {
+            v.push_back(reach::RoundUpToDouble(q));
+          } else {
+            throw fail(lkey, "must hold non-negative rational strings or null");
+          }
+        }
+        if (!std::is_sorted(v.begin(), v.end())) throw fail(lkey, "must be sorted");
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace dtmr::recovery
