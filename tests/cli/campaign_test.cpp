@@ -108,7 +108,7 @@ TEST(CampaignTest, TablesReportTheIntervalsOfTheEpisodesInRunsCsv) {
   EXPECT_FALSE(fs::exists(dir / "run"));
   r = Dtmr("explain --model " + model + " --controller c9 --obs 0,0,0");
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.err.find("no controller 'c9' (known: c0, c1, c2)"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("no controller 'c9' (known: c0, c1, c2, stop)"), std::string::npos) << r.err;
   r = Dtmr("run --quiet --scenario " + kTiny + " --model " + model +
            " --failure wind --policy full-boundary --onset 1 --out " + dir / "run");
   ASSERT_EQ(r.code, 0) << r.err;

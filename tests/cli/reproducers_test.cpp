@@ -247,8 +247,7 @@ struct TreeFiles {
 // tiny.yaml without a clean window, and the kNN scheme then had no samples for it (exit 3).
 TEST(Issue12ExitThreeTest, AControllerWithoutTrainingWindowsIsNamed) {
   ScratchDir dir("fewepisodes");
-  ExpectUsage("train --quiet --scenario " + kTiny +
-                  " --episodes 1 --calibration-episodes 1 --seed 1 --out " + dir / "m",
+  ExpectUsage("train --quiet --scenario " + kTiny + " --episodes 1 --seed 1 --out " + dir / "m",
               {"tiny.yaml: key 'training.episodes': no clean fit window under controller"});
   EXPECT_FALSE(fs::exists(dir / "m"));
 }
@@ -327,8 +326,8 @@ TEST(Issue12DuplicateKeysTest, EveryJsonFileRefusesAKeyGivenTwice) {
 // calibration.json (version 2) and bounds.json version 2, in a model trained by dtmr itself.
 TEST(Issue12DuplicateKeysTest, CalibrationAndTubesOfATrainedModelAreReadStrictly) {
   ScratchDir dir("dupcal");
-  const CommandResult t = Dtmr("train --quiet --scenario " + kTiny +
-                               " --episodes 2 --calibration-episodes 2 --out " + dir / "m");
+  const CommandResult t =
+      Dtmr("train --quiet --scenario " + kTiny + " --episodes 2 --out " + dir / "m");
   ASSERT_EQ(t.code, 0) << t.err;
   const fs::path m = dir / "m";
   const std::string explain = "explain --model " + m.string() + " --controller c0 --obs 0,0,0";

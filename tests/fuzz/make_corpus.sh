@@ -10,7 +10,7 @@ here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 rm -rf "$out"
 mkdir -p "$out"
 cp "$here/data/tiny.yaml" "$out/tiny.yaml"
-"$dtmr" train --quiet --scenario "$out/tiny.yaml" --episodes 2 --calibration-episodes 2 --seed 1 --out "$out/model" >/dev/null
+"$dtmr" train --quiet --scenario "$out/tiny.yaml" --episodes 2 --seed 1 --bounds max --out "$out/model" >/dev/null
 "$dtmr" certify --quiet --scenario "$out/tiny.yaml" --model "$out/model" --out "$out/cert" \
   --stride 10 >/dev/null
 # Queries: the first rows of the training samples without the label.

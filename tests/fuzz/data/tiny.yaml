@@ -1,6 +1,6 @@
-# tiny.yaml: a small, fast scenario for the command-line and fuzz tests (pure-pursuit controllers
-# only, 10 horizon steps, 80 periods): every dtmr command runs on it in well under a second per
-# episode.
+# tiny.yaml: a small, fast scenario for the command-line and fuzz tests (pure-pursuit controllers,
+# 10 horizon steps, 80 periods: well under a second per episode; plausible sets at miscoverage 0.25
+# so that a quick training's few calibration windows suffice).
 name: tiny
 dt: 0.1
 horizon: 1.0
@@ -25,5 +25,5 @@ controllers:
   c1: {type: pure_pursuit, model: s30, params: {lookahead: 0.5}}
   c2: {type: pure_pursuit, model: wind, params: {lookahead: 0.5}}
 noise: {process_xy: 0.005, process_theta: 0.005, measurement_xy: 0.005, measurement_theta: 0.005}
-recovery: {gamma: 0.75, eta_star: 0.1, p_meet_given_good: 0.8, p_meet_given_bad: 0.3, neighbors: 3, deviation_steps: 5, safety_horizon: 0.5}
+recovery: {gamma: 0.75, eta_star: 0.1, p_meet_given_good: 0.8, p_meet_given_bad: 0.3, neighbors: 3, deviation_steps: 5, safety_horizon: 0.5, plausible_alpha: 0.25}
 training: {episodes: 2, start_jitter_xy: 0.05, start_jitter_theta: 0.05}
