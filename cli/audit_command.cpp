@@ -5,9 +5,9 @@
 #include <iostream>
 
 #include "cli/commands.hpp"
+#include "cli/options.hpp"
 #include "cli/progress.hpp"
 #include "common/atomic_file.hpp"
-#include "common/exact_double.hpp"
 #include "common/input_error.hpp"
 #include "recovery/audit.hpp"
 #include "recovery/model.hpp"
@@ -23,32 +23,13 @@ struct AuditArgs {
 };
 
 int RunAuditCommand(AuditArgs a) {
+  // The flags were range-checked while parsing; the output before any episode runs.
+  CheckOutputDirectory(a.out);
+  const recovery::PolicyKind policy = RunPolicyOf(a.policy, a.uncertainty);
+  a.options.mode = recovery::ModeOf(policy);
+  a.options.uncertainty = recovery::UncertaintyOf(policy);
   std::string why;
-  if (a.options.episodes < 1) {
-    throw InputError("command line", 0, "--episodes",
-                     "must be >= 1, got " + std::to_string(a.options.episodes));
-  }
-  if (a.options.plausible_alpha != 0 &&
-      !(a.options.plausible_alpha > 0 && a.options.plausible_alpha < 1)) {
-    throw InputError("command line", 0, "--plausible-alpha",
-                     "must be in (0, 1), got " + FormatDouble(a.options.plausible_alpha));
-  }
-  if (a.policy == "full") {
-    a.options.mode = recovery::Mode::kFull;
-  } else if (a.policy == "dt-only") {
-    a.options.mode = recovery::Mode::kDtOnly;
-  } else {
-    throw InputError("command line", 0, "--policy",
-                     "expected full or dt-only, got '" + a.policy + "'");
-  }
-  if (a.uncertainty == "knn") {
-    a.options.uncertainty = recovery::Uncertainty::kKnn;
-  } else if (a.uncertainty == "boundary") {
-    a.options.uncertainty = recovery::Uncertainty::kBoundary;
-  } else {
-    throw InputError("command line", 0, "--uncertainty",
-                     "expected knn or boundary, got '" + a.uncertainty + "'");
-  }
+  if (!a.options.IsValid(&why)) throw InputError("command line", 0, "audit options", why);
   const sim::Scenario scenario = sim::LoadScenario(a.scenario);
   const auto model = recovery::Model::Load(a.model, &scenario);
   for (const char* name : {"max", "conformal", "joint-conformal"}) {
@@ -84,14 +65,24 @@ void AddAuditCommand(CLI::App& app, Context& context) {
       "audit", "Measure the tubes, the plausible sets and the monitor on fresh episodes");
   audit->add_option("--scenario", a->scenario, "Scenario YAML")->required();
   audit->add_option("--model", a->model, "Model directory (from dtmr train)")->required();
-  audit->add_option("--episodes", a->options.episodes, "Fresh episodes")->capture_default_str();
+  audit->add_option("--episodes", a->options.episodes, "Fresh episodes")
+      ->capture_default_str()
+      ->check(IntegerIn(1, 1000000));
   audit->add_option("--seed", a->options.seed, "Base seed (a stream disjoint from training's)")
-      ->capture_default_str();
-  audit->add_option("--threads", a->options.threads, "Worker threads (default: all cores)");
-  audit->add_option("--policy", a->policy, "full | dt-only")->capture_default_str();
-  audit->add_option("--uncertainty", a->uncertainty, "knn | boundary")->capture_default_str();
-  audit->add_option("--plausible-alpha", a->options.plausible_alpha,
-                    "Miscoverage of the plausible sets (default: the scenario's)");
+      ->capture_default_str()
+      ->check(Seed());
+  audit->add_option("--threads", a->options.threads, "Worker threads (default: all cores)")
+      ->check(IntegerIn(0, kMaxThreads));
+  audit->add_option("--policy", a->policy, "dt-only | full (also full-knn, full-boundary)")
+      ->capture_default_str()
+      ->check(PolicyName(/*allow_full=*/true, /*allow_none=*/false));
+  audit->add_option("--uncertainty", a->uncertainty, "knn | boundary (for --policy full)")
+      ->capture_default_str()
+      ->check(UncertaintyName());
+  audit
+      ->add_option("--plausible-alpha", a->options.plausible_alpha,
+                   "Miscoverage of the plausible sets, in (0, 1) (default: the scenario's)")
+      ->check(NumberIn(0, 1, true, true));
   audit->add_option("--out", a->out, "Output directory")->required();
   audit->callback([a, &context] { context.exit_code = RunAuditCommand(*a); });
 }

@@ -242,7 +242,8 @@ InteriorPointQp::InteriorPointQp(int n, const std::vector<int>& h_rows,
                                  const std::vector<bool>& has_upper, const QpOptions& options,
                                  std::unique_ptr<KktSystem> kkt)
     : n_(n), m_eq_(m_eq), m_in_(m_in), options_(options), kkt_(std::move(kkt)) {
-  DTMR_THROW_UNLESS(options.IsValid(), "invalid QP options");
+  std::string why;
+  DTMR_THROW_UNLESS(options.IsValid(&why), "invalid QP options: " << why);
   DTMR_THROW_UNLESS(h_rows.size() == h_cols.size() && a_rows.size() == a_cols.size() &&
                         g_rows.size() == g_cols.size(),
                     "pattern row and column arrays differ in length");

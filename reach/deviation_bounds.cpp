@@ -8,6 +8,7 @@
 
 #include "common/atomic_file.hpp"
 #include "common/input_error.hpp"
+#include "common/json.hpp"
 #include "common/throw.hpp"
 #include "reach/rational.hpp"
 
@@ -528,12 +529,7 @@ struct JsonReader {
 }  // namespace
 
 DeviationBounds DeviationBounds::FromJson(const std::string& text, const std::string& file) {
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::exception& e) {
-    throw InputError(file, 0, "", std::string("not valid JSON: ") + e.what());
-  }
+  const json j = ParseJsonStrict(text, file);
   const JsonReader r{file};
   if (!j.is_object()) throw r.Fail("", "expected a JSON object");
   r.OnlyKeys(j, "",

@@ -303,8 +303,7 @@ std::string AuditMarkdown(const sim::Scenario& scenario, const AuditReport& r,
      << r.episodes << " fresh episodes (failure labels in turn, onset uniform in ["
      << FormatDouble(scenario.training.onset[0]) << ", " << FormatDouble(scenario.training.onset[1])
      << "] s, seeds never used in training or calibration), policy "
-     << (options.mode == Mode::kFull ? std::string("full-") + ToString(options.uncertainty)
-                                     : std::string("dt-only"))
+     << ToString(PolicyOf(options.mode, options.uncertainty))
      << ". Rates with Wilson 95% intervals.\n\n"
      << "Outcomes: " << r.collided << " collided, " << r.reached_goal << " reached the goal, "
      << r.stuck << " ended stuck (stopped for the last " << kStuckSeconds << " s).\n\n";

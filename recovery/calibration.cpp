@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/input_error.hpp"
+#include "common/json.hpp"
 #include "common/throw.hpp"
 #include "reach/deviation_bounds.hpp"
 #include "reach/rational.hpp"
@@ -25,10 +26,6 @@ std::uint64_t SplitMix(std::uint64_t* state) {
   return z ^ (z >> 31);
 }
 }  // namespace
-
-const char* ToString(Uncertainty scheme) {
-  return scheme == Uncertainty::kKnn ? "knn" : "boundary";
-}
 
 void LabelScores(Uncertainty scheme, const trees::KnnPerturbation& knn,
                  const trees::BoundaryDistanceQuery& boundary, const double* alpha, int controller,
@@ -156,12 +153,7 @@ PlausibleSetCalibration PlausibleSetCalibration::FromJson(
     const std::string& text, const std::string& file, const std::vector<std::string>& controllers,
     const std::vector<std::string>& labels) {
   using nlohmann::json;
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::exception& e) {
-    throw InputError(file, 0, "", std::string("not valid JSON: ") + e.what());
-  }
+  const json j = ParseJsonStrict(text, file);
   auto fail = [&](const std::string& key, const std::string& why) {
     return InputError(file, 0, key, why);
   };

@@ -27,15 +27,13 @@
 #include <string>
 #include <vector>
 
+#include "recovery/policy.hpp"
 #include "recovery/training_episode.hpp"
 #include "trees/boundary_distance.hpp"
 #include "trees/decision_tree.hpp"
 #include "trees/knn_perturbation.hpp"
 
 namespace dtmr::recovery {
-
-enum class Uncertainty { kKnn, kBoundary };
-const char* ToString(Uncertainty scheme);  // "knn", "boundary"
 
 // The scores of every label at one window; `scores` holds one value per label.
 void LabelScores(Uncertainty scheme, const trees::KnnPerturbation& knn,

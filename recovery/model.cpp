@@ -4,6 +4,7 @@
 
 #include "common/atomic_file.hpp"
 #include "common/input_error.hpp"
+#include "common/json.hpp"
 #include "sim/controller_factory.hpp"
 
 namespace dtmr::recovery {
@@ -11,7 +12,7 @@ namespace dtmr::recovery {
 Model::Model(trees::DecisionTree tree, trees::SampleSet samples, reach::DeviationBounds bounds,
              PlausibleSetCalibration plausible, int neighbors, int deviation_steps,
              double median_delta)
-    : tree_(std::move(tree)),
+    : tree_(std::make_unique<const trees::DecisionTree>(std::move(tree))),
       samples_(std::move(samples)),
       bounds_(std::move(bounds)),
       plausible_(std::move(plausible)),
@@ -19,15 +20,15 @@ Model::Model(trees::DecisionTree tree, trees::SampleSet samples, reach::Deviatio
       median_delta_(median_delta) {
   trees::KnnOptions knn;
   knn.neighbors = neighbors;
-  knn.metric.weights = tree_.metric_weights();
+  knn.metric.weights = tree_->metric_weights();
   knn_ = std::make_unique<trees::KnnPerturbation>(samples_, knn);
   trees::Metric metric;
-  metric.weights = tree_.metric_weights();
-  boundary_ = std::make_unique<trees::BoundaryDistanceQuery>(tree_, metric);
+  metric.weights = tree_->metric_weights();
+  boundary_ = std::make_unique<trees::BoundaryDistanceQuery>(*tree_, metric);
 }
 
 int Model::ControllerCode(const std::string& name) const {
-  const auto& n = tree_.controller_names();
+  const auto& n = tree_->controller_names();
   for (std::size_t i = 0; i < n.size(); ++i) {
     if (n[i] == name) return static_cast<int>(i);
   }
@@ -35,9 +36,18 @@ int Model::ControllerCode(const std::string& name) const {
 }
 
 int Model::LabelCode(const std::string& name) const {
-  const auto& n = tree_.label_names();
+  const auto& n = tree_->label_names();
   for (std::size_t i = 0; i < n.size(); ++i) {
     if (n[i] == name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+int ControllerWithoutSamples(const trees::SampleSet& samples) {
+  std::vector<char> seen(samples.controller_names.size(), 0);
+  for (std::size_t i = 0; i < samples.size(); ++i) seen[samples.controller[i]] = 1;
+  for (std::size_t c = 0; c < seen.size(); ++c) {
+    if (!seen[c]) return static_cast<int>(c);
   }
   return -1;
 }
@@ -48,28 +58,41 @@ std::unique_ptr<Model> Model::Load(const std::filesystem::path& dir,
     throw InputError(dir.string(), 0, "", "model directory not found");
   }
   const auto manifest_path = (dir / "manifest.json").string();
-  nlohmann::json m;
-  try {
-    m = nlohmann::json::parse(ReadFileToString(manifest_path));
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(manifest_path, 0, "", std::string("not valid JSON: ") + e.what());
-  }
-  auto get_int = [&](const char* key) {
+  const nlohmann::json m = ReadJsonFile(manifest_path);
+  if (!m.is_object()) throw InputError(manifest_path, 0, "", "expected a JSON object");
+  // The same ranges as the scenario keys recovery.neighbors and recovery.deviation_steps.
+  auto get_int = [&](const char* key, int lo, int hi) {
     if (!m.contains(key) || !m[key].is_number_integer()) {
       throw InputError(manifest_path, 0, key, "missing or not an integer");
     }
+    // A non-negative literal parses as unsigned: compare without narrowing.
+    const bool in_range =
+        m[key].is_number_unsigned()
+            ? m[key].get<std::uint64_t>() <= static_cast<std::uint64_t>(hi) &&
+                  m[key].get<std::uint64_t>() >= static_cast<std::uint64_t>(lo)
+            : m[key].get<std::int64_t>() >= lo && m[key].get<std::int64_t>() <= hi;
+    if (!in_range) {
+      throw InputError(manifest_path, 0, key,
+                       "must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                           "], got " + m[key].dump());
+    }
     return m[key].get<int>();
   };
-  if (!m.contains("median_delta") || !m["median_delta"].is_number()) {
-    throw InputError(manifest_path, 0, "median_delta", "missing or not a number");
+  if (!m.contains("median_delta") || !m["median_delta"].is_number() ||
+      !(m["median_delta"].get<double>() >= 0)) {
+    throw InputError(manifest_path, 0, "median_delta", "missing or not a number >= 0");
   }
-  const int neighbors = get_int("neighbors");
-  const int lag = get_int("deviation_steps");
+  const int neighbors = get_int("neighbors", 1, 100000);
+  const int lag = get_int("deviation_steps", 1, 1000);
   trees::DecisionTree tree = trees::DecisionTree::Load(dir / "tree.json");
   trees::SampleReadOptions read;
   read.controller_names = tree.controller_names();
   read.label_names = tree.label_names();
   trees::SampleSet samples = trees::ReadSamples((dir / "samples.csv").string(), read);
+  if (const int c = ControllerWithoutSamples(samples); c >= 0) {
+    throw InputError((dir / "samples.csv").string(), 0, "controller",
+                     "no sample for controller '" + tree.controller_names()[c] + "' of the tree");
+  }
   reach::DeviationBounds bounds = reach::DeviationBounds::Load((dir / "bounds.json").string());
   const auto calibration_path = dir / "calibration.json";
   if (!std::filesystem::exists(calibration_path)) {

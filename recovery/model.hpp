@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "common/class_semantics.hpp"
 #include "reach/deviation_bounds.hpp"
 #include "recovery/calibration.hpp"
 #include "sim/scenario.hpp"
@@ -19,20 +20,20 @@
 
 namespace dtmr::recovery {
 
+// Movable, not copyable. The boundary-distance query keeps a reference to the tree, so the tree
+// lives on the heap at a fixed address: a move hands over the pointers and every reference stays
+// valid (a moved-from Model may only be destroyed or assigned to).
 class Model {
  public:
+  DTMR_MOVE_ONLY(Model);
   // `scenario` may be null (e.g. `dtmr explain`): then only the files' own consistency is checked.
   static std::unique_ptr<Model> Load(const std::filesystem::path& dir,
                                      const sim::Scenario* scenario);
   // From parts already in memory (the training pipeline, tests).
   Model(trees::DecisionTree tree, trees::SampleSet samples, reach::DeviationBounds bounds,
         PlausibleSetCalibration plausible, int neighbors, int deviation_steps, double median_delta);
-  // The queries hold references to the model's own tree and samples: not copyable or movable
-  // (hold it by pointer).
-  Model(const Model&) = delete;
-  Model& operator=(const Model&) = delete;
 
-  const trees::DecisionTree& tree() const { return tree_; }
+  const trees::DecisionTree& tree() const { return *tree_; }
   const trees::SampleSet& samples() const { return samples_; }
   const trees::KnnPerturbation& knn() const { return *knn_; }
   const trees::BoundaryDistanceQuery& boundary() const { return *boundary_; }
@@ -47,7 +48,7 @@ class Model {
   int LabelCode(const std::string& name) const;
 
  private:
-  trees::DecisionTree tree_;
+  std::unique_ptr<const trees::DecisionTree> tree_;  // referenced by boundary_: declared first
   trees::SampleSet samples_;
   reach::DeviationBounds bounds_;
   PlausibleSetCalibration plausible_;
@@ -57,5 +58,9 @@ class Model {
   double median_delta_ = 0;
   std::string directory_;
 };
+
+// The first controller of `samples.controller_names` without a sample, or -1. The kNN scheme and
+// the plausible sets are per controller: a model needs samples under each.
+int ControllerWithoutSamples(const trees::SampleSet& samples);
 
 }  // namespace dtmr::recovery

@@ -66,6 +66,16 @@ struct RecoveryLoop::Candidate {
   bool safe() const { return deployable && verdict == reach::Verdict::kSafe; }
 };
 
+bool RecoveryOptions::IsValid(std::string* why) const {
+  std::string reason;
+  if (plausible_alpha != 0 && !(plausible_alpha > 0 && plausible_alpha < 1)) {
+    reason = "plausible_alpha must be 0 (the scenario's) or in (0, 1), got " +
+             FormatDouble(plausible_alpha);
+  }
+  if (why) *why = reason;
+  return reason.empty();
+}
+
 RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
                            RecoveryOptions options)
     : scenario_(scenario),
@@ -76,6 +86,8 @@ RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
                   {scenario.recovery.p_meet_given_good, scenario.recovery.p_meet_given_bad}),
       evidence_(model.deviation_steps()),
       progress_(scenario.reference) {
+  std::string why;
+  DTMR_THROW_UNLESS(options_.IsValid(&why), "invalid recovery options: " << why);
   controller_of_label_.assign(model.tree().num_labels(), -1);
   for (int c = 0; c < bank_.size(); ++c) {
     controller_code_.push_back(model.ControllerCode(bank_.name(c)));
@@ -136,8 +148,7 @@ RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
 RecoveryLoop::~RecoveryLoop() = default;
 
 std::string RecoveryLoop::name() const {
-  if (options_.mode == Mode::kDtOnly) return "dt-only";
-  return options_.uncertainty == Uncertainty::kKnn ? "full-knn" : "full-boundary";
+  return ToString(PolicyOf(options_.mode, options_.uncertainty));
 }
 
 std::uint64_t RecoveryLoop::PlausibleMask(const Evidence& e, int code, int detection) const {

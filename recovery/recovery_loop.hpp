@@ -39,8 +39,6 @@
 
 namespace dtmr::recovery {
 
-enum class Mode { kDtOnly, kFull };
-
 struct RecoveryOptions {
   Mode mode = Mode::kFull;
   Uncertainty uncertainty = Uncertainty::kKnn;
@@ -49,6 +47,9 @@ struct RecoveryOptions {
   double plausible_alpha = 0;             // miscoverage of the plausible sets; 0: the scenario's
   bool keep_decisions = true;             // keep every record in decisions()
   std::function<void(const struct DecisionRecord&)> on_decision;  // called once per period
+  // Whether the options are valid (plausible_alpha 0 or in (0, 1)); if not and `why` is given,
+  // the reason. (add_failures against the model is checked by the loop.)
+  bool IsValid(std::string* why) const;
 };
 
 // Where the period's evidence came from.

@@ -14,6 +14,7 @@
 #include "common/input_error.hpp"
 #include "common/parallel.hpp"
 #include "common/throw.hpp"
+#include "recovery/model.hpp"
 #include "sim/controller_factory.hpp"
 #include "sim/random.hpp"
 #include "trees/knn_perturbation.hpp"
@@ -149,13 +150,31 @@ void RequireEnoughCalibration(const sim::Scenario& scenario, const TrainingOptio
     for (const auto& [key, range] :
          {std::pair{"training.dwell", t.dwell}, std::pair{"training.stop_dwell", t.stop_dwell}}) {
       if (range[1] > scenario.horizon) continue;
-      throw InputError("scenario", 0, key,
+      throw InputError(scenario.file, 0, key,
                        "joint-conformal tubes are calibrated on plans followed over the whole "
                        "horizon (" +
                            FormatDouble(scenario.horizon) + " s); segments of at most " +
                            FormatDouble(range[1]) + " s never are");
     }
   }
+}
+
+bool TrainingOptions::IsValid(std::string* why) const {
+  std::string reason;
+  if (episodes < 0) {
+    reason = "episodes must be >= 0 (0: the scenario's), got " + std::to_string(episodes);
+  } else if (calibration_episodes < 0) {
+    reason = "calibration_episodes must be >= 0 (0: the scenario's), got " +
+             std::to_string(calibration_episodes);
+  } else if (threads < 0) {
+    reason = "threads must be >= 0 (0: all cores), got " + std::to_string(threads);
+  } else if (std::string b; !bounds.IsValid(&b)) {
+    reason = "bounds: " + b;
+  } else if (std::string t; !tree.IsValid(&t)) {
+    reason = "tree: " + t;
+  }
+  if (why) *why = reason;
+  return reason.empty();
 }
 
 TrainingResult Train(const sim::Scenario& scenario, const TrainingOptions& options) {
@@ -165,10 +184,12 @@ TrainingResult Train(const sim::Scenario& scenario, const TrainingOptions& optio
   result.labels = scenario.FailureNames(/*training_only=*/true);
   // Validate everything the episodes do not depend on before any of them runs.
   for (const auto& c : result.controllers) sim::MakeController(scenario, c);
-  const std::string why = options.tree.Validate(static_cast<int>(result.labels.size()));
-  DTMR_THROW_UNLESS(why.empty(), "invalid tree options: " << why);
-  std::string bounds_why;
-  DTMR_THROW_UNLESS(options.bounds.IsValid(&bounds_why), "invalid bounds options: " << bounds_why);
+  std::string why;
+  DTMR_THROW_UNLESS(options.IsValid(&why), "invalid training options: " << why);
+  DTMR_THROW_UNLESS(options.tree.class_weights.empty() ||
+                        options.tree.class_weights.size() == result.labels.size(),
+                    "class_weights has " << options.tree.class_weights.size() << " entries for "
+                                         << result.labels.size() << " labels");
   const int fit = options.episodes > 0 ? options.episodes : scenario.training.episodes;
   const int cal = options.calibration_episodes > 0 ? options.calibration_episodes
                                                    : scenario.training.calibration_episodes;
@@ -206,6 +227,12 @@ TrainingResult Train(const sim::Scenario& scenario, const TrainingOptions& optio
     throw InputError(scenario.file, 0, "recovery.deviation_steps",
                      "training produced no clean windows (episodes shorter than the deviation "
                      "lag, or segments shorter than it: see training.dwell)");
+  }
+  if (const int c = ControllerWithoutSamples(result.samples); c >= 0) {
+    throw InputError(scenario.file, 0, "training.episodes",
+                     "no clean fit window under controller '" + result.controllers[c] + "' in " +
+                         std::to_string(fit) +
+                         " fit episodes per label: train on more episodes (--episodes)");
   }
 
   trees::TreeOptions tree = options.tree;

@@ -33,6 +33,9 @@ struct TrainingOptions {
   trees::TreeOptions tree;
   // Called from the coordinating thread as jobs finish (done, total).
   std::function<void(int, int)> progress;
+  // Whether the options are valid (counts >= 0, valid bounds and tree options); if not and `why`
+  // is given, the reason. (class_weights against the labels is checked by Train.)
+  bool IsValid(std::string* why) const;
 };
 
 struct TrainingResult {

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "common/throw.hpp"
 #include "sim/random.hpp"
 #include "sim/reference_clock.hpp"
 
@@ -143,9 +144,24 @@ sim::EpisodeOptions RunTimeEpisodeOptions(const sim::Scenario& scenario, const s
   return o;
 }
 
+bool TrainingEpisodeOptions::IsValid(std::string* why) const {
+  std::string reason;
+  if (failure.empty()) {
+    reason = "failure must be named";
+  } else if (failure_label < 0) {
+    reason = "failure_label must be >= 0, got " + std::to_string(failure_label);
+  } else if (episode < 0) {
+    reason = "episode must be >= 0, got " + std::to_string(episode);
+  }
+  if (why) *why = reason;
+  return reason.empty();
+}
+
 TrainingEpisode RunTrainingEpisode(const sim::Scenario& scenario, ControllerBank& bank,
                                    const TrainingEpisodeOptions& options,
                                    reach::DeviationRecorder* recorder) {
+  std::string why;
+  DTMR_THROW_UNLESS(options.IsValid(&why), "invalid training episode options: " << why);
   std::uint64_t policy_seed = 0;
   const sim::EpisodeOptions o =
       RunTimeEpisodeOptions(scenario, options.failure, options.seed, &policy_seed);

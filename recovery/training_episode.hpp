@@ -46,6 +46,8 @@ struct TrainingEpisodeOptions {
   int failure_label = 0;  // index of `failure` among the labels
   int episode = 0;        // index within its split (for the windows)
   std::uint64_t seed = 1;
+  // Whether the options are valid (failure non-empty, indices >= 0); else the reason in `why`.
+  bool IsValid(std::string* why) const;
 };
 
 // Every plan of an episode with the true positions at its steps 0..J while its controller stayed

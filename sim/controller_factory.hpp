@@ -19,9 +19,13 @@ inline constexpr const char* kStopController = "stop";
 // The run-time controller library: the scenario's controllers in file order, then the stop.
 std::vector<std::string> LibraryControllerNames(const Scenario& scenario);
 
+// The controller keeps a reference to `scenario.reference`: the scenario must outlive it (the
+// overloads for a temporary scenario are deleted).
 std::unique_ptr<mpc::Controller> MakeController(const Scenario& scenario,
                                                 const ControllerSpec& spec);
 // By name (kStopController included); throws InputError listing the known controllers if absent.
 std::unique_ptr<mpc::Controller> MakeController(const Scenario& scenario, const std::string& name);
+std::unique_ptr<mpc::Controller> MakeController(Scenario&&, const ControllerSpec&) = delete;
+std::unique_ptr<mpc::Controller> MakeController(Scenario&&, const std::string&) = delete;
 
 }  // namespace dtmr::sim

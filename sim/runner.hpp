@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "common/class_semantics.hpp"
 #include "geometry/clearance.hpp"
 #include "mpc/controller.hpp"
 #include "sim/plant.hpp"
@@ -24,8 +25,12 @@ struct Action {
   bool fail_safe = false;
 };
 
+// Policies keep references to controllers, models and scenarios, and state between periods: they
+// are identities, never copied or moved.
 class Policy {
  public:
+  Policy() = default;
+  DTMR_NO_COPY_NO_MOVE(Policy);
   virtual ~Policy() = default;
   virtual std::string name() const = 0;
   // Decides from the observed state at time t.
@@ -84,6 +89,7 @@ struct StepRecord {
 struct EpisodeResult {
   std::string policy, failure, controller;
   std::uint64_t seed = 0;
+  double onset = 0;  // failure onset [s] the episode ran with
   std::vector<StepRecord> steps;
   std::vector<mpc::State> fine_path;  // every RK4 sub-step state
   bool collided = false;

@@ -18,6 +18,6 @@ foreach(t checker attack)
   dtmr_set_warnings(proofs_${t}_test)
   add_dependencies(proofs_${t}_test dtmr-check dtmr)
   gtest_discover_tests(proofs_${t}_test DISCOVERY_TIMEOUT 60
-                       PROPERTIES FIXTURES_REQUIRED proofs_corpus LABELS proofs)
+                       PROPERTIES FIXTURES_REQUIRED proofs_corpus LABELS "proofs;slow")
 endforeach()
 dtmr_add_test(NAME proofs_sha256_test SOURCES sha256_test.cpp DEPS dtmr::sha256)

@@ -16,3 +16,4 @@ dtmr_set_warnings(recovery_integration_test)
 gtest_discover_tests(recovery_integration_test DISCOVERY_TIMEOUT 60
                      PROPERTIES FIXTURES_REQUIRED corridor_model)
 add_dependencies(recovery_integration_test dtmr)
+dtmr_add_test(NAME recovery_lifetime_test SOURCES lifetime_test.cpp DEPS dtmr::recovery)
