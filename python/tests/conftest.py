@@ -1,0 +1,77 @@
+"""Shared fixtures of the Python tests (run by ctest: see python/CMakeLists.txt).
+
+Environment: PYTHONPATH holds the build tree's package, DTMR_CLI the `dtmr` program (the peer the
+Python results are compared with), DTMR_SOURCE_DIR the source tree.
+"""
+import csv
+import os
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import dtmr
+
+SOURCE_DIR = Path(os.environ.get("DTMR_SOURCE_DIR", Path(__file__).resolve().parents[2]))
+TINY = Path(__file__).resolve().parent / "data" / "tiny.yaml"
+
+
+def cli_path():
+    path = os.environ.get("DTMR_CLI")
+    if not path or not Path(path).exists():
+        pytest.skip("DTMR_CLI (the dtmr program) is not set; run the tests through ctest")
+    return path
+
+
+def run_cli(*args, check=True):
+    """Runs `dtmr ARGS...`; returns the CompletedProcess (text)."""
+    result = subprocess.run([cli_path(), *map(str, args)], capture_output=True, text=True)
+    if check and result.returncode != 0:
+        raise AssertionError(f"dtmr {' '.join(map(str, args))} exited {result.returncode}:\n"
+                             f"{result.stderr}")
+    return result
+
+
+def read_csv(path):
+    """A CSV file as (header, rows of strings)."""
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    return rows[0], rows[1:]
+
+
+def csv_columns(path, names, dtype=float):
+    header, rows = read_csv(path)
+    return np.array([[dtype(r[header.index(n)]) for n in names] for r in rows])
+
+
+@pytest.fixture(scope="session")
+def tiny_path():
+    return TINY
+
+
+@pytest.fixture(scope="session")
+def tiny():
+    return dtmr.Scenario.load(TINY)
+
+
+@pytest.fixture(scope="session")
+def paper_sim():
+    return dtmr.Scenario.load(SOURCE_DIR / "scenarios" / "paper_sim.yaml")
+
+
+TRAIN_ARGS = dict(episodes=2, seed=7)
+
+
+@pytest.fixture(scope="session")
+def tiny_model_dir(tmp_path_factory, tiny):
+    """A model of tiny.yaml trained from Python (2 episodes per pair) and saved."""
+    model = dtmr.train(tiny, threads=2, **TRAIN_ARGS)
+    out = tmp_path_factory.mktemp("model")
+    model.save(out)
+    return out
+
+
+@pytest.fixture(scope="session")
+def tiny_model(tiny_model_dir, tiny):
+    return dtmr.Model.load(tiny_model_dir, tiny)
