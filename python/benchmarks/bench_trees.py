@@ -3,7 +3,7 @@
 
 One scikit-learn DecisionTreeClassifier (max_depth 12, min_samples_leaf 5, the controller as an
 ordinal fourth column) is fit on 10^5 rows and imported with dtmr.trees.from_sklearn, so both
-libraries predict with the same tree; then, on 10^5 fresh rows, the median over --repeats runs of
+libraries predict with the same tree; then, on 10^5 fresh rows, the medians (wall and process CPU time) over --repeats runs of
   sklearn   clf.predict(X4)                           (X4: float64 (n, 4))
   dtmr      tree.predict(X, controller=codes)         (X: float64 (n, 3), used in place)
   dtmr      tree.boundary_distance(X, controller=codes) (exact distance + witness per row)
@@ -33,12 +33,14 @@ def data(n, rng):
 
 
 def median_seconds(f, repeats):
-    times = []
+    """Medians of the wall time and of the process CPU time (one thread) over `repeats` calls."""
+    wall, cpu = [], []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        w0, c0 = time.perf_counter(), time.process_time()
         f()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+        wall.append(time.perf_counter() - w0)
+        cpu.append(time.process_time() - c0)
+    return statistics.median(wall), statistics.median(cpu)
 
 
 def main():
@@ -68,10 +70,12 @@ def main():
     }
     print(f"tree: {clf.tree_.node_count} nodes, {tree.get_n_leaves()} leaves, depth "
           f"{tree.get_depth()}; {a.rows} query rows; median of {a.repeats}")
-    base = results["sklearn predict"]
-    for name, s in results.items():
-        print(f"{name:24s} {s * 1e3:9.2f} ms  {s / a.rows * 1e9:8.1f} ns/row  "
-              f"{s / base:6.2f} x sklearn predict")
+    base_wall, base_cpu = results["sklearn predict"]
+    print(f"{'':24s} {'wall [ms]':>10s} {'CPU [ms]':>10s} {'CPU ns/row':>11s} "
+          f"{'wall ratio':>11s} {'CPU ratio':>10s}  (ratios to sklearn predict)")
+    for name, (wall, cpu) in results.items():
+        print(f"{name:24s} {wall * 1e3:10.2f} {cpu * 1e3:10.2f} {cpu / a.rows * 1e9:11.1f} "
+              f"{wall / base_wall:11.2f} {cpu / base_cpu:10.2f}")
 
 
 if __name__ == "__main__":

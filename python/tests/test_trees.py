@@ -230,3 +230,26 @@ def test_bad_tree_json_is_an_input_error(tmp_path):
     with pytest.raises(dtmr.InputError) as info:
         DecisionTree.load(path)
     assert info.value.file == str(path)
+
+
+def test_float64_c_order_input_is_not_copied(fitted):
+    # numpy's allocations are traced by tracemalloc; the C++ outputs are not. Predicting on
+    # float64 C-order rows allocates no numpy memory of the size of X; float32 rows are copied.
+    import tracemalloc
+    tree, _ = fitted
+    x = np.zeros((1_000_000, 3))
+    codes = np.zeros(1, dtype=np.int32)
+    core = tree.tree_
+    tracemalloc.start()
+    try:
+        core.predict(x, codes)
+        in_place = tracemalloc.get_traced_memory()[1]
+        x32 = x.astype(np.float32)
+        tracemalloc.reset_peak()
+        base = tracemalloc.get_traced_memory()[0]
+        core.predict(x32, codes)
+        converted = tracemalloc.get_traced_memory()[1] - base
+    finally:
+        tracemalloc.stop()
+    assert in_place < 1_000_000, in_place
+    assert converted >= x.nbytes, converted
