@@ -31,7 +31,7 @@ dtmr_set_warnings(dtmr_python)
 
 # Pure-Python parts of the package. The scikit-learn exporter is scripts/sklearn_to_dtmr.py itself
 # (one definition of the float32 threshold conversion), installed as dtmr/_sklearn_export.py.
-set(DTMR_PYTHON_SOURCES __init__.py trees.py reach.py py.typed)
+set(DTMR_PYTHON_SOURCES __init__.py trees.py reach.py)
 foreach(f IN LISTS DTMR_PYTHON_SOURCES)
   configure_file(dtmr/${f} ${DTMR_PYTHON_BUILD_DIR}/dtmr/${f} COPYONLY)
 endforeach()

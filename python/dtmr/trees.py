@@ -165,6 +165,23 @@ class DecisionTree:
         self._set_core(core, classes)
         return self
 
+    _PARAMS = ("criterion", "max_depth", "min_samples_leaf", "min_samples_split", "class_weight")
+
+    def get_params(self, deep=True):
+        """The constructor's parameters (scikit-learn's estimator convention)."""
+        return {name: getattr(self, name) for name in self._PARAMS}
+
+    def set_params(self, **params):
+        for name, value in params.items():
+            if name not in self._PARAMS:
+                raise ValueError(f"unknown parameter {name!r} (known: {list(self._PARAMS)})")
+            setattr(self, name, value)
+        return self
+
+    def score(self, X, y, controller=None):
+        """Mean accuracy of predict(X, controller) against y."""
+        return float(np.mean(self.predict(X, controller) == np.asarray(y)))
+
     def _class_weights(self, classes, y_codes):
         w = self.class_weight
         if w is None:
@@ -328,18 +345,26 @@ class DecisionTree:
         X = _as_rows(X)
         if weights is None:
             weights = self.metric_weights_
-        key = (int(neighbors), norm, tuple(np.asarray(weights, dtype=float)),
-               None if train is None else id(train))
-        knn = self._knn.get(key)
-        if knn is None:
-            samples = self._core().samples if train is None else self._samples(*train)
-            if samples is None:
-                raise ValueError("this tree has no training samples (from_sklearn or load): pass "
-                                 "train=(X, y, controller)")
-            knn = _core.KnnPerturbation(samples, neighbors=int(neighbors), norm=norm,
-                                        weights=weights)
-            self._knn = {k: v for k, v in self._knn.items() if k[3] is None}
-            self._knn[key] = knn
+        key = (int(neighbors), norm, tuple(np.asarray(weights, dtype=float)))
+        # The scheme on the tree's own samples is cached per settings; on an explicit training
+        # set, the last one is kept together with that set (compared by identity).
+        if train is None:
+            knn = self._knn.get(key)
+            if knn is None:
+                samples = self._core().samples
+                if samples is None:
+                    raise ValueError("this tree has no training samples (from_sklearn or load): "
+                                     "pass train=(X, y, controller)")
+                knn = self._knn[key] = _core.KnnPerturbation(samples, neighbors=int(neighbors),
+                                                             norm=norm, weights=weights)
+        else:
+            last = self._knn.get("explicit")
+            if last is not None and last[0] == key and last[1] is train:
+                knn = last[2]
+            else:
+                knn = _core.KnnPerturbation(self._samples(*train), neighbors=int(neighbors),
+                                            norm=norm, weights=weights)
+                self._knn["explicit"] = (key, train, knn)
         r = knn.query(X, self._codes(controller, len(X)))
         return PerturbationSet(plausible=r["plausible"], delta=r["delta"], radius=r["radius"],
                                nearest_sample=r["nearest_sample"],

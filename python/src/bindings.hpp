@@ -9,6 +9,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -57,12 +58,15 @@ struct TreeHandle {
   std::shared_ptr<const trees::SampleSet> samples;  // may be null
 };
 
-// The run-time loop with the scenario and model it refers to.
+// The run-time loop with the scenario and model it refers to. `mutex` serialises calls from
+// several Python threads (act releases the GIL; the loop itself is not thread-safe).
 struct LoopHandle {
   ScenarioPtr scenario;
   ModelPtr model;
   std::unique_ptr<recovery::RecoveryLoop> loop;
   std::string policy;
+  std::mutex mutex;
+  bool ran_episode = false;  // run_episode() used it: act() would change that episode's records
   ~LoopHandle();
 };
 using LoopPtr = std::shared_ptr<LoopHandle>;

@@ -278,9 +278,6 @@ LoopPtr MakeLoop(ScenarioPtr s, ModelPtr model, const std::string& policy,
 
 py::object RunLoopEpisode(const LoopPtr& h, const std::string& failure, std::uint64_t seed,
                           std::optional<double> onset, std::optional<double> duration) {
-  if (!h->loop->decisions().empty()) {
-    throw py::value_error("this RecoveryLoop has already acted; run each episode with a new loop");
-  }
   const auto& scenario = h->scenario->scenario;
   scenario.ModelOf(failure);
   sim::EpisodeOptions o;
@@ -293,6 +290,12 @@ py::object RunLoopEpisode(const LoopPtr& h, const std::string& failure, std::uin
   e->loop = h;
   {
     py::gil_scoped_release release;
+    const std::lock_guard<std::mutex> lock(h->mutex);
+    if (!h->loop->decisions().empty()) {
+      throw py::value_error(
+          "this RecoveryLoop has already acted; run each episode with a new loop");
+    }
+    h->ran_episode = true;
     e->result = sim::RunEpisode(scenario, *h->loop, o);
   }
   return MakeEpisode(e);
@@ -320,12 +323,18 @@ predictions, warm starts): use one loop per episode.)doc");
       [](LoopHandle& h, py::handle observed, double t) {
         const mpc::State x = ToState(observed, "observed_state");
         sim::Action action;
+        recovery::DecisionRecord decision;
         {
           py::gil_scoped_release release;
+          const std::lock_guard<std::mutex> lock(h.mutex);
+          if (h.ran_episode) {
+            throw py::value_error("this RecoveryLoop ran an episode (run_episode); use a new loop");
+          }
           action = h.loop->Act(x, t);
+          decision = h.loop->decisions().back();
         }
         return py::make_tuple(ActionDict(action),
-                              DecisionDict(h.loop->decisions().back(), h.loop->controller_names()));
+                              DecisionDict(decision, h.loop->controller_names()));
       },
       py::arg("observed_state"), py::arg("t"),
       R"doc(One control period from the observed state [x, y, theta] at time t [s].

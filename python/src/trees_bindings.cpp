@@ -111,6 +111,20 @@ Queries PrepareQueries(const trees::DecisionTree& tree, py::handle x_obj, py::ha
   return q;
 }
 
+// An int32 per row of X from f(row, controller code), without the GIL.
+template <class F>
+py::array_t<std::int32_t> PerRow(const trees::DecisionTree& tree, py::handle x_obj,
+                                 py::handle c_obj, F f) {
+  const Queries q = PrepareQueries(tree, x_obj, c_obj, false);
+  const py::ssize_t n = q.x.shape(0);
+  std::vector<std::int32_t> out(n);
+  {
+    py::gil_scoped_release release;
+    for (py::ssize_t i = 0; i < n; ++i) out[i] = f(Row(q.x, i), CodeAt(q.codes, i));
+  }
+  return Adopt(std::move(out), {n});
+}
+
 void BindTree(py::module_& t) {
   py::class_<trees::SampleSet, std::shared_ptr<trees::SampleSet>> samples(t, "Samples",
                                                                           R"doc(
@@ -238,29 +252,15 @@ A dtmr decision tree (trees::DecisionTree) on integer codes. Use dtmr.trees.Deci
   c.def(
       "predict",
       [](const TreeHandle& h, py::handle x_obj, py::handle c_obj) {
-        const Queries q = PrepareQueries(*h.tree, x_obj, c_obj, false);
-        const py::ssize_t n = q.x.shape(0);
-        std::vector<std::int32_t> out(n);
-        {
-          py::gil_scoped_release release;
-          for (py::ssize_t i = 0; i < n; ++i)
-            out[i] = h.tree->Predict(Row(q.x, i), CodeAt(q.codes, i));
-        }
-        return Adopt(std::move(out), {n});
+        return PerRow(*h.tree, x_obj, c_obj,
+                      [&](const double* x, int c) { return h.tree->Predict(x, c); });
       },
       py::arg("X"), py::arg("controller"), "Label codes, (n,) int32.");
   c.def(
       "apply",
       [](const TreeHandle& h, py::handle x_obj, py::handle c_obj) {
-        const Queries q = PrepareQueries(*h.tree, x_obj, c_obj, false);
-        const py::ssize_t n = q.x.shape(0);
-        std::vector<std::int32_t> out(n);
-        {
-          py::gil_scoped_release release;
-          for (py::ssize_t i = 0; i < n; ++i)
-            out[i] = h.tree->Leaf(Row(q.x, i), CodeAt(q.codes, i));
-        }
-        return Adopt(std::move(out), {n});
+        return PerRow(*h.tree, x_obj, c_obj,
+                      [&](const double* x, int c) { return h.tree->Leaf(x, c); });
       },
       py::arg("X"), py::arg("controller"), "Leaf node ids, (n,) int32.");
   c.def(

@@ -6,6 +6,8 @@ Python results are compared with), DTMR_SOURCE_DIR the source tree.
 import csv
 import os
 import subprocess
+import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -75,3 +77,25 @@ def tiny_model_dir(tmp_path_factory, tiny):
 @pytest.fixture(scope="session")
 def tiny_model(tiny_model_dir, tiny):
     return dtmr.Model.load(tiny_model_dir, tiny)
+
+
+def ticks_during(call):
+    """Runs call() in another thread and counts how often this thread wakes from 10 ms sleeps
+    meanwhile; returns (ticks, seconds the call took). Were the GIL held for the whole call, this
+    thread could not run at all until it returned (at most a tick or two around the call)."""
+    done, took = threading.Event(), []
+
+    def work():
+        t0 = time.monotonic()
+        call()
+        took.append(time.monotonic() - t0)
+        done.set()
+
+    worker = threading.Thread(target=work)
+    worker.start()
+    ticks = 0
+    while not done.is_set():
+        time.sleep(0.01)
+        ticks += 1
+    worker.join()
+    return ticks, took[0]

@@ -1,14 +1,12 @@
 """dtmr.train and dtmr.Model: the same model as `dtmr train` for the same arguments; save/load;
 bad model directories; the GIL released while training."""
 import json
-import threading
-import time
 
 import numpy as np
 import pytest
 
 import dtmr
-from conftest import TINY, TRAIN_ARGS, run_cli
+from conftest import TINY, TRAIN_ARGS, run_cli, ticks_during
 
 
 @pytest.fixture(scope="module")
@@ -103,21 +101,6 @@ def test_train_options_and_progress(tiny):
 
 
 def test_train_releases_the_gil(tiny):
-    done = threading.Event()
-    duration = []
-
-    def work():
-        t0 = time.monotonic()
-        dtmr.train(tiny, episodes=2, threads=1, seed=3)
-        duration.append(time.monotonic() - t0)
-        done.set()
-
-    worker = threading.Thread(target=work)
-    worker.start()
-    ticks = 0
-    while not done.is_set():
-        time.sleep(0.01)
-        ticks += 1
-    worker.join()
-    assert duration[0] > 0.3, "the call is too short to tell"
-    assert ticks >= 10, f"{ticks} ticks during a {duration[0]:.2f} s call"
+    ticks, seconds = ticks_during(lambda: dtmr.train(tiny, episodes=2, threads=1, seed=3))
+    assert seconds > 0.3, "the call is too short to tell"
+    assert ticks >= 10, f"{ticks} ticks during a {seconds:.2f} s call"

@@ -129,3 +129,31 @@ def test_loop_outlives_its_python_references(tiny_model_dir, tiny_path):
     gc.collect()
     ep = loop.run_episode(failure="wind", seed=1, duration=1.5)
     assert len(ep) == 15
+
+
+def test_a_loop_that_ran_an_episode_does_not_act(tiny, tiny_model):
+    loop = dtmr.RecoveryLoop(tiny, tiny_model)
+    loop.run_episode(failure="wind", seed=1, duration=0.5)
+    with pytest.raises(ValueError, match="ran an episode"):
+        loop.act(tiny.start, 0.0)
+
+
+def test_concurrent_calls_on_one_loop_are_serialised(tiny, tiny_model):
+    # act() releases the GIL; two threads on one loop must not race inside it.
+    import threading
+    loop = dtmr.RecoveryLoop(tiny, tiny_model)
+    errors = []
+
+    def work(offset):
+        try:
+            for k in range(10):
+                loop.act(tiny.start, 0.1 * (2 * k + offset))
+        except Exception as e:          # pragma: no cover - reported below
+            errors.append(e)
+
+    threads = [threading.Thread(target=work, args=(i,)) for i in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert not errors and len(loop.decisions) == 20

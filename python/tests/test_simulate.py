@@ -1,13 +1,11 @@
 """dtmr.simulate: an episode's arrays equal `dtmr simulate`'s trajectory.csv for the same seed."""
 import json
-import threading
-import time
 
 import numpy as np
 import pytest
 
 import dtmr
-from conftest import SOURCE_DIR, TINY, read_csv, run_cli
+from conftest import SOURCE_DIR, TINY, read_csv, run_cli, ticks_during
 
 
 @pytest.fixture(scope="module")
@@ -101,29 +99,10 @@ def test_plant_matches_the_runner(tiny, episode_and_cli):
 
 
 def test_simulate_releases_the_gil():
-    # While one thread simulates, another keeps running Python: were the GIL held for the whole
-    # call, the main thread could not tick at all until it returned.
-    # One long call: eight laps of the ellipse patrol (about 1800 periods).
+    # While one thread simulates, another keeps running Python. One long call: eight laps of the ellipse patrol (about 1800 periods).
     text = (SOURCE_DIR / "scenarios" / "jackal_ellipse.yaml").read_text()
     patrol = dtmr.Scenario.parse(text.replace("laps: 1}", "laps: 8}")
                                  .replace("duration: 40.0", "duration: 400.0"), "patrol.yaml")
-    entered, done = threading.Event(), threading.Event()
-    durations = []
-
-    def work():
-        entered.set()
-        t0 = time.monotonic()
-        dtmr.simulate(patrol, seed=1)
-        durations.append(time.monotonic() - t0)
-        done.set()
-
-    worker = threading.Thread(target=work)
-    worker.start()
-    entered.wait()
-    ticks = 0
-    while not done.is_set():
-        time.sleep(0.01)
-        ticks += 1
-    worker.join()
-    assert durations[0] > 0.3, "the call is too short to tell"
-    assert ticks >= 10, f"{ticks} ticks during a {durations[0]:.2f} s call"
+    ticks, seconds = ticks_during(lambda: dtmr.simulate(patrol, seed=1))
+    assert seconds > 0.3, "the call is too short to tell"
+    assert ticks >= 10, f"{ticks} ticks during a {seconds:.2f} s call"

@@ -41,7 +41,9 @@ def test_fit_predict_proba_apply(fitted, queries):
     assert list(tree.classes_) == ["f1", "f2", "f3", "nominal"]
     assert tree.controllers_ == ["ca", "cb", "cc"] and tree.n_features_in_ == 3
     assert 2 <= tree.get_depth() <= 8 and tree.get_n_leaves() > 8
-    assert np.mean(tree.predict(x, controller=c) == y) > 0.8   # training accuracy
+    assert tree.score(x, y, controller=c) > 0.8   # training accuracy
+    assert tree.get_params()["max_depth"] == 8
+    assert DecisionTree().set_params(max_depth=3).max_depth == 3
     qx, qc = queries
     p = tree.predict(qx, controller=qc)
     proba = tree.predict_proba(qx, controller=qc)
