@@ -19,7 +19,7 @@ set(DTMR_PYTHON_INSTALL_DIR
 # The CGAL-free bindings and the one translation unit that includes CGAL (reach_bindings.cpp).
 pybind11_add_module(dtmr_python MODULE NO_EXTRAS
   src/module.cpp src/arrays.cpp src/errors.cpp src/sim_bindings.cpp src/trees_bindings.cpp
-  src/recovery_bindings.cpp src/check_bindings.cpp src/reach_bindings.cpp)
+  src/recovery_bindings.cpp src/audit_bindings.cpp src/check_bindings.cpp src/reach_bindings.cpp)
 set_target_properties(dtmr_python PROPERTIES
   OUTPUT_NAME _dtmr
   LIBRARY_OUTPUT_DIRECTORY ${DTMR_PYTHON_BUILD_DIR}/dtmr)
@@ -47,13 +47,16 @@ install(FILES ${DTMR_PYTHON_BUILD_DIR}/dtmr/_sklearn_export.py
 
 if(DTMR_BUILD_TESTS)
   # One ctest entry per pytest file, run with the interpreter the module was built for. The
-  # tests find the module through PYTHONPATH and the CLI through DTMR_CLI (for the CSV peers).
+  # tests find the module through PYTHONPATH, the CLI through DTMR_CLI (for the CSV peers) and
+  # the corridor model of the C++ recovery tests' fixture (tests/recovery/CMakeLists.txt) through
+  # DTMR_CORRIDOR_MODEL.
   set(env
     PYTHONPATH=${DTMR_PYTHON_BUILD_DIR}
     DTMR_CLI=$<TARGET_FILE:dtmr>
     DTMR_SOURCE_DIR=${PROJECT_SOURCE_DIR}
+    DTMR_CORRIDOR_MODEL=${PROJECT_BINARY_DIR}/tests/recovery/corridor_model
     MPLBACKEND=Agg)
-  foreach(name scenario simulate trees sklearn model reach_check recovery_loop example)
+  foreach(name scenario simulate trees sklearn model reach_check recovery_loop audit example)
     add_test(NAME python_${name}_test
              COMMAND ${DTMR_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider
                      ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_${name}.py
@@ -61,6 +64,8 @@ if(DTMR_BUILD_TESTS)
     set_tests_properties(python_${name}_test PROPERTIES
       ENVIRONMENT "${env}" TIMEOUT 600 LABELS python)
   endforeach()
+  set_tests_properties(python_recovery_loop_test python_audit_test python_example_test
+                       PROPERTIES FIXTURES_REQUIRED corridor_model)
   # Installs into a scratch prefix and imports the package from there (no build tree on the path).
   add_test(NAME python_install_test
     COMMAND ${CMAKE_COMMAND}

@@ -4,13 +4,16 @@ The Python face of the C++ toolkit (python/README.md):
 
     import dtmr
     scenario = dtmr.Scenario.load("scenarios/paper_sim.yaml")
-    model = dtmr.train(scenario, episodes=2, seed=1)           # or dtmr.Model.load(dir)
+    model = dtmr.Model.load("model")                           # or dtmr.train(scenario, ...)
     episode = dtmr.run(scenario, model, failure="f4", policy="full", seed=1)
     episode.trajectory, episode.inputs, episode.plans          # numpy arrays
-    episode.decisions                                          # the loop's records
+    episode.decisions                                          # the loop's records (dicts)
 
     loop = dtmr.RecoveryLoop(scenario, model, policy="full")   # in a robot's own loop:
     action, decision = loop.act(observed_state, t)             # once per control period
+    loop.notify_applied(applied_input)                         # what the robot applied
+
+    report = dtmr.audit(scenario, model, episodes=200)         # `dtmr audit`
 
 Submodules: dtmr.trees (the decision-tree monitor, scikit-learn-shaped; from_sklearn),
 dtmr.reach (exact reachable sets and their safety test). dtmr.check re-validates certificates
@@ -19,12 +22,12 @@ line and key); wrong array dtypes raise TypeError, wrong shapes ValueError. Long
 the GIL.
 """
 from . import _dtmr
-from ._dtmr import (Episode, InputError, Model, Plant, RecoveryLoop, Scenario, __version__,
-                    check, run, simulate, train)
+from ._dtmr import (AuditReport, Episode, InputError, Model, Plant, RecoveryLoop, Scenario,
+                    __version__, audit, check, run, simulate, train)
 from . import reach, trees
 
-__all__ = ["Episode", "InputError", "Model", "Plant", "RecoveryLoop", "Scenario", "check",
-           "reach", "run", "simulate", "train", "trees", "__version__"]
+__all__ = ["AuditReport", "Episode", "InputError", "Model", "Plant", "RecoveryLoop", "Scenario",
+           "audit", "check", "reach", "run", "simulate", "train", "trees", "__version__"]
 
 
 def _model_tree(self):

@@ -21,7 +21,11 @@ def reachable_set_for(scenario, model, controller, failure, prediction, steps=No
     """The reachable set of `controller`'s plan `prediction` ((N+1, 2) or (N+1, 3)) under
     `failure`: sigma[controller][failure] from the model, the robot radius of the scenario and the
     failure's exact chord margin. steps: check only the first `steps` pieces (the loop's safety
-    horizon); default all N."""
+    horizon); default all N. The model's tubes must be in the 'axes' frame (the boxes here are
+    axis-aligned; the loop itself answers 'unknown' for another frame)."""
+    if model.bounds_frame != "axes":
+        raise ValueError(f"the model's tubes are in the '{model.bounds_frame}' frame; "
+                         "reachable_set_for builds axis-aligned boxes only")
     sigma_x, sigma_y = model.sigma(controller, failure)
     prediction = np.asarray(prediction)
     if steps is not None:

@@ -4,10 +4,12 @@ paper's trajectory figure: the map, the reference, the uncorrected path (red), t
 (magenta) and the full approach (green), with a cross where a robot collided.
 
     PYTHONPATH=build/python /usr/bin/python3 python/examples/recovery_figure.py \
-        --scenario scenarios/paper_sim.yaml --failure f4 --episodes 2 --out f4.png
+        --scenario tests/recovery/data/corridor.yaml --failure wind --out wind.png
 
-Runs headless (matplotlib's Agg backend). --model DIR loads a model from `dtmr train` instead
-of training one.
+Runs headless (matplotlib's Agg backend). The model is trained on the scenario's fit and
+calibration episodes (--episodes, --calibration-episodes per failure label override them; the
+plausible sets need at least (1 - a) / a calibration windows per failure at miscoverage a, see
+--plausible-alpha). --model DIR loads a model from `dtmr train` instead of training one.
 """
 import argparse
 import time
@@ -55,7 +57,14 @@ def main(argv=None):
     p.add_argument("--scenario", default=str(ROOT / "scenarios" / "paper_sim.yaml"))
     p.add_argument("--failure", default="f4")
     p.add_argument("--model", help="a model directory from `dtmr train` (default: train one)")
-    p.add_argument("--episodes", type=int, default=2, help="training episodes per pair")
+    p.add_argument("--episodes", type=int, default=0,
+                   help="fit episodes per failure label (default: the scenario's)")
+    p.add_argument("--calibration-episodes", type=int, default=0,
+                   help="calibration episodes per failure label (default: the scenario's)")
+    p.add_argument("--bounds", default="joint-conformal",
+                   help="tube estimator: max, conformal or joint-conformal")
+    p.add_argument("--plausible-alpha", type=float, default=0.0,
+                   help="miscoverage of the plausible sets (default: the scenario's)")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--threads", type=int, default=0)
     p.add_argument("--out", default="trajectories.png")
@@ -66,24 +75,31 @@ def main(argv=None):
     if a.model:
         model = dtmr.Model.load(a.model, scenario)
     else:
-        model = dtmr.train(scenario, episodes=a.episodes, seed=a.seed, threads=a.threads)
+        model = dtmr.train(scenario, episodes=a.episodes,
+                           calibration_episodes=a.calibration_episodes, bounds=a.bounds,
+                           seed=a.seed, threads=a.threads)
     print(f"model: {model} ({time.monotonic() - t0:.1f} s)")
     episodes = []
     for policy, uncertainty, label, _ in POLICIES:
         ep = dtmr.run(scenario, model, failure=a.failure, policy=policy,
-                      uncertainty=uncertainty, seed=a.seed)
+                      uncertainty=uncertainty, seed=a.seed, plausible_alpha=a.plausible_alpha)
         print(f"{label:14s}: {ep}")
         episodes.append(ep)
 
     fig, (ax, bx) = plt.subplots(2, 1, figsize=(10, 8), gridspec_kw={"height_ratios": [3, 1]})
     draw(ax, scenario, episodes, f"{scenario.name} under {a.failure}")
-    # The full approach's decisions over time: the deployed controller per period.
+    # The full approach's decisions over time: the deployed controller per period (the library,
+    # 'stop' last), with the periods whose evidence was held across a switch shaded.
     full = episodes[-1]
     controllers = model.controllers
-    chosen = [controllers.index(d["chosen"]) if d["chosen"] in controllers else -1
-              for d in full.decisions]
+    chosen = [controllers.index(d["chosen"]) for d in full.decisions]
     bx.step(full.t, chosen, where="post", color="#2ca02c")
-    bx.set_yticks(range(-1, len(controllers)), ["stop"] + controllers)
+    held = [d["evidence"] == "held" for d in full.decisions]
+    bx.fill_between(full.t, -0.5, len(controllers) - 0.5, where=held, step="post",
+                    color="0.85", label="evidence held")
+    bx.set_yticks(range(len(controllers)), controllers)
+    bx.set_ylim(-0.5, len(controllers) - 0.5)
+    bx.legend(loc="upper right", fontsize=8, frameon=False)
     bx.set_xlabel("t [s]")
     bx.set_ylabel("deployed")
     fig.tight_layout()

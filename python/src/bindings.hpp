@@ -8,23 +8,22 @@
 #include <pybind11/pybind11.h>
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "recovery/calibration.hpp"
 #include "recovery/model.hpp"
+#include "recovery/recovery_loop.hpp"
 #include "recovery/training.hpp"
 #include "sim/runner.hpp"
 #include "sim/scenario.hpp"
 #include "trees/decision_tree.hpp"
 #include "trees/metric.hpp"
 #include "trees/samples.hpp"
-
-namespace dtmr::recovery {
-class RecoveryLoop;
-}
 
 namespace dtmr::python {
 
@@ -37,8 +36,8 @@ struct ScenarioHandle {
 };
 using ScenarioPtr = std::shared_ptr<const ScenarioHandle>;
 
-// A model (MODEL_DIR) and what save() needs: the training run that produced it, or the directory
-// it was loaded from.
+// A model (MODEL_DIR) and what save() needs: the training run that produced it, or (null
+// `trained`) the directory it was loaded from, model->directory().
 struct ModelHandle {
   std::unique_ptr<recovery::Model> model;
   struct Trained {
@@ -47,7 +46,6 @@ struct ModelHandle {
     recovery::TrainingResult result;
   };
   std::unique_ptr<Trained> trained;  // null for a loaded model
-  std::string source_dir;            // empty for a trained model
 };
 using ModelPtr = std::shared_ptr<const ModelHandle>;
 
@@ -59,14 +57,20 @@ struct TreeHandle {
 };
 
 // The run-time loop with the scenario and model it refers to. `mutex` serialises calls from
-// several Python threads (act releases the GIL; the loop itself is not thread-safe).
+// several Python threads (act releases the GIL; the loop itself is not thread-safe). The loop's
+// on_decision writes `last` (so act() has its record with keep_decisions off): the loop refers to
+// this handle, which is therefore neither copyable nor movable (held by LoopPtr).
 struct LoopHandle {
   ScenarioPtr scenario;
   ModelPtr model;
   std::unique_ptr<recovery::RecoveryLoop> loop;
   std::string policy;
   std::mutex mutex;
+  recovery::DecisionRecord last;  // the latest period's record
   bool ran_episode = false;  // run_episode() used it: act() would change that episode's records
+  LoopHandle() = default;
+  LoopHandle(const LoopHandle&) = delete;
+  LoopHandle& operator=(const LoopHandle&) = delete;
   ~LoopHandle();
 };
 using LoopPtr = std::shared_ptr<LoopHandle>;
@@ -93,11 +97,34 @@ void WriteEpisodeDecisions(const EpisodeHandle& episode, const std::string& dir,
 
 // Parses "l2" / "linf" (ValueError otherwise).
 trees::MetricKind ParseNorm(const std::string& norm);
+// Parses the loop's policy "full" / "dt-only" and the scheme "knn" / "boundary" (ValueError
+// otherwise, naming the argument).
+recovery::Mode ParseMode(const std::string& policy);
+recovery::Uncertainty ParseUncertainty(const std::string& uncertainty);
+
+// A Python progress(done, total) callback for a toolkit call that reports from its coordinating
+// thread while the GIL is released (ParallelFor's progress, which must not throw). Each call takes
+// the GIL; an exception raised by the callback is kept, later calls are skipped, and Rethrow()
+// re-raises it once the toolkit call has returned. Lives on the caller's stack, with the GIL.
+class ProgressRelay {
+ public:
+  explicit ProgressRelay(py::object callback) : callback_(std::move(callback)) {}
+  ProgressRelay(const ProgressRelay&) = delete;
+  ProgressRelay& operator=(const ProgressRelay&) = delete;
+  // Empty when the callback is None.
+  std::function<void(int, int)> Function();
+  void Rethrow();
+
+ private:
+  py::object callback_;
+  std::optional<py::error_already_set> error_;
+};
 
 void RegisterErrors(py::module_& m);
 void BindSim(py::module_& m);
 void BindTrees(py::module_& m);
 void BindRecovery(py::module_& m);
+void BindAudit(py::module_& m);
 void BindReach(py::module_& m);
 void BindCheck(py::module_& m);
 

@@ -134,7 +134,11 @@ dtmr.InputError with .file, .line and .key.)doc");
         for (const auto& c : s.scenario.controllers) names.push_back(c.name);
         return names;
       },
-      "Controller names, in file order.");
+      "Controller names, in file order (without the built-in 'stop': see library).");
+  c.def_property_readonly(
+      "library", [](const S& s) { return sim::LibraryControllerNames(s.scenario); },
+      "The run-time controller library: the scenario's controllers, then 'stop' (a reserved "
+      "name: the brake at the acceleration limits, the loop's fail-safe).");
   c.def_property_readonly(
       "controller_models",
       [](const S& s) {
@@ -156,8 +160,10 @@ dtmr.InputError with .file, .line and .key.)doc");
         d["p_meet_given_bad"] = r.p_meet_given_bad;
         d["neighbors"] = r.neighbors;
         d["deviation_steps"] = r.deviation_steps;
-        d["boundary_radius"] = r.boundary_radius;
         d["safety_horizon"] = r.safety_horizon;
+        d["false_alarm"] = r.false_alarm;
+        d["plausible_alpha"] = r.plausible_alpha;
+        d["dwell"] = r.dwell;
         return d;
       },
       "The run-time loop's settings (the scenario's recovery: block, defaults filled in).");
@@ -167,12 +173,20 @@ dtmr.InputError with .file, .line and .key.)doc");
         const auto& t = s.scenario.training;
         py::dict d;
         d["episodes"] = t.episodes;
+        d["calibration_episodes"] = t.calibration_episodes;
         d["start_jitter_xy"] = t.start_jitter_xy;
         d["start_jitter_theta"] = t.start_jitter_theta;
         d["duration"] = t.duration;
+        d["dwell"] = py::make_tuple(t.dwell[0], t.dwell[1]);
+        d["stop_probability"] = t.stop_probability;
+        d["stop_dwell"] = py::make_tuple(t.stop_dwell[0], t.stop_dwell[1]);
+        d["onset"] = py::make_tuple(t.onset[0], t.onset[1]);
         return d;
       },
-      "The training pipeline's settings (the scenario's training: block, defaults filled in).");
+      "The training pipeline's settings (the scenario's training: block, defaults filled in): "
+      "episodes and calibration_episodes per failure label, the start jitter, the episode "
+      "duration (0: the scenario's), and the run-time-like schedule: controller segments of "
+      "U[dwell] s, a stop with stop_probability for U[stop_dwell] s, the onset U[onset] s.");
   c.def("__repr__", [](const S& s) {
     return "<dtmr.Scenario '" + s.scenario.name + "' from " + s.scenario.file + ">";
   });
@@ -193,6 +207,7 @@ and measurement noise, seeded. For driving dtmr.RecoveryLoop from a Python loop:
         t = plant.time
         action, decision = loop.act(plant.observe(), t)
         plant.step(action["input"])
+        loop.notify_applied(plant.applied)
 
 which is the loop dtmr.run() (and `dtmr run`) runs, without its collision and goal checks.)doc");
   c.def(py::init([](ScenarioPtr s, const std::string& failure, std::optional<double> onset,
@@ -379,18 +394,22 @@ summary.json; decisions are the recovery loop's records (dicts), empty for a fix
       "decisions", [](const Episode& e) { return EpisodeDecisions(*e.handle); },
       "The recovery loop's decision records (see RecoveryLoop.act); [] for a fixed controller.");
   c.def(
+      "plans_csv", [](const Episode& e) { return sim::PlansCsv(e.handle->result); },
+      "plans.csv as text (`--plans`): t,controller,k,x,y,theta, every period's deployed plan "
+      "x_p(0..N).");
+  c.def(
       "write",
-      [](const Episode& e, const fs::path& dir, std::optional<std::string> title) {
+      [](const Episode& e, const fs::path& dir, std::optional<std::string> title, bool plans) {
         const auto& s = e.handle->scenario->scenario;
         const std::string t = title.value_or(s.name + ": " + e.handle->result.policy + " under " +
                                              e.handle->result.failure);
-        sim::WriteEpisode(dir, s, e.handle->result, t);
+        sim::WriteEpisode(dir, s, e.handle->result, t, {plans});
         WriteEpisodeDecisions(*e.handle, dir.string(), t);
       },
-      py::arg("dir"), py::arg("title") = py::none(),
+      py::arg("dir"), py::arg("title") = py::none(), py::arg("plans") = false,
       "Writes the run directory the command line writes: trajectory.csv, summary.json, "
-      "trajectory.svg, and for the recovery loop decisions.csv and its figures. Each file "
-      "atomically.");
+      "trajectory.svg (plans.csv with plans=True, as --plans), and for the recovery loop "
+      "decisions.csv and its figures. Each file atomically.");
   c.def("__repr__", [](const Episode& e) {
     const auto& r = e.handle->result;
     return "<dtmr.Episode " + r.policy + " under " + r.failure + ": " +
@@ -418,7 +437,7 @@ py::object Simulate(ScenarioPtr s, const std::string& failure,
   {
     py::gil_scoped_release release;
     auto c = sim::MakeController(scenario, controller.value_or(scenario.nominal_controller));
-    sim::FixedControllerPolicy policy(*c, "none");
+    sim::FixedControllerPolicy policy(*c, scenario.reference, "none");
     sim::EpisodeOptions o;
     o.failure = failure;
     o.seed = seed;
@@ -438,7 +457,8 @@ void BindSim(py::module_& m) {
         py::arg("duration") = py::none(),
         R"doc(One closed-loop episode with a fixed controller and no monitor (`dtmr simulate`).
 
-failure: 'nominal' or a failure of the scenario; controller: default the nominal controller;
+failure: 'nominal' or a failure of the scenario; controller: a library controller ('stop'
+included), default the nominal controller;
 seed: the noise seed; onset: failure onset [s] (default: the scenario's failure_onset);
 duration: episode length [s] (default: the scenario's). Returns a dtmr.Episode whose arrays equal
 `dtmr simulate`'s trajectory.csv for the same arguments. Releases the GIL.)doc");

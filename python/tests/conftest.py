@@ -1,7 +1,9 @@
 """Shared fixtures of the Python tests (run by ctest: see python/CMakeLists.txt).
 
 Environment: PYTHONPATH holds the build tree's package, DTMR_CLI the `dtmr` program (the peer the
-Python results are compared with), DTMR_SOURCE_DIR the source tree.
+Python results are compared with), DTMR_SOURCE_DIR the source tree, DTMR_CORRIDOR_MODEL the model
+of tests/recovery/data/corridor.yaml that the ctest fixture recovery_train_corridor trains once
+(`dtmr train --seed 3`) for the C++ recovery tests and these.
 """
 import csv
 import os
@@ -17,6 +19,7 @@ import dtmr
 
 SOURCE_DIR = Path(os.environ.get("DTMR_SOURCE_DIR", Path(__file__).resolve().parents[2]))
 TINY = Path(__file__).resolve().parent / "data" / "tiny.yaml"
+CORRIDOR = SOURCE_DIR / "tests" / "recovery" / "data" / "corridor.yaml"
 
 
 def cli_path():
@@ -62,12 +65,39 @@ def paper_sim():
     return dtmr.Scenario.load(SOURCE_DIR / "scenarios" / "paper_sim.yaml")
 
 
-TRAIN_ARGS = dict(episodes=2, seed=7)
+# Two fit and two calibration episodes per label: a model in seconds, calibrated too thinly for
+# the scenario's plausible-set miscoverage, so the tiny model's loops run at TINY_ALPHA. The max
+# tubes: with so few episodes some controller-failure pair has no calibration plan, and the
+# joint-conformal bounds.json that `dtmr train` then writes has an empty scale for that pair,
+# which the strict loader refuses (reach/deviation_bounds.cpp; reported to the lead).
+TRAIN_ARGS = dict(episodes=2, calibration_episodes=2, seed=7, bounds="max")
+TINY_ALPHA = 0.5
+
+
+@pytest.fixture(scope="session")
+def corridor():
+    return dtmr.Scenario.load(CORRIDOR)
+
+
+@pytest.fixture(scope="session")
+def corridor_model_dir():
+    """The ctest fixture's model of corridor.yaml (skips outside ctest, fails if it is missing)."""
+    path = os.environ.get("DTMR_CORRIDOR_MODEL")
+    if not path:
+        pytest.skip("DTMR_CORRIDOR_MODEL is not set; run the tests through ctest")
+    assert (Path(path) / "manifest.json").exists(), \
+        f"{path}: no model (the ctest fixture recovery_train_corridor trains it)"
+    return Path(path)
+
+
+@pytest.fixture(scope="session")
+def corridor_model(corridor_model_dir, corridor):
+    return dtmr.Model.load(corridor_model_dir, corridor)
 
 
 @pytest.fixture(scope="session")
 def tiny_model_dir(tmp_path_factory, tiny):
-    """A model of tiny.yaml trained from Python (2 episodes per pair) and saved."""
+    """A model of tiny.yaml trained from Python (TRAIN_ARGS) and saved."""
     model = dtmr.train(tiny, threads=2, **TRAIN_ARGS)
     out = tmp_path_factory.mktemp("model")
     model.save(out)

@@ -1,5 +1,6 @@
 """dtmr.RecoveryLoop driven from a Python loop (once per period, as a robot's node would) makes
-the same decisions as `dtmr run` for the same seed; dtmr.run writes the same run directory."""
+the same decisions as `dtmr run` for the same seed; dtmr.run writes the same run directory. The
+loop runs on the corridor model that the ctest fixture trains for the C++ recovery tests."""
 import csv
 import io
 
@@ -7,9 +8,11 @@ import numpy as np
 import pytest
 
 import dtmr
-from conftest import TINY, TRAIN_ARGS, read_csv, run_cli
+from conftest import CORRIDOR, TINY, TINY_ALPHA, TRAIN_ARGS, read_csv, run_cli
 
 SEED = 5
+RULES = {"confident", "reset_lowest_eta", "lowest_worst_case", "dwell", "fail_safe", "fallback",
+         "no_safe_action", "detection", "warmup"}
 
 
 def without_seconds(text):
@@ -22,26 +25,30 @@ def without_seconds(text):
 _runs = {}
 
 
-def cli_run_dir(model_dir, tmp_path_factory, policy, uncertainty):
-    """`dtmr run` of the tiny model under the wind failure, once per (policy, uncertainty)."""
-    if (policy, uncertainty) not in _runs:
+def cli_run_dir(scenario_path, model_dir, tmp_path_factory, policy, uncertainty, *extra):
+    """`dtmr run` under the wind failure with plans.csv, once per set of arguments."""
+    key = (str(scenario_path), str(model_dir), policy, uncertainty) + tuple(map(str, extra))
+    if key not in _runs:
         out = tmp_path_factory.mktemp("run")
-        run_cli("run", "--scenario", TINY, "--model", model_dir, "--failure", "wind",
-                "--policy", policy, "--uncertainty", uncertainty, "--seed", SEED, "--out", out)
-        _runs[policy, uncertainty] = out
-    return _runs[policy, uncertainty]
+        run_cli("run", "--scenario", scenario_path, "--model", model_dir, "--failure", "wind",
+                "--policy", policy, "--uncertainty", uncertainty, "--seed", SEED, "--plans",
+                *extra, "--out", out)
+        _runs[key] = out
+    return _runs[key]
 
 
 @pytest.fixture(scope="module", params=[("full", "knn"), ("full", "boundary"), ("dt-only", "knn")],
                 ids=lambda p: "-".join(p))
-def cli_run(request, tiny_model_dir, tmp_path_factory):
+def cli_run(request, corridor_model_dir, tmp_path_factory):
     policy, uncertainty = request.param
-    return policy, uncertainty, cli_run_dir(tiny_model_dir, tmp_path_factory, policy, uncertainty)
+    return policy, uncertainty, cli_run_dir(CORRIDOR, corridor_model_dir, tmp_path_factory,
+                                            policy, uncertainty)
 
 
-def drive(scenario, model, policy, uncertainty, steps):
-    """The robot loop in Python: observe, act, apply; `steps` periods."""
-    loop = dtmr.RecoveryLoop(scenario, model, policy=policy, uncertainty=uncertainty)
+def drive(scenario, model, policy, uncertainty, steps, **options):
+    """The robot loop in Python: observe, act, apply, report the applied input; `steps`
+    periods."""
+    loop = dtmr.RecoveryLoop(scenario, model, policy=policy, uncertainty=uncertainty, **options)
     plant = dtmr.Plant(scenario, failure="wind", seed=SEED)
     states, records = [], []
     for _ in range(steps):
@@ -49,105 +56,159 @@ def drive(scenario, model, policy, uncertainty, steps):
         action, decision = loop.act(plant.observe(), plant.time)
         records.append(decision)
         plant.step(action["input"])
+        loop.notify_applied(plant.applied)
     return loop, np.array(states), records
 
 
-def test_python_loop_makes_the_cli_decisions(cli_run, tiny, tiny_model):
+def check_record_against_cell(rec, cell, loop):
+    assert rec["chosen"] == cell["chosen"] and rec["detection"] == cell["detection"]
+    assert rec["evidence"] == cell["evidence"] in ("fresh", "held", "none")
+    assert ";".join(rec["plausible"]) == cell["plausible"]
+    assert ";".join(rec["candidates"]) == cell["candidates"]
+    assert ";".join(rec["safe"]) == cell["safe"]
+    assert rec["rule"] == cell["rule"] and rec["rule"] in RULES
+    assert rec["stopped"] == (cell["stopped"] == "1") and rec["reset"] == (cell["reset"] == "1")
+    assert rec["stop_verdict"] == cell["stop_verdict"] and rec["status"] == cell["status"]
+    assert list(rec["confidences"]) == loop.confidence_names
+    assert list(rec["worst_case"]) == rec["candidates"] == list(rec["latest_eta"])
+    if rec["evidence"] == "fresh":
+        assert rec["alpha"].shape == (3,) and rec["eta"] == pytest.approx(
+            np.linalg.norm(rec["alpha"]), rel=1e-12)
+        assert rec["alpha_controller"] == cell["alpha_controller"] in loop.controllers
+    else:
+        assert rec["alpha"] is None and rec["eta"] is None and cell["alpha_dx"] == ""
+
+
+def test_python_loop_makes_the_cli_decisions(cli_run, corridor, corridor_model):
     policy, uncertainty, out = cli_run
     header, rows = read_csv(out / "trajectory.csv")
-    loop, states, records = drive(tiny, tiny_model, policy, uncertainty, len(rows))
+    loop, states, records = drive(corridor, corridor_model, policy, uncertainty, len(rows))
     assert without_seconds(loop.decisions_csv()) == \
         without_seconds((out / "decisions.csv").read_text())
     cli_states = np.array([[float(r[header.index(k)]) for k in ("x", "y", "theta")] for r in rows])
     np.testing.assert_array_equal(states, cli_states)
     # The records as dicts, against the CSV's cells.
-    _, decision_rows = read_csv(out / "decisions.csv")
-    dheader = read_csv(out / "decisions.csv")[0]
+    dheader, decision_rows = read_csv(out / "decisions.csv")
     for rec, row in zip(records, decision_rows):
-        cell = dict(zip(dheader, row))
-        assert rec["chosen"] == cell["chosen"] and rec["detection"] == cell["detection"]
-        assert ";".join(rec["plausible"]) == cell["plausible"]
-        assert ";".join(rec["safe"]) == cell["safe"] and rec["rule"] == cell["rule"]
-        assert rec["fail_safe"] == (cell["fail_safe"] == "1")
-        assert list(rec["confidences"]) == loop.controllers
-        assert rec["alpha"].shape == (3,)
+        check_record_against_cell(rec, dict(zip(dheader, row)), loop)
     assert [(d["t"], d["chosen"]) for d in loop.decisions] == \
         [(d["t"], d["chosen"]) for d in records]
+    assert loop.periods == len(rows)
+    # The evidence is held across switches: the period after a switch that follows the first
+    # fresh window holds the last clean evidence.
+    evidence = [d["evidence"] for d in records]
+    first_fresh = evidence.index("fresh")
+    for k in range(first_fresh + 1, len(records) - 1):
+        if records[k]["chosen"] != records[k - 1]["chosen"]:
+            assert evidence[k + 1] == "held", k
 
 
 def test_in_memory_model_decides_like_the_saved_one(tiny, tiny_model_dir, tmp_path_factory):
+    # The thin tiny model (two calibration episodes per label) at miscoverage 0.5.
     policy, uncertainty = "full", "knn"
-    out = cli_run_dir(tiny_model_dir, tmp_path_factory, policy, uncertainty)
+    out = cli_run_dir(TINY, tiny_model_dir, tmp_path_factory, policy, uncertainty,
+                      "--plausible-alpha", TINY_ALPHA)
     trained = dtmr.train(tiny, threads=2, **TRAIN_ARGS)
     _, rows = read_csv(out / "trajectory.csv")
-    loop, _, _ = drive(tiny, trained, policy, uncertainty, len(rows))
+    loop, _, _ = drive(tiny, trained, policy, uncertainty, len(rows), plausible_alpha=TINY_ALPHA)
     assert without_seconds(loop.decisions_csv()) == \
         without_seconds((out / "decisions.csv").read_text())
 
 
-def test_run_writes_the_cli_run_directory(cli_run, tiny, tiny_model, tmp_path):
+def test_run_writes_the_cli_run_directory(cli_run, corridor, corridor_model, tmp_path):
     policy, uncertainty, out = cli_run
-    ep = dtmr.run(tiny, tiny_model, failure="wind", policy=policy, uncertainty=uncertainty,
-                  seed=SEED)
+    ep = dtmr.run(corridor, corridor_model, failure="wind", policy=policy,
+                  uncertainty=uncertainty, seed=SEED)
     assert ep.trajectory_csv() == (out / "trajectory.csv").read_text()
+    assert ep.plans_csv() == (out / "plans.csv").read_text()
     assert len(ep.decisions) == len(ep)
-    ep.write(tmp_path)
-    assert (tmp_path / "trajectory.csv").read_text() == (out / "trajectory.csv").read_text()
+    ep.write(tmp_path, plans=True)
+    for f in ("trajectory.csv", "plans.csv"):
+        assert (tmp_path / f).read_text() == (out / f).read_text(), f
     assert without_seconds((tmp_path / "decisions.csv").read_text()) == \
         without_seconds((out / "decisions.csv").read_text())
     for f in ("summary.json", "decisions.svg", "confidence.svg", "trajectory.svg"):
         assert (tmp_path / f).exists(), f
 
 
-def test_policy_none_and_bad_options(tiny, tiny_model):
-    ep = dtmr.run(tiny, None, failure="wind", policy="none", seed=SEED, duration=1.0)
+def test_policy_none_and_bad_options(corridor, corridor_model, tiny, tiny_model):
+    ep = dtmr.run(corridor, None, failure="wind", policy="none", seed=SEED, duration=1.0)
     assert ep.policy == "none" and ep.decisions == []
     with pytest.raises(ValueError, match="policy"):
-        dtmr.RecoveryLoop(tiny, tiny_model, policy="none")
+        dtmr.RecoveryLoop(corridor, corridor_model, policy="none")
     with pytest.raises(ValueError, match="uncertainty"):
-        dtmr.RecoveryLoop(tiny, tiny_model, uncertainty="guess")
-    with pytest.raises(dtmr.InputError, match="gale"):
-        dtmr.RecoveryLoop(tiny, tiny_model, add_failures=["gale"])
+        dtmr.RecoveryLoop(corridor, corridor_model, uncertainty="guess")
+    with pytest.raises(ValueError, match="gale"):
+        dtmr.RecoveryLoop(corridor, corridor_model, add_failures=["gale"])
+    with pytest.raises(ValueError, match="plausible_alpha"):
+        dtmr.RecoveryLoop(corridor, corridor_model, plausible_alpha=1.5)
     with pytest.raises(ValueError, match="needs a model"):
-        dtmr.run(tiny, None, policy="full")
-    loop = dtmr.RecoveryLoop(tiny, tiny_model)
+        dtmr.run(corridor, None, policy="full")
+    # Too few calibration windows for the scenario's miscoverage: refused, naming the file.
+    with pytest.raises(dtmr.InputError, match="calibration") as info:
+        dtmr.RecoveryLoop(tiny, tiny_model)
+    assert info.value.file.endswith("calibration.json")
+    loop = dtmr.RecoveryLoop(corridor, corridor_model)
+    with pytest.raises(ValueError, match="before the first act"):
+        loop.notify_applied([0.0, 0.0])
     with pytest.raises(ValueError, match=r"shape \(3,\)"):
         loop.act([0.0, 0.0], 0.0)
     with pytest.raises(ValueError, match="non-finite"):
         loop.act([0.0, np.inf, 0.0], 0.0)
-    action, decision = loop.act(tiny.start, 0.0)
-    assert action["input"].shape == (2,) and action["plan"].shape == (tiny.horizon_steps + 1, 3)
-    assert decision["warmup"] and decision["rule"] == "warmup"
+    action, decision = loop.act(corridor.start, 0.0)
+    assert action["input"].shape == (2,) and action["plan"].shape == (corridor.horizon_steps + 1, 3)
+    # No evidence yet: every failure is plausible.
+    assert decision["evidence"] == "none" and decision["alpha"] is None
+    assert decision["plausible"] == corridor_model.failures
+    with pytest.raises(ValueError, match=r"shape \(2,\)"):
+        loop.notify_applied([0.0, 0.0, 0.0])
+    loop.notify_applied(action["input"])
     with pytest.raises(ValueError, match="already acted"):
         loop.run_episode(failure="wind")
+    dt_only = dtmr.RecoveryLoop(corridor, corridor_model, policy="dt-only")
+    _, decision = dt_only.act(corridor.start, 0.0)
+    assert decision["rule"] == "warmup" and decision["chosen"] == corridor.nominal_controller
 
 
-def test_loop_outlives_its_python_references(tiny_model_dir, tiny_path):
+def test_keep_decisions_off_still_returns_each_record(corridor, corridor_model):
+    kept, _, records = drive(corridor, corridor_model, "full", "knn", 12)
+    loop, _, streamed = drive(corridor, corridor_model, "full", "knn", 12, keep_decisions=False)
+    assert loop.decisions == [] and loop.periods == 12
+    assert [(d["t"], d["chosen"], d["rule"]) for d in streamed] == \
+        [(d["t"], d["chosen"], d["rule"]) for d in records]
+    assert list(loop.confidences) == loop.confidence_names == corridor.controllers
+    assert loop.controllers == corridor.library
+    assert loop.confidences == kept.confidences
+
+
+def test_loop_outlives_its_python_references(corridor_model_dir):
     # The loop keeps the scenario and the model alive (the C++ loop holds references to both).
-    loop = dtmr.RecoveryLoop(dtmr.Scenario.load(tiny_path), dtmr.Model.load(tiny_model_dir))
+    loop = dtmr.RecoveryLoop(dtmr.Scenario.load(CORRIDOR), dtmr.Model.load(corridor_model_dir))
     import gc
     gc.collect()
     ep = loop.run_episode(failure="wind", seed=1, duration=1.5)
-    assert len(ep) == 15
+    assert len(ep) == 15 and len(ep.decisions) == 15
 
 
-def test_a_loop_that_ran_an_episode_does_not_act(tiny, tiny_model):
-    loop = dtmr.RecoveryLoop(tiny, tiny_model)
+def test_a_loop_that_ran_an_episode_does_not_act(corridor, corridor_model):
+    loop = dtmr.RecoveryLoop(corridor, corridor_model)
     loop.run_episode(failure="wind", seed=1, duration=0.5)
     with pytest.raises(ValueError, match="ran an episode"):
-        loop.act(tiny.start, 0.0)
+        loop.act(corridor.start, 0.0)
+    with pytest.raises(ValueError, match="ran an episode"):
+        loop.notify_applied([0.0, 0.0])
 
 
-def test_concurrent_calls_on_one_loop_are_serialised(tiny, tiny_model):
+def test_concurrent_calls_on_one_loop_are_serialised(corridor, corridor_model):
     # act() releases the GIL; two threads on one loop must not race inside it.
     import threading
-    loop = dtmr.RecoveryLoop(tiny, tiny_model)
+    loop = dtmr.RecoveryLoop(corridor, corridor_model)
     errors = []
 
     def work(offset):
         try:
             for k in range(10):
-                loop.act(tiny.start, 0.1 * (2 * k + offset))
+                loop.act(corridor.start, 0.1 * (2 * k + offset))
         except Exception as e:          # pragma: no cover - reported below
             errors.append(e)
 

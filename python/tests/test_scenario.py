@@ -28,6 +28,13 @@ def test_loads_paper_sim(paper_sim):
     assert s.obstacle_names[2] == "pillar"
     assert s.robot["radius"] == 0.3 and np.isinf(s.robot["a_max"])
     assert s.recovery["gamma"] == 0.75 and s.recovery["safety_horizon"] == 2.5
+    assert 0 < s.recovery["plausible_alpha"] < 1 and 0 < s.recovery["false_alarm"] < 1
+    assert "boundary_radius" not in s.recovery
+    assert s.library == s.controllers + ["stop"]
+    t = s.training
+    assert t["episodes"] >= 1 and t["calibration_episodes"] >= 1
+    assert len(t["dwell"]) == len(t["stop_dwell"]) == len(t["onset"]) == 2
+    assert 0 <= t["stop_probability"] <= 1
     assert len(s.digest) == 64
     assert s.reference.shape[1] == 2
 
@@ -79,3 +86,11 @@ def test_invalid_map_is_an_input_error(tmp_path):
     with pytest.raises(dtmr.InputError) as info:
         dtmr.Scenario.load(write(tmp_path, text))
     assert "obstacles" in info.value.key
+
+
+def test_stop_is_a_reserved_controller_name(tmp_path):
+    text = TINY.read_text().replace("  cs: {type: mpc, model: steer",
+                                    "  stop: {type: mpc, model: steer", 1)
+    with pytest.raises(dtmr.InputError, match="stop") as info:
+        dtmr.Scenario.load(write(tmp_path, text))
+    assert info.value.file == str(tmp_path / "bad.yaml")

@@ -1,6 +1,8 @@
 # tiny.yaml (fixture of the Python tests): a short corridor with one bend and a pillar, two trained
 # failures, a 2 s horizon and 6 s training episodes, so that a model trains in seconds. The wind
-# pushes a robot that is not corrected towards the pillar at the bottom of the bend.
+# pushes a robot that is not corrected towards the pillar at the bottom of the bend. Two fit and two
+# calibration episodes per failure label: too few for the plausible sets at the scenario's
+# miscoverage (the loop refuses the model), enough at 0.5 (the tests say which).
 name: tiny
 description: Python test fixture; 10 m with one bend, wind and steering-loss failures.
 dt: 0.1
@@ -33,4 +35,4 @@ controllers:
 nominal_controller: c0
 noise: {process_xy: 0.01, process_theta: 0.005, measurement_xy: 0.01, measurement_theta: 0.005}
 recovery: {gamma: 0.75, eta_star: 0.25, p_meet_given_good: 0.8, p_meet_given_bad: 0.3, neighbors: 5, deviation_steps: 5, safety_horizon: 1.0}
-training: {episodes: 2, start_jitter_xy: 0.1, start_jitter_theta: 0.05, duration: 6.0}
+training: {episodes: 2, calibration_episodes: 2, start_jitter_xy: 0.1, start_jitter_theta: 0.05, duration: 6.0, dwell: [1.0, 3.0], onset: [0.0, 3.0]}
