@@ -7,9 +7,10 @@ paper's trajectory figure: the map, the reference, the uncorrected path (red), t
         --scenario tests/recovery/data/corridor.yaml --failure wind --out wind.png
 
 Runs headless (matplotlib's Agg backend). The model is trained on the scenario's fit and
-calibration episodes (--episodes, --calibration-episodes per failure label override them; the
-plausible sets need at least (1 - a) / a calibration windows per failure at miscoverage a, see
---plausible-alpha). --model DIR loads a model from `dtmr train` instead of training one.
+calibration episodes (--episodes, --calibration-episodes per failure label override them; at
+miscoverage a the plausible sets and the conformal tubes need at least (1 - a) / a calibration
+episodes per label, and training refuses fewer: see --plausible-alpha and --bounds max). --model
+DIR loads a model from `dtmr train` instead of training one.
 """
 import argparse
 import time

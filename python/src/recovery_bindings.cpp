@@ -189,6 +189,8 @@ std::shared_ptr<ModelHandle> TrainModel(ScenarioPtr s, int episodes, int calibra
   if (!o.bounds.IsValid(&why)) throw py::value_error(why);
   o.tree.max_depth = max_depth;
   o.tree.min_samples_leaf = min_samples_leaf;
+  // As `dtmr train`: a calibration split that can never reach the stated levels is refused.
+  recovery::RequireEnoughCalibration(s->scenario, o);
   ProgressRelay relay(progress);
   recovery::TrainingOptions run = o;
   run.progress = relay.Function();
@@ -408,8 +410,12 @@ label, never fitted on (the plausible-set calibration and the tubes' calibration
 scenario's training.calibration_episodes), in `threads` threads (0: all cores).
 bounds: the tube estimator of bounds.json, 'max', 'conformal' or 'joint-conformal' (all three
 are kept for the audit), alpha its miscoverage, frame 'axes' or 'plan-chord'; max_depth,
-min_samples_leaf: the tree's (the command line's defaults throughout). progress(done, total) is
-called from this thread as jobs finish. The model does not depend on `threads`. Releases the
+min_samples_leaf: the tree's (the command line's defaults throughout). As `dtmr train`, raises
+dtmr.InputError before any episode runs when the calibration episodes per label cannot reach the
+plausible sets' level (recovery.plausible_alpha) or the conformal tubes' alpha (at least
+(1 - a) / a; its key names the command line's flag), or when joint-conformal tubes meet training
+segments that never outlast the horizon. progress(done, total) is called from this thread as
+jobs finish. The model does not depend on `threads`. Releases the
 GIL; returns a dtmr.Model equal to what `dtmr train` writes for the same arguments.)doc");
 }
 

@@ -65,11 +65,11 @@ def paper_sim():
     return dtmr.Scenario.load(SOURCE_DIR / "scenarios" / "paper_sim.yaml")
 
 
-# Two fit and two calibration episodes per label: a model in seconds, calibrated too thinly for
-# the scenario's plausible-set miscoverage, so the tiny model's loops run at TINY_ALPHA. The max
-# tubes: with so few episodes some controller-failure pair has no calibration plan, and the
-# joint-conformal bounds.json that `dtmr train` then writes has an empty scale for that pair,
-# which the strict loader refuses (reach/deviation_bounds.cpp; reported to the lead).
+# Two fit and two calibration episodes per label: a model in seconds, calibrated for tiny.yaml's
+# plausible-set miscoverage TINY_ALPHA = 0.5 only. The max tubes: conformal ones need more
+# calibration episodes for any useful alpha, and with so few episodes some controller-failure
+# pair has no calibration plan at all (the joint-conformal bounds.json then has an empty scale for
+# that pair, which the strict loader refuses: reach/deviation_bounds.cpp, reported to the lead).
 TRAIN_ARGS = dict(episodes=2, calibration_episodes=2, seed=7, bounds="max")
 TINY_ALPHA = 0.5
 

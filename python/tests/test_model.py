@@ -157,7 +157,7 @@ def test_train_options_and_progress(tiny):
         raise RuntimeError("stop")
 
     with pytest.raises(RuntimeError, match="stop"):
-        dtmr.train(tiny, threads=2, progress=fail, **small)
+        dtmr.train(tiny, threads=2, progress=fail, bounds="max", **small)
     assert len(calls) == 1          # later calls are skipped after the exception
     calls.clear()
     m = dtmr.train(tiny, threads=2, bounds="conformal", alpha=0.5, frame="plan-chord",
@@ -165,13 +165,21 @@ def test_train_options_and_progress(tiny):
     done, total = calls[-1]
     assert done == total >= 6 and m.bounds_estimator == "conformal"
     assert m.bounds_frame == "plan-chord" and m.bounds_alpha == 0.5
-    default = dtmr.train(tiny, threads=2, **small)
-    assert default.bounds_estimator == "joint-conformal" and default.bounds_alpha == 0.05
+    # As `dtmr train`: calibration too small for a stated level is refused before any episode
+    # (the joint-conformal tubes' default alpha 0.05 needs 19 episodes per label, the
+    # scenario's plausible_alpha 0.5 one).
+    with pytest.raises(dtmr.InputError, match="alpha") as info:
+        dtmr.train(tiny, **small)
+    assert info.value.key == "--alpha" and "19" in info.value.reason
+    with pytest.raises(dtmr.InputError, match="plausible_alpha"):
+        dtmr.train(dtmr.Scenario.parse(TINY.read_text().replace("plausible_alpha: 0.5",
+                                                                "plausible_alpha: 0.05")),
+                   bounds="max", **small)
     with pytest.raises(ValueError, match="axis-aligned"):
         dtmr.reach.reachable_set_for(tiny, m, "c0", "wind", np.zeros((tiny.horizon_steps + 1, 3)))
 
 
 def test_train_releases_the_gil(tiny):
-    ticks, seconds = ticks_during(lambda: dtmr.train(tiny, threads=1, seed=3))
+    ticks, seconds = ticks_during(lambda: dtmr.train(tiny, threads=1, seed=3, bounds="max"))
     assert seconds > 0.3, "the call is too short to tell"
     assert ticks >= 10, f"{ticks} ticks during a {seconds:.2f} s call"

@@ -144,9 +144,9 @@ def test_policy_none_and_bad_options(corridor, corridor_model, tiny, tiny_model)
         dtmr.RecoveryLoop(corridor, corridor_model, plausible_alpha=1.5)
     with pytest.raises(ValueError, match="needs a model"):
         dtmr.run(corridor, None, policy="full")
-    # Too few calibration windows for the scenario's miscoverage: refused, naming the file.
+    # Too few calibration windows for the miscoverage: refused, naming the file.
     with pytest.raises(dtmr.InputError, match="calibration") as info:
-        dtmr.RecoveryLoop(tiny, tiny_model)
+        dtmr.RecoveryLoop(tiny, tiny_model, plausible_alpha=0.05)
     assert info.value.file.endswith("calibration.json")
     loop = dtmr.RecoveryLoop(corridor, corridor_model)
     with pytest.raises(ValueError, match="before the first act"):
