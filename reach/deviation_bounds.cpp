@@ -388,6 +388,14 @@ DeviationBounds DeviationBounds::Estimate(const DeviationRecorder& fit,
       EstimateMax(fs, cs, &b);
       if (fs) AddCounts(*fs, &b);
       if (cs) AddCounts(*cs, &b);
+    } else if (!cs && options.estimator == Estimator::kJointConformal) {
+      // No calibration episode of the pair: no scores, so unbounded, with the fit's scale (the
+      // file has the same fields for every pair).
+      DeviationRecorder::Scores none;
+      none.max.assign(out.horizon_steps_ + 1, {-1.0, -1.0});
+      none.samples.assign(out.horizon_steps_ + 1, 0);
+      EstimateJoint(fs, none, options, &b);
+      AddCounts(*fs, &b);
     } else if (!cs) {
       // No calibration episode of the pair: unbounded.
       b.sigma_x.assign(out.horizon_steps_ + 1, kInf);

@@ -199,6 +199,21 @@ TEST(DeviationBounds, JointConformalNeedsEnoughCalibrationEpisodes) {
   EXPECT_THROW(DeviationBounds::Estimate(cal, o), std::invalid_argument);
 }
 
+// A pair seen only in the fit episodes is unbounded and still a well-formed pair of bounds.json.
+TEST(DeviationBounds, JointConformalPairWithoutCalibrationRoundTrips) {
+  SyntheticPlans gen(4);
+  DeviationRecorder fit(6), cal(6);
+  for (int e = 0; e < 5; ++e) gen.Episode(&fit, 2);
+  BoundsOptions o;
+  o.estimator = Estimator::kJointConformal;
+  const auto b = DeviationBounds::Estimate(fit, cal, o);
+  ASSERT_EQ(b.pairs().size(), 1u);
+  EXPECT_FALSE(b.pairs()[0].Bounded());
+  EXPECT_EQ(b.pairs()[0].scale_x.size(), 7u);
+  const std::string text = b.ToJson();
+  EXPECT_EQ(DeviationBounds::FromJson(text, "b.json").ToJson(), text);
+}
+
 TEST(DeviationBounds, JointConformalJsonRoundTripAndReLevel) {
   SyntheticPlans gen(5);
   DeviationRecorder fit(6, TubeFrame::kPlanChord), cal(6, TubeFrame::kPlanChord);
