@@ -14,6 +14,7 @@
 #include "common/input_error.hpp"
 #include "common/parallel.hpp"
 #include "common/throw.hpp"
+#include "common/version.hpp"
 #include "recovery/model.hpp"
 #include "sim/controller_factory.hpp"
 #include "sim/random.hpp"
@@ -325,7 +326,7 @@ void WriteModel(const std::filesystem::path& dir, const sim::Scenario& scenario,
   nlohmann::json m;
   m["format"] = "dtmr-model";
   m["version"] = 2;
-  m["dtmr_version"] = "0.2.0";
+  m["dtmr_version"] = Version();
   m["scenario"] = scenario.name;
   m["scenario_file"] = scenario.file;
   m["scenario_digest"] = scenario.digest;
