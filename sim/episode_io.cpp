@@ -87,6 +87,7 @@ nlohmann::json SummaryJson(const Scenario& scenario, const EpisodeResult& r) {
   j["min_clearance"] = r.min_clearance;
   j["mean_tracking_error"] = r.mean_tracking_error;
   j["mean_path_error"] = r.mean_path_error;
+  if (!scenario.goal) j["lap_path_errors"] = r.lap_path_errors;
   j["fail_safe_steps"] = r.fail_safe_steps;
   j["unusable_plans"] = r.unusable_plans;
   j["steps"] = r.steps.size();

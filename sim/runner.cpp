@@ -37,6 +37,39 @@ double ChordMargin(double h, double v_max, double omega_max) {
   return h * h * v_max * omega_max / 8.0;
 }
 
+namespace {
+
+// Sums of the cross-track error per lap of a closed reference (one bucket per lap started).
+class LapPathErrors {
+ public:
+  explicit LapPathErrors(double lap_length) : lap_length_(lap_length) {}
+  void Add(double progress, double error) {
+    const auto lap = static_cast<std::size_t>(std::floor(progress / lap_length_));
+    if (lap >= sums_.size()) {
+      sums_.resize(lap + 1, 0.0);
+      counts_.resize(lap + 1, 0);
+    }
+    sums_[lap] += error;
+    ++counts_[lap];
+  }
+  // The means of the laps completed by `progress`.
+  std::vector<double> Completed(double progress) const {
+    const auto done = static_cast<std::size_t>(std::floor(progress / lap_length_));
+    std::vector<double> means;
+    for (std::size_t i = 0; i < std::min(done, sums_.size()); ++i) {
+      if (counts_[i] > 0) means.push_back(sums_[i] / counts_[i]);
+    }
+    return means;
+  }
+
+ private:
+  double lap_length_;
+  std::vector<double> sums_;
+  std::vector<long> counts_;
+};
+
+}  // namespace
+
 EpisodeResult RunEpisode(const Scenario& scenario, Policy& policy, const EpisodeOptions& options) {
   const mpc::FailureModel failure = scenario.ModelOf(options.failure);
   const mpc::State start = options.use_start_override ? options.start : scenario.start;
@@ -62,6 +95,7 @@ EpisodeResult RunEpisode(const Scenario& scenario, Policy& policy, const Episode
   const int max_steps = static_cast<int>(std::floor(duration / scenario.dt + 1e-9));
   const auto& ref = scenario.reference;
   const double goal_length = scenario.goal ? ref.length() : scenario.laps * ref.length();
+  LapPathErrors laps(ref.length());
 
   for (int k = 0; k < max_steps; ++k) {
     const double t = plant.time();
@@ -101,15 +135,20 @@ EpisodeResult RunEpisode(const Scenario& scenario, Policy& policy, const Episode
     const auto r = ref.At(t);
     sum_track += std::hypot(rec.state[0] - r.x, rec.state[1] - r.y);
     const geometry::Point2 p{rec.state[0], rec.state[1]};
-    const auto q = ref.PointAt(progress.Update(p));
-    sum_path += std::hypot(p.x - q.x, p.y - q.y);
+    const double s = progress.Update(p);
+    const auto q = ref.PointAt(s);
+    const double path_error = std::hypot(p.x - q.x, p.y - q.y);
+    sum_path += path_error;
+    if (!scenario.goal) laps.Add(s, path_error);
     result.steps.push_back(std::move(rec));
     if (options.on_step) options.on_step(plant.time());
     if (result.collided) break;
     const mpc::State& x = plant.state();
-    const bool done = scenario.goal ? std::hypot(x[0] - scenario.goal->x,
-                                                 x[1] - scenario.goal->y) <= scenario.goal_tolerance
-                                    : progress.progress() >= goal_length - scenario.goal_tolerance;
+    const bool done =
+        scenario.goal
+            ? std::hypot(x[0] - scenario.goal->x, x[1] - scenario.goal->y) <=
+                  scenario.goal_tolerance
+            : scenario.laps > 0 && progress.progress() >= goal_length - scenario.goal_tolerance;
     if (done) {
       result.reached_goal = true;
       result.time_to_goal = plant.time();
@@ -120,6 +159,11 @@ EpisodeResult RunEpisode(const Scenario& scenario, Policy& policy, const Episode
   const double n = std::max<std::size_t>(1, result.steps.size());
   result.mean_tracking_error = sum_track / n;
   result.mean_path_error = sum_path / n;
+  // A patrol that finished its `laps` within the goal tolerance has completed its last lap.
+  if (!scenario.goal) {
+    result.lap_path_errors =
+        laps.Completed(result.reached_goal ? goal_length : progress.progress());
+  }
   return result;
 }
 

@@ -1,7 +1,8 @@
 #pragma once
 // The closed-loop runner: a policy (a fixed controller, or the recovery loop) drives the plant;
 // collisions are detected continuously along the fine RK4 path; the episode stops on collision,
-// on reaching the goal (or finishing the patrol laps), or at the scenario's duration.
+// on reaching the goal (or finishing the patrol's `laps`), or at the scenario's duration (a patrol
+// without `laps` has no goal and always runs for the duration unless it collides).
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -94,6 +95,10 @@ struct EpisodeResult {
   double min_clearance = 0;        // min over the fine path of (clearance - radius)
   double mean_tracking_error = 0;  // mean distance to the time-indexed reference
   double mean_path_error = 0;      // mean distance to the reference path (cross-track)
+  // Patrols only: the mean cross-track error of each completed lap, in order. Lap i holds the
+  // periods whose path progress (sim/reference_clock.hpp) lies in [i L, (i + 1) L), L the lap
+  // length; it is complete once the progress reaches (i + 1) L.
+  std::vector<double> lap_path_errors;
   int fail_safe_steps = 0;
   int unusable_plans = 0;
   double end_time = 0;

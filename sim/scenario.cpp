@@ -423,7 +423,8 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& file) {
     if (!(ax[0] > 0 && ax[1] > 0)) r.Fail(ref["semi_axes"], "reference.semi_axes", "must be > 0");
     const double rotation = ref["rotation"] ? r.Number(ref["rotation"], "reference.rotation") : 0.0;
     const double period = r.Positive(ref["period"], "reference.period");
-    s.laps = ref["laps"] ? r.Positive(ref["laps"], "reference.laps") : 1.0;
+    // Without `laps` the patrol has no goal: it lasts the scenario's duration.
+    s.laps = ref["laps"] ? r.Positive(ref["laps"], "reference.laps") : 0.0;
     // The patrol starts at the ellipse point nearest to the start.
     const double phase =
         std::atan2((s.start[1] - c.y) / ax[1], (s.start[0] - c.x) / ax[0]) - rotation;

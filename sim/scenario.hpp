@@ -96,7 +96,7 @@ struct Scenario {
   mpc::State start = mpc::State::Zero();
   std::optional<geometry::Point2> goal;  // open task; absent for a patrol
   double goal_tolerance = 0.3;
-  double laps = 0.0;  // patrol: laps to complete
+  double laps = 0.0;  // patrol: laps to complete; 0: no goal, the patrol lasts `duration`
   mpc::Reference reference = mpc::Reference::Path({{0, 0}, {1, 0}}, 1.0);
   geometry::Map map = geometry::Map::Create({{0, 0}, {1, 0}, {0, 1}}, {});
   std::vector<std::string> obstacle_names;

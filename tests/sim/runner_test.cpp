@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <filesystem>
 
 #include "common/atomic_file.hpp"
@@ -272,6 +273,41 @@ controllers:
     EXPECT_NE(std::string(e.what()).find("plans.csv:3: key 'k'"), std::string::npos) << e.what();
   }
   std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace dtmr::sim
+
+namespace dtmr::sim {
+namespace {
+
+// A patrol without `laps` has no goal: it runs for the duration, and each completed lap reports
+// its own mean cross-track error. The robot drives a circle of radius 1.25 about the centre of a
+// unit-circle reference, so every lap's path error is 0.25 m; 20 s at 1 rad/s is 3.18 laps.
+TEST(RunnerTest, APatrolReportsThePathErrorOfEachCompletedLap) {
+  const Scenario s = ParseScenario(R"(
+dt: 0.1
+horizon: 0.1
+duration: 20
+robot: {radius: 0.05, v_max: 2.0, omega_max: 2.0}
+start: [1.25, 0, 1.5707963267948966]
+reference: {type: ellipse, center: [0, 0], semi_axes: [1, 1], period: 6.283185307179586}
+workspace: [[-2, -2], [2, -2], [2, 2], [-2, 2]]
+controllers:
+  c0: {type: pure_pursuit, model: nominal}
+)",
+                                   "patrol.yaml");
+  ASSERT_FALSE(s.goal.has_value());
+  ConstantPolicy policy(mpc::Input(1.25, 1.0));
+  const EpisodeResult r = RunEpisode(s, policy, {});
+  EXPECT_FALSE(r.collided);
+  EXPECT_FALSE(r.reached_goal);
+  EXPECT_NEAR(r.end_time, 20.0, 1e-9);
+  ASSERT_EQ(r.lap_path_errors.size(), 3u);
+  for (const double e : r.lap_path_errors) EXPECT_NEAR(e, 0.25, 1e-3);
+  const auto json = SummaryJson(s, r);
+  ASSERT_TRUE(json.contains("lap_path_errors"));
+  EXPECT_EQ(json["lap_path_errors"].size(), 3u);
 }
 
 }  // namespace
