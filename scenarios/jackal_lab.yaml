@@ -1,35 +1,44 @@
 # jackal_lab.yaml: the paper's first hardware experiment, in simulation. A Clearpath Jackal in a
 # 7 m x 5 m motion-capture lab drives from (-2.5, 0) to (2.5, 0) around a table; the MPC runs at
 # 10 Hz with a 3 s horizon. Failures: 10%, 20% and 30% steering loss (the angular velocity input
-# is scaled, as the paper injected them). The turn rate is limited to 0.6 rad/s so the climb over
-# the table needs most of it; uncorrected steering loss cuts the clearance to the table and
-# cabinet (the replanning NMPC compensates part of it, see docs/scenarios.md).
+# is scaled, as the paper injected them).
+# The robot runs at 0.8 m/s with the lab's gentle speed ramp (a_max 0.25 m/s^2: braking from
+# 0.8 m/s takes 1.3 m) and a turn-rate limit of 0.8 rad/s, so the nominal turn radius at speed is
+# 1.0 m. The designed effect: the route runs straight at the table's west face and turns north
+# 0.42 m before it (0.12 m beyond the footprint). Uncorrected, a 30% steering loss (s30) leaves
+# the robot a turn radius of 1.4 m at speed; the nominal NMPC (c0) believes it can make the bend,
+# finds out in the bend, and braking does not stop it before it reaches the table's west face
+# (the paper: "without our approach, the robot collides with an obstacle"). The controller that
+# knows the loss (c3) slows down before the bend and passes.
 name: jackal_lab
 description: >-
-  Jackal lab run from (-2.5, 0) to (2.5, 0) around a table between two cabinets; failures of
-  10%, 20% and 30% steering loss.
+  Jackal lab run from (-2.5, 0) to (2.5, 0) north around a table between two cabinets; failures
+  of 10%, 20% and 30% steering loss.
 dt: 0.1
 horizon: 3.0
 duration: 45.0
 substeps: 10
-robot: {radius: 0.3, v_max: 0.6, omega_max: 0.6}
+robot: {radius: 0.3, v_max: 1.0, omega_max: 0.8, a_max: 0.25, alpha_max: 1.5}  # lab limits
 start: [-2.5, 0.0, 0.0]
 goal: [2.5, 0.0]
 goal_tolerance: 0.2
-reference_speed: 0.5
-waypoints: [[-1.6, 0.0], [-0.8, 1.0], [0.8, 1.0], [1.6, 0.0]]
+reference_speed: 0.8
+waypoints: [[-0.5, 0.0], [-0.5, 1.5], [1.5, 1.5], [1.5, 0.0]]
 workspace: [[-3.5, -2.5], [3.5, -2.5], [3.5, 2.5], [-3.5, 2.5]]
 obstacles:
   - name: table
-    purpose: blocks the straight line; the route climbs over it, and a robot that turns too little
-      on the climb clips its near corner
-    polygon: [[-0.7, -1.2], [0.7, -1.2], [0.7, 0.1], [-0.7, 0.1]]
+    purpose: the designed obstacle; the route turns north 0.42 m before its west face, so a robot
+      that cannot make the bend at speed (s30 under c0) runs into that face; the route then runs
+      along its top (0.42 m above it) and descends 0.42 m past its east face
+    polygon: [[-0.08, -1.2], [1.08, -1.2], [1.08, 1.08], [-0.08, 1.08]]
+  - name: cabinet east
+    purpose: stands 0.75 m east of the descent to the goal; a robot that runs wide out of the bend
+      at (1.5, 1.5) heads at it
+    polygon: [[2.25, 0.45], [2.9, 0.45], [2.9, 2.5], [2.25, 2.5]]
   - name: cabinet north
-    purpose: bounds the route above the table; overshooting the top of the climb hits it
-    polygon: [[-0.5, 1.75], [0.5, 1.75], [0.5, 2.5], [-0.5, 2.5]]
-  - name: bin
-    purpose: stands beside the descent towards the goal
-    polygon: [[1.9, 0.55], [2.5, 0.55], [2.5, 1.1], [1.9, 1.1]]
+    purpose: stands 0.75 m above the top run; a robot that runs wide out of the climb at
+      (-0.5, 1.5) heads at it
+    polygon: [[-1.5, 2.25], [0.3, 2.25], [0.3, 2.5], [-1.5, 2.5]]
 failure_onset: 1.0
 failures:
   s10: {type: steering_loss, fraction: 0.1}
@@ -38,7 +47,7 @@ failures:
 controllers:
   # One NMPC per failure model (docs/mpc.md). The controllers tuned for a degraded robot keep a
   # wider margin from obstacles than the nominal one, which leaves room for their reachable sets.
-  c0: {type: mpc, model: nominal, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5, safety_margin: 0.03}}
+  c0: {type: mpc, model: nominal, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5, safety_margin: 0.05}}
   c1: {type: mpc, model: s10, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5, safety_margin: 0.2}}
   c2: {type: mpc, model: s20, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5, safety_margin: 0.2}}
   c3: {type: mpc, model: s30, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5, safety_margin: 0.2}}

@@ -1,37 +1,66 @@
 # paper_sim.yaml: the simulation case study of Peddi & Bezzo (start (0,0), goal (25,0)).
 #
-# A cluttered corridor: the reference weaves through a chicane of blocks attached to the walls.
-# The turns need most of the robot's turn rate, so a robot whose steering is degraded and is
-# not corrected runs wide out of a turn and into a block or a wall (the paper's red path).
+# A corridor of right-angle bends: the route descends into a lower passage under the upper block,
+# climbs through a narrow gap between the upper and the lower block, runs along the top and drops
+# back to the goal. The robot is heavy (a_max 0.4 m/s^2: braking from the reference speed
+# 1.2 m/s takes 1.8 m) and the bends need most of its turn rate at that speed (nominal turn
+# radius 1.2 m). The designed effect (the paper's story is f1):
+# - f1 (speed-dependent steering loss, omega_e = omega (1 - 0.6 v): 28% of the steering left at
+#   1.2 m/s, 70% at 0.5 m/s). The nominal NMPC c0 believes it can take the bends at speed; it
+#   finds out too late, runs wide out of the descent at (6,-3) and, braking, hits the ledge (the
+#   paper's red path; in a few seeds already the upper block's west face in the first bend). c5
+#   (tuned for f5, 10% loss: the tree's early confusion) slows a little for the descent, but runs
+#   wide out of the bend at (12,-3) into the lower block's west face (the magenta path). c1
+#   knows that slowing down restores steering: it brakes before each bend and passes (the blue
+#   path); its margin is derived for every steering failure with at least its
+#   own steering (nominal, f5, f2, f1), so it is the controller safe for the whole plausible set.
+# - unknown (20% loss, untrained, between f5 and f2) and f2 (30%): the same bend; the nominal
+#   robot runs wide into the ledge. f5 (10%) is mild enough for c0 to pass, and c2 (tuned for
+#   30%) already slows down enough to pass under f1.
+# - f4 (wind pushing south at 0.45 m/s) drives the uncorrected robot into the ledge as well; c4
+#   leans into the wind. f3 (icy spin) the nominal NMPC absorbs; c3 counters it too.
+# Obstacle margins (safety_margin) are each controller's own, not one uniform number: the largest
+# across-track deviation of its plans over the safety horizon under every failure it is meant for
+# (scripts/derive_margins.py; its rule is in its header). Derived with `--seeds 6 --start 0.05
+# --iterate 2` on this map at reference speed 1.0 m/s with a wider gap and a lower ledge; see
+# benchmarks/RESULTS.md for the check on this map.
 name: paper_sim
 description: >-
-  Cluttered corridor, 25 m from (0,0) to (25,0) through a chicane; five trained failures
-  (f1 speed-dependent steering loss, f2 30% steering loss, f3 icy spin, f4 wind bias, f5 10%
+  Corridor of right-angle bends, 25 m from (0,0) to (25,0); five trained failures (f1
+  speed-dependent steering loss, f2 30% steering loss, f3 icy spin, f4 wind bias, f5 10%
   steering loss) and an untrained `unknown` 20% steering loss between f2 and f5.
 dt: 0.1
 horizon: 5.0          # MPC horizon [s] (N = 50 steps), as in the paper
 duration: 60.0
 substeps: 10          # RK4 sub-steps of the plant per control period
-robot: {radius: 0.3, v_max: 1.5, omega_max: 1.0}
+robot: {radius: 0.3, v_max: 1.5, omega_max: 1.0, a_max: 0.4, alpha_max: 2.0}  # a heavy platform
 start: [0.0, 0.0, 0.0]
 goal: [25.0, 0.0]
 goal_tolerance: 0.4
-reference_speed: 1.0
-waypoints: [[5.0, 0.0], [8.0, -2.5], [12.0, -2.5], [15.0, 2.5], [19.0, 2.5], [22.0, 0.0]]
+reference_speed: 1.2   # the bends need omega = 1 = omega_max at this speed
+waypoints: [[6.0, 0.0], [6.0, -3.0], [12.0, -3.0], [12.0, 3.0], [19.0, 3.0], [19.0, 0.0]]
 workspace: [[-2.0, -5.0], [27.0, -5.0], [27.0, 5.0], [-2.0, 5.0]]
 obstacles:
   - name: upper block
-    purpose: hangs from the top wall and forces the route down into the first bend
-    polygon: [[7.5, -1.0], [11.5, -1.0], [11.5, 5.0], [7.5, 5.0]]
+    purpose: hangs from the top wall; the route descends along its west face (x = 7, 0.7 m from
+      the route's centre line) and runs under it; a robot that runs wide out of the first bend
+      at (6,0) comes close to that face
+    polygon: [[7.0, -1.8], [11.3, -1.8], [11.3, 5.0], [7.0, 5.0]]
   - name: lower block
-    purpose: rises from the bottom wall; a robot that runs wide out of the climb hits its face
-    polygon: [[15.5, -5.0], [19.5, -5.0], [19.5, 1.2], [15.5, 1.2]]
-  - name: pillar
-    purpose: narrows the bottom of the first bend; a robot pushed or drifting down hits it
-    polygon: [[8.5, -5.0], [11.5, -5.0], [11.5, -3.2], [8.5, -3.2]]
-  - name: goal post
-    purpose: a post just before the goal on the upper side
-    polygon: [[22.5, 1.6], [23.5, 1.6], [23.5, 2.6], [22.5, 2.6]]
+    purpose: rises from the bottom wall; with the upper block it leaves a 1.4 m gap for the
+      climb at x = 12 (0.4 m each side of the robot); running wide out of the bend at (12,-3)
+      heads straight at its west face (f1 under c5)
+    polygon: [[12.7, -5.0], [18.0, -5.0], [18.0, 1.8], [12.7, 1.8]]
+  - name: ledge
+    purpose: the designed obstacle; it stands 0.48 m below the lower passage at the bend (6,-3),
+      so the nominal robot passes it with 0.07 m to spare while a robot that cannot turn at speed
+      (f1, f2, unknown under c0) or is pushed south (f4 under c0) runs wide out of the descent
+      into it
+    polygon: [[4.5, -5.0], [8.0, -5.0], [8.0, -3.48], [4.5, -3.48]]
+  - name: post
+    purpose: hangs from the top wall beyond the top run; a robot that runs wide out of the bend at
+      (19,3) meets it
+    polygon: [[20.0, 1.0], [21.0, 1.0], [21.0, 5.0], [20.0, 5.0]]
 failure_onset: 2.0
 failures:
   f1: {type: speed_steering_loss, gain: 0.6}     # omega_e = omega (1 - 0.6 v)
@@ -42,12 +71,12 @@ failures:
   unknown: {type: steering_loss, fraction: 0.2, train: false}
 controllers:
   # One NMPC per failure model (docs/mpc.md); params map 1:1 to mpc::TrackingOptions/SqpOptions.
-  c0: {type: mpc, model: nominal, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5, safety_margin: 0.05}}
-  c1: {type: mpc, model: f1, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5, safety_margin: 0.3}}
-  c2: {type: mpc, model: f2, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5, safety_margin: 0.3}}
-  c3: {type: mpc, model: f3, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5, safety_margin: 0.3}}
-  c4: {type: mpc, model: f4, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5, safety_margin: 0.3}}
-  c5: {type: mpc, model: f5, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5, safety_margin: 0.3}}
+  c0: {type: mpc, model: nominal, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5, safety_margin: 0.06}}
+  c1: {type: mpc, model: f1, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5, safety_margin: 0.28}}
+  c2: {type: mpc, model: f2, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5, safety_margin: 0.19}}
+  c3: {type: mpc, model: f3, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5, safety_margin: 0.09}}
+  c4: {type: mpc, model: f4, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5, safety_margin: 0.45}}
+  c5: {type: mpc, model: f5, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5, safety_margin: 0.08}}
   pp: {type: pure_pursuit, model: nominal}
 nominal_controller: c0
 noise: {process_xy: 0.01, process_theta: 0.005, measurement_xy: 0.01, measurement_theta: 0.005}

@@ -4,9 +4,11 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 
 #include "common/atomic_file.hpp"
 #include "common/input_error.hpp"
+#include "geometry/clearance.hpp"
 #include "sim/controller_factory.hpp"
 #include "sim/episode_io.hpp"
 #include "sim/scenario.hpp"
@@ -308,6 +310,55 @@ controllers:
   const auto json = SummaryJson(s, r);
   ASSERT_TRUE(json.contains("lap_path_errors"));
   EXPECT_EQ(json["lap_path_errors"].size(), 3u);
+}
+
+}  // namespace
+}  // namespace dtmr::sim
+
+namespace dtmr::sim {
+namespace {
+
+// The least distance from `p` to the boundary of obstacle `name` of `s`.
+double DistanceToObstacle(const Scenario& s, const std::string& name, const geometry::Point2& p) {
+  for (std::size_t i = 0; i < s.obstacle_names.size(); ++i) {
+    if (s.obstacle_names[i] != name) continue;
+    const auto& poly = s.map.obstacles()[i];
+    double d = std::numeric_limits<double>::infinity();
+    for (std::size_t j = 0; j < poly.size(); ++j) {
+      d = std::min(d, geometry::PointSegmentDistance(p, poly[j], poly[(j + 1) % poly.size()]));
+    }
+    return d;
+  }
+  ADD_FAILURE() << "no obstacle named " << name;
+  return 0;
+}
+
+// The designed phenomenon of scenarios/paper_sim.yaml (its header comment): under f1 the nominal
+// NMPC c0 cannot take the bend at (6,-3) at speed and runs into the ledge; c1, tuned for f1,
+// slows down before the bends and reaches the goal. benchmarks/RESULTS.md has the rates over 50
+// seeds; this checks a few.
+TEST(RunnerTest, PaperSimF1DrivesTheNominalControllerIntoTheLedgeAndTheMatchedOneThrough) {
+  const Scenario s = LoadScenario(std::string(DTMR_SOURCE_DIR) + "/scenarios/paper_sim.yaml");
+  for (const std::uint64_t seed : {1u, 2u}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    EpisodeOptions o;
+    o.failure = "f1";
+    o.onset = s.failure_onset;
+    o.seed = seed;
+    auto c0 = MakeController(s, "c0");
+    FixedControllerPolicy nominal(*c0, s.reference);
+    const EpisodeResult uncorrected = RunEpisode(s, nominal, o);
+    ASSERT_TRUE(uncorrected.collided);
+    // The impact is on the ledge: the footprint's centre is one radius (plus the chord
+    // tolerance) from it.
+    EXPECT_LT(DistanceToObstacle(s, "ledge", uncorrected.collision_point), s.robot.radius + 0.05);
+    auto c1 = MakeController(s, "c1");
+    FixedControllerPolicy matched(*c1, s.reference);
+    const EpisodeResult corrected = RunEpisode(s, matched, o);
+    EXPECT_FALSE(corrected.collided);
+    EXPECT_TRUE(corrected.reached_goal);
+    EXPECT_GT(corrected.min_clearance, 0.1);
+  }
 }
 
 }  // namespace
