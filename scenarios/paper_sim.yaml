@@ -22,8 +22,8 @@
 # Obstacle margins (safety_margin) are each controller's own, not one uniform number: the largest
 # across-track deviation of its plans over the safety horizon under every failure it is meant for
 # (scripts/derive_margins.py; its rule is in its header). Derived with `--seeds 6 --start 0.05
-# --iterate 2` on this map at reference speed 1.0 m/s with a wider gap and a lower ledge; see
-# benchmarks/RESULTS.md for the check on this map.
+# --iterate 2` on this map at reference speed 1.0 m/s with a 2 m gap and the ledge 7 cm lower,
+# not re-derived on the final map (benchmarks/RESULTS.md).
 name: paper_sim
 description: >-
   Corridor of right-angle bends, 25 m from (0,0) to (25,0); five trained failures (f1
@@ -45,10 +45,11 @@ obstacles:
     purpose: hangs from the top wall; the route descends along its west face (x = 7, 0.7 m from
       the route's centre line) and runs under it; a robot that runs wide out of the first bend
       at (6,0) comes close to that face
-    polygon: [[7.0, -1.8], [11.3, -1.8], [11.3, 5.0], [7.0, 5.0]]
+    polygon: [[7.0, -1.8], [11.1, -1.8], [11.1, 5.0], [7.0, 5.0]]
   - name: lower block
-    purpose: rises from the bottom wall; with the upper block it leaves a 1.4 m gap for the
-      climb at x = 12 (0.4 m each side of the robot); running wide out of the bend at (12,-3)
+    purpose: rises from the bottom wall; with the upper block it leaves a 1.6 m gap for the
+      climb (x = 11.1 .. 12.7; the route at x = 12 leaves 0.6 m and 0.4 m beside the robot, room
+      for c4's 0.45 m margin); running wide out of the bend at (12,-3)
       heads straight at its west face (f1 under c5)
     polygon: [[12.7, -5.0], [18.0, -5.0], [18.0, 1.8], [12.7, 1.8]]
   - name: ledge

@@ -96,6 +96,9 @@ EpisodeResult RunEpisode(const Scenario& scenario, Policy& policy, const Episode
   const auto& ref = scenario.reference;
   const double goal_length = scenario.goal ? ref.length() : scenario.laps * ref.length();
   LapPathErrors laps(ref.length());
+  // The robot starts at rest: the first plan's input must respect the acceleration limits from
+  // (0, 0), as the plant's clamp does (mpc::MpcController::NotifyApplied).
+  policy.NotifyApplied(plant.applied());
 
   for (int k = 0; k < max_steps; ++k) {
     const double t = plant.time();

@@ -55,7 +55,11 @@ TEST(ClosedLoopTest, NominalMpcReachesTheGoalOnPaperSim) {
   EXPECT_GT(run.result.min_clearance, 0.0);
   EXPECT_EQ(run.result.unusable_plans, 0);
   EXPECT_LT(run.result.mean_path_error, 0.1);
-  EXPECT_LT(run.result.mean_tracking_error, 0.3);
+  // The tracking error is to the time-indexed reference, which does not wait: a robot that starts
+  // at rest and accelerates at a_max to the reference speed v falls v^2 / (2 a_max) behind it for
+  // good (1.8 m on paper_sim), and slows further in the bends.
+  const double v_ref = s.reference.At(0.0).v;
+  EXPECT_LT(run.result.mean_tracking_error, v_ref * v_ref / (2 * s.robot.a_max) + 0.3);
   // The plant applies the commanded input (inside the limits) and the predictions are the
   // model rollout of the plan's inputs. The applied input may differ from plan.inputs[0] only
   // where the plant clamps, which it never needs to here.
@@ -81,8 +85,8 @@ TEST(ClosedLoopTest, MatchedControllersTrackBetterThanTheNominalOne) {
 
 // On a narrowed copy of the map (tests/mpc/data/narrow_sim.yaml) running wide is fatal: the
 // nominal NMPC, which does not model the wind, is pushed into the pillar at the first bend; the
-// wind-matched one reaches the goal. (On paper_sim.yaml itself the nominal NMPC reaches the goal
-// under every failure: feedback and the obstacle constraints absorb the model error there.)
+// wind-matched one reaches the goal. (scenarios/paper_sim.yaml shows the same effect for its own
+// failures; tests/sim/runner_test.cpp checks its designed one, f1.)
 TEST(ClosedLoopTest, MatchedControllerReachesTheGoalWhereTheNominalOneCollides) {
   const Scenario s = LoadScenario(std::string(DTMR_SOURCE_DIR) + "/tests/mpc/data/narrow_sim.yaml");
   for (std::uint64_t seed : {1, 2, 3}) {
@@ -128,8 +132,10 @@ TEST(ClosedLoopTest, BackEndsGiveTheSameClosedLoop) {
     for (std::size_t k = 0; k < paths[0].size(); ++k) {
       gap = std::max(gap, (paths[i][k].head<2>() - paths[0][k].head<2>()).norm());
     }
-    // Ipopt: the solvers' tolerances; RTI: one QP per period lags the converged SQP slightly.
-    EXPECT_LT(gap, i == 1 ? 1e-5 : 2e-3) << "back end " << i;
+    // Ipopt: the solvers' tolerances, amplified by the closed loop over 120 periods (on the
+    // shipped map with acceleration limits active in the bend: 2.4e-5 m measured, 1e-6 m and
+    // less without them); RTI: one QP per period lags the converged SQP slightly.
+    EXPECT_LT(gap, i == 1 ? 1e-4 : 2e-3) << "back end " << i;
     std::printf("closed-loop position gap to the SQP: %s %.2e m\n", i == 1 ? "ipopt" : "rti", gap);
   }
 }
