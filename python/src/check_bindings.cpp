@@ -51,21 +51,8 @@ py::dict Check(const py::handle& certificate, const py::handle& trusted, const p
   const proofs::TrustedInputs* tp = nullptr;
   const proofs::TrustedBounds* bp = nullptr;
   std::string error;
-  if (!trusted.is_none()) {
-    Text t;
-    if (py::isinstance<ScenarioHandle>(trusted)) {
-      const auto& s = trusted.cast<const ScenarioHandle&>();
-      t = {verify::TrustedInputsJson(s.scenario), s.scenario.file};
-    } else {
-      t = JsonText(trusted, "trusted inputs");
-    }
-    if (!proofs::ParseTrustedInputs(t.text, &trusted_inputs, &error)) {
-      throw InputError(t.name, 0, "", "trusted inputs: " + error);
-    }
-    tp = &trusted_inputs;
-  }
+  Text b;
   if (!bounds.is_none()) {
-    Text b;
     if (py::isinstance<ModelHandle>(bounds)) {
       b = {bounds.cast<const ModelHandle&>().model->bounds().ToJson(), "<model bounds>"};
     } else {
@@ -76,6 +63,25 @@ py::dict Check(const py::handle& certificate, const py::handle& trusted, const p
     }
     bp = &trusted_bounds;
   }
+  if (!trusted.is_none()) {
+    Text t;
+    if (py::isinstance<ScenarioHandle>(trusted)) {
+      // The trusted inputs pin the bounds file's digest, so they are derived from both.
+      if (!bp)
+        throw py::value_error(
+            "trusted inputs need trusted bounds (a scenario's trusted inputs pin their digest)");
+      const auto& s = trusted.cast<const ScenarioHandle&>();
+      t = {verify::TrustedInputsJson(s.scenario, b.text), s.scenario.file};
+    } else {
+      t = JsonText(trusted, "trusted inputs");
+    }
+    if (!proofs::ParseTrustedInputs(t.text, &trusted_inputs, &error)) {
+      throw InputError(t.name, 0, "", "trusted inputs: " + error);
+    }
+    // As `dtmr check --trusted` needs --bounds: trusted inputs without bounds prove nothing.
+    if (!bp) throw py::value_error("trusted inputs need trusted bounds");
+    tp = &trusted_inputs;
+  }
   proofs::CheckResult r;
   {
     py::gil_scoped_release release;
@@ -84,7 +90,7 @@ py::dict Check(const py::handle& certificate, const py::handle& trusted, const p
   py::dict d;
   d["status"] = StatusName(r.status);
   d["valid"] = r.status == proofs::CheckStatus::kValid;
-  d["verdict"] = r.verdict;
+  d["verdict"] = r.statement.verdict;
   d["reason"] = r.reason;
   d["file"] = cert.name;
   return d;

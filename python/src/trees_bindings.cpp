@@ -42,8 +42,8 @@ trees::Metric MakeMetric(const trees::DecisionTree& tree, const std::string& nor
     const Doubles w = Vector(weights, trees::kNumAxes, "weights");
     for (int a = 0; a < trees::kNumAxes; ++a) metric.weights[a] = w.at(a);
   }
-  const std::string why = metric.Validate();
-  if (!why.empty()) throw py::value_error(why);
+  std::string why;
+  if (!metric.IsValid(&why)) throw py::value_error(why);
   return metric;
 }
 
@@ -167,8 +167,13 @@ A dtmr decision tree (trees::DecisionTree) on integer codes. Use dtmr.trees.Deci
         o.min_samples_leaf = min_samples_leaf;
         o.min_samples_split = min_samples_split;
         o.class_weights = std::move(class_weights);
-        const std::string why = o.Validate(static_cast<int>(samples->label_names.size()));
-        if (!why.empty()) throw py::value_error(why);
+        std::string why;
+        if (!o.IsValid(&why)) throw py::value_error(why);
+        if (!o.class_weights.empty() && o.class_weights.size() != samples->label_names.size()) {
+          throw py::value_error("class_weights has " + std::to_string(o.class_weights.size()) +
+                                " entries for " + std::to_string(samples->label_names.size()) +
+                                " labels");
+        }
         TreeHandle h;
         h.samples = samples;
         py::gil_scoped_release release;
@@ -371,8 +376,8 @@ The paper's kNN perturbation scheme on a labelled sample set (trees::KnnPerturba
             const Doubles w = Vector(weights, trees::kNumAxes, "weights");
             for (int a = 0; a < trees::kNumAxes; ++a) o.metric.weights[a] = w.at(a);
           }
-          const std::string why = o.Validate();
-          if (!why.empty()) throw py::value_error(why);
+          std::string why;
+          if (!o.IsValid(&why)) throw py::value_error(why);
           KnnHandle h;
           h.samples = samples;
           py::gil_scoped_release release;

@@ -125,13 +125,15 @@ def certificates(tiny_model_dir, tmp_path_factory):
 
 def test_certificates_are_valid(certificates, tiny, tiny_model):
     out, verdicts = certificates
+    # The trusted inputs as `dtmr trusted` writes them, apart from the certificates.
+    trusted_file = out.parent / (out.name + "-trusted.json")
+    run_cli("trusted", "--scenario", TINY, "--bounds", out / "bounds.json", "--out", trusted_file)
     for name, verdict in verdicts.items():
         r = dtmr.check(out / name, trusted=tiny, bounds=tiny_model)
         assert r["status"] == "valid" and r["valid"], r["reason"]
         assert r["verdict"] == verdict
         # The trusted files of CERT_DIR, and no trusted inputs at all, give the same verdict.
-        again = dtmr.check(str(out / name), trusted=out / "trusted_inputs.json",
-                           bounds=out / "bounds.json")
+        again = dtmr.check(str(out / name), trusted=trusted_file, bounds=out / "bounds.json")
         assert again["valid"] and again["verdict"] == verdict
         assert dtmr.check(json.loads((out / name).read_text()))["valid"]
     cli = run_cli("check", "--scenario", TINY, "--bounds", out / "bounds.json",
@@ -152,7 +154,9 @@ def test_tampered_and_unreadable_certificates(certificates, tiny, tiny_model, tm
     bad_trusted = tmp_path / "trusted.json"
     bad_trusted.write_text('{"format": "something else"}')
     with pytest.raises(dtmr.InputError) as info:
-        dtmr.check(out / name, trusted=bad_trusted)
+        dtmr.check(out / name, trusted=bad_trusted, bounds=tiny_model)
     assert info.value.file == str(bad_trusted)
     with pytest.raises(dtmr.InputError):
         dtmr.check(tmp_path / "absent.json")
+    with pytest.raises(ValueError, match="need trusted bounds"):
+        dtmr.check(out / name, trusted=tiny)
