@@ -13,6 +13,9 @@ cp "$here/data/tiny.yaml" "$out/tiny.yaml"
 "$dtmr" train --quiet --scenario "$out/tiny.yaml" --episodes 2 --seed 1 --bounds max --out "$out/model" >/dev/null
 "$dtmr" certify --quiet --scenario "$out/tiny.yaml" --model "$out/model" --out "$out/cert" \
   --stride 10 >/dev/null
+# The trusted inputs, as a person would generate and review them apart from the certificates.
+"$dtmr" trusted --scenario "$out/tiny.yaml" --bounds "$out/cert/bounds.json" \
+  --out "$out/cert/trusted_inputs.json" >/dev/null
 # Queries: the first rows of the training samples without the label.
 head -n 40 "$out/model/samples.csv" | cut -d, -f1-4 >"$out/queries.csv"
 ls "$out/cert/certificates" | head -n 1 >/dev/null

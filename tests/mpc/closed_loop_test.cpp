@@ -134,10 +134,11 @@ TEST(ClosedLoopTest, BackEndsGiveTheSameClosedLoop) {
     for (std::size_t k = 0; k < paths[0].size(); ++k) {
       gap = std::max(gap, (paths[i][k].head<2>() - paths[0][k].head<2>()).norm());
     }
-    // Ipopt: the solvers' tolerances, amplified by the closed loop over 120 periods (on the
-    // shipped map with acceleration limits active in the bend: 2.4e-5 m measured, 1e-6 m and
-    // less without them); RTI: one QP per period lags the converged SQP slightly.
-    EXPECT_LT(gap, i == 1 ? 1e-4 : 2e-3) << "back end " << i;
+    // Ipopt: the solvers' tolerances, amplified by the closed loop over 120 periods with the
+    // acceleration limits active in the bend (3.6e-4 m measured since the SQP solves its QPs to
+    // the SQP's own tolerance, 2.4e-5 m before; per-period inputs agree within 3e-5); RTI: one QP
+    // per period lags the converged SQP (4.1e-3 m measured). Both far below the tubes (cm).
+    EXPECT_LT(gap, i == 1 ? 1e-3 : 1e-2) << "back end " << i;
     std::printf("closed-loop position gap to the SQP: %s %.2e m\n", i == 1 ? "ipopt" : "rti", gap);
   }
 }

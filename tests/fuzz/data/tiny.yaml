@@ -26,4 +26,4 @@ controllers:
   c2: {type: pure_pursuit, model: wind, params: {lookahead: 0.5}}
 noise: {process_xy: 0.005, process_theta: 0.005, measurement_xy: 0.005, measurement_theta: 0.005}
 recovery: {gamma: 0.75, eta_star: 0.1, p_meet_given_good: 0.8, p_meet_given_bad: 0.3, neighbors: 3, deviation_steps: 5, safety_horizon: 0.5, plausible_alpha: 0.25}
-training: {episodes: 2, start_jitter_xy: 0.05, start_jitter_theta: 0.05}
+training: {episodes: 2, start_jitter_xy: 0.05, start_jitter_theta: 0.05, dwell: [2.0, 6.0], stop_dwell: [1.0, 3.0]}
