@@ -333,10 +333,21 @@ void ApplyJointQuantile(double alpha, PairBounds* b) {
 void EstimateJoint(const DeviationRecorder::Scores* fit, const DeviationRecorder::Scores& cal,
                    const BoundsOptions& options, PairBounds* b) {
   const std::size_t n1 = cal.max.size();
-  std::vector<std::array<double, 2>> scale(n1, {kInf, kInf});
-  for (std::size_t j = 0; fit && j < n1; ++j) {
-    for (int a = 0; a < 2; ++a) {
-      if (fit->max[j][a] >= 0) scale[j][a] = std::max(fit->max[j][a], options.scale_floor);
+  // The scale is a running maximum over the steps of the fit plans' largest deviations (floored):
+  // non-decreasing along the plan, and a step that no fit plan reached takes the last reached
+  // step's scale. A pair without any fit deviation gets a uniform scale of 1 m. Any scale fixed
+  // before the calibration scores are seen keeps the conformal guarantee; it only shapes the tube.
+  std::vector<std::array<double, 2>> scale(n1, {1.0, 1.0});
+  for (int a = 0; a < 2; ++a) {
+    double running = -1;
+    for (std::size_t j = 0; fit && j < n1; ++j) {
+      if (fit->max[j][a] >= 0)
+        running = std::max(running, std::max(fit->max[j][a], options.scale_floor));
+      if (running > 0) scale[j][a] = running;
+    }
+    // Steps before the first reached one (none in practice: step 0 is always reached).
+    for (std::size_t j = 0; j < n1 && running > 0 && fit->max[j][a] < 0; ++j) {
+      scale[j][a] = running;
     }
   }
   for (std::size_t j = 0; j < n1; ++j) {

@@ -20,7 +20,8 @@
 //   - conformal (per step): per episode the largest deviation per step and axis, and the
 //     ceil((n + 1)(1 - alpha))-th smallest of the n episode scores. Covers a fresh episode's
 //     step j on axis a with probability >= 1 - alpha, for each (j, a) on its own, not jointly;
-//   - joint-conformal: a per-step scale s(j, a) from separate fit episodes (their max, floored),
+//   - joint-conformal: a per-step scale s(j, a) from separate fit episodes (the running maximum
+//     over steps <= j of their largest deviation, floored; 1 m for a pair without fit data),
 //     and from each calibration episode one plan per pair, drawn uniformly among that episode's
 //     plans of the pair realised over their whole horizon (a plan cut short by a switch would
 //     score low: censoring); its score is max over j <= J and both axes of dev(j, a) / s(j, a), and

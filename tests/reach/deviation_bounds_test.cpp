@@ -112,6 +112,14 @@ class SyntheticPlans {
     for (int p = 0; p < plans; ++p) rec->AddPlan("c", "f", Line(), Truth());
     rec->EndEpisode();
   }
+  // An episode whose plans are realised over steps 0..last only (cut short by a switch).
+  void ShortEpisode(DeviationRecorder* rec, int last) {
+    rec->BeginEpisode(rng_());
+    auto truth = Truth();
+    truth.resize(last + 1);
+    rec->AddPlan("c", "f", Line(), truth);
+    rec->EndEpisode();
+  }
   // One fresh plan's largest normalised deviation against sigma.
   bool Covered(const PairBounds& b) {
     const auto plan = Line(), truth = Truth();
@@ -197,6 +205,35 @@ TEST(DeviationBounds, JointConformalNeedsEnoughCalibrationEpisodes) {
   gen.Episode(&cal, 2);
   EXPECT_TRUE(DeviationBounds::Estimate(fit, cal, o).pairs()[0].Bounded());
   EXPECT_THROW(DeviationBounds::Estimate(cal, o), std::invalid_argument);
+}
+
+// Fit plans cut short (a step no fit plan reached) or no fit plan at all leave the joint scale
+// defined (running maximum, then 1 m), so enough calibration episodes bound the pair and the
+// coverage still holds: the scale only shapes the tube.
+TEST(DeviationBounds, JointConformalScaleCoversStepsTheFitNeverReached) {
+  const double alpha = 0.1;
+  const int repetitions = 600, n = 19;
+  SyntheticPlans gen(11);
+  BoundsOptions o;
+  o.estimator = Estimator::kJointConformal;
+  o.alpha = alpha;
+  int covered_short = 0, covered_none = 0;
+  for (int r = 0; r < repetitions; ++r) {
+    DeviationRecorder fit(6), cal(6), no_fit(6);
+    for (int e = 0; e < 5; ++e) gen.ShortEpisode(&fit, 3);  // steps 0..3 only
+    for (int e = 0; e < n; ++e) gen.Episode(&cal, 2);
+    const auto b = DeviationBounds::Estimate(fit, cal, o);
+    ASSERT_TRUE(b.pairs()[0].Bounded());
+    for (int j = 4; j <= 6; ++j) EXPECT_EQ(b.pairs()[0].scale_y[j], b.pairs()[0].scale_y[3]);
+    covered_short += gen.Covered(b.pairs()[0]);
+    const auto u = DeviationBounds::Estimate(no_fit, cal, o);
+    ASSERT_TRUE(u.pairs()[0].Bounded());
+    EXPECT_EQ(u.pairs()[0].scale_x[6], 1.0);
+    covered_none += gen.Covered(u.pairs()[0]);
+  }
+  const int lower = BinomialLowerQuantile(repetitions, 1 - alpha, 1e-6);
+  EXPECT_GE(covered_short, lower) << double(covered_short) / repetitions;
+  EXPECT_GE(covered_none, lower) << double(covered_none) / repetitions;
 }
 
 // A pair seen only in the fit episodes is unbounded and still a well-formed pair of bounds.json.
