@@ -58,6 +58,7 @@ std::vector<JobOutput> RunJobs(const sim::Scenario& scenario, const std::vector<
         o.failure = labels[j.label];
         o.failure_label = j.label;
         o.episode = j.episode;
+        o.label_episode = j.episode / static_cast<int>(labels.size());
         // Calibration seeds are disjoint from fit seeds: a different stream of the base seed.
         o.seed = sim::DeriveSeed(options.seed ^ (j.calibration ? 0xC0FFEEull : 0), j.episode);
         reach::DeviationRecorder recorder(scenario.HorizonSteps(), frame);

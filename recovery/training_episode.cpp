@@ -20,8 +20,13 @@ namespace {
 // deployable is replaced by the stop for that period, as the run-time loop would.
 class ScheduledPolicy final : public sim::Policy {
  public:
-  ScheduledPolicy(const sim::Scenario& scenario, ControllerBank& bank, std::uint64_t seed)
-      : spec_(scenario.training), bank_(bank), progress_(scenario.reference), random_(seed) {}
+  ScheduledPolicy(const sim::Scenario& scenario, ControllerBank& bank, int focus,
+                  std::uint64_t seed)
+      : spec_(scenario.training),
+        bank_(bank),
+        progress_(scenario.reference),
+        random_(seed),
+        focus_(focus) {}
   ScheduledPolicy(const ScheduledPolicy&) = delete;
   ScheduledPolicy& operator=(const ScheduledPolicy&) = delete;
 
@@ -49,10 +54,15 @@ class ScheduledPolicy final : public sim::Policy {
 
  private:
   void NextSegment(double t) {
-    const bool stop = random_.Uniform() < spec_.stop_probability;
-    const auto& range = stop ? spec_.stop_dwell : spec_.dwell;
-    // The controllers other than the stop (the library's last), uniformly.
-    current_ = stop ? bank_.stop() : static_cast<int>(random_.Uniform() * bank_.stop());
+    // With focus 0 no draw is made, so such schedules are those of earlier versions.
+    if (spec_.focus > 0 && random_.Uniform() < spec_.focus) {
+      current_ = focus_;
+    } else {
+      const bool stop = random_.Uniform() < spec_.stop_probability;
+      // The controllers other than the stop (the library's last), uniformly.
+      current_ = stop ? bank_.stop() : static_cast<int>(random_.Uniform() * bank_.stop());
+    }
+    const auto& range = current_ == bank_.stop() ? spec_.stop_dwell : spec_.dwell;
     segment_end_ = t + random_.Uniform(range[0], range[1]);
   }
 
@@ -63,6 +73,7 @@ class ScheduledPolicy final : public sim::Policy {
   int current_ = 0;
   int period_ = 0;
   double segment_end_ = -1;
+  int focus_ = 0;
 };
 
 // The windows of an episode, from its log, through the same buffer as the run-time loop.
@@ -152,6 +163,8 @@ bool TrainingEpisodeOptions::IsValid(std::string* why) const {
     reason = "failure_label must be >= 0, got " + std::to_string(failure_label);
   } else if (episode < 0) {
     reason = "episode must be >= 0, got " + std::to_string(episode);
+  } else if (label_episode < 0) {
+    reason = "label_episode must be >= 0, got " + std::to_string(label_episode);
   }
   if (why) *why = reason;
   return reason.empty();
@@ -166,7 +179,7 @@ TrainingEpisode RunTrainingEpisode(const sim::Scenario& scenario, ControllerBank
   const sim::EpisodeOptions o =
       RunTimeEpisodeOptions(scenario, options.failure, options.seed, &policy_seed);
   bank.Reset();
-  ScheduledPolicy policy(scenario, bank, policy_seed);
+  ScheduledPolicy policy(scenario, bank, options.label_episode % bank.size(), policy_seed);
   const sim::EpisodeResult r = sim::RunEpisode(scenario, policy, o);
   TrainingEpisode out;
   out.failure = options.failure;

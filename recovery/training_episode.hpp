@@ -45,6 +45,9 @@ struct TrainingEpisodeOptions {
   std::string failure = "nominal";
   int failure_label = 0;  // index of `failure` among the labels
   int episode = 0;        // index within its split (for the windows)
+  // Index among the episodes of its failure label in its split: picks the focus controller
+  // (sim::TrainingSpec::focus), so that every label's episodes take every controller in turn.
+  int label_episode = 0;
   std::uint64_t seed = 1;
   // Whether the options are valid (failure non-empty, indices >= 0); else the reason in `why`.
   bool IsValid(std::string* why) const;

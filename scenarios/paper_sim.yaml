@@ -82,4 +82,9 @@ controllers:
 nominal_controller: c0
 noise: {process_xy: 0.01, process_theta: 0.005, measurement_xy: 0.01, measurement_theta: 0.005}
 recovery: {gamma: 0.75, eta_star: 0.25, p_meet_given_good: 0.8, p_meet_given_bad: 0.3, neighbors: 10, safety_horizon: 2.5}
-training: {episodes: 4, start_jitter_xy: 0.1, start_jitter_theta: 0.05}
+# Training: segments outlast the 5 s horizon and each episode favours one controller (focus), so
+# that every controller-failure pair has plans realised over the whole horizon to calibrate its
+# joint tube on, also under f1, f2 and f4, where most controllers collide early; 300
+# calibration episodes per label leave every pair the stop and c1 need with >= 19 of them
+# (benchmarks/RESULTS.md, issue 9).
+training: {episodes: 20, calibration_episodes: 300, start_jitter_xy: 0.1, start_jitter_theta: 0.05, dwell: [5.5, 9.0], stop_dwell: [5.5, 7.0], stop_probability: 0.1, focus: 0.5}

@@ -618,7 +618,7 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& file) {
     const YAML::Node n = root["training"];
     r.ExpectMap(n, "training",
                 {"episodes", "calibration_episodes", "start_jitter_xy", "start_jitter_theta",
-                 "duration", "dwell", "stop_probability", "stop_dwell", "onset"});
+                 "duration", "dwell", "stop_probability", "stop_dwell", "onset", "focus"});
     auto& t = s.training;
     if (n["episodes"]) t.episodes = r.Integer(n["episodes"], "training.episodes", 1, 1000000);
     if (n["calibration_episodes"]) {
@@ -650,6 +650,7 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& file) {
     if (n["stop_probability"]) {
       t.stop_probability = r.InRange(n["stop_probability"], "training.stop_probability", 0.0, 1.0);
     }
+    if (n["focus"]) t.focus = r.InRange(n["focus"], "training.focus", 0.0, 1.0);
   }
   return s;
 }

@@ -88,6 +88,12 @@ struct TrainingSpec {
   // calibrate the joint-conformal tubes, so both ranges must reach beyond the horizon.
   std::array<double, 2> dwell{2.0, 6.0};
   double stop_probability = 0.15;  // a segment is the stop with this probability
+  // Each episode has a focus controller (the library's controllers and the stop in turn, by the
+  // episode's index in its split); a segment is the focus with this probability, else drawn as
+  // above. It spreads the plans realised over the whole horizon (one per episode and pair
+  // calibrates the joint tubes) over every controller, also under failures where most
+  // controllers collide early.
+  double focus = 0.0;
   std::array<double, 2> stop_dwell{1.0, 3.0};
   std::array<double, 2> onset{0.0, 20.0};  // the failure's onset is U[onset] seconds
 };

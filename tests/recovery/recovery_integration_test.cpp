@@ -10,7 +10,9 @@
 #include <cstdlib>
 
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "common/atomic_file.hpp"
 #include "common/input_error.hpp"
@@ -19,6 +21,7 @@
 #include "recovery/model.hpp"
 #include "recovery/recovery_loop.hpp"
 #include "recovery/training.hpp"
+#include "recovery/training_episode.hpp"
 #include "sim/controller_factory.hpp"
 #include "sim/scenario.hpp"
 
@@ -264,6 +267,34 @@ TEST_F(RecoveryLoopTest, BadLevelsAndModelsAreInputErrors) {
 
 // Training is deterministic and independent of the thread count; the loaded model is the one
 // trained (its tree, bounds and calibration).
+// training.focus: with focus 1 every segment of a label's episode e deploys the library's
+// controller e mod size (the stop included), unless its plan is not deployable; with focus 0 the
+// schedule mixes controllers.
+TEST_F(RecoveryLoopTest, AFocusedTrainingScheduleDeploysItsController) {
+  sim::Scenario scenario = *scenario_;
+  ControllerBank bank(scenario);
+  for (const double focus : {1.0, 0.0}) {
+    scenario.training.focus = focus;
+    std::set<int> all;
+    for (int e = 0; e < bank.size(); ++e) {
+      TrainingEpisodeOptions o;
+      o.failure = "nominal";
+      o.episode = 3 * e;  // the index in the split does not pick the focus
+      o.label_episode = e;
+      o.seed = 100 + e;
+      const TrainingEpisode ep = RunTrainingEpisode(scenario, bank, o, nullptr);
+      ASSERT_FALSE(ep.windows.empty());
+      std::map<int, int> count;
+      for (const auto& w : ep.windows) ++count[w.evidence.controller];
+      for (const auto& [c, n] : count) all.insert(c);
+      if (focus == 1.0) {
+        EXPECT_GE(count[e], 0.9 * ep.windows.size()) << "episode " << e;
+      }
+    }
+    if (focus == 0.0) EXPECT_GT(all.size(), 2u);
+  }
+}
+
 TEST_F(RecoveryLoopTest, TrainingIsReproducibleAndTheModelFilesAreWhatWasTrained) {
   TrainingOptions o;
   o.episodes = 1;

@@ -136,6 +136,14 @@ TEST(ScenarioTest, MissingRequiredKey) {
   EXPECT_EQ(ErrorOf(Replace(kBase, "horizon: 2.0\n", "")), "bad.yaml: key 'horizon': missing");
 }
 
+TEST(ScenarioTest, TrainingFocusIsAProbability) {
+  const std::string base = kBase + "training: {episodes: 2, focus: 0.5}\n";
+  EXPECT_EQ(ParseScenario(base, "ok.yaml").training.focus, 0.5);
+  EXPECT_EQ(ParseScenario(kBase, "ok.yaml").training.focus, 0.0);
+  EXPECT_EQ(ErrorOf(Replace(base, "focus: 0.5", "focus: 1.5")),
+            "bad.yaml:16: key 'training.focus': must be in [0, 1], got 1.5");
+}
+
 TEST(ScenarioTest, YamlSyntaxError) {
   EXPECT_EQ(ErrorOf(Replace(kBase, "goal: [8, 0]", "goal: [8, 0")).substr(0, 36),
             "bad.yaml:7: YAML syntax error: end o");
