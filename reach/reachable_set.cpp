@@ -161,6 +161,21 @@ Footprint::Footprint(double radius, const mpq_class& chord_margin,
     }
     for (const auto& v : p) f->polygon.push_back(ExactPoint(v[0], v[1]));
   }
+  // The filter's polygon: the disc's own double vertices; the square with its half-width r + m
+  // rounded up to a double (a superset).
+  geometry::Polygon2 fast;
+  if (options.shape == FootprintShape::kSquare) {
+    const double h = geometry::RoundUpToDouble(g);
+    if (h == 0) {
+      fast.push_back({0, 0});
+    } else {
+      fast = {{-h, -h}, {h, -h}, {h, h}, {-h, h}};
+    }
+  } else {
+    for (const auto& v : f->polygon.vertices())
+      fast.push_back({CGAL::to_double(v.x()), CGAL::to_double(v.y())});
+  }
+  f->fast = internal::MakeFastFootprint(fast);
   for (std::size_t i = 0; i < f->polygon.size(); ++i) {
     f->offsets.push_back(f->polygon[i] - CGAL::ORIGIN);
     f->edges.push_back(f->polygon[(i + 1) % f->polygon.size()] - f->polygon[i]);
@@ -347,6 +362,8 @@ std::vector<ExactPolygon> Pockets(const ExactPolygon& w, const ExactPolygon& hul
   return out;
 }
 
+internal::FastFreeSpace MakeFastFreeSpace(const ExactFreeSpace& fs);  // below
+
 }  // namespace
 
 ExactFreeSpace::ExactFreeSpace(const geometry::Map& map)
@@ -368,17 +385,69 @@ ExactFreeSpace::ExactFreeSpace(const geometry::Map& map)
                       std::back_inserter(hull));
   hull_ = ExactPolygon(hull.begin(), hull.end());
   free_parts_ = ConvexParts(workspace_);
-  if (workspace_convex_) return;
-  for (const auto& pocket : Pockets(workspace_, hull_)) {
-    for (auto& polygon : ConvexParts(pocket)) {
-      Part p;
-      p.index = static_cast<int>(walls_.size());
-      p.polygon = std::move(polygon);
-      SetBounds(&p, p.polygon);
-      walls_.push_back(std::move(p));
+  if (!workspace_convex_) {
+    for (const auto& pocket : Pockets(workspace_, hull_)) {
+      for (auto& polygon : ConvexParts(pocket)) {
+        Part p;
+        p.index = static_cast<int>(walls_.size());
+        p.polygon = std::move(polygon);
+        SetBounds(&p, p.polygon);
+        walls_.push_back(std::move(p));
+      }
     }
   }
+  fast_ = MakeFastFreeSpace(*this);
 }
+
+namespace {
+
+// The polygon's vertices as doubles, if every coordinate is one exactly (nullopt otherwise).
+std::optional<geometry::Polygon2> ExactDoubles(const ExactPolygon& p) {
+  geometry::Polygon2 out;
+  for (const auto& v : p.vertices()) {
+    const auto x = CGAL::to_interval(v.x()), y = CGAL::to_interval(v.y());
+    if (x.first != x.second || y.first != y.second) return std::nullopt;
+    out.push_back({x.first, y.first});
+  }
+  return out;
+}
+
+// The filter's copy of the free space: the same exact polygons, in doubles.
+internal::FastFreeSpace MakeFastFreeSpace(const ExactFreeSpace& fs) {
+  internal::FastFreeSpace out;
+  out.workspace_convex = fs.workspace_convex();
+  bool exact = fs.workspace().size() >= 3 && fs.workspace().orientation() == CGAL::COUNTERCLOCKWISE;
+  auto add = [&](const ExactPolygon& p, std::vector<internal::FastPolygon>* to) {
+    const auto d = ExactDoubles(p);
+    exact = exact && d.has_value();
+    if (d) to->emplace_back(*d);
+  };
+  std::vector<internal::FastPolygon> workspace;
+  add(fs.workspace(), &workspace);
+  if (!workspace.empty()) out.workspace = workspace[0];
+  if (!out.workspace_convex) {
+    for (const auto& p : fs.free_parts()) add(p, &out.free_parts);
+  }
+  for (const auto& part : fs.parts()) add(part.polygon, &out.parts);
+  for (std::size_t i = 0; i < out.parts.size(); ++i) {
+    const auto& p = out.parts[i];
+    const geometry::Box2 b{p.xmin, p.ymin, p.xmax, p.ymax};
+    auto& all = out.parts_box;
+    all = i == 0 ? b
+                 : geometry::Box2{std::min(all.xmin, b.xmin), std::min(all.ymin, b.ymin),
+                                  std::max(all.xmax, b.xmax), std::max(all.ymax, b.ymax)};
+  }
+  // Magnitudes the filter's error bounds cover (else the exact path decides everything).
+  auto in_range = [](const internal::FastPolygon& p) {
+    return p.max_abs_x <= 0x1p40 && p.max_abs_y <= 0x1p40;
+  };
+  out.usable = exact && in_range(out.workspace) &&
+               std::all_of(out.parts.begin(), out.parts.end(), in_range) &&
+               std::all_of(out.free_parts.begin(), out.free_parts.end(), in_range);
+  return out;
+}
+
+}  // namespace
 
 FreeSpace::FreeSpace(const geometry::Map& map)
     : impl_(std::make_shared<const ExactFreeSpace>(map)) {}
@@ -537,21 +606,11 @@ ReachableSet ReachableSet::Build(const std::vector<geometry::Point2>& prediction
                                  const std::vector<double>& sigma_b, TubeFrame frame,
                                  const Footprint& footprint, int pieces) {
   const std::size_t all = prediction.size();
-  DTMR_THROW_UNLESS(all >= 2, "a prediction needs at least 2 states, got " << all);
-  DTMR_THROW_UNLESS(sigma_a.size() == all && sigma_b.size() == all,
-                    "sigma lengths (" << sigma_a.size() << ", " << sigma_b.size()
-                                      << ") must equal the prediction's (" << all << ")");
-  const std::size_t n1 = pieces >= 1 ? std::min<std::size_t>(all, pieces + 1) : all;
+  const std::size_t n1 = internal::ValidateTube(prediction, sigma_a, sigma_b, pieces);
   ReachableSet set(footprint);
   set.frame_ = frame;
   for (std::size_t k = 0; k < n1; ++k) {
     const auto& p = prediction[k];
-    DTMR_THROW_UNLESS(std::isfinite(p.x) && std::isfinite(p.y),
-                      "prediction " << k << " is not finite: (" << p.x << ", " << p.y << ")");
-    DTMR_THROW_UNLESS(std::isfinite(sigma_a[k]) && sigma_a[k] >= 0 && std::isfinite(sigma_b[k]) &&
-                          sigma_b[k] >= 0,
-                      "sigma " << k << " must be finite and >= 0, got (" << sigma_a[k] << ", "
-                               << sigma_b[k] << ")");
     ReachableBox b{geometry::ToExact(p), FT(1), FT(0), FT(sigma_a[k]), FT(sigma_b[k])};
     if (frame == TubeFrame::kPlanChord) {
       const std::size_t i = k + 1 < all ? k : k - 1;
@@ -760,29 +819,107 @@ SafetyResult CheckReachableSet(const ReachableSet& set, const ExactFreeSpace& fr
   std::ostringstream os;
   if (collided) {
     result.verdict = Verdict::kUnsafe;
-    const auto& c = *result.collision;
-    os << "unsafe: piece " << c.piece << " (steps " << c.piece << "-" << c.piece + 1 << ") "
-       << (c.obstacle < 0 ? std::string("leaves the workspace")
-                          : "meets obstacle " + std::to_string(c.obstacle) + " (part " +
-                                std::to_string(c.part) + ")")
-       << " at (" << CGAL::to_double(c.point.x()) << ", " << CGAL::to_double(c.point.y())
-       << ") [printed rounded; decided exactly]";
-  } else {
-    result.verdict = Verdict::kSafe;
-    os << "safe: " << pieces.size() << " pieces inside the workspace and clear of " << parts.size()
-       << " obstacle parts (" << result.box_rejections << " pairs by boxes, " << result.exact_tests
-       << " by separating axes)";
+    result.summary = internal::UnsafeSummary(*result.collision);
+    return result;
   }
+  result.verdict = Verdict::kSafe;
+  os << "safe: " << pieces.size() << " pieces inside the workspace and clear of " << parts.size()
+     << " obstacle parts (" << result.box_rejections << " pairs by boxes, " << result.exact_tests
+     << " by separating axes)";
   result.summary = os.str();
   return result;
 }
 
+namespace internal {
+
+std::string UnsafeSummary(const CollisionWitness& c) {
+  std::ostringstream os;
+  os << "unsafe: piece " << c.piece << " (steps " << c.piece << "-" << c.piece + 1 << ") "
+     << (c.obstacle < 0 ? std::string("leaves the workspace")
+                        : "meets obstacle " + std::to_string(c.obstacle) + " (part " +
+                              std::to_string(c.part) + ")")
+     << " at (" << CGAL::to_double(c.point.x()) << ", " << CGAL::to_double(c.point.y())
+     << ") [printed rounded; decided exactly]";
+  return os.str();
+}
+
+SafetyResult CheckPieceExactly(const std::vector<geometry::Point2>& prediction,
+                               const std::vector<double>& sigma_a,
+                               const std::vector<double>& sigma_b, TubeFrame frame,
+                               const Footprint& footprint, const ExactFreeSpace& free_space,
+                               int piece) {
+  const std::size_t all = prediction.size();
+  DTMR_THROW_UNLESS(piece >= 0 && static_cast<std::size_t>(piece) + 1 < all,
+                    "piece " << piece << " out of range for " << all << " states");
+  // Boxes k and k + 1 take their chords from states k..k+2 (the last box from k..k+1), so the
+  // slice of up to three states builds the same two boxes, and so the same piece, as the whole.
+  const std::size_t first = piece, last = std::min(all, first + 3);
+  auto slice = [&](const auto& v) {
+    using V = std::decay_t<decltype(v)>;
+    return V(v.begin() + first, v.begin() + last);
+  };
+  const auto set =
+      ReachableSet::Build(slice(prediction), slice(sigma_a), slice(sigma_b), frame, footprint, 1);
+  SafetyResult r = CheckReachableSet(set, free_space);
+  if (r.collision) {
+    r.collision->piece += piece;
+    r.summary = UnsafeSummary(*r.collision);
+  }
+  return r;
+}
+
+std::string TubeDecision::Summary() const {
+  if (verdict != Verdict::kSafe) return unsafe_summary;
+  std::ostringstream os;
+  os << "safe: " << pieces << " pieces inside the workspace and clear of " << parts
+     << " obstacle parts (" << filter.pieces_proved
+     << " pieces by the interval filter: " << filter.pairs_by_boxes << " pairs by boxes, "
+     << filter.pairs_by_axes << " by separating lines; " << exact_pieces
+     << " exactly: " << exact_box_rejections << " pairs by boxes, " << exact_tests
+     << " by separating axes)";
+  return os.str();
+}
+
+TubeDecision DecideTube(const std::vector<geometry::Point2>& prediction,
+                        const std::vector<double>& sigma_a, const std::vector<double>& sigma_b,
+                        TubeFrame frame, const Footprint& footprint,
+                        const ExactFreeSpace& free_space, int pieces, bool use_filter) {
+  const std::size_t n1 = ValidateTube(prediction, sigma_a, sigma_b, pieces);
+  TubeDecision d;
+  d.pieces = static_cast<int>(n1) - 1;
+  d.parts = static_cast<int>(free_space.parts().size());
+  auto take = [&](const SafetyResult& r) {
+    d.exact_box_rejections += r.box_rejections;
+    d.exact_tests += r.exact_tests;
+    if (r.verdict != Verdict::kSafe) {
+      d.verdict = r.verdict;
+      d.unsafe_summary = r.summary;
+    }
+  };
+  TubeFilter filter(prediction, sigma_a, sigma_b, frame, footprint.exact().fast, free_space.fast(),
+                    use_filter ? n1 : 0);
+  if (!filter.usable()) {
+    take(CheckReachableSet(
+        ReachableSet::Build(prediction, sigma_a, sigma_b, frame, footprint, pieces), free_space));
+    d.exact_pieces = d.pieces;
+    return d;
+  }
+  for (int k = 0; k < d.pieces && d.verdict == Verdict::kSafe; ++k) {
+    if (filter.ProvesSafe(k, &d.filter)) continue;
+    ++d.exact_pieces;
+    take(CheckPieceExactly(prediction, sigma_a, sigma_b, frame, footprint, free_space, k));
+  }
+  return d;
+}
+
+}  // namespace internal
+
 PlanVerdict DecidePlan(const std::vector<geometry::Point2>& prediction,
                        const std::vector<double>& sigma_a, const std::vector<double>& sigma_b,
                        TubeFrame frame, const Footprint& footprint, const FreeSpace& free_space) {
-  const auto set = ReachableSet::Build(prediction, sigma_a, sigma_b, frame, footprint);
-  const auto r = CheckReachableSet(set, free_space.exact());
-  return {r.verdict, r.summary};
+  const auto d =
+      internal::DecideTube(prediction, sigma_a, sigma_b, frame, footprint, free_space.exact());
+  return {d.verdict, d.Summary()};
 }
 
 }  // namespace dtmr::reach

@@ -22,6 +22,7 @@
 
 #include "geometry/exact.hpp"
 #include "geometry/map.hpp"
+#include "reach/interval_filter.hpp"
 #include "reach/safe_set.hpp"
 
 namespace dtmr::reach {
@@ -43,6 +44,7 @@ struct ExactFootprint {
   ExactPolygon polygon;      // strictly convex, counter-clockwise, around the origin
   std::array<FT, 4> bounds;  // of the polygon: xmin, ymin, xmax, ymax
   std::vector<geometry::Kernel::Vector_2> offsets, edges;  // its vertices and edges as vectors
+  FastFootprint fast;  // the filter's double polygon containing it (equal for a disc)
 };
 }  // namespace internal
 
@@ -128,12 +130,15 @@ class ExactFreeSpace {
   const ExactPolygon& hull() const { return hull_; }
   const std::vector<Part>& walls() const { return walls_; }
   const std::vector<ExactPolygon>& free_parts() const { return free_parts_; }
+  // The same polygons in doubles, for the interval filter (reach/interval_filter.hpp).
+  const internal::FastFreeSpace& fast() const { return fast_; }
 
  private:
   ExactPolygon workspace_, hull_;
   bool workspace_convex_ = false;
   std::vector<Part> parts_, walls_;
   std::vector<ExactPolygon> free_parts_;
+  internal::FastFreeSpace fast_;
 };
 
 // a x + b y over the piece <= c <= a x + b y over the part; strict on one side for an obstacle
@@ -168,5 +173,41 @@ struct SafetyResult {
 // the edge normals of both convex polygons with exact orientation predicates.
 SafetyResult CheckReachableSet(const ReachableSet& set, const ExactFreeSpace& free_space,
                                const SafetyOptions& options = {});
+
+namespace internal {
+
+// CheckReachableSet's one-line summary of a collision ("unsafe: piece k (steps k-k+1) ...").
+std::string UnsafeSummary(const CollisionWitness& collision);
+
+// Piece k of the set that ReachableSet::Build makes of these inputs, decided on its own and
+// exactly: built from boxes k and k + 1 alone (the same chords, scales and hull as in the whole
+// set) and tested as CheckReachableSet tests it (default options). The collision witness and the
+// summary name piece k. Inputs as validated by ValidateTube.
+SafetyResult CheckPieceExactly(const std::vector<geometry::Point2>& prediction,
+                               const std::vector<double>& sigma_a,
+                               const std::vector<double>& sigma_b, TubeFrame frame,
+                               const Footprint& footprint, const ExactFreeSpace& free_space,
+                               int piece);
+
+// The run-time safety decision of one tube (DecidePlan, SafeControllerSet): the interval filter
+// first, piece by piece in order; each piece it cannot prove safe is decided by CheckPieceExactly,
+// and the first unsafe one ends the decision. The verdict is CheckReachableSet's on
+// ReachableSet::Build(..., pieces), and so is the summary of an unsafe verdict (the first
+// collision in the same order); a safe summary counts what decided the pairs. With
+// `use_filter` false (or inputs the filter cannot take) the whole set is decided exactly.
+struct TubeDecision {
+  Verdict verdict = Verdict::kSafe;
+  int pieces = 0, parts = 0;
+  FilterCounts filter;  // pieces proved by the filter, and how
+  int exact_pieces = 0, exact_box_rejections = 0, exact_tests = 0;
+  std::string unsafe_summary;  // CheckReachableSet's, for an unsafe verdict
+  std::string Summary() const;
+};
+TubeDecision DecideTube(const std::vector<geometry::Point2>& prediction,
+                        const std::vector<double>& sigma_a, const std::vector<double>& sigma_b,
+                        TubeFrame frame, const Footprint& footprint,
+                        const ExactFreeSpace& free_space, int pieces = -1, bool use_filter = true);
+
+}  // namespace internal
 
 }  // namespace dtmr::reach

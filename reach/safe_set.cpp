@@ -51,7 +51,7 @@ SafeSetResult SafeControllerSet(const std::vector<CandidatePlan>& candidates,
       const std::string& f = plausible_failures[i];
       const PairBounds* b = bounds.Find(c.controller, f);
       Verdict v;
-      std::string why;
+      std::string why;  // built only for a verdict that becomes the controller's
       if (!b || !b->Bounded() || b->sigma_x.size() != c.prediction.size()) {
         v = Verdict::kUnknown;
         why = "under " + f + ": " +
@@ -59,11 +59,12 @@ SafeSetResult SafeControllerSet(const std::vector<CandidatePlan>& candidates,
                : !b->Bounded() ? "unbounded sigma"
                                : "horizon differs");
       } else {
-        const auto set = ReachableSet::Build(c.prediction, b->sigma_x, b->sigma_y, bounds.frame(),
-                                             footprints.at(f), check_steps);
-        const auto r = CheckReachableSet(set, free_space.exact());
-        v = r.verdict;
-        why = "under " + f + ": " + r.summary;
+        // The interval filter, then the exact test of the pieces it leaves open: the verdict
+        // (and an unsafe summary) of Build + CheckReachableSet.
+        const auto d = internal::DecideTube(c.prediction, b->sigma_x, b->sigma_y, bounds.frame(),
+                                            footprints.at(f), free_space.exact(), check_steps);
+        v = d.verdict;
+        if (Rank(v) > Rank(s.verdict)) why = "under " + f + ": " + d.Summary();
       }
       if (Rank(v) > Rank(s.verdict)) {
         s.verdict = v;
