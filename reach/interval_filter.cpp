@@ -21,30 +21,6 @@ bool InRange(double v) {
 
 }  // namespace
 
-Interval operator+(const Interval& a, const Interval& b) {
-  return {RoundDown(a.lo + b.lo), RoundUp(a.hi + b.hi)};
-}
-
-Interval operator-(const Interval& a, const Interval& b) {
-  return {RoundDown(a.lo - b.hi), RoundUp(a.hi - b.lo)};
-}
-
-Interval operator-(const Interval& a) {
-  return {-a.hi, -a.lo};  // exact
-}
-
-// Each product is rounded outward on its own: the bound of the extreme exact product is then the
-// extreme of the rounded bounds (no monotonicity of the rounding is needed).
-Interval operator*(const Interval& a, const Interval& b) {
-  const double p[4] = {a.lo * b.lo, a.lo * b.hi, a.hi * b.lo, a.hi * b.hi};
-  Interval out{RoundDown(p[0]), RoundUp(p[0])};
-  for (int i = 1; i < 4; ++i) {
-    out.lo = std::fmin(out.lo, RoundDown(p[i]));
-    out.hi = std::fmax(out.hi, RoundUp(p[i]));
-  }
-  return out;
-}
-
 FastPolygon::FastPolygon(const geometry::Polygon2& ccw) {
   const std::size_t n = ccw.size();
   for (const auto& p : ccw) {
@@ -74,7 +50,7 @@ namespace {
 // (|ux| max|x| + |uy| max|y|) 2^-50 + 2^-1000 exceeds even after its own three roundings.
 double SupportUpper(const FastPolygon& p, double ux, double uy) {
   double m = -std::numeric_limits<double>::infinity();
-  for (int i = 0; i < p.size(); ++i) m = std::fmax(m, ux * p.x[i] + uy * p.y[i]);
+  for (int i = 0; i < p.size(); ++i) m = std::max(m, ux * p.x[i] + uy * p.y[i]);
   const double err =
       (std::fabs(ux) * p.max_abs_x + std::fabs(uy) * p.max_abs_y) * 0x1p-50 + 0x1p-1000;
   return RoundUp(m + err);
@@ -84,7 +60,7 @@ double SupportUpper(const FastPolygon& p, double ux, double uy) {
 double MinDotLower(const FastPolygon& p, const Interval& nx, const Interval& ny) {
   double m = std::numeric_limits<double>::infinity();
   for (int i = 0; i < p.size(); ++i) {
-    m = std::fmin(m, (nx * Interval::Exact(p.x[i]) + ny * Interval::Exact(p.y[i])).lo);
+    m = std::min(m, (nx * Interval::Exact(p.x[i]) + ny * Interval::Exact(p.y[i])).lo);
   }
   return m;
 }
@@ -203,7 +179,7 @@ double TubeFilter::CoreSupportUpper(int k, double ux, double uy) const {
     const BoxCorners& c = corners_[box];
     for (int i = 0; i < 4; ++i) {
       const double x = ux >= 0 ? c.hi_x[i] : c.lo_x[i], y = uy >= 0 ? c.hi_y[i] : c.lo_y[i];
-      m = std::fmax(m, RoundUp(RoundUp(ux * x) + RoundUp(uy * y)));
+      m = std::max(m, RoundUp(RoundUp(ux * x) + RoundUp(uy * y)));
     }
   }
   return m;
@@ -272,14 +248,14 @@ bool TubeFilter::Separated(int k, const FastPolygon& part, FilterCounts* counts)
 
 namespace {
 
-// Closed containment of the point in the half-plane left of a -> b (exact double vertices):
-// the interval of the orientation determinant is >= 0.
+// Closed containment of p in the half-plane left of a -> b (exact double vertices and point):
+// the orientation determinant (b - a) x (p - a) computed in doubles is >= its error bound, that
+// of Shewchuk's orient2d filter, (3 + 16 u) u (|l| + |r|) for the products l and r (u = 2^-53),
+// plus an absolute 2^-960 for products that underflow. Otherwise: don't know.
 bool LeftOrOn(double ax, double ay, double bx, double by, double px, double py) {
-  const Interval ex = Interval::Exact(bx) - Interval::Exact(ax),
-                 ey = Interval::Exact(by) - Interval::Exact(ay);
-  const Interval qx = Interval::Exact(px) - Interval::Exact(ax),
-                 qy = Interval::Exact(py) - Interval::Exact(ay);
-  return (ex * qy - ey * qx).lo >= 0;
+  const double l = (bx - ax) * (py - ay), r = (by - ay) * (px - ax);
+  const double bound = (3 + 16 * 0x1p-53) * 0x1p-53 * (std::fabs(l) + std::fabs(r)) + 0x1p-960;
+  return l - r >= bound;
 }
 
 }  // namespace
@@ -305,7 +281,7 @@ bool TubeFilter::InWorkspace(int k, const geometry::Box2& box) const {
       for (int q = 0; q < 4; ++q) {
         const Interval qx = Interval{c.lo_x[q], c.hi_x[q]} - Interval::Exact(ax),
                        qy = Interval{c.lo_y[q], c.hi_y[q]} - Interval::Exact(ay);
-        core = std::fmin(core, (nx * qx + ny * qy).lo);
+        core = std::min(core, (nx * qx + ny * qy).lo);
       }
     }
     return RoundDown(core + MinDotLower(f, nx, ny)) >= 0;
@@ -340,10 +316,10 @@ bool TubeFilter::ProvesPiece(int k, FilterCounts* counts) {
   for (int b = k; b <= k + 1; ++b) {
     const BoxCorners& c = corners_[b];
     for (int i = 0; i < 4; ++i) {
-      x0 = std::fmin(x0, c.lo_x[i]);
-      y0 = std::fmin(y0, c.lo_y[i]);
-      x1 = std::fmax(x1, c.hi_x[i]);
-      y1 = std::fmax(y1, c.hi_y[i]);
+      x0 = std::min(x0, c.lo_x[i]);
+      y0 = std::min(y0, c.lo_y[i]);
+      x1 = std::max(x1, c.hi_x[i]);
+      y1 = std::max(y1, c.hi_y[i]);
     }
   }
   const geometry::Box2 box{RoundDown(x0 + f.xmin), RoundDown(y0 + f.ymin), RoundUp(x1 + f.xmax),

@@ -22,6 +22,7 @@
 //    u it uses) has upper(h_piece(u)) + upper(h_P(-u)) < 0; the workspace contains the piece if
 //    its outward-rounded bounding box does (convex workspace, or one convex part of a non-convex
 //    one), or if every workspace edge's interval normal bounds the piece from outside.
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <vector>
@@ -46,12 +47,25 @@ inline double RoundDown(double x) {
 struct Interval {
   double lo = 0, hi = 0;
   static Interval Exact(double x) { return {x, x}; }
-  double Magnitude() const { return std::fmax(std::fabs(lo), std::fabs(hi)); }
 };
-Interval operator+(const Interval& a, const Interval& b);
-Interval operator-(const Interval& a, const Interval& b);
-Interval operator*(const Interval& a, const Interval& b);
-Interval operator-(const Interval& a);
+inline Interval operator+(const Interval& a, const Interval& b) {
+  return {RoundDown(a.lo + b.lo), RoundUp(a.hi + b.hi)};
+}
+inline Interval operator-(const Interval& a, const Interval& b) {
+  return {RoundDown(a.lo - b.hi), RoundUp(a.hi - b.lo)};
+}
+inline Interval operator-(const Interval& a) {
+  return {-a.hi, -a.lo};  // exact
+}
+// Each product is rounded outward on its own: the bound of the extreme exact product is then the
+// extreme of the rounded bounds (no monotonicity of the rounding is needed).
+inline Interval operator*(const Interval& a, const Interval& b) {
+  const double p0 = a.lo * b.lo, p1 = a.lo * b.hi, p2 = a.hi * b.lo, p3 = a.hi * b.hi;
+  const double lo0 = std::min(RoundDown(p0), RoundDown(p1)),
+               lo1 = std::min(RoundDown(p2), RoundDown(p3));
+  const double hi0 = std::max(RoundUp(p0), RoundUp(p1)), hi1 = std::max(RoundUp(p2), RoundUp(p3));
+  return {std::min(lo0, lo1), std::max(hi0, hi1)};
+}
 
 // A convex polygon with exact double vertices (counter-clockwise), its outward edge normals
 // (approximate doubles: directions to try, not exact normals) and its bounding box (exact).

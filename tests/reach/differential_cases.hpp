@@ -7,9 +7,9 @@
 // direction towards a target: an obstacle (a random convex polygon or an axis-aligned box) or a
 // workspace wall. The translation of first contact is bisected down to
 // adjacent doubles; the group's cases are the tube at the two doubles around contact (touching
-// or overlapping by an ulp, and clear by an ulp) and at offsets of 1e-14 .. 1e-6 m (by decades)
-// on either side. Dyadic groups (axes frame, square footprint, zero margin, dyadic boxes) touch
-// exactly at the bisected double. Every case checks:
+// or overlapping by an ulp, and clear by an ulp) and at offsets of 1e-14, 3e-14, 1e-13, ...,
+// 1e-6 m on either side (36 cases). Dyadic groups (axes frame, square footprint, zero margin,
+// dyadic boxes) touch exactly at the bisected double. Every case checks:
 //  - the verdict of internal::DecideTube (filter + exact fallback) equals that of
 //    ReachableSet::Build + CheckReachableSet, and so does the summary of an unsafe verdict;
 //  - every piece the filter proves safe is safe exactly (CheckPieceExactly), whatever the verdict.
@@ -137,9 +137,12 @@ class CaseGenerator {
     if (dyadic) ++stats->exact_touch_groups;
     std::vector<std::pair<double, double>> offsets{{lo, 0}, {hi, 0}};
     for (int e = -14; e <= -6; ++e) {
-      const double g = std::pow(10.0, e);
-      offsets.push_back({lo - g, -g});
-      offsets.push_back({hi + g, g});
+      for (double m : {1.0, 3.0}) {
+        const double g = m * std::pow(10.0, e);
+        if (g > 1.01e-6) continue;
+        offsets.push_back({lo - g, -g});
+        offsets.push_back({hi + g, g});
+      }
     }
     for (const auto& [t, off] : offsets) {
       const Tube moved{Translate(tube.plan, t, ux, uy), tube.sa, tube.sb, tube.frame,
