@@ -4,8 +4,11 @@
 
 #include <cmath>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <random>
 
+#include "common/atomic_file.hpp"
+#include "reach/rational.hpp"
 #include "reach/reachable_set.hpp"
 #include "tests/reach/differential_cases.hpp"
 
@@ -126,6 +129,55 @@ TEST(IntervalFilter, RejectsWhatBuildRejects) {
   const auto d = internal::DecideTube(two, {0.1, 0.1}, {0.1, 0.1}, TubeFrame::kAxes, f, huge);
   EXPECT_EQ(d.verdict, Verdict::kSafe);
   EXPECT_EQ(d.exact_pieces, 1);
+}
+
+// The loop's own sets (benchmarks/reach/loop_sets.json, paper_sim): the same verdicts as the
+// exact path, over the loop's safety horizon and over the whole plan, and nearly all pieces
+// decided by the filter alone.
+TEST(IntervalFilter, DecidesTheLoopsOwnSetsAsTheExactPath) {
+  const std::string file = std::string(DTMR_SOURCE_DIR) + "/benchmarks/reach/loop_sets.json";
+  const auto j = nlohmann::json::parse(ReadFileToString(file));
+  auto polygon = [](const nlohmann::json& a) {
+    geometry::Polygon2 p;
+    for (const auto& q : a) p.push_back({q[0].get<double>(), q[1].get<double>()});
+    return p;
+  };
+  std::vector<geometry::Polygon2> obstacles;
+  for (const auto& o : j["obstacles"]) obstacles.push_back(polygon(o));
+  const ExactFreeSpace fs(geometry::Map::Create(polygon(j["workspace"]), obstacles));
+  long sets = 0, unsafe = 0, pieces = 0, exact_pieces = 0;
+  for (const char* frame : {"axes", "plan-chord"}) {
+    const auto bounds = DeviationBounds::FromJson(j["bounds"][frame].dump(), file);
+    for (const auto& pj : j["plans"]) {
+      std::vector<Point2> plan;
+      for (const auto& q : pj["prediction"]) plan.push_back({q[0], q[1]});
+      for (const auto& [label, fj] : j["footprints"].items()) {
+        const auto* b = bounds.Find(pj["controller"].get<std::string>(), label);
+        if (!b || !b->Bounded() || b->sigma_x.size() != plan.size()) continue;
+        mpq_class margin;
+        ASSERT_TRUE(ParseRational(fj["chord_margin"].get<std::string>(), &margin));
+        const Footprint f(fj["radius"].get<double>(), margin);
+        for (int steps : {j["check_steps"].get<int>(), -1}) {
+          const auto exact = CheckReachableSet(
+              ReachableSet::Build(plan, b->sigma_x, b->sigma_y, bounds.frame(), f, steps), fs);
+          const auto fast =
+              internal::DecideTube(plan, b->sigma_x, b->sigma_y, bounds.frame(), f, fs, steps);
+          ASSERT_EQ(fast.verdict, exact.verdict) << exact.summary << " / " << fast.Summary();
+          if (exact.verdict != Verdict::kSafe) {
+            ASSERT_EQ(fast.Summary(), exact.summary);
+            ++unsafe;
+          }
+          ++sets;
+          pieces += fast.pieces;
+          exact_pieces += fast.exact_pieces;
+        }
+      }
+    }
+  }
+  std::printf("%ld loop sets (%ld unsafe), %ld pieces, %ld decided exactly\n", sets, unsafe, pieces,
+              exact_pieces);
+  EXPECT_GT(sets, 300);
+  EXPECT_LE(exact_pieces, pieces / 100);
 }
 
 // The adversarial sample of the normal suite: 2 10^4 near-contact cases (differential_cases.hpp).
