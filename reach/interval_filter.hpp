@@ -118,9 +118,9 @@ struct FilterCounts {
   int pairs_by_axes = 0;   // pairs separated along a direction
 };
 
-// Whether the filter can run on this input at all (finite, not too large; the plan's chords in
-// the plan-chord frame not so short that the exact scale's double is out of the filter's range).
-// If not, every piece goes to the exact path.
+// The filter of one tube (the inputs of ReachableSet::Build, already validated, with `boxes` its
+// number of boxes), piece by piece. Keeps references to the footprint and the free space, which
+// must outlive it; not copyable (it holds per-tube scratch), and not for concurrent use.
 class TubeFilter {
  public:
   TubeFilter(const std::vector<geometry::Point2>& prediction, const std::vector<double>& sigma_a,
@@ -129,6 +129,8 @@ class TubeFilter {
   TubeFilter(const TubeFilter&) = delete;
   TubeFilter& operator=(const TubeFilter&) = delete;
 
+  // Whether the filter can take this input at all (values within its range; plan chords in the
+  // plan-chord frame not too short). If not, every piece goes to the exact path.
   bool usable() const { return usable_; }
   // True only if exact piece k (k < boxes - 1) lies in the closed workspace and meets no closed
   // obstacle part; false: don't know.

@@ -6,7 +6,9 @@
 // its reachable set R_cf lies in the workspace and meets no obstacle. R_cf is c's prediction
 // inflated by the deviation tube sigma[c][f] (in the bounds' frame, axes or plan-chord) and by
 // the footprint of f: the robot's disc grown by f's chord margin, replaced by an exact polygon
-// that contains it. Decided exactly (docs/certificates.md).
+// that contains it. Decided exactly (docs/certificates.md): an interval filter proves most pieces
+// safe in microseconds and leaves every other piece to the exact test (reach/interval_filter.hpp);
+// verdicts and unsafe summaries are those of the exact test alone.
 #include <array>
 #include <map>
 #include <memory>
