@@ -19,12 +19,10 @@ include(CMakePackageConfigHelpers)
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(dtmrDependencies)
 include(dtmrHelpers)
-# The Python module (python/), built with -DDTMR_BUILD_PYTHON=ON when pybind11 (Debian's
-# pybind11-dev) is found. Off by default for now: python/src/reach_bindings.cpp still binds the
-# reachable-set API from before the certificate rework (reach/reachable_set.hpp v2), and is being
-# ported; the rest of the module is current.
+# The Python module (python/), on when pybind11 (Debian's pybind11-dev) and the Python headers
+# are found (python/dtmrPython.cmake sets DTMR_PYBIND11_FOUND).
 include(python/dtmrPython.cmake)
-option(DTMR_BUILD_PYTHON "Build the Python module dtmr (pybind11)" OFF)
+option(DTMR_BUILD_PYTHON "Build the Python module dtmr (pybind11)" ${DTMR_PYBIND11_FOUND})
 if(DTMR_BUILD_PYTHON AND NOT DTMR_PYBIND11_FOUND)
   message(FATAL_ERROR "DTMR_BUILD_PYTHON=ON needs pybind11 (apt-get install pybind11-dev)")
 endif()

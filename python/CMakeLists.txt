@@ -16,15 +16,26 @@ set(DTMR_PYTHON_INSTALL_DIR
     "lib/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/dist-packages"
     CACHE STRING "Where the package dtmr is installed, relative to the prefix")
 
-# The CGAL-free bindings and the one translation unit that includes CGAL (reach_bindings.cpp).
+# The one translation unit that includes CGAL (reach_bindings.cpp), compiled apart with
+# dtmr::geometry_exact's flags (CGAL's definitions, -frounding-math): the same Epeck number type as
+# reach/ and verify/, and none of it on the other bindings' compile lines.
+add_library(dtmr_python_reach OBJECT src/reach_bindings.cpp)
+set_target_properties(dtmr_python_reach PROPERTIES
+  POSITION_INDEPENDENT_CODE ON CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+target_include_directories(dtmr_python_reach PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(dtmr_python_reach PRIVATE pybind11::module dtmr::verify dtmr::recovery
+                                                dtmr::geometry_exact)
+dtmr_set_warnings(dtmr_python_reach)
+
+# The CGAL-free bindings, and the module.
 pybind11_add_module(dtmr_python MODULE NO_EXTRAS
   src/module.cpp src/arrays.cpp src/errors.cpp src/sim_bindings.cpp src/trees_bindings.cpp
-  src/recovery_bindings.cpp src/audit_bindings.cpp src/check_bindings.cpp src/reach_bindings.cpp)
+  src/recovery_bindings.cpp src/audit_bindings.cpp src/check_bindings.cpp)
 set_target_properties(dtmr_python PROPERTIES
   OUTPUT_NAME _dtmr
   LIBRARY_OUTPUT_DIRECTORY ${DTMR_PYTHON_BUILD_DIR}/dtmr)
 target_include_directories(dtmr_python PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(dtmr_python PRIVATE dtmr::recovery dtmr::verify dtmr::proofs dtmr::trees
+target_link_libraries(dtmr_python PRIVATE dtmr_python_reach dtmr::recovery dtmr::verify dtmr::proofs dtmr::trees
                                           dtmr::sim nlohmann_json::nlohmann_json)
 target_compile_definitions(dtmr_python PRIVATE DTMR_VERSION="${PROJECT_VERSION}")
 dtmr_set_warnings(dtmr_python)
