@@ -67,7 +67,7 @@ if(DTMR_BUILD_TESTS)
     DTMR_SOURCE_DIR=${PROJECT_SOURCE_DIR}
     DTMR_CORRIDOR_MODEL=${PROJECT_BINARY_DIR}/tests/recovery/corridor_model
     MPLBACKEND=Agg)
-  foreach(name scenario simulate trees sklearn model reach_check recovery_loop audit example)
+  foreach(name api scenario simulate trees sklearn model reach_check recovery_loop audit example)
     add_test(NAME python_${name}_test
              COMMAND ${DTMR_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider
                      ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_${name}.py

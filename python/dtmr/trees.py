@@ -172,6 +172,7 @@ class DecisionTree:
         return {name: getattr(self, name) for name in self._PARAMS}
 
     def set_params(self, **params):
+        """Sets constructor parameters (scikit-learn's estimator convention); returns self."""
         for name, value in params.items():
             if name not in self._PARAMS:
                 raise ValueError(f"unknown parameter {name!r} (known: {list(self._PARAMS)})")
@@ -235,9 +236,11 @@ class DecisionTree:
         return self._core().metric_weights
 
     def get_depth(self):
+        """The depth of the fitted tree (a leaf alone: 0)."""
         return self._core().depth
 
     def get_n_leaves(self):
+        """The number of leaves of the fitted tree."""
         return self._core().num_leaves
 
     def _codes(self, controller, n):

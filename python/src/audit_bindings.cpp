@@ -149,7 +149,8 @@ it is not empty).)doc");
       "held_misses, fresh_misses, levels, level_coverage, level_size, false_alarms, set_delays, "
       "detection_delays ({failure: [s]}), exceeded.");
   c.def_property_readonly("exceeded", [](const A& a) { return a.report.exceeded; });
-  c.def_property_readonly("episodes", [](const A& a) { return a.report.episodes; });
+  c.def_property_readonly(
+      "episodes", [](const A& a) { return a.report.episodes; }, "Fresh episodes audited.");
   c.def(
       "markdown",
       [](const A& a) { return recovery::AuditMarkdown(a.scenario->scenario, a.report, a.options); },

@@ -279,7 +279,9 @@ it to decide() for many sets on the same map.)doc")
           [](const reach::FreeSpace& f) { return PolygonToDouble(f.exact().workspace()); },
           "The workspace polygon, (k, 2) floats (rounded).")
       .def_property_readonly(
-          "workspace_convex", [](const reach::FreeSpace& f) { return f.exact().workspace_convex(); })
+          "workspace_convex",
+          [](const reach::FreeSpace& f) { return f.exact().workspace_convex(); },
+          "Whether the workspace is convex (else its pockets' walls are separated too).")
       .def_property_readonly(
           "parts",
           [](const reach::FreeSpace& f) {

@@ -284,14 +284,18 @@ one; Model.load(dir) reads one.)doc");
         return Adopt(std::vector<double>(d.begin(), d.end()), {static_cast<py::ssize_t>(d.size())});
       },
       "The kNN perturbation distance delta of every sample.");
-  c.def_property_readonly("median_delta", [](const M& h) { return h.model->median_delta(); });
+  c.def_property_readonly(
+      "median_delta", [](const M& h) { return h.model->median_delta(); },
+      "Median of the kNN scheme's delta over the training samples.");
   c.def_property_readonly(
       "deviation_steps", [](const M& h) { return h.model->deviation_steps(); },
       "L: the evidence window compares an observation with the prediction made L periods ago.");
   c.def_property_readonly(
       "controllers", [](const M& h) { return h.model->tree().controller_names(); },
       "The library the model was trained with: the scenario's controllers, then 'stop'.");
-  c.def_property_readonly("failures", [](const M& h) { return h.model->tree().label_names(); });
+  c.def_property_readonly(
+      "failures", [](const M& h) { return h.model->tree().label_names(); },
+      "The failure labels the model was trained on (the tree's classes).");
   c.def_property_readonly(
       "horizon_steps", [](const M& h) { return h.model->bounds().horizon_steps(); },
       "N of the deviation bounds.");
@@ -581,7 +585,8 @@ while it decides.)doc");
   c.def_property_readonly(
       "toggles", [](const LoopHandle& h) { return h.loop->toggles(); },
       "Stop/drive changes so far.");
-  c.def_property_readonly("policy", [](const LoopHandle& h) { return h.policy; });
+  c.def_property_readonly(
+      "policy", [](const LoopHandle& h) { return h.policy; }, "'full' or 'dt-only'.");
   c.def("run_episode", &RunLoopEpisode, py::kw_only(), py::arg("failure") = "nominal",
         py::arg("seed") = 1, py::arg("onset") = py::none(), py::arg("duration") = py::none(),
         "Runs one closed-loop episode with this (fresh) loop as the policy; returns a "

@@ -60,14 +60,17 @@ dtmr.InputError with .file, .line and .key.)doc");
                "Loads and validates a scenario file. Raises dtmr.InputError on bad input.");
   c.def_static("parse", &ParseScenarioText, py::arg("text"), py::arg("file") = "<string>",
                "Parses scenario YAML text; `file` names it in error messages.");
-  c.def_property_readonly("file", [](const S& s) { return s.scenario.file; });
+  c.def_property_readonly(
+      "file", [](const S& s) { return s.scenario.file; }, "The path it was loaded from.");
   c.def_property_readonly(
       "digest", [](const S& s) { return s.scenario.digest; },
       "SHA-256 (hex) of the scenario file's bytes.");
   c.def_property_readonly(
       "text", [](const S& s) { return s.text; }, "The YAML text.");
-  c.def_property_readonly("name", [](const S& s) { return s.scenario.name; });
-  c.def_property_readonly("description", [](const S& s) { return s.scenario.description; });
+  c.def_property_readonly(
+      "name", [](const S& s) { return s.scenario.name; }, "The scenario's name.");
+  c.def_property_readonly(
+      "description", [](const S& s) { return s.scenario.description; }, "Its description.");
   c.def_property_readonly(
       "dt", [](const S& s) { return s.scenario.dt; }, "Control period [s].");
   c.def_property_readonly(
@@ -77,8 +80,12 @@ dtmr.InputError with .file, .line and .key.)doc");
       "N = round(horizon / dt): plans have N inputs and N + 1 states.");
   c.def_property_readonly(
       "duration", [](const S& s) { return s.scenario.duration; }, "Episode length [s].");
-  c.def_property_readonly("substeps", [](const S& s) { return s.scenario.substeps; });
-  c.def_property_readonly("failure_onset", [](const S& s) { return s.scenario.failure_onset; });
+  c.def_property_readonly(
+      "substeps", [](const S& s) { return s.scenario.substeps; },
+      "RK4 sub-steps per control period.");
+  c.def_property_readonly(
+      "failure_onset", [](const S& s) { return s.scenario.failure_onset; },
+      "Default failure onset time [s].");
   c.def_property_readonly(
       "robot",
       [](const S& s) {
@@ -101,7 +108,9 @@ dtmr.InputError with .file, .line and .key.)doc");
         return py::make_tuple(s.scenario.goal->x, s.scenario.goal->y);
       },
       "(x, y), or None for a patrol.");
-  c.def_property_readonly("goal_tolerance", [](const S& s) { return s.scenario.goal_tolerance; });
+  c.def_property_readonly(
+      "goal_tolerance", [](const S& s) { return s.scenario.goal_tolerance; },
+      "Distance to the goal that counts as reached [m].");
   c.def_property_readonly(
       "workspace", [](const S& s) { return PolygonArray(s.scenario.map.workspace()); },
       "Workspace polygon, (k, 2), counter-clockwise.");
@@ -113,7 +122,9 @@ dtmr.InputError with .file, .line and .key.)doc");
         return l;
       },
       "Obstacle polygons, a list of (k, 2) arrays.");
-  c.def_property_readonly("obstacle_names", [](const S& s) { return s.scenario.obstacle_names; });
+  c.def_property_readonly(
+      "obstacle_names", [](const S& s) { return s.scenario.obstacle_names; },
+      "The obstacles' names, in the order of obstacles.");
   c.def_property_readonly(
       "reference",
       [](const S& s) {
@@ -147,8 +158,9 @@ dtmr.InputError with .file, .line and .key.)doc");
         return d;
       },
       "Controller name -> the failure it is tuned for ('nominal' or a failure name).");
-  c.def_property_readonly("nominal_controller",
-                          [](const S& s) { return s.scenario.nominal_controller; });
+  c.def_property_readonly(
+      "nominal_controller", [](const S& s) { return s.scenario.nominal_controller; },
+      "The controller deployed at the start.");
   c.def_property_readonly(
       "recovery",
       [](const S& s) {
@@ -242,8 +254,9 @@ which is the loop dtmr.run() (and `dtmr run`) runs, without its collision and go
       "True state [x, y, theta].");
   c.def_property_readonly(
       "time", [](const PlantHandle& h) { return h.plant->time(); }, "Time [s].");
-  c.def_property_readonly("failure_active",
-                          [](const PlantHandle& h) { return h.plant->FailureActive(); });
+  c.def_property_readonly(
+      "failure_active", [](const PlantHandle& h) { return h.plant->FailureActive(); },
+      "Whether the failure acts now (after its onset).");
   c.def_property_readonly(
       "applied", [](const PlantHandle& h) { return InputArray(h.plant->applied()); },
       "The input applied over the last period (after clamping).");
@@ -344,23 +357,32 @@ summary.json; decisions are the recovery loop's records (dicts), empty for a fix
   for (const char* key :
        {"t", "trajectory", "inputs", "observed", "predicted", "clearance", "solve_seconds",
         "controller", "status", "fail_safe", "plans", "plan_lengths"}) {
-    c.def_property_readonly(key, [key](Episode& e) { return e.Column(key); });
+    const std::string doc = std::string(key) == "solve_seconds"
+                                ? "(n,) wall time of each period's solve [s] (not reproducible)."
+                                : "See the class documentation (an array per control period).";
+    c.def_property_readonly(
+        key, [key](Episode& e) { return e.Column(key); }, doc.c_str());
   }
   c.def_property_readonly("fine_path",
                           [](const Episode& e) { return StatesArray(e.handle->result.fine_path); });
   c.def_property_readonly("policy", [](const Episode& e) { return e.handle->result.policy; });
-  c.def_property_readonly("failure", [](const Episode& e) { return e.handle->result.failure; });
+  c.def_property_readonly(
+      "failure", [](const Episode& e) { return e.handle->result.failure; },
+      "The injected failure's name.");
   c.def_property_readonly("seed", [](const Episode& e) { return e.handle->result.seed; });
   c.def_property_readonly("collided", [](const Episode& e) { return e.handle->result.collided; });
   c.def_property_readonly("collision_time", [](const Episode& e) -> py::object {
     const auto& r = e.handle->result;
     return r.collided ? py::cast(r.collision_time) : py::none();
   });
-  c.def_property_readonly("collision_point", [](const Episode& e) -> py::object {
-    const auto& r = e.handle->result;
-    return r.collided ? py::object(py::make_tuple(r.collision_point.x, r.collision_point.y))
-                      : py::none();
-  });
+  c.def_property_readonly(
+      "collision_point",
+      [](const Episode& e) -> py::object {
+        const auto& r = e.handle->result;
+        return r.collided ? py::object(py::make_tuple(r.collision_point.x, r.collision_point.y))
+                          : py::none();
+      },
+      "(x, y) of the first collision, or None.");
   c.def_property_readonly("reached_goal",
                           [](const Episode& e) { return e.handle->result.reached_goal; });
   c.def_property_readonly("time_to_goal", [](const Episode& e) -> py::object {

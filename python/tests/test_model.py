@@ -175,8 +175,12 @@ def test_train_options_and_progress(tiny):
         dtmr.train(dtmr.Scenario.parse(TINY.read_text().replace("plausible_alpha: 0.5",
                                                                 "plausible_alpha: 0.05")),
                    bounds="max", **small)
-    with pytest.raises(ValueError, match="axis-aligned"):
-        dtmr.reach.reachable_set_for(tiny, m, "c0", "wind", np.zeros((tiny.horizon_steps + 1, 3)))
+    # Its reachable sets are in the plan-chord frame (the v2 tubes: both frames are decided).
+    plan = np.column_stack([np.linspace(0.0, 2.0, tiny.horizon_steps + 1),
+                            np.zeros(tiny.horizon_steps + 1)])
+    bounded = [f for f in m.failures if np.all(np.isfinite(m.sigma("c0", f)))]
+    for f in bounded:
+        assert dtmr.reach.reachable_set_for(tiny, m, "c0", f, plan).frame == "plan-chord"
 
 
 def test_train_releases_the_gil(tiny):

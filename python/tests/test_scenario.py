@@ -25,8 +25,8 @@ def test_loads_paper_sim(paper_sim):
     assert s.goal == (25.0, 0.0)
     np.testing.assert_array_equal(s.start, [0.0, 0.0, 0.0])
     assert s.workspace.shape == (4, 2) and len(s.obstacles) == 4
-    assert s.obstacle_names[2] == "pillar"
-    assert s.robot["radius"] == 0.3 and np.isinf(s.robot["a_max"])
+    assert s.obstacle_names == ["upper block", "lower block", "ledge", "post"]
+    assert s.robot["radius"] == 0.3 and s.robot["a_max"] == 0.4 and s.robot["alpha_max"] == 2.0
     assert s.recovery["gamma"] == 0.75 and s.recovery["safety_horizon"] == 2.5
     assert 0 < s.recovery["plausible_alpha"] < 1 and 0 < s.recovery["false_alarm"] < 1
     assert "boundary_radius" not in s.recovery
@@ -54,9 +54,7 @@ def line_of(text, needle):
     (("v_max: 1.2", "v_max: fast"), "robot.v_max", "v_max: fast"),           # wrong type
     (("duration: 16.0", "duration: .inf"), "duration", "duration: .inf"),    # non-finite
     (("omega_max: 1.0}", "omega_max: 1.0, mass: 3}"), "robot.mass", "mass: 3"),  # nested
-    pytest.param(("goal_tolerance: 0.4", "goal_tolerance: 0.4\ndt: 0.2"), "dt", "dt: 0.2",
-                 marks=pytest.mark.xfail(reason="sim/scenario.cpp accepts a duplicate top-level "
-                                                "key (the CLI too); reported to the lead")),
+    (("goal_tolerance: 0.4", "goal_tolerance: 0.4\ndt: 0.2"), "dt", "dt: 0.2"),  # duplicate
 ])
 def test_bad_scenario_raises_input_error_with_file_line_key(tmp_path, edit, key, needle):
     text = TINY.read_text().replace(*edit, 1)

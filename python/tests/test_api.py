@@ -1,0 +1,41 @@
+"""help() documents the whole public API: every public class and function has a docstring, and
+every public member of a class has its own or is described in its class's (the Episode arrays)."""
+import inspect
+import pydoc
+
+import pytest
+
+import dtmr
+from dtmr import reach, trees
+
+
+def public_objects():
+    for module in (dtmr, reach, trees):
+        for name in module.__all__:
+            obj = getattr(module, name)
+            if not (inspect.ismodule(obj) or isinstance(obj, str)):
+                yield f"{module.__name__}.{name}", obj
+
+
+def own_doc(member):
+    doc = (member.__doc__ or "").strip()
+    # pybind11 gives an undocumented method a docstring that is its signature alone.
+    return doc and not (doc.startswith("(self") and "\n" not in doc)
+
+
+@pytest.mark.parametrize("name, obj", list(public_objects()), ids=lambda v: str(v)[:40])
+def test_every_public_name_is_documented(name, obj):
+    assert (obj.__doc__ or "").strip(), f"{name} has no docstring"
+    if inspect.isclass(obj):
+        undocumented = [m for m, v in vars(obj).items() if not m.startswith("_")
+                        and not own_doc(v) and m not in obj.__doc__]
+        assert not undocumented, f"{name}: {undocumented} have no documentation"
+
+
+def test_help_shows_arguments_and_what_is_returned():
+    text = pydoc.render_doc(reach.reachable_set, renderer=pydoc.plaintext)
+    for word in ("prediction", "sigma_a", "frame", "footprint", "pieces", "Releases the GIL"):
+        assert word in text
+    text = pydoc.render_doc(dtmr.simulate, renderer=pydoc.plaintext)
+    assert "failure" in text and "seed" in text and "Episode" in text
+    assert "separations" in pydoc.render_doc(reach.decide, renderer=pydoc.plaintext)
