@@ -20,9 +20,9 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(dtmrDependencies)
 include(dtmrHelpers)
 # The Python module (python/), on when pybind11 (Debian's pybind11-dev) and the Python headers
-# are found (python/dtmrPython.cmake sets DTMR_PYBIND11_FOUND).
+# are found, but in a sanitizer build (python/dtmrPython.cmake sets DTMR_PYTHON_DEFAULT).
 include(python/dtmrPython.cmake)
-option(DTMR_BUILD_PYTHON "Build the Python module dtmr (pybind11)" ${DTMR_PYBIND11_FOUND})
+option(DTMR_BUILD_PYTHON "Build the Python module dtmr (pybind11)" ${DTMR_PYTHON_DEFAULT})
 if(DTMR_BUILD_PYTHON AND NOT DTMR_PYBIND11_FOUND)
   message(FATAL_ERROR "DTMR_BUILD_PYTHON=ON needs pybind11 (apt-get install pybind11-dev)")
 endif()

@@ -1,7 +1,9 @@
 # Finds what the Python module needs, for the top-level option DTMR_BUILD_PYTHON: the interpreter
 # (Debian's /usr/bin/python3 by default: the python3 first on PATH may be another one, without
 # numpy) and pybind11 through its CMake config (Debian's pybind11-dev 2.10). Sets
-# DTMR_PYBIND11_FOUND. Quiet when something is missing: the option then defaults to OFF.
+# DTMR_PYBIND11_FOUND, and DTMR_PYTHON_DEFAULT, the option's default: on when pybind11 is found,
+# except in a sanitizer build (scripts/test --sanitize), whose instrumented module the
+# uninstrumented interpreter cannot load. Quiet when something is missing: the option is then off.
 if(EXISTS /usr/bin/python3)
   set(_dtmr_default_python /usr/bin/python3)
 else()
@@ -20,4 +22,11 @@ if(DTMR_PYTHON_EXECUTABLE)
       set(DTMR_PYBIND11_FOUND ON)
     endif()
   endif()
+endif()
+set(DTMR_PYTHON_DEFAULT ${DTMR_PYBIND11_FOUND})
+if(DTMR_PYBIND11_FOUND AND "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${CMAKE_BUILD_TYPE}}" MATCHES
+                           "-fsanitize=")
+  set(DTMR_PYTHON_DEFAULT OFF)
+  message(STATUS "dtmr: the Python module is off by default in a sanitizer build "
+                 "(-DDTMR_BUILD_PYTHON=ON to build it anyway)")
 endif()

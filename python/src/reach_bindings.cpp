@@ -25,8 +25,12 @@ namespace {
 py::object FractionOfText(const std::string& exact) {
   return py::module_::import("fractions").attr("Fraction")(exact);
 }
-py::object Fraction(const reach::FT& value) { return FractionOfText(verify::ExactString(value)); }
-py::object Fraction(const mpq_class& value) { return FractionOfText(reach::RationalString(value)); }
+py::object Fraction(const reach::FT& value) {
+  return FractionOfText(verify::ExactString(value));
+}
+py::object Fraction(const mpq_class& value) {
+  return FractionOfText(reach::RationalString(value));
+}
 py::tuple FractionPoint(const reach::ExactPoint& p) {
   return py::make_tuple(Fraction(p.x()), Fraction(p.y()));
 }
@@ -184,15 +188,21 @@ py::dict PartDict(const reach::ExactFreeSpace::Part& part) {
   return d;
 }
 
+py::list PartList(const std::vector<reach::ExactFreeSpace::Part>& parts) {
+  py::list l;
+  for (const auto& p : parts) l.append(PartDict(p));
+  return l;
+}
+
 const reach::ExactFreeSpace::Part& FindPart(const reach::ExactFreeSpace& fs, int obstacle,
                                             int index) {
   const auto& parts = obstacle < 0 ? fs.walls() : fs.parts();
   for (const auto& p : parts) {
     if (p.obstacle == obstacle && p.index == index) return p;
   }
-  throw py::index_error("no part " + std::to_string(index) + " of " +
-                        (obstacle < 0 ? std::string("the walls")
-                                      : "obstacle " + std::to_string(obstacle)));
+  throw py::index_error(
+      "no part " + std::to_string(index) + " of " +
+      (obstacle < 0 ? std::string("the walls") : "obstacle " + std::to_string(obstacle)));
 }
 
 py::dict CoordinatesDict(const reach::PieceCoordinates& c) {
@@ -253,17 +263,14 @@ sides) or 'square' (the disc's bounding box).)doc")
           "The chord margin (Fraction).")
       .def_property_readonly("name", &reach::Footprint::Name, "'disc16', 'square', ...")
       .def_property_readonly(
-          "vertices",
-          [](const reach::Footprint& f) { return PolygonToDouble(f.exact().polygon); },
+          "vertices", [](const reach::Footprint& f) { return PolygonToDouble(f.exact().polygon); },
           "(k, 2) floats, counter-clockwise (rounded: for drawing).")
       .def(
-          "vertices_exact", [](const reach::Footprint& f) {
-            return PolygonToFractions(f.exact().polygon);
-          },
+          "vertices_exact",
+          [](const reach::Footprint& f) { return PolygonToFractions(f.exact().polygon); },
           "The vertices as exact (Fraction, Fraction) pairs, counter-clockwise.")
       .def("__repr__", [](const reach::Footprint& f) {
-        return "<dtmr.reach.Footprint " + f.Name() + " radius " + std::to_string(f.radius()) +
-               ">";
+        return "<dtmr.reach.Footprint " + f.Name() + " radius " + std::to_string(f.radius()) + ">";
       });
 }
 
@@ -283,21 +290,11 @@ it to decide() for many sets on the same map.)doc")
           [](const reach::FreeSpace& f) { return f.exact().workspace_convex(); },
           "Whether the workspace is convex (else its pockets' walls are separated too).")
       .def_property_readonly(
-          "parts",
-          [](const reach::FreeSpace& f) {
-            py::list l;
-            for (const auto& p : f.exact().parts()) l.append(PartDict(p));
-            return l;
-          },
+          "parts", [](const reach::FreeSpace& f) { return PartList(f.exact().parts()); },
           "The obstacles' convex parts: [{'obstacle', 'part', 'polygon'}] (polygon (k, 2) floats, "
           "rounded: for drawing).")
       .def_property_readonly(
-          "walls",
-          [](const reach::FreeSpace& f) {
-            py::list l;
-            for (const auto& p : f.exact().walls()) l.append(PartDict(p));
-            return l;
-          },
+          "walls", [](const reach::FreeSpace& f) { return PartList(f.exact().walls()); },
           "For a non-convex workspace, the convex parts of its pockets (obstacle -1).")
       .def(
           "part",
@@ -318,10 +315,11 @@ set is the union of the pieces. Every coordinate is exact.)doc");
   set.def(
       "__len__", [](const ReachableSetHandle& h) { return h.set.bounds().size(); },
       "Number of pieces.");
-  set.def_property_readonly(
-      "frame", [](const ReachableSetHandle& h) { return std::string(reach::ToString(h.set.frame())); });
-  set.def_property_readonly(
-      "footprint", [](const ReachableSetHandle& h) { return h.set.footprint(); });
+  set.def_property_readonly("frame", [](const ReachableSetHandle& h) {
+    return std::string(reach::ToString(h.set.frame()));
+  });
+  set.def_property_readonly("footprint",
+                            [](const ReachableSetHandle& h) { return h.set.footprint(); });
   set.def_property_readonly(
       "pieces",
       [](ReachableSetHandle& h) {

@@ -245,14 +245,15 @@ def test_bad_reachable_set_input(tiny):
 
 def test_decide_releases_the_gil(paper_sim):
     # A long plan with wide tubes across paper_sim's map: many exact tests per call.
-    n = 6001
+    n = 10001
     t = np.linspace(0.0, 1.0, n)
     plan = np.column_stack([1.0 + 8.0 * t, 1.0 + 4.0 * np.sin(12.0 * t)])
     rs = reach.reachable_set(plan, np.full(n, 0.3), np.full(n, 0.3), 0.25, frame="plan-chord")
     free = reach.FreeSpace(paper_sim)
     ticks, seconds = ticks_during(lambda: reach.decide(rs, free, stop_at_first_collision=False))
-    assert seconds > 0.05, "the call is too short to tell"
-    assert ticks >= 0.5 * seconds / 0.01
+    # Were the GIL held, this thread could not wake at all during the call (a tick or two around).
+    assert seconds > 0.1, "the call is too short to tell"
+    assert ticks >= 5, f"{ticks} ticks during a {seconds:.2f} s call"
 
 
 @pytest.fixture(scope="module")

@@ -60,23 +60,49 @@ def drive(scenario, model, policy, uncertainty, steps, **options):
     return loop, np.array(states), records
 
 
+def numbers(text):
+    return [None if v == "-" else float(v) for v in text.split(";")] if text else []
+
+
 def check_record_against_cell(rec, cell, loop):
-    assert rec["chosen"] == cell["chosen"] and rec["detection"] == cell["detection"]
-    assert rec["evidence"] == cell["evidence"] in ("fresh", "held", "none")
-    assert ";".join(rec["plausible"]) == cell["plausible"]
-    assert ";".join(rec["candidates"]) == cell["candidates"]
-    assert ";".join(rec["safe"]) == cell["safe"]
-    assert rec["rule"] == cell["rule"] and rec["rule"] in RULES
-    assert rec["stopped"] == (cell["stopped"] == "1") and rec["reset"] == (cell["reset"] == "1")
-    assert rec["stop_verdict"] == cell["stop_verdict"] and rec["status"] == cell["status"]
+    """The record (a dict) against its decisions.csv row, column by column: every column of the
+    current header is compared (but the wall time), so a new column fails here until it is."""
+    def col(name):
+        unchecked.discard(name)
+        return cell[name]
+
+    unchecked = set(cell) - {"seconds"}
+    cells = lambda text: text.replace(",", " ")   # how the CSV writes free text (recovery_loop.cpp)
+    joined = lambda names: ";".join(cells(n) for n in names)
+    assert float(col("t")) == rec["t"]
+    assert rec["evidence"] == col("evidence") in ("fresh", "held", "none")
+    assert cells(rec["evidence_note"]) == col("evidence_note")
+    assert rec["chosen"] == col("chosen") and rec["detection"] == col("detection")
+    assert cells(rec["explanation"]) == col("explanation")
+    assert joined(rec["plausible"]) == col("plausible")
+    assert joined(rec["candidates"]) == col("candidates")
+    assert joined(rec["safe"]) == col("safe")
+    assert joined(rec["unsafe"]) == col("unsafe_why")
+    assert rec["rule"] == col("rule") and rec["rule"] in RULES
+    assert rec["stopped"] == (col("stopped") == "1") and rec["reset"] == (col("reset") == "1")
+    assert cells(rec["stop_verdict"]) == col("stop_verdict") and rec["status"] == col("status")
     assert list(rec["confidences"]) == loop.confidence_names
+    for name, value in rec["confidences"].items():
+        assert float(col(f"conf_{name}")) == value
     assert list(rec["worst_case"]) == rec["candidates"] == list(rec["latest_eta"])
+    assert numbers(col("worst_case")) == list(rec["worst_case"].values())
+    assert numbers(col("latest_eta")) == list(rec["latest_eta"].values())
+    alpha = [col("alpha_dx"), col("alpha_dy"), col("alpha_dtheta")]
     if rec["evidence"] == "fresh":
         assert rec["alpha"].shape == (3,) and rec["eta"] == pytest.approx(
             np.linalg.norm(rec["alpha"]), rel=1e-12)
-        assert rec["alpha_controller"] == cell["alpha_controller"] in loop.controllers
+        assert [float(a) for a in alpha] == list(rec["alpha"]) and float(col("eta")) == rec["eta"]
+        assert rec["alpha_controller"] in loop.controllers
     else:
-        assert rec["alpha"] is None and rec["eta"] is None and cell["alpha_dx"] == ""
+        assert rec["alpha"] is None and rec["eta"] is None and alpha == ["", "", ""]
+        assert col("eta") == ""
+    assert rec["alpha_controller"] == col("alpha_controller")
+    assert not unchecked, f"decisions.csv columns not compared: {sorted(unchecked)}"
 
 
 def test_python_loop_makes_the_cli_decisions(cli_run, corridor, corridor_model):
@@ -165,8 +191,11 @@ def test_policy_none_and_bad_options(corridor, corridor_model, tiny, tiny_model)
     loop.notify_applied(action["input"])
     with pytest.raises(ValueError, match="already acted"):
         loop.run_episode(failure="wind")
+    # Before the first clean window dt-only keeps the nominal controller (from an observed start:
+    # from the exact start [0, 0, 0] the nominal SQP stops at its iteration limit, and the loop
+    # then deploys the stop).
     dt_only = dtmr.RecoveryLoop(corridor, corridor_model, policy="dt-only")
-    _, decision = dt_only.act(corridor.start, 0.0)
+    _, decision = dt_only.act(dtmr.Plant(corridor, failure="wind", seed=SEED).observe(), 0.0)
     assert decision["rule"] == "warmup" and decision["chosen"] == corridor.nominal_controller
 
 

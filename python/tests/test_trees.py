@@ -5,7 +5,7 @@ import pytest
 
 import dtmr
 from dtmr.trees import DecisionTree
-from conftest import run_cli
+from conftest import run_cli, ticks_during
 from reference import brute_label_distances, point_distance
 
 PI = np.pi
@@ -255,3 +255,13 @@ def test_float64_c_order_input_is_not_copied(fitted):
         tracemalloc.stop()
     assert in_place < 1_000_000, in_place
     assert converted >= x.nbytes, converted
+
+
+def test_batch_queries_release_the_gil(fitted):
+    tree, _ = fitted
+    x, _, c = dataset(200_000, 3)
+    tree.label_distances(x[:10], controller=c[:10])    # builds the box partition
+    ticks, seconds = ticks_during(lambda: tree.label_distances(x, controller=c))
+    # Were the GIL held, this thread could not wake at all during the call (a tick or two around).
+    assert seconds > 0.1, "the call is too short to tell"
+    assert ticks >= 5, f"{ticks} ticks during a {seconds:.2f} s call"
