@@ -182,8 +182,8 @@ it is not empty).)doc");
            std::to_string(a.report.exceeded.size()) + " levels exceeded>";
   });
 
-  m.def("audit", &RunAudit, py::arg("scenario"), py::arg("model"), py::kw_only(),
-        py::arg("episodes") = 200, py::arg("seed") = 777, py::arg("threads") = 0,
+  m.def("audit", &RunAudit, py::arg("scenario").none(false), py::arg("model").none(false),
+        py::kw_only(), py::arg("episodes") = 200, py::arg("seed") = 777, py::arg("threads") = 0,
         py::arg("policy") = "full", py::arg("uncertainty") = "knn",
         py::arg("plausible_alpha") = 0.0, py::arg("progress") = py::none(),
         R"doc(Audits a model on fresh episodes (`dtmr audit`): `episodes` run-time episodes

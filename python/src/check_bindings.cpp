@@ -28,6 +28,11 @@ Text JsonText(const py::handle& object, const char* what) {
     return {py::module_::import("json").attr("dumps")(object).cast<std::string>(),
             std::string("<") + what + " dict>"};
   }
+  const py::object os_path = py::module_::import("os").attr("PathLike");
+  if (!py::isinstance<py::str>(object) && !py::isinstance(object, os_path)) {
+    throw py::type_error(std::string(what) + " must be a path or a dict, got " +
+                         std::string(py::str(object.get_type().attr("__name__"))));
+  }
   const fs::path path = object.cast<fs::path>();
   return {ReadFileToString(path), path.string()};
 }

@@ -280,7 +280,7 @@ A scenario's free space converted once to exact form (reach::FreeSpace): the wor
 obstacles' convex parts (and, for a non-convex workspace, the convex 'walls' of its pockets). Pass
 it to decide() for many sets on the same map.)doc")
       .def(py::init([](ScenarioPtr s) { return reach::FreeSpace(s->scenario.map); }),
-           py::arg("scenario"))
+           py::arg("scenario").none(false))
       .def_property_readonly(
           "workspace",
           [](const reach::FreeSpace& f) { return PolygonToDouble(f.exact().workspace()); },
@@ -462,8 +462,8 @@ a non-numeric dtype. Releases the GIL.)doc");
         }
         return SafetyDict(result, fs.exact());
       },
-      py::arg("reachable_set"), py::arg("free_space"), py::kw_only(), py::arg("witnesses") = true,
-      py::arg("stop_at_first_collision") = true,
+      py::arg("reachable_set").none(false), py::arg("free_space"), py::kw_only(),
+      py::arg("witnesses") = true, py::arg("stop_at_first_collision") = true,
       R"doc(Decides a reachable set against a map (a dtmr.Scenario or a dtmr.reach.FreeSpace),
 exactly, with touching counted as a collision.
 
@@ -491,7 +491,7 @@ Releases the GIL.)doc");
         d["chord_margin"] = Fraction(b.chord_margin);
         return d;
       },
-      py::arg("scenario"), py::arg("failure"),
+      py::arg("scenario").none(false), py::arg("failure"),
       "The exact motion bounds of a failure's effective model over one period and its chord "
       "margin dt^2 v w / 8 (Fractions), as the loop and the certifier use them.");
 }

@@ -401,10 +401,10 @@ one; Model.load(dir) reads one.)doc");
            " controllers x " + std::to_string(t.num_labels()) + " failures>";
   });
 
-  m.def("train", &TrainModel, py::arg("scenario"), py::kw_only(), py::arg("episodes") = 0,
-        py::arg("calibration_episodes") = 0, py::arg("seed") = 1, py::arg("threads") = 0,
-        py::arg("bounds") = "joint-conformal", py::arg("alpha") = 0.05, py::arg("frame") = "axes",
-        py::arg("max_depth") = 12, py::arg("min_samples_leaf") = 5,
+  m.def("train", &TrainModel, py::arg("scenario").none(false), py::kw_only(),
+        py::arg("episodes") = 0, py::arg("calibration_episodes") = 0, py::arg("seed") = 1,
+        py::arg("threads") = 0, py::arg("bounds") = "joint-conformal", py::arg("alpha") = 0.05,
+        py::arg("frame") = "axes", py::arg("max_depth") = 12, py::arg("min_samples_leaf") = 5,
         py::arg("progress") = py::none(),
         R"doc(Trains the monitor (`dtmr train`) on run-time-like episodes (a random failure onset,
 a random schedule of the library's controllers and stops), the failure labels in turn:
@@ -496,8 +496,8 @@ For a robot's own loop (a ROS 2 node, say), once per period: action, decision =
 loop.act(observed_state, t); apply action["input"]; then loop.notify_applied(u) with the input
 the robot actually applied (after its own limits), which the next plans start from. The loop
 keeps its state between calls (confidences, evidence, warm starts): use one loop per episode.)doc");
-  c.def(py::init(&MakeLoop), py::arg("scenario"), py::arg("model"), py::kw_only(),
-        py::arg("policy") = "full", py::arg("uncertainty") = "knn",
+  c.def(py::init(&MakeLoop), py::arg("scenario").none(false), py::arg("model").none(false),
+        py::kw_only(), py::arg("policy") = "full", py::arg("uncertainty") = "knn",
         py::arg("trust_detection") = false, py::arg("add_failures") = std::vector<std::string>{},
         py::arg("plausible_alpha") = 0.0, py::arg("keep_decisions") = true,
         "policy: 'full' or 'dt-only'; uncertainty: 'knn' or 'boundary'; trust_detection, "
@@ -607,9 +607,9 @@ while it decides.)doc");
                      std::move(add_failures), plausible_alpha, /*keep_decisions=*/true);
         return RunLoopEpisode(loop, failure, seed, onset, duration);
       },
-      py::arg("scenario"), py::arg("model"), py::kw_only(), py::arg("failure") = "nominal",
-      py::arg("policy") = "full", py::arg("uncertainty") = "knn", py::arg("seed") = 1,
-      py::arg("onset") = py::none(), py::arg("trust_detection") = false,
+      py::arg("scenario").none(false), py::arg("model"), py::kw_only(),
+      py::arg("failure") = "nominal", py::arg("policy") = "full", py::arg("uncertainty") = "knn",
+      py::arg("seed") = 1, py::arg("onset") = py::none(), py::arg("trust_detection") = false,
       py::arg("add_failures") = std::vector<std::string>{}, py::arg("duration") = py::none(),
       py::arg("plausible_alpha") = 0.0,
       R"doc(One episode under a recovery policy (`dtmr run`): policy 'none' (the nominal

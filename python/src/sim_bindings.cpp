@@ -232,8 +232,8 @@ which is the loop dtmr.run() (and `dtmr run`) runs, without its collision and go
                                            onset.value_or(s->scenario.failure_onset), x0, seed);
           return h;
         }),
-        py::arg("scenario"), py::arg("failure") = "nominal", py::arg("onset") = py::none(),
-        py::arg("seed") = 1, py::arg("start") = py::none(),
+        py::arg("scenario").none(false), py::arg("failure") = "nominal",
+        py::arg("onset") = py::none(), py::arg("seed") = 1, py::arg("start") = py::none(),
         "failure: 'nominal' or a failure of the scenario; onset: seconds (default: the "
         "scenario's failure_onset); start: [x, y, theta] (default: the scenario's).");
   c.def(
@@ -474,9 +474,9 @@ void BindSim(py::module_& m) {
   BindScenario(m);
   BindPlant(m);
   BindEpisode(m);
-  m.def("simulate", &Simulate, py::arg("scenario"), py::kw_only(), py::arg("failure") = "nominal",
-        py::arg("controller") = py::none(), py::arg("seed") = 1, py::arg("onset") = py::none(),
-        py::arg("duration") = py::none(),
+  m.def("simulate", &Simulate, py::arg("scenario").none(false), py::kw_only(),
+        py::arg("failure") = "nominal", py::arg("controller") = py::none(), py::arg("seed") = 1,
+        py::arg("onset") = py::none(), py::arg("duration") = py::none(),
         R"doc(One closed-loop episode with a fixed controller and no monitor (`dtmr simulate`).
 
 failure: 'nominal' or a failure of the scenario; controller: a library controller ('stop'

@@ -180,7 +180,7 @@ A dtmr decision tree (trees::DecisionTree) on integer codes. Use dtmr.trees.Deci
         h.tree = std::make_shared<trees::DecisionTree>(trees::DecisionTree::Fit(*samples, o));
         return h;
       },
-      py::arg("samples"), py::arg("criterion") = "gini", py::arg("max_depth") = -1,
+      py::arg("samples").none(false), py::arg("criterion") = "gini", py::arg("max_depth") = -1,
       py::arg("min_samples_leaf") = 1, py::arg("min_samples_split") = 2,
       py::arg("class_weights") = std::vector<double>{});
   c.def_static(
@@ -384,7 +384,7 @@ The paper's kNN perturbation scheme on a labelled sample set (trees::KnnPerturba
           h.knn = std::make_unique<trees::KnnPerturbation>(*samples, o);
           return h;
         }),
-        py::arg("samples"), py::arg("neighbors") = 10, py::arg("norm") = "l2",
+        py::arg("samples").none(false), py::arg("neighbors") = 10, py::arg("norm") = "l2",
         py::arg("weights") = py::none());
   c.def_property_readonly("deltas", [](const KnnHandle& h) {
     const auto& d = h.knn->deltas();

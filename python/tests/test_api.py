@@ -39,3 +39,29 @@ def test_help_shows_arguments_and_what_is_returned():
     text = pydoc.render_doc(dtmr.simulate, renderer=pydoc.plaintext)
     assert "failure" in text and "seed" in text and "Episode" in text
     assert "separations" in pydoc.render_doc(reach.decide, renderer=pydoc.plaintext)
+
+
+@pytest.mark.parametrize("call", [
+    lambda s: dtmr.simulate(None),
+    lambda s: dtmr.Plant(None),
+    lambda s: dtmr.train(None),
+    lambda s: dtmr.run(None, None),
+    lambda s: dtmr.RecoveryLoop(s, None),
+    lambda s: dtmr.audit(s, None),
+    lambda s: reach.FreeSpace(None),
+    lambda s: reach.motion_bounds(None, "wind"),
+    lambda s: reach.decide(None, s),
+    lambda s: reach.decide(reach.reachable_set([[0, 0], [1, 0]], [0, 0], [0, 0], 0.1), None),
+    lambda s: trees.DecisionTree().fit(None, None),
+], ids=["simulate", "Plant", "train", "run", "RecoveryLoop", "audit", "FreeSpace",
+        "motion_bounds", "decide", "decide-map", "fit"])
+def test_none_for_an_object_is_a_type_error_not_a_crash(tiny, call):
+    with pytest.raises((TypeError, ValueError)):
+        call(tiny)
+
+
+def test_check_names_what_it_needs(tiny):
+    with pytest.raises(TypeError, match="certificate must be a path or a dict, got NoneType"):
+        dtmr.check(None)
+    with pytest.raises(TypeError, match="trusted inputs must be a path or a dict, got int"):
+        dtmr.check({}, trusted=3)
