@@ -35,23 +35,28 @@ py::tuple FractionPoint(const reach::ExactPoint& p) {
   return py::make_tuple(Fraction(p.x()), Fraction(p.y()));
 }
 
-// A float (exact: a double is a dyadic rational), an int, a fractions.Fraction or "p/q" text.
+// A real number, taken exactly: an int or a fractions.Fraction (any numbers.Rational, numpy's
+// integers included) as its numerator / denominator, a float (any numbers.Real: a double is a
+// dyadic rational) at its exact value, or "p/q" text.
 mpq_class ToRational(const py::handle& value, const char* name) {
+  const py::module_ numbers = py::module_::import("numbers");
   if (py::isinstance<py::bool_>(value)) {
     throw py::type_error(std::string(name) + " must be a number, got a bool");
   }
-  if (py::isinstance<py::float_>(value)) {
-    const double d = value.cast<double>();
+  std::string text;
+  if (py::isinstance(value, numbers.attr("Rational"))) {
+    text = std::string(py::str(value.attr("numerator"))) + "/" +
+           std::string(py::str(value.attr("denominator")));
+  } else if (py::isinstance(value, numbers.attr("Real"))) {
+    const double d = py::float_(py::reinterpret_borrow<py::object>(value)).cast<double>();
     if (!std::isfinite(d)) throw py::value_error(std::string(name) + " must be finite");
     return mpq_class(d);
-  }
-  const py::object fraction_type = py::module_::import("fractions").attr("Fraction");
-  if (!py::isinstance<py::int_>(value) && !py::isinstance<py::str>(value) &&
-      !py::isinstance(value, fraction_type)) {
+  } else if (py::isinstance<py::str>(value)) {
+    text = value.cast<std::string>();
+  } else {
     throw py::type_error(std::string(name) + " must be a float, an int or a Fraction, got " +
                          std::string(py::str(value.get_type().attr("__name__"))));
   }
-  const std::string text = py::str(value);
   mpq_class q;
   if (!reach::ParseRational(text, &q)) {
     throw py::value_error(std::string(name) + " must be a float, an int or a Fraction, got '" +

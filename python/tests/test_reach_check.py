@@ -233,6 +233,15 @@ def test_bad_reachable_set_input(tiny):
         reach.reachable_set(np.zeros((3, 2)), [0.1] * 3, [0.1] * 3, 0.3, "wide")
     with pytest.raises(TypeError, match="chord_margin"):
         reach.reachable_set(np.zeros((3, 2)), [0.1] * 3, [0.1] * 3, 0.3, [1])
+    # A chord margin is taken exactly whatever its number type.
+    plan2 = np.array([[0.0, 0.0], [1.0, 0.0]])
+    margins = [reach.reachable_set(plan2, [0, 0], [0, 0], 0.25, m).footprint.chord_margin
+               for m in (Fraction(1, 3), np.int64(2), 2, np.float32(0.5), 0.5, "1/3")]
+    assert margins == [Fraction(1, 3), 2, 2, Fraction(1, 2), Fraction(1, 2), Fraction(1, 3)]
+    with pytest.raises(TypeError, match="bool"):
+        reach.reachable_set(plan2, [0, 0], [0, 0], 0.25, True)
+    with pytest.raises(ValueError, match="finite"):
+        reach.reachable_set(plan2, [0, 0], [0, 0], 0.25, np.nan)
     with pytest.raises(ValueError, match="frame"):
         reach.reachable_set(np.zeros((3, 2)), [0.1] * 3, [0.1] * 3, 0.3, frame="polar")
     with pytest.raises(ValueError, match="footprint"):
