@@ -99,10 +99,11 @@ def test_plant_matches_the_runner(tiny, episode_and_cli):
 
 
 def test_simulate_releases_the_gil():
-    # While one thread simulates, another keeps running Python. One long call: eight laps of the ellipse patrol (about 1800 periods).
+    # While one thread simulates, another keeps running Python. One long call: the ellipse
+    # patrol for 300 s instead of 75 s (about 13 laps, 3000 periods).
     text = (SOURCE_DIR / "scenarios" / "jackal_ellipse.yaml").read_text()
-    patrol = dtmr.Scenario.parse(text.replace("laps: 1}", "laps: 8}")
-                                 .replace("duration: 40.0", "duration: 400.0"), "patrol.yaml")
+    assert "duration: 75.0" in text
+    patrol = dtmr.Scenario.parse(text.replace("duration: 75.0", "duration: 300.0"), "patrol.yaml")
     ticks, seconds = ticks_during(lambda: dtmr.simulate(patrol, seed=1))
     assert seconds > 0.3, "the call is too short to tell"
     assert ticks >= 10, f"{ticks} ticks during a {seconds:.2f} s call"
