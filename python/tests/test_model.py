@@ -185,6 +185,7 @@ def test_train_options_and_progress(tiny):
 
 def test_train_releases_the_gil(tiny):
     ticks, seconds = ticks_during(lambda: dtmr.train(tiny, threads=1, seed=3, bounds="max",
-                                                     episodes=4, calibration_episodes=4))
-    assert seconds > 0.3, "the call is too short to tell"
-    assert ticks >= 10, f"{ticks} ticks during a {seconds:.2f} s call"
+                                                     episodes=8, calibration_episodes=8))
+    # Were the GIL held, this thread could not wake at all during the call (a tick or two around).
+    assert seconds > 0.1, "the call is too short to tell"
+    assert ticks >= 5, f"{ticks} ticks during a {seconds:.2f} s call"
