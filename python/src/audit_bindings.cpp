@@ -149,7 +149,8 @@ it is not empty).)doc");
       "held_misses, fresh_misses, levels, level_coverage, level_size, false_alarms, set_delays, "
       "detection_delays ({failure: [s]}), exceeded.");
   c.def_property_readonly("exceeded", [](const A& a) { return a.report.exceeded; });
-  c.def_property_readonly("episodes", [](const A& a) { return a.report.episodes; });
+  c.def_property_readonly(
+      "episodes", [](const A& a) { return a.report.episodes; }, "Fresh episodes audited.");
   c.def(
       "markdown",
       [](const A& a) { return recovery::AuditMarkdown(a.scenario->scenario, a.report, a.options); },
@@ -181,8 +182,8 @@ it is not empty).)doc");
            std::to_string(a.report.exceeded.size()) + " levels exceeded>";
   });
 
-  m.def("audit", &RunAudit, py::arg("scenario"), py::arg("model"), py::kw_only(),
-        py::arg("episodes") = 200, py::arg("seed") = 777, py::arg("threads") = 0,
+  m.def("audit", &RunAudit, py::arg("scenario").none(false), py::arg("model").none(false),
+        py::kw_only(), py::arg("episodes") = 200, py::arg("seed") = 777, py::arg("threads") = 0,
         py::arg("policy") = "full", py::arg("uncertainty") = "knn",
         py::arg("plausible_alpha") = 0.0, py::arg("progress") = py::none(),
         R"doc(Audits a model on fresh episodes (`dtmr audit`): `episodes` run-time episodes

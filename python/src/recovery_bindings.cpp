@@ -284,14 +284,18 @@ one; Model.load(dir) reads one.)doc");
         return Adopt(std::vector<double>(d.begin(), d.end()), {static_cast<py::ssize_t>(d.size())});
       },
       "The kNN perturbation distance delta of every sample.");
-  c.def_property_readonly("median_delta", [](const M& h) { return h.model->median_delta(); });
+  c.def_property_readonly(
+      "median_delta", [](const M& h) { return h.model->median_delta(); },
+      "Median of the kNN scheme's delta over the training samples.");
   c.def_property_readonly(
       "deviation_steps", [](const M& h) { return h.model->deviation_steps(); },
       "L: the evidence window compares an observation with the prediction made L periods ago.");
   c.def_property_readonly(
       "controllers", [](const M& h) { return h.model->tree().controller_names(); },
       "The library the model was trained with: the scenario's controllers, then 'stop'.");
-  c.def_property_readonly("failures", [](const M& h) { return h.model->tree().label_names(); });
+  c.def_property_readonly(
+      "failures", [](const M& h) { return h.model->tree().label_names(); },
+      "The failure labels the model was trained on (the tree's classes).");
   c.def_property_readonly(
       "horizon_steps", [](const M& h) { return h.model->bounds().horizon_steps(); },
       "N of the deviation bounds.");
@@ -397,10 +401,10 @@ one; Model.load(dir) reads one.)doc");
            " controllers x " + std::to_string(t.num_labels()) + " failures>";
   });
 
-  m.def("train", &TrainModel, py::arg("scenario"), py::kw_only(), py::arg("episodes") = 0,
-        py::arg("calibration_episodes") = 0, py::arg("seed") = 1, py::arg("threads") = 0,
-        py::arg("bounds") = "joint-conformal", py::arg("alpha") = 0.05, py::arg("frame") = "axes",
-        py::arg("max_depth") = 12, py::arg("min_samples_leaf") = 5,
+  m.def("train", &TrainModel, py::arg("scenario").none(false), py::kw_only(),
+        py::arg("episodes") = 0, py::arg("calibration_episodes") = 0, py::arg("seed") = 1,
+        py::arg("threads") = 0, py::arg("bounds") = "joint-conformal", py::arg("alpha") = 0.05,
+        py::arg("frame") = "axes", py::arg("max_depth") = 12, py::arg("min_samples_leaf") = 5,
         py::arg("progress") = py::none(),
         R"doc(Trains the monitor (`dtmr train`) on run-time-like episodes (a random failure onset,
 a random schedule of the library's controllers and stops), the failure labels in turn:
@@ -492,8 +496,8 @@ For a robot's own loop (a ROS 2 node, say), once per period: action, decision =
 loop.act(observed_state, t); apply action["input"]; then loop.notify_applied(u) with the input
 the robot actually applied (after its own limits), which the next plans start from. The loop
 keeps its state between calls (confidences, evidence, warm starts): use one loop per episode.)doc");
-  c.def(py::init(&MakeLoop), py::arg("scenario"), py::arg("model"), py::kw_only(),
-        py::arg("policy") = "full", py::arg("uncertainty") = "knn",
+  c.def(py::init(&MakeLoop), py::arg("scenario").none(false), py::arg("model").none(false),
+        py::kw_only(), py::arg("policy") = "full", py::arg("uncertainty") = "knn",
         py::arg("trust_detection") = false, py::arg("add_failures") = std::vector<std::string>{},
         py::arg("plausible_alpha") = 0.0, py::arg("keep_decisions") = true,
         "policy: 'full' or 'dt-only'; uncertainty: 'knn' or 'boundary'; trust_detection, "
@@ -581,7 +585,8 @@ while it decides.)doc");
   c.def_property_readonly(
       "toggles", [](const LoopHandle& h) { return h.loop->toggles(); },
       "Stop/drive changes so far.");
-  c.def_property_readonly("policy", [](const LoopHandle& h) { return h.policy; });
+  c.def_property_readonly(
+      "policy", [](const LoopHandle& h) { return h.policy; }, "'full' or 'dt-only'.");
   c.def("run_episode", &RunLoopEpisode, py::kw_only(), py::arg("failure") = "nominal",
         py::arg("seed") = 1, py::arg("onset") = py::none(), py::arg("duration") = py::none(),
         "Runs one closed-loop episode with this (fresh) loop as the policy; returns a "
@@ -602,9 +607,9 @@ while it decides.)doc");
                      std::move(add_failures), plausible_alpha, /*keep_decisions=*/true);
         return RunLoopEpisode(loop, failure, seed, onset, duration);
       },
-      py::arg("scenario"), py::arg("model"), py::kw_only(), py::arg("failure") = "nominal",
-      py::arg("policy") = "full", py::arg("uncertainty") = "knn", py::arg("seed") = 1,
-      py::arg("onset") = py::none(), py::arg("trust_detection") = false,
+      py::arg("scenario").none(false), py::arg("model"), py::kw_only(),
+      py::arg("failure") = "nominal", py::arg("policy") = "full", py::arg("uncertainty") = "knn",
+      py::arg("seed") = 1, py::arg("onset") = py::none(), py::arg("trust_detection") = false,
       py::arg("add_failures") = std::vector<std::string>{}, py::arg("duration") = py::none(),
       py::arg("plausible_alpha") = 0.0,
       R"doc(One episode under a recovery policy (`dtmr run`): policy 'none' (the nominal

@@ -175,11 +175,17 @@ def test_train_options_and_progress(tiny):
         dtmr.train(dtmr.Scenario.parse(TINY.read_text().replace("plausible_alpha: 0.5",
                                                                 "plausible_alpha: 0.05")),
                    bounds="max", **small)
-    with pytest.raises(ValueError, match="axis-aligned"):
-        dtmr.reach.reachable_set_for(tiny, m, "c0", "wind", np.zeros((tiny.horizon_steps + 1, 3)))
+    # Its reachable sets are in the plan-chord frame (the v2 tubes: both frames are decided).
+    plan = np.column_stack([np.linspace(0.0, 2.0, tiny.horizon_steps + 1),
+                            np.zeros(tiny.horizon_steps + 1)])
+    bounded = [f for f in m.failures if np.all(np.isfinite(m.sigma("c0", f)))]
+    for f in bounded:
+        assert dtmr.reach.reachable_set_for(tiny, m, "c0", f, plan).frame == "plan-chord"
 
 
 def test_train_releases_the_gil(tiny):
-    ticks, seconds = ticks_during(lambda: dtmr.train(tiny, threads=1, seed=3, bounds="max"))
-    assert seconds > 0.3, "the call is too short to tell"
-    assert ticks >= 10, f"{ticks} ticks during a {seconds:.2f} s call"
+    ticks, seconds = ticks_during(lambda: dtmr.train(tiny, threads=1, seed=3, bounds="max",
+                                                     episodes=8, calibration_episodes=8))
+    # Were the GIL held, this thread could not wake at all during the call (a tick or two around).
+    assert seconds > 0.1, "the call is too short to tell"
+    assert ticks >= 5, f"{ticks} ticks during a {seconds:.2f} s call"
