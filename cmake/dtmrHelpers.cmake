@@ -23,7 +23,27 @@ function(dtmr_add_library)
           FILES_MATCHING PATTERN "*.hpp")
 endfunction()
 
-# dtmr_add_test(NAME name SOURCES ... DEPS ...): one GoogleTest executable registered with ctest.
+# dtmr_discover_tests(target [LABELS label...] [PROPERTIES name value...]): registers target's
+# GoogleTest cases with ctest, each with every label. The labels are set by a file included after
+# the discovered tests, not through gtest_discover_tests' PROPERTIES: a list value there
+# ("long;slow") splits into key/value pairs on the way to the generated script, and the labels are
+# lost.
+function(dtmr_discover_tests target)
+  cmake_parse_arguments(A "" "" "LABELS;PROPERTIES" ${ARGN})
+  set(list_var ${target}_discovered_tests)
+  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 TEST_LIST ${list_var}
+                       PROPERTIES ${A_PROPERTIES})
+  if(A_LABELS)
+    set(f "${CMAKE_CURRENT_BINARY_DIR}/${target}_labels.cmake")
+    file(WRITE "${f}" "if(${list_var})\n"
+                      "  set_tests_properties(\${${list_var}} PROPERTIES LABELS \"${A_LABELS}\")\n"
+                      "endif()\n")
+    set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${f}")
+  endif()
+endfunction()
+
+# dtmr_add_test(NAME name SOURCES ... DEPS ... [LABELS ...]): one GoogleTest executable registered
+# with ctest.
 function(dtmr_add_test)
   cmake_parse_arguments(A "" "NAME" "SOURCES;DEPS;LABELS" ${ARGN})
   add_executable(${A_NAME} ${A_SOURCES})
@@ -31,5 +51,5 @@ function(dtmr_add_test)
   target_compile_definitions(${A_NAME} PRIVATE DTMR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                DTMR_BINARY_DIR="${PROJECT_BINARY_DIR}")
   dtmr_set_warnings(${A_NAME})
-  gtest_discover_tests(${A_NAME} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${A_LABELS}")
+  dtmr_discover_tests(${A_NAME} LABELS ${A_LABELS})
 endfunction()

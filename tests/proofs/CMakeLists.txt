@@ -7,7 +7,8 @@ target_link_libraries(make_corpus PRIVATE dtmr::verify dtmr::sha256)
 dtmr_set_warnings(make_corpus)
 add_test(NAME proofs_corpus
          COMMAND make_corpus ${CMAKE_CURRENT_BINARY_DIR}/corpus ${PROJECT_SOURCE_DIR})
-set_tests_properties(proofs_corpus PROPERTIES FIXTURES_SETUP proofs_corpus TIMEOUT 1500)
+set_tests_properties(proofs_corpus PROPERTIES FIXTURES_SETUP proofs_corpus TIMEOUT 1500
+                     LABELS "proofs;slow")  # only the slow tests below need it
 
 foreach(t checker attack)
   add_executable(proofs_${t}_test ${t}_test.cpp)
@@ -17,7 +18,6 @@ foreach(t checker attack)
                                                       DTMR_BINARY_DIR="${PROJECT_BINARY_DIR}")
   dtmr_set_warnings(proofs_${t}_test)
   add_dependencies(proofs_${t}_test dtmr-check dtmr)
-  gtest_discover_tests(proofs_${t}_test DISCOVERY_TIMEOUT 60
-                       PROPERTIES FIXTURES_REQUIRED proofs_corpus LABELS "proofs;slow")
+  dtmr_discover_tests(proofs_${t}_test LABELS proofs slow PROPERTIES FIXTURES_REQUIRED proofs_corpus)
 endforeach()
 dtmr_add_test(NAME proofs_sha256_test SOURCES sha256_test.cpp DEPS dtmr::sha256)
