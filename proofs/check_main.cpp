@@ -1,7 +1,4 @@
 // dtmr-check: the standalone certificate checker (links only GMP and nlohmann-json).
-#include <string>
-#include <vector>
-
 #include "proofs/checker.hpp"
 
 int main(int argc, char** argv) {

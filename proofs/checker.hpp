@@ -14,8 +14,7 @@ enum class CheckStatus { kValid, kInvalid, kUnreadable };
 
 // What a certificate states (filled in as far as it could be read).
 struct Statement {
-  std::string scenario, controller, failure, verdict, time;
-  std::string state;  // the state [x, y, theta] as written (JSON text)
+  std::string scenario, controller, failure, verdict, state;  // state: [x, y, theta] as written
   long step = -1;
   std::string ToString() const {  // "safe: c0 under f2 at step 40 of paper_sim"
     return verdict + ": " + controller + " under " + failure + " at step " + std::to_string(step) +
@@ -38,6 +37,10 @@ struct QPoint {
   friend bool operator==(const QPoint& a, const QPoint& b) { return a.x == b.x && a.y == b.y; }
   Q Dot(const QPoint& o) const { return x * o.x + y * o.y; }
   QPoint Perp() const { return {-y, x}; }  // turned by +90 degrees
+  // (b - this) x (c - this): > 0 iff c is strictly left of the directed line this -> b.
+  Q Turn(const QPoint& b, const QPoint& c) const { return (b - *this).Perp().Dot(c - *this); }
+  // On the closed segment ab, given that this, a and b are collinear.
+  bool Between(const QPoint& a, const QPoint& b) const { return (a - *this).Dot(b - *this) <= 0; }
 };
 using QPolygon = std::vector<QPoint>;
 

@@ -133,6 +133,8 @@ TEST(Checker, Reproducer1UnreadableTrustedInputsAreExit2) {
   EXPECT_EQ(Check("--trusted " + dir.string() + bounds + file).code, 2);
   EXPECT_EQ(Check("--trusted " + (dir / "empty.json").string() + bounds + file).code, 2);
   EXPECT_EQ(Check("--trusted " + (dir / "missing.json").string() + bounds + file).code, 2);
+  // An empty path is not "no trusted inputs".
+  EXPECT_EQ(Check("--trusted ''" + bounds + file).code, 2);
   EXPECT_EQ(Check(Trust(c) + file).code, 1);
   // dtmr check: --scenario and --trusted together is a usage error, not the scenario dropped.
   const std::string dtmr = std::string(DTMR_BINARY_DIR) + "/cli/dtmr";
@@ -255,7 +257,7 @@ TEST(Checker, Reproducer5PolygonThatTurnsTwiceIsUnreadable) {
   EXPECT_FALSE(ParseTrustedInputs(trusted.dump(), &t, &error));
 }
 
-// 6. Help is honoured only alone; after -- a file named -h is a file.
+// 6. Help is honoured only alone; after -- or after a certificate, a file named -h is a file.
 TEST(Checker, Reproducer6HelpOnlyAlone) {
   const Corpus& c = PaperSim();
   const fs::path dir = Scratch("r6");
@@ -265,7 +267,11 @@ TEST(Checker, Reproducer6HelpOnlyAlone) {
   const std::string cd = "cd " + dir.string() + " && ";
   EXPECT_EQ(Check("-h").code, 0);
   EXPECT_EQ(Check("--help").code, 0);
-  EXPECT_EQ(Check(Trust(c) + c.files[0] + " -h").code, 2);
+  EXPECT_EQ(Check(Trust(c) + c.files[0] + " -h").code, 2);  // no file -h here: unreadable
+  EXPECT_EQ(Execute(cd + std::string(DTMR_BINARY_DIR) + "/proofs/dtmr-check",
+                    Trust(c) + c.files[0] + " -h")
+                .code,
+            1);  // the shrunk certificate -h is checked
   EXPECT_EQ(
       Execute(cd + std::string(DTMR_BINARY_DIR) + "/proofs/dtmr-check", Trust(c) + "-- -h").code,
       1);
