@@ -23,33 +23,44 @@ function(dtmr_add_library)
           FILES_MATCHING PATTERN "*.hpp")
 endfunction()
 
-# dtmr_discover_tests(target [LABELS label...] [PROPERTIES name value...]): registers target's
-# GoogleTest cases with ctest, each with every label. The labels are set by a file included after
-# the discovered tests, not through gtest_discover_tests' PROPERTIES: a list value there
-# ("long;slow") splits into key/value pairs on the way to the generated script, and the labels are
-# lost.
+# dtmr_discover_tests(target [LABELS label...] [SLOW case...] [PROPERTIES name value...]):
+# registers target's GoogleTest cases with ctest, each with every label, and the cases named in
+# SLOW (Suite.Name) also with "slow" (minutes under the sanitizers: scripts/test --sanitize skips
+# them). The labels are set by a file included after the discovered tests, not through
+# gtest_discover_tests' PROPERTIES: a list value there ("long;slow") splits into key/value pairs
+# on the way to the generated script, and the labels are lost.
 function(dtmr_discover_tests target)
-  cmake_parse_arguments(A "" "" "LABELS;PROPERTIES" ${ARGN})
+  cmake_parse_arguments(A "" "" "LABELS;SLOW;PROPERTIES" ${ARGN})
   set(list_var ${target}_discovered_tests)
   gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 TEST_LIST ${list_var}
                        PROPERTIES ${A_PROPERTIES})
-  if(A_LABELS)
+  if(A_LABELS OR A_SLOW)
     set(f "${CMAKE_CURRENT_BINARY_DIR}/${target}_labels.cmake")
-    file(WRITE "${f}" "if(${list_var})\n"
-                      "  set_tests_properties(\${${list_var}} PROPERTIES LABELS \"${A_LABELS}\")\n"
-                      "endif()\n")
+    file(WRITE "${f}" "")
+    if(A_LABELS)
+      file(APPEND "${f}" "if(${list_var})\n"
+                         "  set_tests_properties(\${${list_var}} PROPERTIES LABELS \"${A_LABELS}\")\n"
+                         "endif()\n")
+    endif()
+    set(slow ${A_LABELS} slow)
+    foreach(case IN LISTS A_SLOW)  # a case renamed or gone is skipped, not an error
+      file(APPEND "${f}" "list(FIND ${list_var} \"${case}\" at)\n"
+                         "if(NOT at EQUAL -1)\n"
+                         "  set_tests_properties(\"${case}\" PROPERTIES LABELS \"${slow}\")\n"
+                         "endif()\n")
+    endforeach()
     set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${f}")
   endif()
 endfunction()
 
-# dtmr_add_test(NAME name SOURCES ... DEPS ... [LABELS ...]): one GoogleTest executable registered
-# with ctest.
+# dtmr_add_test(NAME name SOURCES ... DEPS ... [LABELS ...] [SLOW case...]): one GoogleTest
+# executable registered with ctest (labels as dtmr_discover_tests).
 function(dtmr_add_test)
-  cmake_parse_arguments(A "" "NAME" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(A "" "NAME" "SOURCES;DEPS;LABELS;SLOW" ${ARGN})
   add_executable(${A_NAME} ${A_SOURCES})
   target_link_libraries(${A_NAME} PRIVATE ${A_DEPS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${A_NAME} PRIVATE DTMR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                DTMR_BINARY_DIR="${PROJECT_BINARY_DIR}")
   dtmr_set_warnings(${A_NAME})
-  dtmr_discover_tests(${A_NAME} LABELS ${A_LABELS})
+  dtmr_discover_tests(${A_NAME} LABELS ${A_LABELS} SLOW ${A_SLOW})
 endfunction()

@@ -3,7 +3,8 @@ target_compile_definitions(cli_test PRIVATE DTMR_EXE="$<TARGET_FILE:dtmr>")
 add_dependencies(cli_test dtmr)
 # The reproducers of issue 12, each now exit 2 with a clear message (or working).
 dtmr_add_test(NAME cli_reproducers_test SOURCES reproducers_test.cpp
-              DEPS dtmr::common dtmr::sha256 nlohmann_json::nlohmann_json)
+              DEPS dtmr::common dtmr::sha256 nlohmann_json::nlohmann_json
+              SLOW Issue12MessagesTest.ProgressIsLinesOffATerminalAndQuietSilencesIt)
 target_compile_definitions(cli_reproducers_test PRIVATE DTMR_EXE="$<TARGET_FILE:dtmr>"
                                                         DTMR_VERSION="${PROJECT_VERSION}")
 add_dependencies(cli_reproducers_test dtmr)
