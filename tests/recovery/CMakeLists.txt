@@ -13,7 +13,9 @@ target_link_libraries(recovery_integration_test PRIVATE dtmr::recovery GTest::gt
 target_compile_definitions(recovery_integration_test PRIVATE DTMR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                              DTMR_BINARY_DIR="${PROJECT_BINARY_DIR}")
 dtmr_set_warnings(recovery_integration_test)
-dtmr_discover_tests(recovery_integration_test SLOW AuditCommand.FlagsADeliberatelyShrunkTube
+dtmr_discover_tests(recovery_integration_test
+                    SLOW AuditCommand.FlagsADeliberatelyShrunkTube
+                         RecoveryLoopTest.TheLoopRunsInConstantMemory
                     PROPERTIES FIXTURES_REQUIRED corridor_model)
 add_dependencies(recovery_integration_test dtmr)
 dtmr_add_test(NAME recovery_lifetime_test SOURCES lifetime_test.cpp DEPS dtmr::recovery)
