@@ -310,20 +310,8 @@ std::string WindowsCsv(const TrainingResult& r) {
 
 }  // namespace
 
-void WriteModel(const std::filesystem::path& dir, const sim::Scenario& scenario,
-                const TrainingOptions& options, const TrainingResult& result) {
-  EnsureDirectory(dir);
-  WriteFileAtomically(dir / "samples.csv", SamplesCsv(result.samples, &result.deltas));
-  WriteFileAtomically(dir / "calibration.csv", SamplesCsv(result.calibration, nullptr));
-  WriteFileAtomically(dir / "windows.csv", WindowsCsv(result));
-  WriteFileAtomically(dir / "tree.json", result.tree.ToJson().dump(1) + "\n");
-  WriteFileAtomically(dir / "bounds.json", result.bounds.ToJson());
-  WriteFileAtomically(dir / "calibration.json",
-                      result.plausible.ToJson(result.controllers, result.labels));
-  for (const auto& b : result.bounds_by_estimator) {
-    WriteFileAtomically(dir / (std::string("bounds-") + reach::ToString(b.estimator()) + ".json"),
-                        b.ToJson());
-  }
+std::string ManifestJson(const sim::Scenario& scenario, const TrainingOptions& options,
+                         const TrainingResult& result) {
   nlohmann::json m;
   m["format"] = "dtmr-model";
   m["version"] = 2;
@@ -357,7 +345,24 @@ void WriteModel(const std::filesystem::path& dir, const sim::Scenario& scenario,
   m["bounds_alpha"] = result.bounds.alpha();
   m["bounds_frame"] = reach::ToString(result.bounds.frame());
   m["training_seconds"] = result.seconds;
-  WriteFileAtomically(dir / "manifest.json", m.dump(2) + "\n");
+  return m.dump(2) + "\n";
+}
+
+void WriteModel(const std::filesystem::path& dir, const sim::Scenario& scenario,
+                const TrainingOptions& options, const TrainingResult& result) {
+  EnsureDirectory(dir);
+  WriteFileAtomically(dir / "samples.csv", SamplesCsv(result.samples, &result.deltas));
+  WriteFileAtomically(dir / "calibration.csv", SamplesCsv(result.calibration, nullptr));
+  WriteFileAtomically(dir / "windows.csv", WindowsCsv(result));
+  WriteFileAtomically(dir / "tree.json", result.tree.ToJson().dump(1) + "\n");
+  WriteFileAtomically(dir / "bounds.json", result.bounds.ToJson());
+  WriteFileAtomically(dir / "calibration.json",
+                      result.plausible.ToJson(result.controllers, result.labels));
+  for (const auto& b : result.bounds_by_estimator) {
+    WriteFileAtomically(dir / (std::string("bounds-") + reach::ToString(b.estimator()) + ".json"),
+                        b.ToJson());
+  }
+  WriteFileAtomically(dir / "manifest.json", ManifestJson(scenario, options, result));
 }
 
 }  // namespace dtmr::recovery

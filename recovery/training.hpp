@@ -74,6 +74,11 @@ void RequireEnoughCalibration(const sim::Scenario& scenario, const TrainingOptio
 
 TrainingResult Train(const sim::Scenario& scenario, const TrainingOptions& options);
 
+// manifest.json's text for a training run: the scenario, the options and the run's statistics
+// (WriteModel writes it; the Python module shows it for a model trained in memory).
+std::string ManifestJson(const sim::Scenario& scenario, const TrainingOptions& options,
+                         const TrainingResult& result);
+
 // Writes MODEL_DIR: samples.csv (with a delta column), calibration.csv, windows.csv, tree.json,
 // bounds.json (the chosen estimator) and bounds-<estimator>.json for each, calibration.json (the
 // plausible-set scores), manifest.json. Each file atomically.

@@ -208,23 +208,6 @@ std::shared_ptr<ModelHandle> TrainModel(ScenarioPtr s, int episodes, int calibra
   return h;
 }
 
-// The training run's statistics (manifest.json's, for a model that has not been saved).
-py::dict TrainingSummary(const recovery::TrainingResult& r) {
-  py::dict d;
-  d["fit_episodes"] = r.fit_episodes;
-  d["calibration_episodes"] = r.calibration_episodes;
-  d["episodes_run"] = r.episodes_run;
-  d["episodes_collided"] = r.episodes_collided;
-  d["samples"] = r.samples.size();
-  d["calibration_samples"] = r.calibration.size();
-  d["nominal_weight"] = r.nominal_weight;
-  d["false_alarm_cv"] = r.false_alarm_cv;
-  d["calibration_nominal_windows"] = r.calibration_nominal_windows;
-  d["calibration_false_alarms"] = r.calibration_false_alarms;
-  d["seconds"] = r.seconds;
-  return d;
-}
-
 int ControllerIndex(const recovery::Model& model, const std::string& name) {
   const int c = model.ControllerCode(name);
   if (c < 0) throw py::key_error("the model has no controller '" + name + "'");
@@ -388,12 +371,11 @@ one; Model.load(dir) reads one.)doc");
       "training",
       [](const M& h) -> py::object {
         if (!h.trained) return py::none();
-        return TrainingSummary(h.trained->result);
+        return py::module_::import("json").attr("loads")(recovery::ManifestJson(
+            h.trained->scenario->scenario, h.trained->options, h.trained->result));
       },
-      "For a model trained in memory, the run's statistics: fit_episodes, calibration_episodes, "
-      "episodes_run, episodes_collided, samples, calibration_samples, nominal_weight, "
-      "false_alarm_cv, calibration_nominal_windows, calibration_false_alarms, seconds (None for a "
-      "loaded model: see manifest).");
+      "For a model trained in memory, what its manifest.json would hold (the same dict as "
+      "manifest after save; None for a loaded model: see manifest).");
   c.def("__repr__", [](const M& h) {
     const auto& t = h.model->tree();
     return "<dtmr.Model: " + std::to_string(h.model->samples().size()) + " samples, tree of " +

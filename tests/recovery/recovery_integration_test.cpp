@@ -291,7 +291,9 @@ TEST_F(RecoveryLoopTest, AFocusedTrainingScheduleDeploysItsController) {
         EXPECT_GE(count[e], 0.9 * ep.windows.size()) << "episode " << e;
       }
     }
-    if (focus == 0.0) EXPECT_GT(all.size(), 2u);
+    if (focus == 0.0) {
+      EXPECT_GT(all.size(), 2u);
+    }
   }
 }
 
