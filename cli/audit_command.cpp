@@ -19,6 +19,7 @@ namespace fs = std::filesystem;
 
 struct AuditArgs {
   std::string scenario, model, out, policy = "full", uncertainty = "knn";
+  bool replay = false;
   recovery::AuditOptions options;
 };
 
@@ -40,6 +41,7 @@ int RunAuditCommand(AuditArgs a) {
     a.options.tubes.emplace("bounds.json", model->bounds());
   }
   EnsureDirectory(a.out);
+  if (a.replay) a.options.replay_dir = (fs::path(a.out) / "replays").string();
   Progress progress("audit");
   a.options.progress = [&](int done, int total) {
     progress.Update(done, total, std::to_string(done) + "/" + std::to_string(total) + " episodes");
@@ -51,9 +53,13 @@ int RunAuditCommand(AuditArgs a) {
   WriteFileAtomically(out / "audit.md", md);
   WriteFileAtomically(out / "audit.csv", recovery::AuditCsv(report));
   WriteFileAtomically(out / "audit-sets.csv", recovery::AuditSetsCsv(report));
+  WriteFileAtomically(out / "audit-episodes.csv", recovery::AuditEpisodesCsv(report));
   WriteFileAtomically(out / "audit-sets.svg",
                       recovery::AuditSetsSvg(report, scenario.name + ": plausible sets"));
-  std::cout << md << "\nwrote " << a.out << "/{audit.md,audit.csv,audit-sets.csv,audit-sets.svg}\n";
+  std::cout << md << "\nwrote " << a.out << "/{audit.md,audit.csv,audit-sets.csv,audit-sets.svg,audit-episodes.csv}"
+            << (a.options.replay_dir.empty() ? "" : " and the replays of the episodes that did not "
+                                                     "reach the goal under " + a.options.replay_dir)
+            << "\n";
   return report.exceeded.empty() ? 0 : 1;
 }
 
@@ -84,6 +90,9 @@ void AddAuditCommand(CLI::App& app, Context& context) {
                    "Miscoverage of the plausible sets, in (0, 1) (default: the scenario's)")
       ->check(NumberIn(0, 1, true, true));
   audit->add_option("--out", a->out, "Output directory")->required();
+  audit->add_flag("--replay", a->replay,
+                  "Also write every episode that did not reach the goal (trajectory, plans, "
+                  "decisions) under OUT/replays/");
   audit->callback([a, &context] { context.exit_code = RunAuditCommand(*a); });
 }
 

@@ -1,17 +1,22 @@
 #include "recovery/audit.hpp"
 
 #include <algorithm>
+#include <cstdio>
+#include <filesystem>
 #include <cmath>
 #include <iomanip>
 #include <limits>
 #include <optional>
 #include <sstream>
 
+#include "common/csv.hpp"
 #include "common/exact_double.hpp"
 #include "common/parallel.hpp"
 #include "common/svg.hpp"
 #include "common/throw.hpp"
+#include "recovery/run_io.hpp"
 #include "recovery/training_episode.hpp"
+#include "sim/episode_io.hpp"
 #include "sim/random.hpp"
 
 namespace dtmr::recovery {
@@ -38,6 +43,7 @@ void Merge(Rate* into, const Rate& r) {
 struct EpisodeAudit {
   std::string failure;
   bool collided = false, reached_goal = false, stuck = false;
+  EpisodeOutcome outcome;
   std::map<std::string, std::map<std::pair<std::string, std::string>, Rate>> tubes;
   std::array<std::map<std::string, Rate>, 2> misses;
   std::array<double, 2> size_sum{};
@@ -131,6 +137,42 @@ bool EndsStuck(const sim::EpisodeResult& r, double dt) {
   return stopped * dt >= kStuckSeconds - 1e-9;
 }
 
+EpisodeOutcome OutcomeOf(int index, const sim::EpisodeOptions& eo, const sim::EpisodeResult& r,
+                         const RecoveryLoop& loop, bool stuck) {
+  EpisodeOutcome o;
+  o.index = index;
+  o.failure = eo.failure;
+  o.seed = eo.seed;
+  o.onset = eo.onset;
+  o.start = eo.start;
+  o.outcome = r.reached_goal ? "goal" : r.collided ? "collided" : stuck ? "stuck" : "timeout";
+  o.end_time = r.end_time;
+  o.collision_time = r.collided ? r.collision_time : -1;
+  o.min_clearance = r.min_clearance;
+  o.periods = loop.periods();
+  o.stopped_periods = r.fail_safe_steps;
+  o.toggles = loop.toggles();
+  for (const DecisionRecord& d : loop.decisions()) {
+    o.no_safe_action += d.rule == SelectionRule::kNoSafeAction;
+    o.fallback += d.rule == SelectionRule::kFallback;
+  }
+  if (!loop.decisions().empty()) o.last_rule = ToString(loop.decisions().back().rule);
+  return o;
+}
+
+void WriteReplay(const std::filesystem::path& dir, const sim::Scenario& scenario,
+                 const EpisodeOutcome& o, const sim::EpisodeResult& r, const RecoveryLoop& loop,
+                 const Model& model) {
+  char index[16];
+  std::snprintf(index, sizeof index, "%03d", o.index);
+  const std::string title = scenario.name + ", audit episode " + index + " (" + o.failure + ", " +
+                            o.outcome + ")";
+  const std::filesystem::path d =
+      dir / ("episode-" + std::string(index) + "-" + o.failure + "-" + o.outcome);
+  sim::WriteEpisode(d, scenario, r, title, {.plans = true});
+  WriteDecisions(d, scenario, loop, model.tree().label_names(), title);
+}
+
 }  // namespace
 
 bool AuditOptions::IsValid(std::string* why) const {
@@ -178,6 +220,10 @@ AuditReport RunAudit(const sim::Scenario& scenario, const Model& model,
         out.collided = r.collided;
         out.reached_goal = r.reached_goal;
         out.stuck = EndsStuck(r, scenario.dt);
+        out.outcome = OutcomeOf(static_cast<int>(i), eo, r, loop, out.stuck);
+        if (!options.replay_dir.empty() && !r.reached_goal) {
+          WriteReplay(options.replay_dir, scenario, out.outcome, r, loop, model);
+        }
         AuditTubes(scenario, r, eo.onset, options.tubes, &out);
         AuditEvidence(scenario, model, loop.decisions(), eo.onset, failure, q, q_grid, &out);
       },
@@ -202,6 +248,7 @@ AuditReport RunAudit(const sim::Scenario& scenario, const Model& model,
     rep.collided += e.collided;
     rep.reached_goal += e.reached_goal;
     rep.stuck += e.stuck;
+    rep.outcomes.push_back(e.outcome);
     for (const auto& [name, pairs] : e.tubes) {
       for (const auto& [pair, r] : pairs) Merge(&rep.tube_violations[name][pair], r);
     }
@@ -403,6 +450,22 @@ std::string AuditSetsCsv(const AuditReport& r) {
       os << ToString(kSchemes[s]) << ',' << FormatDouble(r.levels[g]) << ','
          << FormatDouble(r.level_coverage[s][g]) << ',' << FormatDouble(r.level_size[s][g]) << '\n';
     }
+  }
+  return os.str();
+}
+
+std::string AuditEpisodesCsv(const AuditReport& r) {
+  std::ostringstream os;
+  os << "episode,failure,seed,onset,start_x,start_y,start_theta,outcome,end_time,collision_time,"
+        "min_clearance,periods,stopped_periods,toggles,no_safe_action,fallback,last_rule\n";
+  for (const EpisodeOutcome& o : r.outcomes) {
+    os << o.index << ',' << o.failure << ',' << o.seed << ','
+       << FormatCell(o.onset) << ','
+       << FormatDouble(o.start[0]) << ',' << FormatDouble(o.start[1]) << ','
+       << FormatDouble(o.start[2]) << ',' << o.outcome << ',' << FormatDouble(o.end_time) << ','
+       << (o.collision_time >= 0 ? FormatDouble(o.collision_time) : std::string()) << ','
+       << FormatDouble(o.min_clearance) << ',' << o.periods << ',' << o.stopped_periods << ','
+       << o.toggles << ',' << o.no_safe_action << ',' << o.fallback << ',' << o.last_rule << '\n';
   }
   return os.str();
 }

@@ -39,7 +39,25 @@ struct AuditOptions {
   // decides with the model's bounds.json.
   std::map<std::string, reach::DeviationBounds> tubes;
   std::function<void(int, int)> progress;
+  // When set, every episode that did not reach the goal is written there for replay
+  // (DIR/episode-NNN-failure-outcome/: trajectory.csv, summary.json, trajectory.svg, plans.csv,
+  // decisions.csv and its figures).
+  std::string replay_dir;
   bool IsValid(std::string* why) const;
+};
+
+// One audited episode: how to reproduce it and how it ended.
+struct EpisodeOutcome {
+  int index = 0;
+  std::string failure;
+  std::uint64_t seed = 0;
+  double onset = 0;          // +inf for nominal
+  mpc::State start{};        // the jittered start it ran from
+  std::string outcome;       // "goal", "collided", "stuck", or "timeout" (moving at the end)
+  double end_time = 0, collision_time = -1, min_clearance = 0;
+  int periods = 0, stopped_periods = 0, toggles = 0;
+  int no_safe_action = 0, fallback = 0;  // periods the loop logged as such
+  std::string last_rule;  // the rule of the last period (the one before an impact)
 };
 
 // A count and its Wilson interval.
@@ -67,6 +85,7 @@ struct AuditReport {
   std::map<std::string, std::vector<double>> set_delays, detection_delays;  // per failure [s]
   // Which stated levels are exceeded beyond their interval, one line each.
   std::vector<std::string> exceeded;
+  std::vector<EpisodeOutcome> outcomes;  // in episode order
 };
 
 AuditReport RunAudit(const sim::Scenario& scenario, const Model& model,
@@ -78,6 +97,8 @@ std::string AuditMarkdown(const sim::Scenario& scenario, const AuditReport& repo
                           const AuditOptions& options);
 std::string AuditCsv(const AuditReport& report);
 std::string AuditSetsCsv(const AuditReport& report);
+// audit-episodes.csv: one row per episode (EpisodeOutcome; the onset cell is empty for nominal).
+std::string AuditEpisodesCsv(const AuditReport& report);
 // Coverage against mean set size for both schemes (SVG).
 std::string AuditSetsSvg(const AuditReport& report, const std::string& title);
 

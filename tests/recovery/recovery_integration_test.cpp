@@ -15,6 +15,7 @@
 #include <set>
 
 #include "common/atomic_file.hpp"
+#include "common/csv.hpp"
 #include "common/input_error.hpp"
 #include "mpc/brake_controller.hpp"
 #include "recovery/evidence.hpp"
@@ -367,18 +368,56 @@ std::string ShrinkBounds(const std::string& text) {
   return j.dump(1);
 }
 
+// audit-episodes.csv has one row per episode, in order, whose outcomes add up to audit.md's
+// counts, and every episode that did not reach the goal has its replay directory.
+void ExpectEpisodeRowsMatchTheReport(const fs::path& dir, std::size_t episodes) {
+  const CsvTable rows = CsvTable::Read((dir / "audit-episodes.csv").string());
+  ASSERT_EQ(rows.rows(), episodes);
+  auto get = [&](std::size_t i, const char* column) { return rows.Cell(i, rows.Column(column)); };
+  std::map<std::string, int> outcomes;
+  for (std::size_t i = 0; i < rows.rows(); ++i) {
+    EXPECT_EQ(get(i, "episode"), std::to_string(i));
+    const std::string outcome = get(i, "outcome");
+    ++outcomes[outcome];
+    const std::string replay = "episode-" + std::string(i < 10 ? "00" : "0") + std::to_string(i) +
+                               "-" + get(i, "failure") + "-" + outcome;
+    EXPECT_EQ(fs::exists(dir / "replays" / replay / "decisions.csv"), outcome != "goal") << replay;
+    EXPECT_EQ(get(i, "onset").empty(), get(i, "failure") == "nominal");
+  }
+  const std::string md = ReadFileToString(dir / "audit.md");
+  EXPECT_NE(md.find("Outcomes: " + std::to_string(outcomes["collided"]) + " collided, " +
+                    std::to_string(outcomes["goal"]) + " reached the goal, " +
+                    std::to_string(outcomes["stuck"]) + " ended stuck"),
+            std::string::npos)
+      << md;
+}
+
 // The audit end to end: the fixture model passes it; the same model with its joint-conformal
 // tubes shrunk five-fold is flagged (exit 1), and bad arguments are exit 2.
 TEST(AuditCommand, FlagsADeliberatelyShrunkTube) {
   const fs::path out = fs::temp_directory_path() / ("dtmr_audit_" + std::to_string(::getpid()));
   fs::remove_all(out);
   const std::string common = "audit --scenario " + kScenario + " --episodes 12 --threads 2";
-  EXPECT_EQ(Dtmr(common + " --model " + kModel.string() + " --out " + (out / "a").string()), 0);
+  EXPECT_EQ(Dtmr(common + " --model " + kModel.string() + " --replay --out " +
+                 (out / "a").string()),
+            0);
   const std::string md = ReadFileToString(out / "a" / "audit.md");
   EXPECT_NE(md.find("## Deviation tubes"), std::string::npos);
   EXPECT_NE(md.find("| joint-conformal | 0.05 |"), std::string::npos);
   EXPECT_TRUE(fs::exists(out / "a" / "audit.csv"));
   EXPECT_TRUE(fs::exists(out / "a" / "audit-sets.svg"));
+  ExpectEpisodeRowsMatchTheReport(out / "a", 12);
+  // Cut to 6 s, no episode reaches the goal: each one is written for replay.
+  std::string short_scenario = ReadFileToString(kScenario);
+  const auto at = short_scenario.find("duration: 25.0");
+  ASSERT_NE(at, std::string::npos);
+  short_scenario.replace(at, 14, "duration: 6.0");
+  WriteFileAtomically(out / "short.yaml", short_scenario);
+  EXPECT_EQ(Dtmr("audit --scenario " + (out / "short.yaml").string() + " --episodes 3 --model " +
+                 kModel.string() + " --replay --out " + (out / "s").string()),
+            0);
+  ExpectEpisodeRowsMatchTheReport(out / "s", 3);
+  EXPECT_EQ(ReadFileToString(out / "s" / "audit-episodes.csv").find(",goal,"), std::string::npos);
   const fs::path shrunk = out / "model";
   fs::copy(kModel, shrunk);
   const fs::path joint = shrunk / "bounds-joint-conformal.json";
