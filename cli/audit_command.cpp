@@ -56,9 +56,12 @@ int RunAuditCommand(AuditArgs a) {
   WriteFileAtomically(out / "audit-episodes.csv", recovery::AuditEpisodesCsv(report));
   WriteFileAtomically(out / "audit-sets.svg",
                       recovery::AuditSetsSvg(report, scenario.name + ": plausible sets"));
-  std::cout << md << "\nwrote " << a.out << "/{audit.md,audit.csv,audit-sets.csv,audit-sets.svg,audit-episodes.csv}"
-            << (a.options.replay_dir.empty() ? "" : " and the replays of the episodes that did not "
-                                                     "reach the goal under " + a.options.replay_dir)
+  std::cout << md << "\nwrote " << a.out
+            << "/{audit.md,audit.csv,audit-sets.csv,audit-sets.svg,audit-episodes.csv}"
+            << (a.options.replay_dir.empty() ? ""
+                                             : " and the replays of the episodes that did not "
+                                               "reach the goal under " +
+                                                   a.options.replay_dir)
             << "\n";
   return report.exceeded.empty() ? 0 : 1;
 }

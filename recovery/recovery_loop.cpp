@@ -117,11 +117,7 @@ RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
                                     .chord_margin));
   }
   latest_eta_.resize(scenario.controllers.size());
-  safety_steps_ =
-      scenario.recovery.safety_horizon > 0
-          ? std::max(1,
-                     static_cast<int>(std::lround(scenario.recovery.safety_horizon / scenario.dt)))
-          : scenario.HorizonSteps();
+  safety_steps_ = scenario.SafetyHorizonSteps();
   dwell_periods_ =
       scenario.recovery.dwell > 0
           ? std::max(1, static_cast<int>(std::lround(scenario.recovery.dwell / scenario.dt)))

@@ -47,7 +47,7 @@ std::vector<Job> MakeJobs(int fit_per_label, int calibration_per_label, int labe
 
 std::vector<JobOutput> RunJobs(const sim::Scenario& scenario, const std::vector<Job>& jobs,
                                const std::vector<std::string>& labels,
-                               const TrainingOptions& options, reach::TubeFrame frame) {
+                               const TrainingOptions& options, const reach::BoundsOptions& bounds) {
   std::vector<std::optional<JobOutput>> outputs(jobs.size());
   ParallelFor(
       jobs.size(), options.threads,
@@ -61,7 +61,8 @@ std::vector<JobOutput> RunJobs(const sim::Scenario& scenario, const std::vector<
         o.label_episode = j.episode / static_cast<int>(labels.size());
         // Calibration seeds are disjoint from fit seeds: a different stream of the base seed.
         o.seed = sim::DeriveSeed(options.seed ^ (j.calibration ? 0xC0FFEEull : 0), j.episode);
-        reach::DeviationRecorder recorder(scenario.HorizonSteps(), frame);
+        reach::DeviationRecorder recorder(scenario.HorizonSteps(), bounds.frame,
+                                          bounds.plan_classes);
         TrainingEpisode episode = RunTrainingEpisode(scenario, bank, o, &recorder);
         outputs[i].emplace(JobOutput{std::move(episode), std::move(recorder)});
       },
@@ -198,16 +199,20 @@ TrainingResult Train(const sim::Scenario& scenario, const TrainingOptions& optio
   const int labels = static_cast<int>(result.labels.size());
 
   const std::vector<Job> jobs = MakeJobs(fit, cal, labels);
-  std::vector<JobOutput> outputs =
-      RunJobs(scenario, jobs, result.labels, options, options.bounds.frame);
+  reach::BoundsOptions bounds = options.bounds;
+  if (bounds.plan_classes.empty() && !scenario.training.plan_class_edges.empty()) {
+    bounds.plan_classes.edges = scenario.training.plan_class_edges;
+    bounds.plan_classes.steps = scenario.SafetyHorizonSteps();
+  }
+  std::vector<JobOutput> outputs = RunJobs(scenario, jobs, result.labels, options, bounds);
 
   // Merge in job order.
   for (auto* set : {&result.samples, &result.calibration}) {
     set->controller_names = result.controllers;
     set->label_names = result.labels;
   }
-  reach::DeviationRecorder fit_rec(scenario.HorizonSteps(), options.bounds.frame);
-  reach::DeviationRecorder cal_rec(scenario.HorizonSteps(), options.bounds.frame);
+  reach::DeviationRecorder fit_rec(scenario.HorizonSteps(), bounds.frame, bounds.plan_classes);
+  reach::DeviationRecorder cal_rec(scenario.HorizonSteps(), bounds.frame, bounds.plan_classes);
   std::vector<int> fit_episode;  // per fit sample
   for (std::size_t i = 0; i < jobs.size(); ++i) {
     const bool is_cal = jobs[i].calibration;
@@ -266,7 +271,7 @@ TrainingResult Train(const sim::Scenario& scenario, const TrainingOptions& optio
       labels, perturbation, boundary, sim::DeriveSeed(options.seed, 0xCA11B));
 
   for (int e = 0; e < 3; ++e) {
-    reach::BoundsOptions b = options.bounds;
+    reach::BoundsOptions b = bounds;
     b.estimator = static_cast<reach::Estimator>(e);
     result.bounds_by_estimator[e] = reach::DeviationBounds::Estimate(fit_rec, cal_rec, b);
   }

@@ -398,9 +398,8 @@ TEST(AuditCommand, FlagsADeliberatelyShrunkTube) {
   const fs::path out = fs::temp_directory_path() / ("dtmr_audit_" + std::to_string(::getpid()));
   fs::remove_all(out);
   const std::string common = "audit --scenario " + kScenario + " --episodes 12 --threads 2";
-  EXPECT_EQ(Dtmr(common + " --model " + kModel.string() + " --replay --out " +
-                 (out / "a").string()),
-            0);
+  EXPECT_EQ(
+      Dtmr(common + " --model " + kModel.string() + " --replay --out " + (out / "a").string()), 0);
   const std::string md = ReadFileToString(out / "a" / "audit.md");
   EXPECT_NE(md.find("## Deviation tubes"), std::string::npos);
   EXPECT_NE(md.find("| joint-conformal | 0.05 |"), std::string::npos);
