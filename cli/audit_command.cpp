@@ -93,6 +93,9 @@ void AddAuditCommand(CLI::App& app, Context& context) {
                    "Miscoverage of the plausible sets, in (0, 1) (default: the scenario's)")
       ->check(NumberIn(0, 1, true, true));
   audit->add_option("--out", a->out, "Output directory")->required();
+  audit->add_flag("--backup", a->options.require_backup,
+                  "Also require of each driving plan that the stop from its next step comes to "
+                  "rest safely (RecoveryOptions::require_backup; experimental)");
   audit->add_flag("--replay", a->replay,
                   "Also write every episode that did not reach the goal (trajectory, plans, "
                   "decisions) under OUT/replays/");

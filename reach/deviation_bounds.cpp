@@ -614,8 +614,8 @@ std::string DeviationBounds::ToJson() const {
     j["plan_classes"] = {{"edges", rationals(options_.plan_classes.edges)},
                          {"steps", options_.plan_classes.steps},
                          {"reach",
-                          "max over steps k <= steps of |x_k - x_0| and |y_k - y_0|; "
-                          "class = number of edges <= reach"}};
+                          "path length of the plan over steps 0..steps (doubles summed in step "
+                          "order); class = number of edges <= it"}};
     json class_pairs = json::array();
     for (const auto& p : class_pairs_) class_pairs.push_back(pair_json(p));
     j["plan_class_pairs"] = std::move(class_pairs);

@@ -213,6 +213,7 @@ AuditReport RunAudit(const sim::Scenario& scenario, const Model& model,
         ro.mode = options.mode;
         ro.uncertainty = options.uncertainty;
         ro.plausible_alpha = a;
+        ro.require_backup = options.require_backup;
         RecoveryLoop loop(scenario, model, ro);
         const sim::EpisodeResult r = sim::RunEpisode(scenario, loop, eo);
         EpisodeAudit& out = audits[i];

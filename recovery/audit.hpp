@@ -34,7 +34,8 @@ struct AuditOptions {
   int threads = 0;
   Mode mode = Mode::kFull;
   Uncertainty uncertainty = Uncertainty::kKnn;
-  double plausible_alpha = 0;  // 0: the scenario's
+  double plausible_alpha = 0;   // 0: the scenario's
+  bool require_backup = false;  // RecoveryOptions::require_backup
   // The tubes audited, by estimator name ("max", "conformal", "joint-conformal"); the loop itself
   // decides with the model's bounds.json.
   std::map<std::string, reach::DeviationBounds> tubes;

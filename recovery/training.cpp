@@ -129,23 +129,30 @@ double ChooseNominalWeight(const trees::SampleSet& fit, const std::vector<int>& 
 
 }  // namespace
 
-void RequireEnoughCalibration(const sim::Scenario& scenario, const TrainingOptions& options) {
+std::optional<CalibrationShortfall> FindCalibrationShortfall(const sim::Scenario& scenario,
+                                                             const TrainingOptions& options) {
   const int episodes = options.calibration_episodes > 0 ? options.calibration_episodes
                                                         : scenario.training.calibration_episodes;
-  auto require = [&](double alpha, const std::string& key, const std::string& what) {
+  auto shortfall = [&](double alpha, const std::string& key,
+                       const std::string& what) -> std::optional<CalibrationShortfall> {
     const long needed = reach::MinimumCalibrationSize(alpha);
-    if (episodes >= needed) return;
-    throw InputError("command line", 0, key,
-                     what + " at level " + FormatDouble(alpha) + " need at least " +
-                         std::to_string(needed) + " calibration episodes per failure label, got " +
-                         std::to_string(episodes) +
-                         " (raise --calibration-episodes or training.calibration_episodes)");
+    if (episodes >= needed) return std::nullopt;
+    return CalibrationShortfall{
+        false, key,
+        what + " at level " + FormatDouble(alpha) + " need at least " + std::to_string(needed) +
+            " calibration episodes per failure label, got " + std::to_string(episodes) +
+            " (more calibration episodes, or a larger miscoverage)"};
   };
-  require(scenario.recovery.plausible_alpha, "--calibration-episodes",
-          "plausible sets (recovery.plausible_alpha)");
+  if (auto s = shortfall(scenario.recovery.plausible_alpha, "calibration_episodes",
+                         "plausible sets (recovery.plausible_alpha)")) {
+    return s;
+  }
   if (options.bounds.estimator != reach::Estimator::kMax) {
-    require(options.bounds.alpha, "--alpha",
-            std::string(reach::ToString(options.bounds.estimator)) + " deviation tubes");
+    if (auto s = shortfall(
+            options.bounds.alpha, "bounds.alpha",
+            std::string(reach::ToString(options.bounds.estimator)) + " deviation tubes")) {
+      return s;
+    }
   }
   if (options.bounds.estimator == reach::Estimator::kJointConformal) {
     // Only plans followed over the whole horizon calibrate the joint tubes.
@@ -153,13 +160,14 @@ void RequireEnoughCalibration(const sim::Scenario& scenario, const TrainingOptio
     for (const auto& [key, range] :
          {std::pair{"training.dwell", t.dwell}, std::pair{"training.stop_dwell", t.stop_dwell}}) {
       if (range[1] > scenario.horizon) continue;
-      throw InputError(scenario.file, 0, key,
-                       "joint-conformal tubes are calibrated on plans followed over the whole "
-                       "horizon (" +
-                           FormatDouble(scenario.horizon) + " s); segments of at most " +
-                           FormatDouble(range[1]) + " s never are");
+      return CalibrationShortfall{true, key,
+                                  "joint-conformal tubes are calibrated on plans followed over "
+                                  "the whole horizon (" +
+                                      FormatDouble(scenario.horizon) + " s); segments of at most " +
+                                      FormatDouble(range[1]) + " s never are"};
     }
   }
+  return std::nullopt;
 }
 
 bool TrainingOptions::IsValid(std::string* why) const {
