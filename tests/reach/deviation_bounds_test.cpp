@@ -385,14 +385,19 @@ void AddSlowAndFast(DeviationRecorder* rec, std::mt19937_64* rng, bool with_slow
   rec->EndEpisode();
 }
 
-TEST(PlanClasses, EachClassHasItsOwnTubeAndAClassWithoutDataFallsBack) {
-  PlanClasses classes;
-  classes.edges = {1.0, 3.0};
-  classes.steps = 4;
+// Joint-conformal options with plan classes at `edges` over `steps` steps.
+BoundsOptions JointWithClasses(std::vector<double> edges, int steps, double alpha = 0.1) {
   BoundsOptions o;
   o.estimator = Estimator::kJointConformal;
-  o.alpha = 0.1;
-  o.plan_classes = classes;
+  o.alpha = alpha;
+  o.plan_classes.edges = std::move(edges);
+  o.plan_classes.steps = steps;
+  return o;
+}
+
+TEST(PlanClasses, EachClassHasItsOwnTubeAndAClassWithoutDataFallsBack) {
+  const BoundsOptions o = JointWithClasses({1.0, 3.0}, 4);
+  const PlanClasses& classes = o.plan_classes;
   std::mt19937_64 rng(5);
   DeviationRecorder fit(6, TubeFrame::kAxes, classes), cal(6, TubeFrame::kAxes, classes);
   for (int e = 0; e < 20; ++e) AddSlowAndFast(&fit, &rng, true);
@@ -424,12 +429,8 @@ TEST(PlanClasses, EachClassHasItsOwnTubeAndAClassWithoutDataFallsBack) {
 }
 
 TEST(PlanClasses, ClassedBoundsJsonIsStrict) {
-  PlanClasses classes;
-  classes.edges = {1.0};
-  classes.steps = 3;
-  BoundsOptions o;
-  o.estimator = Estimator::kJointConformal;
-  o.plan_classes = classes;
+  const BoundsOptions o = JointWithClasses({1.0}, 3);
+  const PlanClasses& classes = o.plan_classes;
   std::mt19937_64 rng(9);
   DeviationRecorder fit(4, TubeFrame::kAxes, classes), cal(4, TubeFrame::kAxes, classes);
   for (int e = 0; e < 10; ++e) AddSlowAndFast(&fit, &rng, true);
@@ -470,13 +471,8 @@ TEST(PlanClasses, ClassedBoundsJsonIsStrict) {
 // The per-class guarantee: over many repetitions, a fresh slow plan leaves its class tube at
 // most alpha of the time although the class's plans deviate far less than the pair's.
 TEST(PlanClasses, ClassTubesCoverAFreshPlanOfTheirClassAtTheLevel) {
-  PlanClasses classes;
-  classes.edges = {1.0};
-  classes.steps = 4;
-  BoundsOptions o;
-  o.estimator = Estimator::kJointConformal;
-  o.alpha = 0.1;
-  o.plan_classes = classes;
+  const BoundsOptions o = JointWithClasses({1.0}, 4);
+  const PlanClasses& classes = o.plan_classes;
   std::mt19937_64 rng(77);
   const int repetitions = 1500;
   int covered = 0;
