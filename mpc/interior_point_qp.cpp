@@ -18,13 +18,14 @@ double MaxAbs(const Eigen::VectorXd& v) {
   return v.size() == 0 ? 0.0 : v.cwiseAbs().maxCoeff();
 }
 
-// Largest alpha in (0, 1] with t + alpha dt >= 0 and y + alpha dy >= 0 (same sizes).
+// Largest alpha in (0, 1] with t + alpha dt >= 0 and y + alpha dy >= 0 (same sizes). A ratio is
+// taken only where the current alpha would cross zero (few entries: no division per entry).
 double StepToBoundary(const Eigen::VectorXd& t, const Eigen::VectorXd& dt, const Eigen::VectorXd& y,
                       const Eigen::VectorXd& dy) {
   double alpha = 1.0;
   for (Eigen::Index i = 0; i < t.size(); ++i) {
-    if (dt[i] < 0) alpha = std::min(alpha, -t[i] / dt[i]);
-    if (dy[i] < 0) alpha = std::min(alpha, -y[i] / dy[i]);
+    if (t[i] + alpha * dt[i] < 0) alpha = std::min(alpha, -t[i] / dt[i]);
+    if (y[i] + alpha * dy[i] < 0) alpha = std::min(alpha, -y[i] / dy[i]);
   }
   return alpha;
 }
@@ -232,6 +233,54 @@ void GroupedEntries::Build(int groups, const std::vector<int>& group_of,
       entry[p] = e, index[p] = group_of[e];
     }
   }
+  width = 0;
+  for (int i = 0; i < groups; ++i) width = std::max(width, begin[i + 1] - begin[i]);
+  padded_entry.clear(), padded_index.clear(), padded_value.clear();
+  if (width > kMaxPadded) {
+    width = 0;
+    return;
+  }
+  width = std::max(width, 1);
+  padded_entry.assign(static_cast<std::size_t>(groups) * width, -1);
+  padded_index.assign(padded_entry.size(), 0);
+  padded_value.assign(padded_entry.size(), 0.0);
+  for (int i = 0; i < groups; ++i) {
+    for (int p = begin[i]; p < begin[i + 1]; ++p) {
+      padded_entry[i * width + (p - begin[i])] = entry[p];
+      padded_index[i * width + (p - begin[i])] = index[p];
+    }
+    // Padding reads an index of the group itself (a non-finite x spreads no further than there).
+    for (int q = begin[i + 1] - begin[i]; q < width; ++q) {
+      padded_index[i * width + q] = begin[i + 1] > begin[i] ? index[begin[i]] : 0;
+    }
+  }
+}
+
+template <int kWidth>
+void GroupedEntries::MultiplyPadded(const double* x, double* out) const {
+  const int groups = static_cast<int>(begin.size()) - 1;
+  const double* v = padded_value.data();
+  const int* ix = padded_index.data();
+  for (int i = 0; i < groups; ++i, v += kWidth, ix += kWidth) {
+    double s = 0.0;
+    for (int q = 0; q < kWidth; ++q) s += v[q] * x[ix[q]];
+    out[i] = s;
+  }
+}
+
+void GroupedEntries::Multiply(const double* x, double* out) const {
+  switch (width) {
+    case 1:
+      return MultiplyPadded<1>(x, out);
+    case 2:
+      return MultiplyPadded<2>(x, out);
+    case 3:
+      return MultiplyPadded<3>(x, out);
+    case 4:
+      return MultiplyPadded<4>(x, out);
+    default:
+      for (int i = 0; i + 1 < static_cast<int>(begin.size()); ++i) out[i] = Sum(i, x);
+  }
 }
 
 InteriorPointQp::InteriorPointQp(int n, const std::vector<int>& h_rows,
@@ -286,7 +335,8 @@ InteriorPointQp::InteriorPointQp(int n, const std::vector<int>& h_rows,
                                           g_by_row_.begin, g_by_row_.entry, options.regularization);
   }
 
-  for (Eigen::VectorXd* v : {&d_, &rd_, &w_diag_, &hd_, &atl_}) v->setZero(n);
+  for (Eigen::VectorXd* v : {&d_, &rd_, &w_diag_, &hd_, &atl_, &gty_}) v->setZero(n);
+  gd_.setZero(m_in);
   for (Eigen::VectorXd* v : {&lambda_, &rp_}) v->setZero(m_eq);
   for (Eigen::VectorXd* v :
        {&t_, &y_, &w_, &inv_t_, &rg_, &dt_, &dy_, &dt_aff_, &dy_aff_, &rc_, &q_, &hrow_}) {
@@ -326,8 +376,9 @@ bool InteriorPointQp::Factorize() {
 bool InteriorPointQp::Direction(const Eigen::VectorXd& rc) {
   // rhs = -r_d - G' q - (bound rows) with q = (rc + y o r_g) / t;  -r_p.
   q_ = (rc.array() + y_.array() * rg_.array()) * inv_t_.array();
+  g_by_col_.Multiply(q_.data(), gty_.data());  // G' q over the general rows (q's head)
   for (int i = 0; i < n_; ++i) {
-    double v = -rd_[i] - g_by_col_.Sum(i, q_.data());
+    double v = -rd_[i] - gty_[i];
     if (lower_row_[i] >= 0) v -= q_[lower_row_[i]];
     if (upper_row_[i] >= 0) v += q_[upper_row_[i]];
     rhs_[i] = v;
@@ -337,7 +388,8 @@ bool InteriorPointQp::Direction(const Eigen::VectorXd& rc) {
   kkt_->Solve(rhs_.data());
   const double* dd = rhs_.data();
   // dt = G dd + r_g, dy = -(rc + y o dt) / t.
-  for (int r = 0; r < m_in_; ++r) dt_[r] = rg_[r] + g_by_row_.Sum(r, dd);
+  g_by_row_.Multiply(dd, gd_.data());
+  for (int r = 0; r < m_in_; ++r) dt_[r] = rg_[r] + gd_[r];
   for (std::size_t b = 0; b < bound_var_.size(); ++b) {
     const int r = m_in_ + static_cast<int>(b);
     dt_[r] = rg_[r] + bound_sign_[b] * dd[bound_var_[b]];
@@ -391,15 +443,17 @@ QpStatus InteriorPointQp::Solve(const double* hv, const double* g, const double*
     // Residuals: r_d = H d + g - A' lambda - G' y - z_l + z_u, r_p = A d - b, r_g = G d - t - h.
     kkt_->MultiplyHessian(d_.data(), hd_.data());
     kkt_->MultiplyEqualityTransposed(lambda_.data(), atl_.data());
+    g_by_col_.Multiply(y_.data(), gty_.data());
     for (int i = 0; i < n_; ++i) {
-      double v = g[i] + hd_[i] - atl_[i] - g_by_col_.Sum(i, y_.data());
+      double v = g[i] + hd_[i] - atl_[i] - gty_[i];
       if (lower_row_[i] >= 0) v -= y_[lower_row_[i]];
       if (upper_row_[i] >= 0) v += y_[upper_row_[i]];
       rd_[i] = v;
     }
     kkt_->MultiplyEquality(d_.data(), rp_.data());
     rp_ -= bvec;
-    for (int r = 0; r < m_in_; ++r) rg_[r] = g_by_row_.Sum(r, d_.data()) - t_[r] - hrow_[r];
+    g_by_row_.Multiply(d_.data(), gd_.data());
+    for (int r = 0; r < m_in_; ++r) rg_[r] = gd_[r] - t_[r] - hrow_[r];
     for (std::size_t k = 0; k < bound_var_.size(); ++k) {
       const int r = m_in_ + static_cast<int>(k);
       rg_[r] = bound_sign_[k] * d_[bound_var_[k]] - t_[r] - hrow_[r];

@@ -47,21 +47,37 @@ enum class QpStatus { kSolved, kMaxIterations, kFactorizationFailed, kNotFinite 
 // The entries of a sparse matrix (triplet value indices) grouped by their output index, so that
 // a product is one gathered sum per output (no scattered read-modify-write chains). The values
 // are copied into group order once per matrix (SetValues), so a sum reads them contiguously.
+// Where no group has more than kMaxPadded entries, the groups are also stored padded to the
+// longest one (zero values on an index of the same group), so that Multiply runs one fixed-length
+// loop per output: no data-dependent branches (the padding adds exact zeros).
 struct GroupedEntries {
-  std::vector<int> begin, entry, index;  // group i: entries [begin[i], begin[i + 1])
-  std::vector<double> value;             // value[p] = values[entry[p]] of the last SetValues
+  static constexpr int kMaxPadded = 4;
+  std::vector<int> begin, entry, index;         // group i: entries [begin[i], begin[i + 1])
+  std::vector<double> value;                    // value[p] = values[entry[p]] of the last SetValues
+  int width = 0;                                // padded group length (0: not padded)
+  std::vector<int> padded_entry, padded_index;  // group i: [i * width, (i + 1) * width)
+  std::vector<double> padded_value;             // 0 where padded_entry is -1
   // Groups entries e by group_of[e], reading x[index_of[e]]; with `mirror`, also by index_of[e]
   // reading x[group_of[e]] where the two differ (a symmetric matrix from one triangle).
   void Build(int groups, const std::vector<int>& group_of, const std::vector<int>& index_of,
              bool mirror);
   void SetValues(const double* values) {
     for (std::size_t p = 0; p < entry.size(); ++p) value[p] = values[entry[p]];
+    for (std::size_t p = 0; p < padded_entry.size(); ++p) {
+      padded_value[p] = padded_entry[p] < 0 ? 0.0 : values[padded_entry[p]];
+    }
   }
   double Sum(int i, const double* x) const {
     double s = 0.0;
     for (int p = begin[i]; p < begin[i + 1]; ++p) s += value[p] * x[index[p]];
     return s;
   }
+  // out[i] = Sum(i, x) for every group.
+  void Multiply(const double* x, double* out) const;
+
+ private:
+  template <int kWidth>
+  void MultiplyPadded(const double* x, double* out) const;
 };
 
 class InteriorPointQp {
@@ -120,7 +136,7 @@ class InteriorPointQp {
   Eigen::VectorXd d_, lambda_, t_, y_, w_, w_diag_, inv_t_;
   Eigen::VectorXd rd_, rp_, rg_, rhs_, dt_, dy_, dt_aff_, dy_aff_, rc_, q_, hrow_;
   Eigen::VectorXd y_general_, z_lower_, z_upper_;
-  Eigen::VectorXd hd_, atl_;  // H d and A' lambda
+  Eigen::VectorXd hd_, atl_, gty_, gd_;  // H d, A' lambda, G' (y or q), G d
   int iterations_ = 0;
   bool warm_start_ = false, solved_ = false;
   int iteration_limit_ = 0;
