@@ -14,6 +14,12 @@ extern "C" {
 namespace dtmr::mpc::internal {
 namespace {
 
+// Whether every entry is finite: x * 0 is 0 for finite x and NaN otherwise, so the sum is 0
+// exactly if all are finite (Eigen's vectorised sum instead of a test per entry).
+bool AllFinite(const Eigen::VectorXd& v) {
+  return (v.array() * 0.0).sum() == 0.0;
+}
+
 double MaxAbs(const Eigen::VectorXd& v) {
   return v.size() == 0 ? 0.0 : v.cwiseAbs().maxCoeff();
 }
@@ -373,16 +379,20 @@ bool InteriorPointQp::Factorize() {
   return false;
 }
 
+void InteriorPointQp::SubtractBoundTerms(const double* rows, double* out) const {
+  // Lower rows (sign +1) subtract, upper rows add; a variable's lower row precedes its upper
+  // one, so each sum is taken in the order of the per-variable form -lower + upper.
+  for (std::size_t b = 0; b < bound_var_.size(); ++b) {
+    out[bound_var_[b]] -= bound_sign_[b] * rows[m_in_ + static_cast<int>(b)];
+  }
+}
+
 bool InteriorPointQp::Direction(const Eigen::VectorXd& rc) {
   // rhs = -r_d - G' q - (bound rows) with q = (rc + y o r_g) / t;  -r_p.
   q_ = (rc.array() + y_.array() * rg_.array()) * inv_t_.array();
   g_by_col_.Multiply(q_.data(), gty_.data());  // G' q over the general rows (q's head)
-  for (int i = 0; i < n_; ++i) {
-    double v = -rd_[i] - gty_[i];
-    if (lower_row_[i] >= 0) v -= q_[lower_row_[i]];
-    if (upper_row_[i] >= 0) v += q_[upper_row_[i]];
-    rhs_[i] = v;
-  }
+  for (int i = 0; i < n_; ++i) rhs_[i] = -rd_[i] - gty_[i];
+  SubtractBoundTerms(q_.data(), rhs_.data());
   rhs_.tail(m_eq_) = -rp_;
   // Solved in place: rhs_ = [dd; -dlam] (read there, no copies).
   kkt_->Solve(rhs_.data());
@@ -395,7 +405,7 @@ bool InteriorPointQp::Direction(const Eigen::VectorXd& rc) {
     dt_[r] = rg_[r] + bound_sign_[b] * dd[bound_var_[b]];
   }
   dy_ = -(rc.array() + y_.array() * dt_.array()) * inv_t_.array();
-  return rhs_.allFinite() && dy_.allFinite();
+  return AllFinite(rhs_) && AllFinite(dy_);
 }
 
 QpStatus InteriorPointQp::Solve(const double* hv, const double* g, const double* av,
@@ -444,12 +454,8 @@ QpStatus InteriorPointQp::Solve(const double* hv, const double* g, const double*
     kkt_->MultiplyHessian(d_.data(), hd_.data());
     kkt_->MultiplyEqualityTransposed(lambda_.data(), atl_.data());
     g_by_col_.Multiply(y_.data(), gty_.data());
-    for (int i = 0; i < n_; ++i) {
-      double v = g[i] + hd_[i] - atl_[i] - gty_[i];
-      if (lower_row_[i] >= 0) v -= y_[lower_row_[i]];
-      if (upper_row_[i] >= 0) v += y_[upper_row_[i]];
-      rd_[i] = v;
-    }
+    for (int i = 0; i < n_; ++i) rd_[i] = g[i] + hd_[i] - atl_[i] - gty_[i];
+    SubtractBoundTerms(y_.data(), rd_.data());
     kkt_->MultiplyEquality(d_.data(), rp_.data());
     rp_ -= bvec;
     g_by_row_.Multiply(d_.data(), gd_.data());
@@ -459,7 +465,7 @@ QpStatus InteriorPointQp::Solve(const double* hv, const double* g, const double*
       rg_[r] = bound_sign_[k] * d_[bound_var_[k]] - t_[r] - hrow_[r];
     }
     const double mu = t_.dot(y_) / m_rows;
-    if (!std::isfinite(mu) || !rd_.allFinite()) return QpStatus::kNotFinite;
+    if (!std::isfinite(mu) || !AllFinite(rd_)) return QpStatus::kNotFinite;
     // Relative residuals; complementarity relative to the gradient's scale like stationarity.
     const double error = std::max(
         {MaxAbs(rd_) / scale_d, MaxAbs(rp_) / scale_p, MaxAbs(rg_) / scale_g, mu / scale_d});

@@ -120,6 +120,8 @@ class InteriorPointQp {
   bool Factorize();
   // Direction for complementarity target rc (per row): rhs_ = [dd; -dlam], dt_, dy_.
   bool Direction(const Eigen::VectorXd& rc);
+  // out[i] -= (row value of i's lower bound) - (row value of i's upper bound), rows over m_rows_.
+  void SubtractBoundTerms(const double* rows, double* out) const;
 
   int n_, m_eq_, m_in_, m_rows_;  // m_rows_ = m_in_ + number of bounds
   QpOptions options_;
