@@ -218,55 +218,47 @@ void SparseLdlKkt::Solve(double* x) {
 
 }  // namespace
 
-void GroupedEntries::Build(int groups, const std::vector<int>& group_of,
-                           const std::vector<int>& index_of, bool mirror) {
+void GroupedEntries::Build(int num_groups, const std::vector<int>& group_of,
+                           const std::vector<int>& index_of, bool mirror, bool pad) {
+  groups = num_groups;
   begin.assign(groups + 1, 0);
   const int m = static_cast<int>(group_of.size());
   for (int e = 0; e < m; ++e) {
     ++begin[group_of[e] + 1];
     if (mirror && group_of[e] != index_of[e]) ++begin[index_of[e] + 1];
   }
+  width = 0;
+  for (int i = 0; i < groups; ++i) width = std::max(width, begin[i + 1]);
   for (int i = 0; i < groups; ++i) begin[i + 1] += begin[i];
-  entry.resize(begin[groups]);
-  index.resize(begin[groups]);
-  value.assign(begin[groups], 0.0);
-  std::vector<int> next(begin.begin(), begin.end() - 1);
+  if (width > kMaxPadded || !pad) width = 0;
+  if (width > 0) width = std::max(width, 1);
+  // Slot of the q-th entry of group i.
+  auto slot = [&](int i, int q) { return width > 0 ? i * width + q : begin[i] + q; };
+  const std::size_t slots = width > 0 ? static_cast<std::size_t>(groups) * width : begin[groups];
+  entry.assign(slots, -1);
+  index.assign(slots, -1);
+  value.assign(slots, 0.0);
+  std::vector<int> filled(groups, 0);
   for (int e = 0; e < m; ++e) {
-    int p = next[group_of[e]]++;
+    int p = slot(group_of[e], filled[group_of[e]]++);
     entry[p] = e, index[p] = index_of[e];
     if (mirror && group_of[e] != index_of[e]) {
-      p = next[index_of[e]]++;
+      p = slot(index_of[e], filled[index_of[e]]++);
       entry[p] = e, index[p] = group_of[e];
     }
   }
-  width = 0;
-  for (int i = 0; i < groups; ++i) width = std::max(width, begin[i + 1] - begin[i]);
-  padded_entry.clear(), padded_index.clear(), padded_value.clear();
-  if (width > kMaxPadded) {
-    width = 0;
-    return;
-  }
-  width = std::max(width, 1);
-  padded_entry.assign(static_cast<std::size_t>(groups) * width, -1);
-  padded_index.assign(padded_entry.size(), 0);
-  padded_value.assign(padded_entry.size(), 0.0);
+  if (width == 0) return;
+  // Padding reads an index of the group itself (a non-finite x spreads no further than there).
   for (int i = 0; i < groups; ++i) {
-    for (int p = begin[i]; p < begin[i + 1]; ++p) {
-      padded_entry[i * width + (p - begin[i])] = entry[p];
-      padded_index[i * width + (p - begin[i])] = index[p];
-    }
-    // Padding reads an index of the group itself (a non-finite x spreads no further than there).
-    for (int q = begin[i + 1] - begin[i]; q < width; ++q) {
-      padded_index[i * width + q] = begin[i + 1] > begin[i] ? index[begin[i]] : 0;
-    }
+    for (int q = filled[i]; q < width; ++q)
+      index[slot(i, q)] = filled[i] > 0 ? index[slot(i, 0)] : 0;
   }
 }
 
 template <int kWidth>
 void GroupedEntries::MultiplyPadded(const double* x, double* out) const {
-  const int groups = static_cast<int>(begin.size()) - 1;
-  const double* v = padded_value.data();
-  const int* ix = padded_index.data();
+  const double* v = value.data();
+  const int* ix = index.data();
   for (int i = 0; i < groups; ++i, v += kWidth, ix += kWidth) {
     double s = 0.0;
     for (int q = 0; q < kWidth; ++q) s += v[q] * x[ix[q]];
@@ -285,7 +277,7 @@ void GroupedEntries::Multiply(const double* x, double* out) const {
     case 4:
       return MultiplyPadded<4>(x, out);
     default:
-      for (int i = 0; i + 1 < static_cast<int>(begin.size()); ++i) out[i] = Sum(i, x);
+      for (int i = 0; i < groups; ++i) out[i] = Sum(i, x);
   }
 }
 
@@ -337,8 +329,10 @@ InteriorPointQp::InteriorPointQp(int n, const std::vector<int>& h_rows,
   g_by_row_.Build(m_in, g_rows, g_cols, false);
   g_by_col_.Build(n, g_cols, g_rows, false);
   if (!kkt_) {
+    GroupedEntries rows;  // unpadded: each row's entries
+    rows.Build(m_in, g_rows, g_cols, false, false);
     kkt_ = std::make_unique<SparseLdlKkt>(n, h_rows, h_cols, m_eq, a_rows, a_cols, m_in, g_cols,
-                                          g_by_row_.begin, g_by_row_.entry, options.regularization);
+                                          rows.begin, rows.entry, options.regularization);
   }
 
   for (Eigen::VectorXd* v : {&d_, &rd_, &w_diag_, &hd_, &atl_, &gty_}) v->setZero(n);
