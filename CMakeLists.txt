@@ -19,6 +19,7 @@ include(CMakePackageConfigHelpers)
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(dtmrDependencies)
 include(dtmrHelpers)
+include(dtmrMpi)
 # The Python module (python/), on when pybind11 (Debian's pybind11-dev) and the Python headers
 # are found, but in a sanitizer build (python/dtmrPython.cmake sets DTMR_PYTHON_DEFAULT).
 include(python/dtmrPython.cmake)

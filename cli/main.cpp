@@ -1,5 +1,6 @@
 // dtmr: the command-line program. Exit codes: 0 success, 1 negative verdict, 2 bad input or
 // usage, 3 an internal error (a bug: no known input reaches it; tests/fuzz checks that).
+// Under MPI the exit code is rank 0's (docs/scale-out.md).
 #include <algorithm>
 #include <filesystem>
 #include <iostream>
@@ -7,6 +8,8 @@
 #include "cli/commands.hpp"
 #include "cli/progress.hpp"
 #include "common/input_error.hpp"
+#include "common/job_runner.hpp"
+#include "common/mpi_session.hpp"
 #include "common/version.hpp"
 
 namespace {
@@ -102,9 +105,8 @@ std::string ExplainParseError(const CLI::App& app, const CLI::ParseError& e) {
   return std::string(e.what()) + hint;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+// The command line's command, and its exit code.
+int RunCommand(int argc, char** argv) {
   CLI::App app{
       "dtmr — Decision-Tree Monitoring and Recovery for robots with uncertain failure "
       "detection"};
@@ -128,7 +130,12 @@ int main(int argc, char** argv) {
   }
   for (CLI::App* leaf : leaves) {
     leaf->add_flag_callback(
-        "-q,--quiet", [] { dtmr::cli::Progress::SetQuiet(true); }, "No progress display");
+        "-q,--quiet",
+        [] {
+          dtmr::cli::Progress::SetQuiet(true);
+          dtmr::SetJobReports(false);
+        },
+        "No progress display");
   }
   // `dtmr UNKNOWN --help` would print the main help and exit 0: an unknown first word is an error.
   if (argc > 1 && argv[1][0] != '-') {
@@ -169,4 +176,22 @@ int main(int argc, char** argv) {
     return 3;
   }
   return context.exit_code;
+}
+
+}  // namespace
+
+// Under `mpirun -n K` every rank runs main; the ranks other than 0 of a job-running command end
+// inside the job runner (common/job_runner.hpp). An error on a rank ends the whole run: the
+// other ranks may be waiting for it.
+int main(int argc, char** argv) {
+  try {
+    dtmr::mpi::Init(&argc, &argv);
+  } catch (const dtmr::InputError& e) {
+    std::cerr << "dtmr: error: " << e.what() << "\n";
+    return 2;
+  }
+  const int code = RunCommand(argc, argv);
+  if (code >= 2) dtmr::mpi::Abort(code);
+  dtmr::mpi::Finalize();
+  return code;
 }
