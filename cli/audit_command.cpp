@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "cli/commands.hpp"
+#include "cli/job_options.hpp"
 #include "cli/options.hpp"
 #include "cli/progress.hpp"
 #include "common/atomic_file.hpp"
@@ -19,7 +20,7 @@ namespace fs = std::filesystem;
 
 struct AuditArgs {
   std::string scenario, model, out, policy = "full", uncertainty = "knn";
-  bool replay = false;
+  bool replay = false, resume = false;
   recovery::AuditOptions options;
 };
 
@@ -42,10 +43,11 @@ int RunAuditCommand(AuditArgs a) {
   }
   EnsureDirectory(a.out);
   if (a.replay) a.options.replay_dir = (fs::path(a.out) / "replays").string();
-  Progress progress("audit");
-  a.options.progress = [&](int done, int total) {
-    progress.Update(done, total, std::to_string(done) + "/" + std::to_string(total) + " episodes");
-  };
+  a.options.record.dir = a.out;
+  a.options.record.resume = a.resume;
+  a.options.record.run_id = "model " + DirectoryDigest(a.model);
+  JobProgress progress("audit", "episodes");
+  a.options.progress = [&](int done, int total) { progress.Update(done, total); };
   const recovery::AuditReport report = recovery::RunAudit(scenario, *model, a.options);
   progress.Done();
   const fs::path out(a.out);
@@ -56,6 +58,7 @@ int RunAuditCommand(AuditArgs a) {
   WriteFileAtomically(out / "audit-episodes.csv", recovery::AuditEpisodesCsv(report));
   WriteFileAtomically(out / "audit-sets.svg",
                       recovery::AuditSetsSvg(report, scenario.name + ": plausible sets"));
+  RemoveJobRecord(a.options.record);
   std::cout << md << "\nwrote " << a.out << "/{audit.md,audit.csv,audit-sets.csv,audit-sets.svg,audit-episodes.csv}"
             << (a.options.replay_dir.empty() ? "" : " and the replays of the episodes that did not "
                                                      "reach the goal under " + a.options.replay_dir)
@@ -93,6 +96,7 @@ void AddAuditCommand(CLI::App& app, Context& context) {
   audit->add_flag("--replay", a->replay,
                   "Also write every episode that did not reach the goal (trajectory, plans, "
                   "decisions) under OUT/replays/");
+  AddResumeFlag(audit, &a->resume);
   audit->callback([a, &context] { context.exit_code = RunAuditCommand(*a); });
 }
 

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "cli/commands.hpp"
+#include "cli/job_options.hpp"
 #include "cli/options.hpp"
 #include "cli/progress.hpp"
 #include "common/atomic_file.hpp"
@@ -50,8 +51,9 @@ int RunBounds(const BoundsCommandOptions& o) {
 
 struct CertifyCommandOptions {
   std::string scenario, model, bounds, out, replay, footprint = "disc";
-  int stride = 10, sides = 16;
+  int stride = 10, sides = 16, threads = 0;
   std::uint64_t seed = 1;
+  bool resume = false;
 };
 
 reach::DeviationBounds LoadBounds(const CertifyCommandOptions& o, const sim::Scenario& scenario) {
@@ -100,12 +102,16 @@ int RunCertify(const CertifyCommandOptions& o) {
     throw InputError("command line", 0, "--footprint",
                      "must be disc or square, got " + o.footprint);
   co.footprint.sides = o.sides;
+  co.threads = o.threads;
+  co.record.dir = o.out;
+  co.record.resume = o.resume;
   std::string why;
   if (!co.IsValid(&why)) throw InputError("command line", 0, "--stride/--sides", why);
-  Progress progress("certify");
-  const auto report = verify::Certify(scenario, bounds, co, o.out, [&](int done, int total) {
-    progress.Update(done, total, std::to_string(done) + "/" + std::to_string(total) + " pairs");
-  });
+  JobProgress progress("certify", "pairs");
+  const auto report = verify::Certify(scenario, bounds, co, o.out,
+                                      [&](int done, int total) { progress.Update(done, total); });
+  progress.Done();
+  RemoveJobRecord(co.record);
   int safe = 0, unsafe = 0, other = 0;
   for (const auto& p : report.pairs) {
     safe += p.safe;
@@ -153,7 +159,14 @@ void AddCertifyCommands(CLI::App& app, Context& context) {
       ->check(OneOf({"disc", "square"}));
   certify->add_option("--sides", co->sides, "sides of the disc footprint: 8, 12 or 16")
       ->check(OneOf({"8", "12", "16"}));
-  certify->callback([co, &context] { context.exit_code = RunCertify(*co); });
+  certify->add_option("--threads", co->threads, "Worker threads (default: all cores)")
+      ->check(IntegerIn(0, kMaxThreads));
+  AddResumeFlag(certify, &co->resume);
+  certify->callback([co, &context] {
+    if (co->resume && co->out.empty())
+      throw InputError("command line", 0, "--resume", "continues an --out run, not a --replay");
+    context.exit_code = RunCertify(*co);
+  });
 }
 
 }  // namespace dtmr::cli

@@ -8,15 +8,17 @@
 #include <sstream>
 
 #include "cli/commands.hpp"
+#include "cli/job_options.hpp"
 #include "cli/options.hpp"
 #include "cli/pipeline.hpp"
 #include "cli/progress.hpp"
 #include "common/angle.hpp"
 #include "common/atomic_file.hpp"
+#include "common/byte_stream.hpp"
 #include "common/csv.hpp"
 #include "common/exact_double.hpp"
 #include "common/input_error.hpp"
-#include "common/parallel.hpp"
+#include "common/job_runner.hpp"
 #include "common/statistics.hpp"
 #include "recovery/model.hpp"
 #include "recovery/recovery_loop.hpp"
@@ -33,13 +35,12 @@ namespace fs = std::filesystem;
 
 recovery::TrainingResult TrainModel(const sim::Scenario& scenario,
                                     recovery::TrainingOptions options, const std::string& out) {
-  Progress progress("train");
-  options.progress = [&](int done, int total) {
-    progress.Update(done, total, std::to_string(done) + "/" + std::to_string(total) + " episodes");
-  };
+  JobProgress progress("train", "episodes");
+  options.progress = [&](int done, int total) { progress.Update(done, total); };
   auto result = recovery::Train(scenario, options);
   progress.Done();
   recovery::WriteModel(out, scenario, options, result);
+  RemoveJobRecord(options.record);
   return result;
 }
 
@@ -102,6 +103,7 @@ struct TrainArgs {
   int episodes = 0, calibration_episodes = 0, threads = 0, max_depth = 12, min_leaf = 5;
   double alpha = 0.05;
   std::uint64_t seed = 1;
+  bool resume = false;
 };
 
 int RunTrain(const TrainArgs& a) {
@@ -114,6 +116,8 @@ int RunTrain(const TrainArgs& a) {
   o.calibration_episodes = a.calibration_episodes;
   o.seed = a.seed;
   o.threads = a.threads;
+  o.record.dir = a.out;
+  o.record.resume = a.resume;
   o.bounds.estimator = ParseEstimator(a.bounds, "--bounds");
   o.bounds.frame = ParseFrame(a.frame, "--frame");
   o.bounds.alpha = a.alpha;
@@ -246,6 +250,7 @@ int RunExplain(const ExplainArgs& a) {
 struct CampaignArgs {
   std::string scenario, model, out;
   int seeds = 10, threads = 0;
+  bool resume = false;
   std::uint64_t seed = 1000;
   std::vector<std::string> failures, policies{"none", "dt-only", "full-knn", "full-boundary"};
 };
@@ -256,6 +261,46 @@ std::string Fmt(const std::optional<Interval>& i, int digits) {
   os << std::fixed << std::setprecision(digits) << i->value << " [" << i->lo << ", " << i->hi
      << "]";
   return os.str();
+}
+
+// What runs.csv and the tables take of an episode, as a campaign job's result (bit for bit).
+std::string EncodeCampaignEpisode(const sim::EpisodeResult& r) {
+  ByteWriter w;
+  w.U64(r.seed);
+  w.Bool(r.collided);
+  w.Bool(r.reached_goal);
+  w.F64(r.time_to_goal);
+  w.F64(r.min_clearance);
+  w.F64(r.mean_tracking_error);
+  w.I64(r.fail_safe_steps);
+  return w.Take();
+}
+
+sim::EpisodeResult DecodeCampaignEpisode(const std::string& bytes, const std::string& source) {
+  ByteReader in(bytes, source);
+  sim::EpisodeResult r;
+  r.seed = in.U64();
+  r.collided = in.Bool();
+  r.reached_goal = in.Bool();
+  r.time_to_goal = in.F64();
+  r.min_clearance = in.F64();
+  r.mean_tracking_error = in.F64();
+  r.fail_safe_steps = in.Int();
+  in.End();
+  return r;
+}
+
+// What the campaign's episodes depend on: a record made with anything else is refused.
+std::string CampaignRunId(const sim::Scenario& scenario, const CampaignArgs& a,
+                          const std::vector<std::string>& failures,
+                          const std::vector<recovery::PolicyKind>& policies) {
+  std::string id = "campaign scenario " + scenario.digest + " model " + DirectoryDigest(a.model) +
+                   " seed " + std::to_string(a.seed) + " seeds " + std::to_string(a.seeds) +
+                   " failures";
+  for (const auto& f : failures) id += " " + f;
+  id += " policies";
+  for (const auto p : policies) id += std::string(" ") + recovery::ToString(p);
+  return id;
 }
 
 }  // namespace
@@ -292,22 +337,28 @@ int RunCampaign(const CampaignArgs& a) {
       for (int s = 0; s < a.seeds; ++s) cells.push_back({f, p, s});
     }
   }
-  std::vector<sim::EpisodeResult> results(cells.size());
-  Progress progress("campaign");
-  ParallelFor(
-      cells.size(), a.threads,
+  JobListOptions jobs = MakeJobListOptions("campaign", a.out, a.threads, a.resume,
+                                           CampaignRunId(scenario, a, failures, policies));
+  jobs.describe = [&](std::size_t i) {
+    return "failure " + cells[i].failure + ", policy " + recovery::ToString(cells[i].policy) +
+           ", seed index " + std::to_string(cells[i].seed_index);
+  };
+  JobProgress progress("campaign", "episodes");
+  jobs.progress = [&](std::size_t done, std::size_t total) { progress.Update(done, total); };
+  const std::vector<std::string> encoded = RunJobList(
+      cells.size(),
       [&](std::size_t i) {
         RunSpec spec;
         spec.failure = cells[i].failure;
         spec.policy = cells[i].policy;
         spec.seed = sim::DeriveSeed(a.seed, cells[i].seed_index);  // same seeds for every policy
-        results[i] = RunPolicy(scenario, model.get(), spec, nullptr).episode;
+        return EncodeCampaignEpisode(RunPolicy(scenario, model.get(), spec, nullptr).episode);
       },
-      [&](std::size_t done, std::size_t total) {
-        progress.Update(done, total,
-                        std::to_string(done) + "/" + std::to_string(total) + " episodes");
-      });
+      jobs);
   progress.Done();
+  std::vector<sim::EpisodeResult> results;
+  for (std::size_t i = 0; i < encoded.size(); ++i)
+    results.push_back(DecodeCampaignEpisode(encoded[i], "campaign job " + std::to_string(i)));
 
   EnsureDirectory(a.out);
   std::ostringstream csv, md;
@@ -365,6 +416,7 @@ int RunCampaign(const CampaignArgs& a) {
   WriteFileAtomically(fs::path(a.out) / "campaign.csv", csv.str());
   WriteFileAtomically(fs::path(a.out) / "campaign.md", md.str());
   WriteFileAtomically(fs::path(a.out) / "runs.csv", runs.str());
+  RemoveJobRecord(jobs.record);
   std::cout << md.str() << "\nwrote " << a.out << "/{campaign.csv,campaign.md,runs.csv}\n";
   return 0;
 }
@@ -406,6 +458,7 @@ void AddRecoveryCommands(CLI::App& app, Context& context) {
   train->add_option("--min-samples-leaf", t->min_leaf, "Tree leaf size")
       ->capture_default_str()
       ->check(IntegerIn(1, 1000000));
+  AddResumeFlag(train, &t->resume);
   train->callback([t, &context] { context.exit_code = RunTrain(*t); });
 
   auto r = std::make_shared<RunArgs>();
@@ -467,6 +520,7 @@ void AddRecoveryCommands(CLI::App& app, Context& context) {
   campaign->add_option("--threads", c->threads, "Worker threads (default: all cores)")
       ->check(IntegerIn(0, kMaxThreads));
   campaign->add_option("--out", c->out, "Output directory")->required();
+  AddResumeFlag(campaign, &c->resume);
   campaign->callback([c, &context] { context.exit_code = RunCampaign(*c); });
 }
 

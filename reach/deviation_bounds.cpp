@@ -257,7 +257,17 @@ void DeviationRecorder::Merge(const DeviationRecorder& other) {
   DTMR_THROW_UNLESS(other.horizon_steps_ == horizon_steps_ && other.frame_ == frame_,
                     "recorders differ in horizon or frame");
   DTMR_THROW_UNLESS(!in_episode_ && !other.in_episode_, "merge inside an episode");
-  for (const auto& [key, o] : other.scores_) {
+  MergeScores(other.scores_);
+}
+
+void DeviationRecorder::MergeScores(
+    const std::map<std::pair<std::string, std::string>, Scores>& scores) {
+  DTMR_THROW_UNLESS(!in_episode_, "merge inside an episode");
+  for (const auto& [key, o] : scores) {
+    DTMR_THROW_UNLESS(o.max.size() == static_cast<std::size_t>(horizon_steps_) + 1 &&
+                          o.samples.size() == o.max.size(),
+                      "scores of " << key.first << "/" << key.second << " have " << o.max.size()
+                                   << " steps; the horizon has " << horizon_steps_ + 1);
     Scores& s = scores_[key];
     if (s.max.empty()) {
       s.max = o.max;

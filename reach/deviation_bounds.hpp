@@ -116,6 +116,9 @@ class DeviationRecorder {
     int episodes = 0;
   };
   const std::map<std::pair<std::string, std::string>, Scores>& scores() const { return scores_; }
+  // Appends the episodes of another recorder's scores (same horizon and frame), in order, as
+  // Merge does: for scores sent from another process (common/job_runner.hpp).
+  void MergeScores(const std::map<std::pair<std::string, std::string>, Scores>& scores);
 
  private:
   struct Open {  // the episode being recorded, per pair

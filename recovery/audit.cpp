@@ -9,9 +9,10 @@
 #include <optional>
 #include <sstream>
 
+#include "common/byte_stream.hpp"
 #include "common/csv.hpp"
 #include "common/exact_double.hpp"
-#include "common/parallel.hpp"
+#include "common/job_runner.hpp"
 #include "common/svg.hpp"
 #include "common/throw.hpp"
 #include "recovery/run_io.hpp"
@@ -173,6 +174,137 @@ void WriteReplay(const std::filesystem::path& dir, const sim::Scenario& scenario
   WriteDecisions(d, scenario, loop, model.tree().label_names(), title);
 }
 
+// An EpisodeAudit as bytes and back, for the job runner (common/byte_stream.hpp: doubles bit for
+// bit).
+void WriteRate(const Rate& r, ByteWriter* w) {
+  w->I64(r.k);
+  w->I64(r.n);
+}
+
+Rate ReadRate(ByteReader* r) {
+  Rate rate;
+  rate.k = r->I64();
+  rate.n = r->I64();
+  return rate;
+}
+
+void WriteOptional(const std::optional<double>& x, ByteWriter* w) {
+  w->Bool(x.has_value());
+  w->F64(x.value_or(0));
+}
+
+std::optional<double> ReadOptional(ByteReader* r) {
+  const bool has = r->Bool();
+  const double x = r->F64();
+  return has ? std::optional<double>(x) : std::nullopt;
+}
+
+void WriteOutcome(const EpisodeOutcome& o, ByteWriter* w) {
+  w->I64(o.index);
+  w->Str(o.failure);
+  w->U64(o.seed);
+  for (double x : {o.onset, o.start[0], o.start[1], o.start[2]}) w->F64(x);
+  w->Str(o.outcome);
+  for (double x : {o.end_time, o.collision_time, o.min_clearance}) w->F64(x);
+  for (int n : {o.periods, o.stopped_periods, o.toggles, o.no_safe_action, o.fallback}) w->I64(n);
+  w->Str(o.last_rule);
+}
+
+EpisodeOutcome ReadOutcome(ByteReader* r) {
+  EpisodeOutcome o;
+  o.index = r->Int();
+  o.failure = r->Str();
+  o.seed = r->U64();
+  for (double* x : {&o.onset, &o.start[0], &o.start[1], &o.start[2]}) *x = r->F64();
+  o.outcome = r->Str();
+  for (double* x : {&o.end_time, &o.collision_time, &o.min_clearance}) *x = r->F64();
+  for (int* n : {&o.periods, &o.stopped_periods, &o.toggles, &o.no_safe_action, &o.fallback})
+    *n = r->Int();
+  o.last_rule = r->Str();
+  return o;
+}
+
+std::string EncodeEpisodeAudit(const EpisodeAudit& e) {
+  ByteWriter w;
+  w.Str(e.failure);
+  for (bool b : {e.collided, e.reached_goal, e.stuck}) w.Bool(b);
+  WriteOutcome(e.outcome, &w);
+  w.U64(e.tubes.size());
+  for (const auto& [name, pairs] : e.tubes) {
+    w.Str(name);
+    w.U64(pairs.size());
+    for (const auto& [pair, rate] : pairs) {
+      w.Str(pair.first);
+      w.Str(pair.second);
+      WriteRate(rate, &w);
+    }
+  }
+  for (const auto& scheme : e.misses) {
+    w.U64(scheme.size());
+    for (const auto& [failure, rate] : scheme) {
+      w.Str(failure);
+      WriteRate(rate, &w);
+    }
+  }
+  for (double x : e.size_sum) w.F64(x);
+  w.I64(e.windows);
+  for (const Rate* r : {&e.held, &e.fresh, &e.false_alarms}) WriteRate(*r, &w);
+  for (const auto* counts : {&e.level_covered, &e.level_size}) {
+    for (const auto& v : *counts) {
+      w.U64(v.size());
+      for (long n : v) w.I64(n);
+    }
+  }
+  WriteOptional(e.set_delay, &w);
+  WriteOptional(e.detection_delay, &w);
+  return w.Take();
+}
+
+EpisodeAudit DecodeEpisodeAudit(const std::string& bytes, const std::string& source) {
+  ByteReader r(bytes, source);
+  EpisodeAudit e;
+  e.failure = r.Str();
+  for (bool* b : {&e.collided, &e.reached_goal, &e.stuck}) *b = r.Bool();
+  e.outcome = ReadOutcome(&r);
+  for (std::size_t t = 0, tubes = r.Count(16); t < tubes; ++t) {
+    auto& pairs = e.tubes[r.Str()];
+    for (std::size_t p = 0, n = r.Count(32); p < n; ++p) {
+      std::string controller = r.Str(), failure = r.Str();
+      pairs[{std::move(controller), std::move(failure)}] = ReadRate(&r);
+    }
+  }
+  for (auto& scheme : e.misses) {
+    for (std::size_t f = 0, n = r.Count(24); f < n; ++f) {
+      std::string failure = r.Str();
+      scheme[std::move(failure)] = ReadRate(&r);
+    }
+  }
+  for (double& x : e.size_sum) x = r.F64();
+  e.windows = r.I64();
+  for (Rate* rate : {&e.held, &e.fresh, &e.false_alarms}) *rate = ReadRate(&r);
+  for (auto* counts : {&e.level_covered, &e.level_size}) {
+    for (auto& v : *counts) {
+      v.resize(r.Count(8));
+      for (long& n : v) n = r.I64();
+    }
+  }
+  e.set_delay = ReadOptional(&r);
+  e.detection_delay = ReadOptional(&r);
+  r.End();
+  return e;
+}
+
+// What the audited episodes depend on besides the model, for the record of a resumed run.
+std::string AuditRunId(const sim::Scenario& scenario, const AuditOptions& options, double alpha) {
+  std::string id = " audit scenario " + scenario.digest + " episodes " +
+                   std::to_string(options.episodes) + " seed " + std::to_string(options.seed) +
+                   " mode " + std::to_string(static_cast<int>(options.mode)) + " uncertainty " +
+                   std::to_string(static_cast<int>(options.uncertainty)) + " alpha " +
+                   FormatDouble(alpha) + " tubes";
+  for (const auto& [name, bounds] : options.tubes) id += " " + name;
+  return id + (options.replay_dir.empty() ? "" : " replays " + options.replay_dir);
+}
+
 }  // namespace
 
 bool AuditOptions::IsValid(std::string* why) const {
@@ -201,9 +333,21 @@ AuditReport RunAudit(const sim::Scenario& scenario, const Model& model,
       q_grid[s].push_back(model.plausible().Thresholds(kSchemes[s], level));
   }
   const std::vector<std::string>& labels = model.tree().label_names();
-  std::vector<EpisodeAudit> audits(options.episodes);
-  ParallelFor(
-      audits.size(), options.threads,
+  JobListOptions jobs;
+  jobs.name = "audit";
+  jobs.threads = options.threads;
+  jobs.record = options.record;
+  jobs.record.run_id += AuditRunId(scenario, options, a);
+  jobs.describe = [&](std::size_t i) {
+    return "episode " + std::to_string(i) + ", failure " + labels[i % labels.size()];
+  };
+  if (options.progress) {
+    jobs.progress = [&](std::size_t done, std::size_t total) {
+      options.progress(static_cast<int>(done), static_cast<int>(total));
+    };
+  }
+  const std::vector<std::string> encoded = RunJobList(
+      options.episodes,
       [&](std::size_t i) {
         const std::string& failure = labels[i % labels.size()];
         // A seed stream of its own: never a training or calibration seed.
@@ -215,7 +359,7 @@ AuditReport RunAudit(const sim::Scenario& scenario, const Model& model,
         ro.plausible_alpha = a;
         RecoveryLoop loop(scenario, model, ro);
         const sim::EpisodeResult r = sim::RunEpisode(scenario, loop, eo);
-        EpisodeAudit& out = audits[i];
+        EpisodeAudit out;
         out.failure = failure;
         out.collided = r.collided;
         out.reached_goal = r.reached_goal;
@@ -226,12 +370,12 @@ AuditReport RunAudit(const sim::Scenario& scenario, const Model& model,
         }
         AuditTubes(scenario, r, eo.onset, options.tubes, &out);
         AuditEvidence(scenario, model, loop.decisions(), eo.onset, failure, q, q_grid, &out);
+        return EncodeEpisodeAudit(out);
       },
-      options.progress
-          ? [&](std::size_t done,
-                std::size_t
-                    total) { options.progress(static_cast<int>(done), static_cast<int>(total)); }
-          : std::function<void(std::size_t, std::size_t)>());
+      jobs);
+  std::vector<EpisodeAudit> audits;
+  for (std::size_t i = 0; i < encoded.size(); ++i)
+    audits.push_back(DecodeEpisodeAudit(encoded[i], "audit job " + std::to_string(i)));
 
   AuditReport rep;
   rep.episodes = options.episodes;

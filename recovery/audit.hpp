@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "common/job_runner.hpp"
 #include "common/statistics.hpp"
 #include "reach/deviation_bounds.hpp"
 #include "recovery/calibration.hpp"
@@ -43,6 +44,9 @@ struct AuditOptions {
   // (DIR/episode-NNN-failure-outcome/: trajectory.csv, summary.json, trajectory.svg, plans.csv,
   // decisions.csv and its figures).
   std::string replay_dir;
+  // Where the episodes' results are recorded for a resumed run (common/job_runner.hpp); RunAudit
+  // appends what the episodes depend on to the caller's run id (which names the model).
+  JobRecordOptions record;
   bool IsValid(std::string* why) const;
 };
 

@@ -4,15 +4,16 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
-#include <optional>
+#include <map>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
 
 #include "common/atomic_file.hpp"
+#include "common/byte_stream.hpp"
 #include "common/exact_double.hpp"
 #include "common/input_error.hpp"
-#include "common/parallel.hpp"
+#include "common/job_runner.hpp"
 #include "common/throw.hpp"
 #include "common/version.hpp"
 #include "recovery/model.hpp"
@@ -32,7 +33,7 @@ struct Job {
 
 struct JobOutput {
   TrainingEpisode episode;
-  reach::DeviationRecorder recorder;
+  std::map<std::pair<std::string, std::string>, reach::DeviationRecorder::Scores> scores;
 };
 
 // Fit jobs first, then calibration jobs; within a split the labels take turns.
@@ -45,12 +46,120 @@ std::vector<Job> MakeJobs(int fit_per_label, int calibration_per_label, int labe
   return jobs;
 }
 
+// A job's output as bytes, every number bit for bit (common/byte_stream.hpp).
+void WriteCells(const std::vector<std::array<double, 2>>& cells, ByteWriter* w) {
+  w->U64(cells.size());
+  for (const auto& c : cells) {
+    w->F64(c[0]);
+    w->F64(c[1]);
+  }
+}
+
+std::vector<std::array<double, 2>> ReadCells(ByteReader* r) {
+  std::vector<std::array<double, 2>> cells(r->Count(16));
+  for (auto& c : cells) c = {r->F64(), r->F64()};
+  return cells;
+}
+
+std::string EncodeJobOutput(const TrainingEpisode& e, const reach::DeviationRecorder& recorder) {
+  ByteWriter w;
+  w.Str(e.failure);
+  w.F64(e.onset);
+  w.Bool(e.collided);
+  w.I64(e.steps);
+  w.U64(e.windows.size());
+  for (const LabelledWindow& lw : e.windows) {
+    const Evidence& v = lw.evidence;
+    w.Bool(v.available);
+    w.Bool(v.clean);
+    w.I64(v.controller);
+    for (double a : v.alpha) w.F64(a);
+    for (double x : {v.planned_turn, v.planned_distance, v.along, v.across}) w.F64(x);
+    w.I64(lw.label);
+    w.I64(lw.episode);
+    w.F64(lw.t);
+  }
+  w.U64(recorder.scores().size());
+  for (const auto& [key, s] : recorder.scores()) {
+    w.Str(key.first);
+    w.Str(key.second);
+    WriteCells(s.max, &w);
+    w.U64(s.samples.size());
+    for (long n : s.samples) w.I64(n);
+    for (const auto* per_episode : {&s.episode_max, &s.drawn_plan}) {
+      w.U64(per_episode->size());
+      for (const auto& cells : *per_episode) WriteCells(cells, &w);
+    }
+    w.I64(s.episodes);
+  }
+  return w.Take();
+}
+
+JobOutput DecodeJobOutput(const std::string& bytes, const std::string& source) {
+  ByteReader r(bytes, source);
+  JobOutput out;
+  TrainingEpisode& e = out.episode;
+  e.failure = r.Str();
+  e.onset = r.F64();
+  e.collided = r.Bool();
+  e.steps = r.Int();
+  e.windows.resize(r.Count(8 * 13));
+  for (LabelledWindow& lw : e.windows) {
+    Evidence& v = lw.evidence;
+    v.available = r.Bool();
+    v.clean = r.Bool();
+    v.controller = r.Int();
+    for (double& a : v.alpha) a = r.F64();
+    for (double* x : {&v.planned_turn, &v.planned_distance, &v.along, &v.across}) *x = r.F64();
+    lw.label = r.Int();
+    lw.episode = r.Int();
+    lw.t = r.F64();
+  }
+  const std::size_t pairs = r.Count(8 * 7);
+  for (std::size_t p = 0; p < pairs; ++p) {
+    const std::string controller = r.Str(), failure = r.Str();
+    reach::DeviationRecorder::Scores& s = out.scores[{controller, failure}];
+    s.max = ReadCells(&r);
+    s.samples.resize(r.Count(8));
+    for (long& n : s.samples) n = r.I64();
+    for (auto* per_episode : {&s.episode_max, &s.drawn_plan}) {
+      per_episode->resize(r.Count(8));
+      for (auto& cells : *per_episode) cells = ReadCells(&r);
+    }
+    s.episodes = r.Int();
+  }
+  r.End();
+  return out;
+}
+
+// What the episodes depend on, for the record of a resumed run.
+std::string TrainingRunId(const sim::Scenario& scenario, const TrainingOptions& options, int fit,
+                          int calibration) {
+  return "train scenario " + scenario.digest + " fit " + std::to_string(fit) + " calibration " +
+         std::to_string(calibration) + " seed " + std::to_string(options.seed) + " frame " +
+         reach::ToString(options.bounds.frame);
+}
+
 std::vector<JobOutput> RunJobs(const sim::Scenario& scenario, const std::vector<Job>& jobs,
                                const std::vector<std::string>& labels,
-                               const TrainingOptions& options, reach::TubeFrame frame) {
-  std::vector<std::optional<JobOutput>> outputs(jobs.size());
-  ParallelFor(
-      jobs.size(), options.threads,
+                               const TrainingOptions& options, const std::string& run_id) {
+  JobListOptions list;
+  list.name = "train";
+  list.threads = options.threads;
+  list.record = options.record;
+  list.record.run_id = run_id;
+  list.describe = [&](std::size_t i) {
+    return std::string(jobs[i].calibration ? "calibration" : "fit") + " episode " +
+           std::to_string(jobs[i].episode) + ", failure " + labels[jobs[i].label];
+  };
+  if (options.progress) {
+    list.progress = [&](std::size_t done, std::size_t total) {
+      options.progress(static_cast<int>(done), static_cast<int>(total));
+    };
+  }
+  const reach::TubeFrame frame = options.bounds.frame;
+  const std::vector<std::string> encoded = RunJobList(
+      jobs.size(),
       [&](std::size_t i) {
         const Job& j = jobs[i];
         ControllerBank bank(scenario);
@@ -62,17 +171,14 @@ std::vector<JobOutput> RunJobs(const sim::Scenario& scenario, const std::vector<
         // Calibration seeds are disjoint from fit seeds: a different stream of the base seed.
         o.seed = sim::DeriveSeed(options.seed ^ (j.calibration ? 0xC0FFEEull : 0), j.episode);
         reach::DeviationRecorder recorder(scenario.HorizonSteps(), frame);
-        TrainingEpisode episode = RunTrainingEpisode(scenario, bank, o, &recorder);
-        outputs[i].emplace(JobOutput{std::move(episode), std::move(recorder)});
+        const TrainingEpisode episode = RunTrainingEpisode(scenario, bank, o, &recorder);
+        return EncodeJobOutput(episode, recorder);
       },
-      options.progress
-          ? [&](std::size_t done,
-                std::size_t
-                    total) { options.progress(static_cast<int>(done), static_cast<int>(total)); }
-          : std::function<void(std::size_t, std::size_t)>());
+      list);
   std::vector<JobOutput> out;
   out.reserve(jobs.size());
-  for (auto& o : outputs) out.push_back(std::move(*o));
+  for (std::size_t i = 0; i < encoded.size(); ++i)
+    out.push_back(DecodeJobOutput(encoded[i], "train job " + std::to_string(i)));
   return out;
 }
 
@@ -199,7 +305,7 @@ TrainingResult Train(const sim::Scenario& scenario, const TrainingOptions& optio
 
   const std::vector<Job> jobs = MakeJobs(fit, cal, labels);
   std::vector<JobOutput> outputs =
-      RunJobs(scenario, jobs, result.labels, options, options.bounds.frame);
+      RunJobs(scenario, jobs, result.labels, options, TrainingRunId(scenario, options, fit, cal));
 
   // Merge in job order.
   for (auto* set : {&result.samples, &result.calibration}) {
@@ -219,7 +325,7 @@ TrainingResult Train(const sim::Scenario& scenario, const TrainingOptions& optio
       AddWindow(w, is_cal ? &result.calibration : &result.samples);
       if (!is_cal) fit_episode.push_back(w.episode);
     }
-    (is_cal ? cal_rec : fit_rec).Merge(outputs[i].recorder);
+    (is_cal ? cal_rec : fit_rec).MergeScores(outputs[i].scores);
     result.episodes_collided += e.collided;
   }
   result.episodes_run = static_cast<int>(jobs.size());

@@ -7,7 +7,8 @@
 //     the per-step scale of the deviation tubes;
 //   - calibration episodes, never used for fitting: the windows on which the plausible sets are
 //     calibrated (recovery/calibration.hpp) and the plans that calibrate the tubes.
-// Jobs run in parallel and are merged in job order: the model does not depend on the thread count.
+// Jobs run in parallel (threads, and MPI ranks: common/job_runner.hpp) and are merged in job order:
+// the model does not depend on the thread or rank count.
 #include <array>
 #include <cstdint>
 #include <filesystem>
@@ -15,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "common/job_runner.hpp"
 #include "reach/deviation_bounds.hpp"
 #include "recovery/calibration.hpp"
 #include "recovery/training_episode.hpp"
@@ -33,6 +35,9 @@ struct TrainingOptions {
   trees::TreeOptions tree;
   // Called from the coordinating thread as jobs finish (done, total).
   std::function<void(int, int)> progress;
+  // Where the episodes' results are recorded for a resumed run (common/job_runner.hpp): the
+  // directory and whether to resume; Train sets the run id (what the episodes depend on).
+  JobRecordOptions record;
   // Whether the options are valid (counts >= 0, valid bounds and tree options); if not and `why`
   // is given, the reason. (class_weights against the labels is checked by Train.)
   bool IsValid(std::string* why) const;

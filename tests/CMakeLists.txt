@@ -1,7 +1,7 @@
 include(GoogleTest)
 find_package(GTest REQUIRED)
 find_package(rapidcheck REQUIRED)
-foreach(stage common geometry mpc sim cli trees reach recovery verify proofs fuzz)
+foreach(stage common geometry mpc sim cli trees reach recovery verify proofs fuzz mpi)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${stage}/CMakeLists.txt)
     add_subdirectory(${stage})
   endif()

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "common/atomic_file.hpp"
+#include "common/byte_stream.hpp"
 #include "common/exact_double.hpp"
 #include "common/input_error.hpp"
 #include "common/throw.hpp"
@@ -36,6 +37,10 @@ bool CampaignOptions::IsValid(std::string* why) const {
 bool CertifyOptions::IsValid(std::string* why) const {
   if (stride < 1) {
     if (why) *why = "stride must be >= 1, got " + std::to_string(stride);
+    return false;
+  }
+  if (threads < 0) {
+    if (why) *why = "threads must be >= 0 (0: all cores), got " + std::to_string(threads);
     return false;
   }
   return footprint.IsValid(why);
@@ -163,8 +168,9 @@ PairContext MakePairContext(const sim::Scenario& scenario, const reach::FreeSpac
           out};
 }
 
-// The verdict of one step of the reference run, and its certificate (written if `ctx.write`).
-StepVerdict DecideStep(const PairContext& ctx, const std::vector<ReferenceStep>& run, int k) {
+// The verdict of one step of the reference run, and its certificate's text (if `ctx.write`).
+StepVerdict DecideStep(const PairContext& ctx, const std::vector<ReferenceStep>& run, int k,
+                       std::string* certificate_text = nullptr) {
   const sim::Scenario& scenario = ctx.scenario;
   StepVerdict v;
   v.controller = ctx.controller;
@@ -201,34 +207,100 @@ StepVerdict DecideStep(const PairContext& ctx, const std::vector<ReferenceStep>&
         MakeCertificate(st, scenario.map, scenario.obstacle_names, ctx.free_space.exact(), plan,
                         sigma->sigma_x, sigma->sigma_y, set, ctx.motion, result);
     v.certificate = CertificateName(ctx.controller, ctx.failure, k);
-    WriteFileAtomically(ctx.out / v.certificate, cert.dump() + "\n");
+    if (certificate_text) *certificate_text = cert.dump() + "\n";
   }
   return v;
 }
 
+// One pair's outcome: its verdicts (with their certificates' texts), its summary and its entry of
+// run.json; a certification job's result.
+struct PairOutcome {
+  PairSummary summary;
+  std::vector<StepVerdict> steps;
+  std::vector<std::string> certificates;  // per step, "" if it has none
+  std::string run_entry;                  // JSON
+};
+
 // One pair: its reference run, a verdict every stride steps, and its entry of run.json.
-json CertifyPair(const PairContext& ctx, const CertifyOptions& options, CertifyReport* report) {
+PairOutcome CertifyPair(const PairContext& ctx, const CertifyOptions& options) {
   const auto run = RunReference(ctx.scenario, ctx.controller, ctx.failure, options.seed);
-  PairSummary pair;
+  PairOutcome out;
+  PairSummary& pair = out.summary;
   pair.controller = ctx.controller;
   pair.failure = ctx.failure;
   json states = json::array(), verdicts = json::array();
   for (const auto& s : run) states.push_back(StateJson(s.observed));
   for (std::size_t k = 0; k < run.size(); k += options.stride) {
-    StepVerdict v = DecideStep(ctx, run, static_cast<int>(k));
+    std::string certificate;
+    StepVerdict v = DecideStep(ctx, run, static_cast<int>(k), &certificate);
     ++pair.steps;
     if (v.verdict == "safe") ++pair.safe;
     if (v.verdict == "unsafe" && pair.unsafe++ == 0) pair.first_unsafe_time = v.time;
     if (v.verdict == "unknown") ++pair.unknown;
     if (v.verdict == "numerical_failure") ++pair.numerical_failure;
     verdicts.push_back(v.verdict);
-    report->steps.push_back(std::move(v));
+    out.steps.push_back(std::move(v));
+    out.certificates.push_back(std::move(certificate));
   }
-  report->pairs.push_back(pair);
-  return {{"controller", ctx.controller},
-          {"failure", ctx.failure},
-          {"states", std::move(states)},
-          {"verdicts", std::move(verdicts)}};
+  out.run_entry = json{{"controller", ctx.controller},
+                       {"failure", ctx.failure},
+                       {"states", std::move(states)},
+                       {"verdicts", std::move(verdicts)}}
+                      .dump();
+  return out;
+}
+
+// A PairOutcome as bytes and back (common/byte_stream.hpp: doubles bit for bit).
+std::string EncodePairOutcome(const PairOutcome& o) {
+  ByteWriter w;
+  const PairSummary& p = o.summary;
+  w.Str(p.controller);
+  w.Str(p.failure);
+  for (int n : {p.steps, p.safe, p.unsafe, p.unknown, p.numerical_failure}) w.I64(n);
+  w.F64(p.first_unsafe_time);
+  w.U64(o.steps.size());
+  for (std::size_t i = 0; i < o.steps.size(); ++i) {
+    const StepVerdict& v = o.steps[i];
+    for (const std::string* t : {&v.controller, &v.failure}) w.Str(*t);
+    w.I64(v.step);
+    w.F64(v.time);
+    for (const std::string* t : {&v.verdict, &v.summary, &v.certificate, &o.certificates[i]})
+      w.Str(*t);
+  }
+  w.Str(o.run_entry);
+  return w.Take();
+}
+
+PairOutcome DecodePairOutcome(const std::string& bytes, const std::string& source) {
+  ByteReader r(bytes, source);
+  PairOutcome o;
+  PairSummary& p = o.summary;
+  p.controller = r.Str();
+  p.failure = r.Str();
+  for (int* n : {&p.steps, &p.safe, &p.unsafe, &p.unknown, &p.numerical_failure}) *n = r.Int();
+  p.first_unsafe_time = r.F64();
+  o.steps.resize(r.Count(8 * 8));
+  o.certificates.resize(o.steps.size());
+  for (std::size_t i = 0; i < o.steps.size(); ++i) {
+    StepVerdict& v = o.steps[i];
+    for (std::string* t : {&v.controller, &v.failure}) *t = r.Str();
+    v.step = r.Int();
+    v.time = r.F64();
+    for (std::string* t : {&v.verdict, &v.summary, &v.certificate, &o.certificates[i]})
+      *t = r.Str();
+  }
+  o.run_entry = r.Str();
+  r.End();
+  return o;
+}
+
+// What the pairs' outcomes depend on, for the record of a resumed run.
+std::string CertifyRunId(const sim::Scenario& scenario, const reach::DeviationBounds& bounds,
+                         const CertifyOptions& options) {
+  return "certify scenario " + scenario.digest + " bounds " + proofs::Sha256Hex(bounds.ToJson()) +
+         " seed " + std::to_string(options.seed) + " stride " + std::to_string(options.stride) +
+         " footprint " + FootprintName(options.footprint) + " certificates " +
+         (options.write_certificates ? "yes" : "no");
 }
 
 void WriteTables(const sim::Scenario& scenario, const reach::DeviationBounds& bounds,
@@ -309,19 +381,46 @@ CertifyReport Certify(const sim::Scenario& scenario, const reach::DeviationBound
   const fs::path out(out_dir);
   EnsureDirectory(out);
   if (report.certificates_written) EnsureDirectory(out / "certificates");
-  const reach::FreeSpace free_space(scenario.map);
   const auto failures = scenario.FailureNames(/*training_only=*/true);
-  const auto controllers = CertifiedControllers(scenario);
-  const int total = static_cast<int>(controllers.size() * failures.size());
-  json pairs = json::array();
-  int done = 0;
-  for (const auto& c : controllers) {
-    for (const auto& f : failures) {
-      const PairContext ctx = MakePairContext(scenario, free_space, bounds, c, f, options.footprint,
-                                              report.certificates_written, out);
-      pairs.push_back(CertifyPair(ctx, options, &report));
-      if (progress) progress(++done, total);
+  std::vector<std::pair<std::string, std::string>> pairs;  // (controller, failure), the jobs
+  for (const auto& c : CertifiedControllers(scenario)) {
+    for (const auto& f : failures) pairs.emplace_back(c, f);
+  }
+  JobListOptions jobs;
+  jobs.name = "certify";
+  jobs.threads = options.threads;
+  jobs.record = options.record;
+  jobs.record.run_id = CertifyRunId(scenario, bounds, options);
+  jobs.describe = [&](std::size_t i) {
+    return "controller " + pairs[i].first + ", failure " + pairs[i].second;
+  };
+  if (progress) {
+    jobs.progress = [&](std::size_t done, std::size_t total) {
+      progress(static_cast<int>(done), static_cast<int>(total));
+    };
+  }
+  const std::vector<std::string> encoded = RunJobList(
+      pairs.size(),
+      [&](std::size_t i) {
+        // A free space per job: the jobs' threads share no CGAL object.
+        const reach::FreeSpace free_space(scenario.map);
+        const PairContext ctx =
+            MakePairContext(scenario, free_space, bounds, pairs[i].first, pairs[i].second,
+                            options.footprint, report.certificates_written, out);
+        return EncodePairOutcome(CertifyPair(ctx, options));
+      },
+      jobs);
+  // Merged in job order: the files are those of one process certifying the pairs in turn.
+  json run_pairs = json::array();
+  for (std::size_t i = 0; i < encoded.size(); ++i) {
+    PairOutcome o = DecodePairOutcome(encoded[i], "certify job " + std::to_string(i));
+    for (std::size_t k = 0; k < o.steps.size(); ++k) {
+      if (!o.steps[k].certificate.empty())
+        WriteFileAtomically(out / o.steps[k].certificate, o.certificates[k]);
+      report.steps.push_back(std::move(o.steps[k]));
     }
+    report.pairs.push_back(std::move(o.summary));
+    run_pairs.push_back(json::parse(o.run_entry));
   }
   const json run = {{"format", "dtmr-certify-run"},
                     {"version", 1},
@@ -331,7 +430,7 @@ CertifyReport Certify(const sim::Scenario& scenario, const reach::DeviationBound
                     {"stride", options.stride},
                     {"dt", reach::ExactRationalString(scenario.dt)},
                     {"footprint", FootprintName(options.footprint)},
-                    {"pairs", std::move(pairs)}};
+                    {"pairs", std::move(run_pairs)}};
   WriteFileAtomically(out / "run.json", run.dump() + "\n");
   WriteTables(scenario, bounds, options, report, failures, out);
   WriteFileAtomically(out / "bounds.json", bounds.ToJson());

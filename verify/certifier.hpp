@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "common/job_runner.hpp"
 #include "reach/deviation_bounds.hpp"
 #include "reach/safe_set.hpp"
 #include "sim/runner.hpp"
@@ -35,6 +36,10 @@ struct CertifyOptions {
   std::uint64_t seed = 1;  // seed of the reference runs
   bool write_certificates = true;
   reach::FootprintOptions footprint;  // the robot's disc as a circumscribed polygon (or square)
+  // The pairs are jobs (common/job_runner.hpp): threads per process (0: its cores), and where
+  // their outcomes are recorded for a resumed run (Certify sets the run id).
+  int threads = 0;
+  JobRecordOptions record;
   bool IsValid(std::string* why) const;
 };
 

@@ -16,18 +16,23 @@ struct CommandResult {
   std::string out, err;
 };
 
-inline CommandResult Dtmr(const std::string& args) {
+// Runs a shell command line, with its output captured.
+inline CommandResult RunShell(const std::string& command) {
   namespace fs = std::filesystem;
   // ctest runs the tests in parallel processes: one scratch directory per call.
   std::string tmpl = (fs::temp_directory_path() / "dtmr_cli_XXXXXX").string();
   const fs::path dir = ::mkdtemp(tmpl.data());
-  const std::string cmd = std::string(DTMR_EXE) + " " + args + " >" + (dir / "out").string() +
-                          " 2>" + (dir / "err").string() + " </dev/null";
+  const std::string cmd =
+      command + " >" + (dir / "out").string() + " 2>" + (dir / "err").string() + " </dev/null";
   const int status = std::system(cmd.c_str());
   CommandResult result{WIFEXITED(status) ? WEXITSTATUS(status) : -1, ReadFileToString(dir / "out"),
                        ReadFileToString(dir / "err")};
   fs::remove_all(dir);
   return result;
+}
+
+inline CommandResult Dtmr(const std::string& args) {
+  return RunShell(std::string(DTMR_EXE) + " " + args);
 }
 
 // A fresh directory under the temporary directory, removed by the destructor.
