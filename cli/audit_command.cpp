@@ -45,7 +45,7 @@ int RunAuditCommand(AuditArgs a) {
   if (a.replay) a.options.replay_dir = (fs::path(a.out) / "replays").string();
   a.options.record.dir = a.out;
   a.options.record.resume = a.resume;
-  a.options.record.run_id = "model " + DirectoryDigest(a.model);
+  a.options.record.run_id = "model " + ModelDigest(a.model);
   JobProgress progress("audit", "episodes");
   a.options.progress = [&](int done, int total) { progress.Update(done, total); };
   const recovery::AuditReport report = recovery::RunAudit(scenario, *model, a.options);

@@ -1,8 +1,6 @@
 #include "cli/job_options.hpp"
 
-#include <algorithm>
 #include <cmath>
-#include <vector>
 
 #include "common/atomic_file.hpp"
 #include "proofs/sha256.hpp"
@@ -28,17 +26,14 @@ JobListOptions MakeJobListOptions(const std::string& name, const fs::path& out, 
   return o;
 }
 
-std::string DirectoryDigest(const fs::path& dir) {
-  std::vector<fs::path> files;
-  for (const auto& e : fs::directory_iterator(dir)) {
-    const std::string name = e.path().filename().string();
-    if (e.is_regular_file() && !name.empty() && name[0] != '.') files.push_back(e.path());
-  }
-  std::sort(files.begin(), files.end());
+std::string ModelDigest(const fs::path& dir) {
   std::string all;
-  for (const auto& f : files) {
-    const std::string bytes = ReadFileToString(f);
-    all += f.filename().string() + '\n' + std::to_string(bytes.size()) + '\n' + bytes;
+  for (const char* name :
+       {"manifest.json", "tree.json", "samples.csv", "calibration.json", "bounds.json",
+        "bounds-max.json", "bounds-conformal.json", "bounds-joint-conformal.json"}) {
+    if (!fs::is_regular_file(dir / name)) continue;
+    const std::string bytes = ReadFileToString(dir / name);
+    all += std::string(name) + '\n' + std::to_string(bytes.size()) + '\n' + bytes;
   }
   return proofs::Sha256Hex(all);
 }

@@ -21,9 +21,10 @@ void AddResumeFlag(CLI::App* command, bool* resume);
 JobListOptions MakeJobListOptions(const std::string& name, const std::filesystem::path& out,
                                   int threads, bool resume, const std::string& run_id);
 
-// SHA-256 over the names and bytes of the regular files directly in `dir` (sorted by name,
-// hidden files left out): a model directory as the jobs see it.
-std::string DirectoryDigest(const std::filesystem::path& dir);
+// SHA-256 over the names and bytes of the files of a model directory that the jobs read
+// (recovery::Model::Load and the audit's tubes: manifest.json, tree.json, samples.csv,
+// calibration.json, bounds*.json; not windows.csv and calibration.csv, written for people).
+std::string ModelDigest(const std::filesystem::path& dir);
 
 // Progress over a job list: "[campaign]  40.0% 48/120 episodes, 2.1/s, 34 s left". The rate
 // counts the jobs finished in this run, not those read from a record.

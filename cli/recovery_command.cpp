@@ -294,7 +294,7 @@ sim::EpisodeResult DecodeCampaignEpisode(const std::string& bytes, const std::st
 std::string CampaignRunId(const sim::Scenario& scenario, const CampaignArgs& a,
                           const std::vector<std::string>& failures,
                           const std::vector<recovery::PolicyKind>& policies) {
-  std::string id = "campaign scenario " + scenario.digest + " model " + DirectoryDigest(a.model) +
+  std::string id = "campaign scenario " + scenario.digest + " model " + ModelDigest(a.model) +
                    " seed " + std::to_string(a.seed) + " seeds " + std::to_string(a.seeds) +
                    " failures";
   for (const auto& f : failures) id += " " + f;
