@@ -59,9 +59,12 @@ int RunAuditCommand(AuditArgs a) {
   WriteFileAtomically(out / "audit-sets.svg",
                       recovery::AuditSetsSvg(report, scenario.name + ": plausible sets"));
   RemoveJobRecord(a.options.record);
-  std::cout << md << "\nwrote " << a.out << "/{audit.md,audit.csv,audit-sets.csv,audit-sets.svg,audit-episodes.csv}"
-            << (a.options.replay_dir.empty() ? "" : " and the replays of the episodes that did not "
-                                                     "reach the goal under " + a.options.replay_dir)
+  std::cout << md << "\nwrote " << a.out
+            << "/{audit.md,audit.csv,audit-sets.csv,audit-sets.svg,audit-episodes.csv}"
+            << (a.options.replay_dir.empty() ? ""
+                                             : " and the replays of the episodes that did not "
+                                               "reach the goal under " +
+                                                   a.options.replay_dir)
             << "\n";
   return report.exceeded.empty() ? 0 : 1;
 }
@@ -93,6 +96,9 @@ void AddAuditCommand(CLI::App& app, Context& context) {
                    "Miscoverage of the plausible sets, in (0, 1) (default: the scenario's)")
       ->check(NumberIn(0, 1, true, true));
   audit->add_option("--out", a->out, "Output directory")->required();
+  audit->add_flag("--backup", a->options.require_backup,
+                  "Also require of each driving plan that the stop from its next step comes to "
+                  "rest safely (RecoveryOptions::require_backup; experimental)");
   audit->add_flag("--replay", a->replay,
                   "Also write every episode that did not reach the goal (trajectory, plans, "
                   "decisions) under OUT/replays/");

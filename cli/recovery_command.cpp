@@ -126,7 +126,11 @@ int RunTrain(const TrainArgs& a) {
   o.tree.max_depth = a.max_depth;
   o.tree.min_samples_leaf = a.min_leaf;
   if (!o.tree.IsValid(&why)) throw InputError("command line", 0, "tree options", why);
-  recovery::RequireEnoughCalibration(scenario, o);
+  if (const auto s = recovery::FindCalibrationShortfall(scenario, o)) {
+    if (s->in_scenario) throw InputError(scenario.file, 0, s->key, s->why);
+    throw InputError("command line", 0,
+                     s->key == "bounds.alpha" ? "--alpha" : "--calibration-episodes", s->why);
+  }
   const auto r = TrainModel(scenario, o, a.out);
   std::cout << "trained on " << r.episodes_run << " episodes (" << r.episodes_collided
             << " collided), " << r.samples.size() << " samples; tree: " << r.tree.num_leaves()

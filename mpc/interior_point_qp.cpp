@@ -14,17 +14,24 @@ extern "C" {
 namespace dtmr::mpc::internal {
 namespace {
 
+// Whether every entry is finite: x * 0 is 0 for finite x and NaN otherwise, so the sum is 0
+// exactly if all are finite (Eigen's vectorised sum instead of a test per entry).
+bool AllFinite(const Eigen::VectorXd& v) {
+  return (v.array() * 0.0).sum() == 0.0;
+}
+
 double MaxAbs(const Eigen::VectorXd& v) {
   return v.size() == 0 ? 0.0 : v.cwiseAbs().maxCoeff();
 }
 
-// Largest alpha in (0, 1] with t + alpha dt >= 0 and y + alpha dy >= 0 (same sizes).
+// Largest alpha in (0, 1] with t + alpha dt >= 0 and y + alpha dy >= 0 (same sizes). A ratio is
+// taken only where the current alpha would cross zero (few entries: no division per entry).
 double StepToBoundary(const Eigen::VectorXd& t, const Eigen::VectorXd& dt, const Eigen::VectorXd& y,
                       const Eigen::VectorXd& dy) {
   double alpha = 1.0;
   for (Eigen::Index i = 0; i < t.size(); ++i) {
-    if (dt[i] < 0) alpha = std::min(alpha, -t[i] / dt[i]);
-    if (dy[i] < 0) alpha = std::min(alpha, -y[i] / dy[i]);
+    if (t[i] + alpha * dt[i] < 0) alpha = std::min(alpha, -t[i] / dt[i]);
+    if (y[i] + alpha * dy[i] < 0) alpha = std::min(alpha, -y[i] / dy[i]);
   }
   return alpha;
 }
@@ -211,26 +218,66 @@ void SparseLdlKkt::Solve(double* x) {
 
 }  // namespace
 
-void GroupedEntries::Build(int groups, const std::vector<int>& group_of,
-                           const std::vector<int>& index_of, bool mirror) {
+void GroupedEntries::Build(int num_groups, const std::vector<int>& group_of,
+                           const std::vector<int>& index_of, bool mirror, bool pad) {
+  groups = num_groups;
   begin.assign(groups + 1, 0);
   const int m = static_cast<int>(group_of.size());
   for (int e = 0; e < m; ++e) {
     ++begin[group_of[e] + 1];
     if (mirror && group_of[e] != index_of[e]) ++begin[index_of[e] + 1];
   }
+  width = 0;
+  for (int i = 0; i < groups; ++i) width = std::max(width, begin[i + 1]);
   for (int i = 0; i < groups; ++i) begin[i + 1] += begin[i];
-  entry.resize(begin[groups]);
-  index.resize(begin[groups]);
-  value.assign(begin[groups], 0.0);
-  std::vector<int> next(begin.begin(), begin.end() - 1);
+  if (width > kMaxPadded || !pad) width = 0;
+  if (width > 0) width = std::max(width, 1);
+  // Slot of the q-th entry of group i.
+  auto slot = [&](int i, int q) { return width > 0 ? i * width + q : begin[i] + q; };
+  const std::size_t slots = width > 0 ? static_cast<std::size_t>(groups) * width : begin[groups];
+  entry.assign(slots, -1);
+  index.assign(slots, -1);
+  value.assign(slots, 0.0);
+  std::vector<int> filled(groups, 0);
   for (int e = 0; e < m; ++e) {
-    int p = next[group_of[e]]++;
+    int p = slot(group_of[e], filled[group_of[e]]++);
     entry[p] = e, index[p] = index_of[e];
     if (mirror && group_of[e] != index_of[e]) {
-      p = next[index_of[e]]++;
+      p = slot(index_of[e], filled[index_of[e]]++);
       entry[p] = e, index[p] = group_of[e];
     }
+  }
+  if (width == 0) return;
+  // Padding reads an index of the group itself (a non-finite x spreads no further than there).
+  for (int i = 0; i < groups; ++i) {
+    for (int q = filled[i]; q < width; ++q)
+      index[slot(i, q)] = filled[i] > 0 ? index[slot(i, 0)] : 0;
+  }
+}
+
+template <int kWidth>
+void GroupedEntries::MultiplyPadded(const double* x, double* out) const {
+  const double* v = value.data();
+  const int* ix = index.data();
+  for (int i = 0; i < groups; ++i, v += kWidth, ix += kWidth) {
+    double s = 0.0;
+    for (int q = 0; q < kWidth; ++q) s += v[q] * x[ix[q]];
+    out[i] = s;
+  }
+}
+
+void GroupedEntries::Multiply(const double* x, double* out) const {
+  switch (width) {
+    case 1:
+      return MultiplyPadded<1>(x, out);
+    case 2:
+      return MultiplyPadded<2>(x, out);
+    case 3:
+      return MultiplyPadded<3>(x, out);
+    case 4:
+      return MultiplyPadded<4>(x, out);
+    default:
+      for (int i = 0; i < groups; ++i) out[i] = Sum(i, x);
   }
 }
 
@@ -282,11 +329,14 @@ InteriorPointQp::InteriorPointQp(int n, const std::vector<int>& h_rows,
   g_by_row_.Build(m_in, g_rows, g_cols, false);
   g_by_col_.Build(n, g_cols, g_rows, false);
   if (!kkt_) {
+    GroupedEntries rows;  // unpadded: each row's entries
+    rows.Build(m_in, g_rows, g_cols, false, false);
     kkt_ = std::make_unique<SparseLdlKkt>(n, h_rows, h_cols, m_eq, a_rows, a_cols, m_in, g_cols,
-                                          g_by_row_.begin, g_by_row_.entry, options.regularization);
+                                          rows.begin, rows.entry, options.regularization);
   }
 
-  for (Eigen::VectorXd* v : {&d_, &rd_, &w_diag_, &hd_, &atl_}) v->setZero(n);
+  for (Eigen::VectorXd* v : {&d_, &rd_, &w_diag_, &hd_, &atl_, &gty_}) v->setZero(n);
+  gd_.setZero(m_in);
   for (Eigen::VectorXd* v : {&lambda_, &rp_}) v->setZero(m_eq);
   for (Eigen::VectorXd* v :
        {&t_, &y_, &w_, &inv_t_, &rg_, &dt_, &dy_, &dt_aff_, &dy_aff_, &rc_, &q_, &hrow_}) {
@@ -323,27 +373,33 @@ bool InteriorPointQp::Factorize() {
   return false;
 }
 
+void InteriorPointQp::SubtractBoundTerms(const double* rows, double* out) const {
+  // Lower rows (sign +1) subtract, upper rows add; a variable's lower row precedes its upper
+  // one, so each sum is taken in the order of the per-variable form -lower + upper.
+  for (std::size_t b = 0; b < bound_var_.size(); ++b) {
+    out[bound_var_[b]] -= bound_sign_[b] * rows[m_in_ + static_cast<int>(b)];
+  }
+}
+
 bool InteriorPointQp::Direction(const Eigen::VectorXd& rc) {
   // rhs = -r_d - G' q - (bound rows) with q = (rc + y o r_g) / t;  -r_p.
   q_ = (rc.array() + y_.array() * rg_.array()) * inv_t_.array();
-  for (int i = 0; i < n_; ++i) {
-    double v = -rd_[i] - g_by_col_.Sum(i, q_.data());
-    if (lower_row_[i] >= 0) v -= q_[lower_row_[i]];
-    if (upper_row_[i] >= 0) v += q_[upper_row_[i]];
-    rhs_[i] = v;
-  }
+  g_by_col_.Multiply(q_.data(), gty_.data());  // G' q over the general rows (q's head)
+  for (int i = 0; i < n_; ++i) rhs_[i] = -rd_[i] - gty_[i];
+  SubtractBoundTerms(q_.data(), rhs_.data());
   rhs_.tail(m_eq_) = -rp_;
   // Solved in place: rhs_ = [dd; -dlam] (read there, no copies).
   kkt_->Solve(rhs_.data());
   const double* dd = rhs_.data();
   // dt = G dd + r_g, dy = -(rc + y o dt) / t.
-  for (int r = 0; r < m_in_; ++r) dt_[r] = rg_[r] + g_by_row_.Sum(r, dd);
+  g_by_row_.Multiply(dd, gd_.data());
+  for (int r = 0; r < m_in_; ++r) dt_[r] = rg_[r] + gd_[r];
   for (std::size_t b = 0; b < bound_var_.size(); ++b) {
     const int r = m_in_ + static_cast<int>(b);
     dt_[r] = rg_[r] + bound_sign_[b] * dd[bound_var_[b]];
   }
   dy_ = -(rc.array() + y_.array() * dt_.array()) * inv_t_.array();
-  return rhs_.allFinite() && dy_.allFinite();
+  return AllFinite(rhs_) && AllFinite(dy_);
 }
 
 QpStatus InteriorPointQp::Solve(const double* hv, const double* g, const double* av,
@@ -391,21 +447,19 @@ QpStatus InteriorPointQp::Solve(const double* hv, const double* g, const double*
     // Residuals: r_d = H d + g - A' lambda - G' y - z_l + z_u, r_p = A d - b, r_g = G d - t - h.
     kkt_->MultiplyHessian(d_.data(), hd_.data());
     kkt_->MultiplyEqualityTransposed(lambda_.data(), atl_.data());
-    for (int i = 0; i < n_; ++i) {
-      double v = g[i] + hd_[i] - atl_[i] - g_by_col_.Sum(i, y_.data());
-      if (lower_row_[i] >= 0) v -= y_[lower_row_[i]];
-      if (upper_row_[i] >= 0) v += y_[upper_row_[i]];
-      rd_[i] = v;
-    }
+    g_by_col_.Multiply(y_.data(), gty_.data());
+    for (int i = 0; i < n_; ++i) rd_[i] = g[i] + hd_[i] - atl_[i] - gty_[i];
+    SubtractBoundTerms(y_.data(), rd_.data());
     kkt_->MultiplyEquality(d_.data(), rp_.data());
     rp_ -= bvec;
-    for (int r = 0; r < m_in_; ++r) rg_[r] = g_by_row_.Sum(r, d_.data()) - t_[r] - hrow_[r];
+    g_by_row_.Multiply(d_.data(), gd_.data());
+    for (int r = 0; r < m_in_; ++r) rg_[r] = gd_[r] - t_[r] - hrow_[r];
     for (std::size_t k = 0; k < bound_var_.size(); ++k) {
       const int r = m_in_ + static_cast<int>(k);
       rg_[r] = bound_sign_[k] * d_[bound_var_[k]] - t_[r] - hrow_[r];
     }
     const double mu = t_.dot(y_) / m_rows;
-    if (!std::isfinite(mu) || !rd_.allFinite()) return QpStatus::kNotFinite;
+    if (!std::isfinite(mu) || !AllFinite(rd_)) return QpStatus::kNotFinite;
     // Relative residuals; complementarity relative to the gradient's scale like stationarity.
     const double error = std::max(
         {MaxAbs(rd_) / scale_d, MaxAbs(rp_) / scale_p, MaxAbs(rg_) / scale_g, mu / scale_d});

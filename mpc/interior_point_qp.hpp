@@ -47,21 +47,37 @@ enum class QpStatus { kSolved, kMaxIterations, kFactorizationFailed, kNotFinite 
 // The entries of a sparse matrix (triplet value indices) grouped by their output index, so that
 // a product is one gathered sum per output (no scattered read-modify-write chains). The values
 // are copied into group order once per matrix (SetValues), so a sum reads them contiguously.
+// Where no group has more than kMaxPadded entries, the groups are stored padded to the longest one
+// instead (zero values on an index of the same group), so that Multiply runs one fixed-length loop
+// per output: no data-dependent branches (the padding adds exact zeros).
 struct GroupedEntries {
-  std::vector<int> begin, entry, index;  // group i: entries [begin[i], begin[i + 1])
-  std::vector<double> value;             // value[p] = values[entry[p]] of the last SetValues
+  static constexpr int kMaxPadded = 4;
+  int groups = 0;
+  int width = 0;  // > 0: every group padded to this length, group i at [i * width, (i + 1) * width)
+  std::vector<int> begin;         // unpadded: group i at [begin[i], begin[i + 1])
+  std::vector<int> entry, index;  // per slot: the triplet entry (-1: padding) and x's index
+  std::vector<double> value;      // value[p] = values[entry[p]] of the last SetValues (or 0)
   // Groups entries e by group_of[e], reading x[index_of[e]]; with `mirror`, also by index_of[e]
-  // reading x[group_of[e]] where the two differ (a symmetric matrix from one triangle).
+  // reading x[group_of[e]] where the two differ (a symmetric matrix from one triangle). `pad`:
+  // padded where the groups are short enough.
   void Build(int groups, const std::vector<int>& group_of, const std::vector<int>& index_of,
-             bool mirror);
+             bool mirror, bool pad = true);
   void SetValues(const double* values) {
-    for (std::size_t p = 0; p < entry.size(); ++p) value[p] = values[entry[p]];
+    for (std::size_t p = 0; p < entry.size(); ++p) value[p] = entry[p] < 0 ? 0.0 : values[entry[p]];
   }
   double Sum(int i, const double* x) const {
+    const int first = width > 0 ? i * width : begin[i];
+    const int last = width > 0 ? first + width : begin[i + 1];
     double s = 0.0;
-    for (int p = begin[i]; p < begin[i + 1]; ++p) s += value[p] * x[index[p]];
+    for (int p = first; p < last; ++p) s += value[p] * x[index[p]];
     return s;
   }
+  // out[i] = Sum(i, x) for every group.
+  void Multiply(const double* x, double* out) const;
+
+ private:
+  template <int kWidth>
+  void MultiplyPadded(const double* x, double* out) const;
 };
 
 class InteriorPointQp {
@@ -104,6 +120,8 @@ class InteriorPointQp {
   bool Factorize();
   // Direction for complementarity target rc (per row): rhs_ = [dd; -dlam], dt_, dy_.
   bool Direction(const Eigen::VectorXd& rc);
+  // out[i] -= (row value of i's lower bound) - (row value of i's upper bound), rows over m_rows_.
+  void SubtractBoundTerms(const double* rows, double* out) const;
 
   int n_, m_eq_, m_in_, m_rows_;  // m_rows_ = m_in_ + number of bounds
   QpOptions options_;
@@ -120,7 +138,7 @@ class InteriorPointQp {
   Eigen::VectorXd d_, lambda_, t_, y_, w_, w_diag_, inv_t_;
   Eigen::VectorXd rd_, rp_, rg_, rhs_, dt_, dy_, dt_aff_, dy_aff_, rc_, q_, hrow_;
   Eigen::VectorXd y_general_, z_lower_, z_upper_;
-  Eigen::VectorXd hd_, atl_;  // H d and A' lambda
+  Eigen::VectorXd hd_, atl_, gty_, gd_;  // H d, A' lambda, G' (y or q), G d
   int iterations_ = 0;
   bool warm_start_ = false, solved_ = false;
   int iteration_limit_ = 0;

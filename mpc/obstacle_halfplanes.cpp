@@ -15,8 +15,9 @@ ObstacleHalfPlanes::ObstacleHalfPlanes(const geometry::Map& map, double padding)
   auto edge = [](const geometry::Point2& a, const geometry::Point2& b, double sign) {
     Edge e;
     e.ax = a.x, e.ay = a.y, e.bx = b.x, e.by = b.y, e.dx = b.x - a.x, e.dy = b.y - a.y;
-    e.len2 = e.dx * e.dx + e.dy * e.dy;
-    const double len = std::sqrt(e.len2);
+    const double len2 = e.dx * e.dx + e.dy * e.dy;
+    e.inv_len2 = 1.0 / len2;
+    const double len = std::sqrt(len2);
     e.nx = sign * e.dy / len, e.ny = -sign * e.dx / len;
     return e;
   };
@@ -58,7 +59,7 @@ HalfPlane ObstacleHalfPlanes::ForPiece(int piece, double px, double py, double* 
   HalfPlane h;
   if (pc.workspace_edge) {
     const Edge& e = pc.edges[0];
-    const double t = ((px - e.ax) * e.dx + (py - e.ay) * e.dy) / e.len2;
+    const double t = ((px - e.ax) * e.dx + (py - e.ay) * e.dy) * e.inv_len2;
     const double signed_dist = e.nx * (px - e.ax) + e.ny * (py - e.ay);
     const double endx = t < 0.0 ? e.ax : e.bx, endy = t < 0.0 ? e.ay : e.by;
     const double ex = px - endx, ey = py - endy, d = std::sqrt(ex * ex + ey * ey);
@@ -77,7 +78,7 @@ HalfPlane ObstacleHalfPlanes::ForPiece(int piece, double px, double py, double* 
   double ex_n = 1, ey_n = 0, e_off = 0;
   for (const Edge& e : pc.edges) {
     const double rx = px - e.ax, ry = py - e.ay;
-    const double t = std::clamp((rx * e.dx + ry * e.dy) / e.len2, 0.0, 1.0);
+    const double t = std::clamp((rx * e.dx + ry * e.dy) * e.inv_len2, 0.0, 1.0);
     const double qx = e.ax + t * e.dx, qy = e.ay + t * e.dy;
     const double d2 = (px - qx) * (px - qx) + (py - qy) * (py - qy);
     if (d2 < best) best = d2, cx = qx, cy = qy;

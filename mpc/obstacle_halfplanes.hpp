@@ -39,9 +39,9 @@ class ObstacleHalfPlanes {
 
  private:
   struct Edge {
-    // Start a, end b, direction d = b - a, |d|^2, unit normal (outward of a part, inward of the
-    // workspace).
-    double ax, ay, bx, by, dx, dy, len2, nx, ny;
+    // Start a, end b, direction d = b - a, 1 / |d|^2, unit normal (outward of a part, inward of
+    // the workspace).
+    double ax, ay, bx, by, dx, dy, inv_len2, nx, ny;
   };
   struct Piece {
     std::vector<Edge> edges;  // CCW; one edge for a workspace edge

@@ -94,10 +94,11 @@ class RiccatiKkt final : public KktSystem {
   const double* gv_ = nullptr;
   bool identity_ok_ = true;
 
-  // Factorisation: cost-to-go P_k of the augmented state, gain K_k, Cholesky of R^_k.
+  // Factorisation: cost-to-go P_k of the augmented state, gain K_k, the inverse of R^_k.
   std::vector<Mat5> p_;
   std::vector<Mat25> k_;
-  std::vector<Mat2> chol_;  // lower triangle: l00, l10, l11
+  std::vector<Mat2> rinv_;         // R^_k^{-1}
+  std::vector<double> inv_sigma_;  // 1 / sigma_k of the condensed slack diagonal (k >= 1)
   // Solve work.
   std::vector<Vec5> pv_;
   std::vector<Vec2> kappa_;
@@ -146,7 +147,8 @@ RiccatiKkt::RiccatiKkt(const TrackingProblem& p, const std::vector<int>& h_rows,
   b_.assign(n, Mat32::Zero());
   p_.assign(n + 1, Mat5::Zero());
   k_.assign(n, Mat25::Zero());
-  chol_.assign(n, Mat2::Zero());
+  rinv_.assign(n, Mat2::Zero());
+  inv_sigma_.assign(n + 1, 0.0);
   pv_.assign(n + 1, Vec5::Zero());
   kappa_.assign(n, Vec2::Zero());
   f_state_.assign(n + 1, Vec3::Zero());
@@ -290,7 +292,8 @@ bool RiccatiKkt::Factorize(const double* w_rows, const double* w_diag, double ex
   for (int k = 1; k <= n_stages_; ++k) {
     Blocks& b = work_[k];
     if (!(b.sigma > 0.0) || !std::isfinite(b.sigma)) return false;
-    b.h.topLeftCorner<3, 3>().noalias() -= (b.hs / b.sigma) * b.hs.transpose();
+    inv_sigma_[k] = 1.0 / b.sigma;
+    b.h.topLeftCorner<3, 3>().noalias() -= (b.hs * inv_sigma_[k]) * b.hs.transpose();
   }
   return Backward();
 }
@@ -310,23 +313,17 @@ bool RiccatiKkt::Backward() {
     Mat25 sh;
     sh.leftCols<3>() = w.h.bottomLeftCorner<2, 3>() + mb.topRows<3>().transpose() * a;
     sh.rightCols<2>() = w.c;
-    // Cholesky of the symmetric part of R^ (2 x 2).
+    // The inverse of the symmetric part of R^ (2 x 2) by its adjugate: positive definite iff
+    // r00 > 0 and det > 0 (one division, no square roots, on the recursion's critical path).
     const double r00 = rh(0, 0), r10 = 0.5 * (rh(1, 0) + rh(0, 1)), r11 = rh(1, 1);
-    if (!(r00 > 0.0)) return false;
-    const double l00 = std::sqrt(r00), l10 = r10 / l00, d11 = r11 - l10 * l10;
-    if (!(d11 > 0.0) || !std::isfinite(d11)) return false;
-    const double l11 = std::sqrt(d11);
-    chol_[k] << l00, 0.0, l10, l11;
-    // K = -R^{-1} S^ by forward and back substitution on each column.
+    const double det = r00 * r11 - r10 * r10;
+    if (!(r00 > 0.0) || !(det > 0.0) || !std::isfinite(det)) return false;
+    const double inv_det = 1.0 / det;
+    Mat2& ri = rinv_[k];
+    ri << r11 * inv_det, -r10 * inv_det, -r10 * inv_det, r00 * inv_det;
+    // K = -R^{-1} S^.
     Mat25& gain = k_[k];
-    for (int j = 0; j < 5; ++j) {
-      const double y0 = sh(0, j) / l00;
-      const double y1 = (sh(1, j) - l10 * y0) / l11;
-      const double x1 = y1 / l11;
-      const double x0 = (y0 - l10 * x1) / l00;
-      gain(0, j) = -x0;
-      gain(1, j) = -x1;
-    }
+    gain.noalias() = -ri * sh;
     // P = [Q~ + A' M_xx A, 0; 0, 0] + S^' K, symmetrised.
     Mat5 next = sh.transpose() * gain;
     next.topLeftCorner<3, 3>().noalias() += a.transpose() * m.topLeftCorner<3, 3>() * a;
@@ -343,7 +340,7 @@ void RiccatiKkt::Solve(double* x) {
   // Linear terms with the slacks eliminated.
   for (int k = 0; k <= n; ++k) {
     Vec3 f = Eigen::Map<const Vec3>(x + state_[k]);
-    if (k >= 1) f -= work_[k].hs * (x[slack_[k]] / work_[k].sigma);
+    if (k >= 1) f -= work_[k].hs * (x[slack_[k]] * inv_sigma_[k]);
     f_state_[k] = f;
   }
   // Backward: linear term of the cost-to-go.
@@ -354,11 +351,7 @@ void RiccatiKkt::Solve(double* x) {
     const Vec5 v = pv_[k + 1] - m.leftCols<3>() * Eigen::Map<const Vec3>(e + 3 * (k + 1));
     const Vec2 fu =
         Eigen::Map<const Vec2>(x + input_[k]) + b_[k].transpose() * v.head<3>() + v.tail<2>();
-    const Mat2& l = chol_[k];
-    const double y0 = fu[0] / l(0, 0);
-    const double y1 = (fu[1] - l(1, 0) * y0) / l(1, 1);
-    const double k1 = y1 / l(1, 1);
-    kappa_[k] = Vec2((y0 - l(1, 0) * k1) / l(0, 0), k1);
+    kappa_[k].noalias() = rinv_[k] * fu;
     Vec5 pk = k_[k].transpose() * fu;
     pk.head<3>() += f_state_[k] + a_[k].transpose() * v.head<3>();
     pv_[k] = pk;
@@ -383,7 +376,7 @@ void RiccatiKkt::Solve(double* x) {
   // Slacks.
   for (int k = 1; k <= n; ++k) {
     const Blocks& b = work_[k];
-    x[slack_[k]] = (x[slack_[k]] - b.hs.dot(Eigen::Map<const Vec3>(x + state_[k]))) / b.sigma;
+    x[slack_[k]] = (x[slack_[k]] - b.hs.dot(Eigen::Map<const Vec3>(x + state_[k]))) * inv_sigma_[k];
   }
 }
 

@@ -5,7 +5,6 @@
 #include <map>
 #include <utility>
 
-#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
 #include "common/throw.hpp"
@@ -60,45 +59,82 @@ bool TrackingOptions::IsValid(std::string* why) const {
   return true;
 }
 
-DiscreteStep EvaluateDiscreteStep(const FailureModel& model, const State& x, const Input& u,
-                                  double h, bool with_hessian) {
+namespace {
+
+// The closed-form step's pieces: the map in the outer variables z = (theta, v_e, a), their
+// first and second derivatives, and the Jacobian of z in (theta, v, omega) and a's Hessian.
+struct StepParts {
+  State next;
+  Eigen::Vector3d gp, gq;  // gradients of next.x, next.y in z
+  Eigen::Matrix3d jin;     // d z / d (theta, v, omega)
+  double a_vw = 0;         // d^2 a / d v d omega (a's only second derivative)
+  double h = 0, ve = 0, s = 0, ds = 0, dds = 0, c = 0, sn = 0;
+};
+
+StepParts EvaluateStepParts(const FailureModel& model, const State& x, const Input& u, double h) {
   const double tau = model.traction(), st = model.steering(), ell = model.speed_loss();
-  const double ve = tau * u[0];
+  StepParts p;
+  p.h = h;
+  p.ve = tau * u[0];
   const double a = 0.5 * h * model.EffectiveTurnRate(u);
   const double a_v = -0.5 * h * st * ell * u[1];
   const double a_w = 0.5 * h * st * (1.0 - ell * u[0]);
-  const double a_vw = -0.5 * h * st * ell;
-  double s, ds, dds;
-  Sinc(a, &s, &ds, &dds);
+  p.a_vw = -0.5 * h * st * ell;
+  Sinc(a, &p.s, &p.ds, &p.dds);
   const double phi = x[2] + a;
-  const double c = std::cos(phi), sn = std::sin(phi);
+  p.c = std::cos(phi), p.sn = std::sin(phi);
+  const double ve = p.ve, s = p.s, ds = p.ds, c = p.c, sn = p.sn;
+  p.next = State(x[0] + h * ve * s * c + h * model.wind_x(),
+                 x[1] + h * ve * s * sn + h * model.wind_y(), x[2] + 2.0 * a);
+  p.gp = Eigen::Vector3d(-h * ve * s * sn, h * s * c, h * ve * (ds * c - s * sn));
+  p.gq = Eigen::Vector3d(h * ve * s * c, h * s * sn, h * ve * (ds * sn + s * c));
+  p.jin << 1, 0, 0, 0, tau, 0, 0, a_v, a_w;
+  return p;
+}
 
+// Hessians of next.x (wx = 1) and next.y in z, weighted: wx hp + wy hq.
+Eigen::Matrix3d WeightedOuterHessian(const StepParts& p, double wx, double wy) {
+  const double h = p.h, ve = p.ve, s = p.s, ds = p.ds, dds = p.dds, c = p.c, sn = p.sn;
+  // hp and hq entry by entry: hp = d^2 (h ve s cos phi), hq = d^2 (h ve s sin phi).
+  const double cs = wx * c + wy * sn, sc = wy * c - wx * sn;  // weighted cos and its derivative
+  Eigen::Matrix3d m;
+  m << -h * ve * s * cs, h * s * sc, h * ve * (ds * sc - s * cs),  //
+      h * s * sc, 0, h * (ds * cs + s * sc),                       //
+      h * ve * (ds * sc - s * cs), h * (ds * cs + s * sc),
+      h * ve * (dds * cs + 2 * ds * sc - s * cs);
+  return m;
+}
+
+Eigen::Matrix3d SecondDerivativeOfA(const StepParts& p) {
+  Eigen::Matrix3d a2 = Eigen::Matrix3d::Zero();
+  a2(1, 2) = a2(2, 1) = p.a_vw;
+  return a2;
+}
+
+}  // namespace
+
+DiscreteStep EvaluateDiscreteStep(const FailureModel& model, const State& x, const Input& u,
+                                  double h, bool with_hessian) {
+  const StepParts p = EvaluateStepParts(model, x, u, h);
   DiscreteStep out;
-  out.next = State(x[0] + h * ve * s * c + h * model.wind_x(),
-                   x[1] + h * ve * s * sn + h * model.wind_y(), x[2] + 2.0 * a);
-  // Gradients with respect to the outer variables z = (theta, v_e, a).
-  const Eigen::Vector3d gp(-h * ve * s * sn, h * s * c, h * ve * (ds * c - s * sn));
-  const Eigen::Vector3d gq(h * ve * s * c, h * s * sn, h * ve * (ds * sn + s * c));
-  Eigen::Matrix3d jin;  // d z / d (theta, v, omega)
-  jin << 1, 0, 0, 0, tau, 0, 0, a_v, a_w;
-  out.jacobian.row(0) = gp.transpose() * jin;
-  out.jacobian.row(1) = gq.transpose() * jin;
-  out.jacobian.row(2) = Eigen::RowVector3d(1.0, 2.0 * a_v, 2.0 * a_w);
+  out.next = p.next;
+  out.jacobian.row(0) = p.gp.transpose() * p.jin;
+  out.jacobian.row(1) = p.gq.transpose() * p.jin;
+  out.jacobian.row(2) = Eigen::RowVector3d(1.0, 2.0 * p.jin(2, 1), 2.0 * p.jin(2, 2));
   if (!with_hessian) return out;
-
-  Eigen::Matrix3d hp, hq;                                           // Hessians in z
-  hp << -h * ve * s * c, -h * s * sn, -h * ve * (ds * sn + s * c),  //
-      -h * s * sn, 0, h * (ds * c - s * sn),                        //
-      -h * ve * (ds * sn + s * c), h * (ds * c - s * sn), h * ve * (dds * c - 2 * ds * sn - s * c);
-  hq << -h * ve * s * sn, h * s * c, h * ve * (ds * c - s * sn),  //
-      h * s * c, 0, h * (ds * sn + s * c),                        //
-      h * ve * (ds * c - s * sn), h * (ds * sn + s * c), h * ve * (dds * sn + 2 * ds * c - s * sn);
-  Eigen::Matrix3d a2 = Eigen::Matrix3d::Zero();  // second derivatives of a in (theta, v, omega)
-  a2(1, 2) = a2(2, 1) = a_vw;
-  out.hessian[0] = jin.transpose() * hp * jin + gp[2] * a2;
-  out.hessian[1] = jin.transpose() * hq * jin + gq[2] * a2;
+  const Eigen::Matrix3d a2 = SecondDerivativeOfA(p);
+  out.hessian[0] = p.jin.transpose() * WeightedOuterHessian(p, 1, 0) * p.jin + p.gp[2] * a2;
+  out.hessian[1] = p.jin.transpose() * WeightedOuterHessian(p, 0, 1) * p.jin + p.gq[2] * a2;
   out.hessian[2] = 2.0 * a2;
   return out;
+}
+
+Eigen::Matrix3d WeightedStepHessian(const FailureModel& model, const State& x, const Input& u,
+                                    double h, const double* weights) {
+  const StepParts p = EvaluateStepParts(model, x, u, h);
+  const double w0 = weights[0], w1 = weights[1], w2 = weights[2];
+  return p.jin.transpose() * WeightedOuterHessian(p, w0, w1) * p.jin +
+         (w0 * p.gp[2] + w1 * p.gq[2] + 2.0 * w2) * SecondDerivativeOfA(p);
 }
 
 State DiscreteNext(const FailureModel& model, const State& x, const Input& u, double h) {
@@ -403,10 +439,7 @@ void TrackingProblem::HessianValues(const double* z, double sigma, const double*
       // c = x_{k+1} - F(x_k, u_k): curvature -sum_i lambda_i Hess(F_i) in (theta_k, v_k, omega_k).
       const State x(z[StateIndex(k)], z[StateIndex(k) + 1], z[StateIndex(k) + 2]);
       const Input u(z[InputIndex(k)], z[InputIndex(k) + 1]);
-      const DiscreteStep d = EvaluateDiscreteStep(model_, x, u, dt_, true);
-      const double* l = lambda + 3 + 3 * k;
-      const Eigen::Matrix3d hsum =
-          -(l[0] * d.hessian[0] + l[1] * d.hessian[1] + l[2] * d.hessian[2]);
+      const Eigen::Matrix3d hsum = -WeightedStepHessian(model_, x, u, dt_, lambda + 3 + 3 * k);
       v[s.tt] += hsum(0, 0);
       v[s.vt] += hsum(1, 0);
       v[s.vv] += hsum(1, 1);
@@ -429,14 +462,14 @@ void TrackingProblem::ConvexifiedHessianValues(const double* z, const double* la
     const StageHessian& s = stage_hess_[k];
     const State x(z[StateIndex(k)], z[StateIndex(k) + 1], z[StateIndex(k) + 2]);
     const Input u(z[InputIndex(k)], z[InputIndex(k) + 1]);
-    const DiscreteStep d = EvaluateDiscreteStep(model_, x, u, dt_, true);
-    const double* l = lambda + 3 + 3 * k;
-    Eigen::Matrix3d b = -(l[0] * d.hessian[0] + l[1] * d.hessian[1] + l[2] * d.hessian[2]);
+    Eigen::Matrix3d b = -WeightedStepHessian(model_, x, u, dt_, lambda + 3 + 3 * k);
     const Eigen::Vector3d diag(2 * o.q_theta, 2 * o.r_v, 2 * o.r_omega);
     b.diagonal() += diag;
-    // Positive definite blocks (the common case) stay exact; the others are projected.
+    // Positive definite blocks (the common case) stay exact; the others are projected. The test
+    // is Sylvester's (leading minors positive; b is symmetric), in closed form.
     Eigen::Matrix3d p = b;
-    if (Eigen::LLT<Eigen::Matrix3d> llt(b); llt.info() != Eigen::Success) {
+    const double minor2 = b(0, 0) * b(1, 1) - b(1, 0) * b(1, 0);
+    if (!(b(0, 0) > 0 && minor2 > 0 && b.determinant() > 0)) {
       Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(b);
       const Eigen::Vector3d ev = eig.eigenvalues().cwiseMax(min_eigenvalue);
       p = eig.eigenvectors() * ev.asDiagonal() * eig.eigenvectors().transpose();

@@ -66,6 +66,10 @@ struct DiscreteStep {
 };
 DiscreteStep EvaluateDiscreteStep(const FailureModel& model, const State& x, const Input& u,
                                   double h, bool with_hessian);
+// sum_i weights[i] hessian[i] of EvaluateDiscreteStep (the curvature the Lagrangian takes from
+// one stage's dynamics), with one product instead of three.
+Eigen::Matrix3d WeightedStepHessian(const FailureModel& model, const State& x, const Input& u,
+                                    double h, const double* weights);
 // The state after one step (same closed form, no derivatives).
 State DiscreteNext(const FailureModel& model, const State& x, const Input& u, double h);
 

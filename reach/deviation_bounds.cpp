@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <tuple>
 
 #include <nlohmann/json.hpp>
 
@@ -101,7 +102,39 @@ bool BoundsOptions::IsValid(std::string* why) const {
   if (!(scale_floor > 0 && std::isfinite(scale_floor))) {
     return fail("scale_floor must be finite and > 0, got " + std::to_string(scale_floor));
   }
+  std::string reason;
+  if (!plan_classes.IsValid(&reason)) return fail(reason);
   return true;
+}
+
+bool PlanClasses::IsValid(std::string* why) const {
+  auto fail = [&](const std::string& m) {
+    if (why) *why = m;
+    return false;
+  };
+  for (std::size_t i = 0; i < edges.size(); ++i) {
+    if (!(std::isfinite(edges[i]) && edges[i] > 0) || (i > 0 && !(edges[i] > edges[i - 1]))) {
+      return fail("plan class edges must be finite, > 0 and strictly increasing; edge " +
+                  std::to_string(i) + " is " + std::to_string(edges[i]));
+    }
+  }
+  if (!edges.empty() && steps < 1) {
+    return fail("plan class steps must be >= 1, got " + std::to_string(steps));
+  }
+  return true;
+}
+
+int PlanClasses::Of(const std::vector<geometry::Point2>& plan) const {
+  if (edges.empty() || plan.empty()) return 0;
+  // The path length over steps 0..steps, summed in step order; sqrt is correctly rounded, so the
+  // value is the same on every IEEE machine (no FMA contraction on the x86-64 baseline).
+  double length = 0;
+  const std::size_t last = std::min(plan.size() - 1, static_cast<std::size_t>(steps));
+  for (std::size_t k = 0; k < last; ++k) {
+    const double dx = plan[k + 1].x - plan[k].x, dy = plan[k + 1].y - plan[k].y;
+    length += std::sqrt(dx * dx + dy * dy);
+  }
+  return static_cast<int>(std::upper_bound(edges.begin(), edges.end(), length) - edges.begin());
 }
 
 bool PairBounds::Bounded() const {
@@ -160,9 +193,15 @@ std::array<double, 2> TubeDeviation(TubeFrame frame, const std::vector<geometry:
   return {RoundUp(std::abs(along), err), RoundUp(std::abs(across), err)};
 }
 
-DeviationRecorder::DeviationRecorder(int horizon_steps, TubeFrame frame)
-    : horizon_steps_(horizon_steps), frame_(frame) {
+DeviationRecorder::DeviationRecorder(int horizon_steps, TubeFrame frame, PlanClasses classes)
+    : horizon_steps_(horizon_steps), frame_(frame), classes_(std::move(classes)) {
   DTMR_THROW_UNLESS(horizon_steps >= 1, "horizon_steps must be >= 1, got " << horizon_steps);
+  std::string why;
+  DTMR_THROW_UNLESS(classes_.IsValid(&why), why);
+  if (!classes_.empty()) {
+    class_scores_.resize(classes_.size());
+    class_open_.resize(classes_.size());
+  }
 }
 
 void DeviationRecorder::BeginEpisode(std::uint64_t seed) {
@@ -170,6 +209,7 @@ void DeviationRecorder::BeginEpisode(std::uint64_t seed) {
   in_episode_ = true;
   rng_ = seed;
   open_.clear();
+  for (auto& o : class_open_) o.clear();
 }
 
 void DeviationRecorder::AddPlan(const std::string& controller, const std::string& failure,
@@ -183,13 +223,6 @@ void DeviationRecorder::AddPlan(const std::string& controller, const std::string
                                                                  << ") longer than the plan ("
                                                                  << plan.size() << ")");
   if (realised.empty()) return;
-  Scores& s = scores_[{controller, failure}];
-  if (s.max.empty()) {
-    s.max.assign(n1, {-1.0, -1.0});
-    s.samples.assign(n1, 0);
-  }
-  Open& o = open_[{controller, failure}];
-  if (o.episode_max.empty()) o.episode_max.assign(n1, {-1.0, -1.0});
   std::vector<std::array<double, 2>> dev(realised.size());
   for (std::size_t j = 0; j < realised.size(); ++j) {
     const auto& p = plan[j];
@@ -198,32 +231,58 @@ void DeviationRecorder::AddPlan(const std::string& controller, const std::string
         std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(r.x) && std::isfinite(r.y),
         "non-finite state in a plan or its realisation at horizon step " << j);
     dev[j] = TubeDeviation(frame_, plan, j, r);
+  }
+  const Key key{controller, failure};
+  const bool full = realised.size() == plan.size();
+  Record(&scores_[key], &open_[key], dev, full);
+  if (!classes_.empty()) {
+    const int k = classes_.Of(plan);
+    Record(&class_scores_[k][key], &class_open_[k][key], dev, full);
+  }
+}
+
+void DeviationRecorder::Record(Scores* s, Open* o, const std::vector<std::array<double, 2>>& dev,
+                               bool full) {
+  const std::size_t n1 = static_cast<std::size_t>(horizon_steps_) + 1;
+  if (s->max.empty()) {
+    s->max.assign(n1, {-1.0, -1.0});
+    s->samples.assign(n1, 0);
+  }
+  if (o->episode_max.empty()) o->episode_max.assign(n1, {-1.0, -1.0});
+  for (std::size_t j = 0; j < dev.size(); ++j) {
     for (int a = 0; a < 2; ++a) {
-      s.max[j][a] = std::max(s.max[j][a], dev[j][a]);
-      o.episode_max[j][a] = std::max(o.episode_max[j][a], dev[j][a]);
+      s->max[j][a] = std::max(s->max[j][a], dev[j][a]);
+      o->episode_max[j][a] = std::max(o->episode_max[j][a], dev[j][a]);
     }
-    ++s.samples[j];
+    ++s->samples[j];
   }
   // The joint score is a maximum over the plan's steps, so a plan cut short by a switch would
   // score low and bias the quantile down (censoring): only plans realised over their whole
   // horizon are drawn. Whether a plan is cut short depends on the schedule, not on its
   // deviations, so the drawn plans stay exchangeable with a fresh plan followed to the end.
-  if (realised.size() != plan.size()) return;
+  if (!full) return;
   // Reservoir sampling: after k full plans each has been kept with probability 1 / k.
-  ++o.full_plans;
-  if (SplitMix(&rng_) % static_cast<std::uint64_t>(o.full_plans) == 0) o.drawn = std::move(dev);
+  ++o->full_plans;
+  if (SplitMix(&rng_) % static_cast<std::uint64_t>(o->full_plans) == 0) o->drawn = dev;
 }
 
 void DeviationRecorder::EndEpisode() {
   DTMR_THROW_UNLESS(in_episode_, "EndEpisode without BeginEpisode");
   in_episode_ = false;
-  for (auto& [key, o] : open_) {
-    Scores& s = scores_[key];
+  EndEpisodeOf(&open_, &scores_);
+  for (std::size_t k = 0; k < class_open_.size(); ++k) {
+    EndEpisodeOf(&class_open_[k], &class_scores_[k]);
+  }
+}
+
+void DeviationRecorder::EndEpisodeOf(std::map<Key, Open>* open, std::map<Key, Scores>* scores) {
+  for (auto& [key, o] : *open) {
+    Scores& s = (*scores)[key];
     s.episode_max.push_back(std::move(o.episode_max));
     s.drawn_plan.push_back(std::move(o.drawn));
     ++s.episodes;
   }
-  open_.clear();
+  open->clear();
 }
 
 void DeviationRecorder::AddEpisode(const std::string& controller, const std::string& failure,
@@ -254,21 +313,37 @@ void DeviationRecorder::AddEpisode(const std::string& controller, const std::str
 }
 
 void DeviationRecorder::Merge(const DeviationRecorder& other) {
-  DTMR_THROW_UNLESS(other.horizon_steps_ == horizon_steps_ && other.frame_ == frame_,
-                    "recorders differ in horizon or frame");
+  DTMR_THROW_UNLESS(other.horizon_steps_ == horizon_steps_ && other.frame_ == frame_ &&
+                        other.classes_ == classes_,
+                    "recorders differ in horizon, frame or plan classes");
   DTMR_THROW_UNLESS(!in_episode_ && !other.in_episode_, "merge inside an episode");
-  MergeScores(other.scores_);
+  MergeScores(other.scores_, &scores_);
+  for (std::size_t k = 0; k < class_scores_.size(); ++k) {
+    MergeScores(other.class_scores_[k], &class_scores_[k]);
+  }
 }
 
-void DeviationRecorder::MergeScores(
-    const std::map<std::pair<std::string, std::string>, Scores>& scores) {
+void DeviationRecorder::MergeRecorded(const std::map<Key, Scores>& scores,
+                                      const std::vector<std::map<Key, Scores>>& class_scores) {
   DTMR_THROW_UNLESS(!in_episode_, "merge inside an episode");
+  DTMR_THROW_UNLESS(class_scores.size() == class_scores_.size(),
+                    "scores of " << class_scores.size() << " plan classes; the recorder has "
+                                 << class_scores_.size());
   for (const auto& [key, o] : scores) {
     DTMR_THROW_UNLESS(o.max.size() == static_cast<std::size_t>(horizon_steps_) + 1 &&
                           o.samples.size() == o.max.size(),
                       "scores of " << key.first << "/" << key.second << " have " << o.max.size()
                                    << " steps; the horizon has " << horizon_steps_ + 1);
-    Scores& s = scores_[key];
+  }
+  MergeScores(scores, &scores_);
+  for (std::size_t k = 0; k < class_scores_.size(); ++k)
+    MergeScores(class_scores[k], &class_scores_[k]);
+}
+
+void DeviationRecorder::MergeScores(const std::map<Key, Scores>& from,
+                                    std::map<Key, Scores>* into) {
+  for (const auto& [key, o] : from) {
+    Scores& s = (*into)[key];
     if (s.max.empty()) {
       s.max = o.max;
       s.samples = o.samples;
@@ -371,6 +446,55 @@ void EstimateJoint(const DeviationRecorder::Scores* fit, const DeviationRecorder
   ApplyJointQuantile(options.alpha, b);
 }
 
+// The bounds of every pair of either recorder's scores, in key order (`plan_class` -1: over all
+// plans).
+std::vector<PairBounds> EstimatePairs(
+    const std::map<DeviationRecorder::Key, DeviationRecorder::Scores>& fit_scores,
+    const std::map<DeviationRecorder::Key, DeviationRecorder::Scores>& cal_scores, bool same,
+    const BoundsOptions& options, int horizon_steps, int plan_class) {
+  std::vector<PairBounds> out;
+  std::map<DeviationRecorder::Key, int> keys;
+  for (const auto& [key, s] : fit_scores) keys[key] = 0;
+  for (const auto& [key, s] : cal_scores) keys[key] = 0;
+  for (const auto& [key, unused] : keys) {
+    const auto f = fit_scores.find(key);
+    const auto c = cal_scores.find(key);
+    const DeviationRecorder::Scores* fs = f == fit_scores.end() ? nullptr : &f->second;
+    const DeviationRecorder::Scores* cs = c == cal_scores.end() ? nullptr : &c->second;
+    PairBounds b;
+    b.controller = key.first;
+    b.failure = key.second;
+    b.plan_class = plan_class;
+    if (options.estimator == Estimator::kMax) {
+      if (same) cs = nullptr;
+      EstimateMax(fs, cs, &b);
+      if (fs) AddCounts(*fs, &b);
+      if (cs) AddCounts(*cs, &b);
+    } else if (!cs && options.estimator == Estimator::kJointConformal) {
+      // No calibration episode of the pair: no scores, so unbounded, with the fit's scale (the
+      // file has the same fields for every pair).
+      DeviationRecorder::Scores none;
+      none.max.assign(horizon_steps + 1, {-1.0, -1.0});
+      none.samples.assign(horizon_steps + 1, 0);
+      EstimateJoint(fs, none, options, &b);
+      AddCounts(*fs, &b);
+    } else if (!cs) {
+      // No calibration episode of the pair: unbounded.
+      b.sigma_x.assign(horizon_steps + 1, kInf);
+      b.sigma_y.assign(horizon_steps + 1, kInf);
+      AddCounts(*fs, &b);
+    } else if (options.estimator == Estimator::kConformal) {
+      EstimatePerStep(*cs, options.alpha, &b);
+      AddCounts(*cs, &b);
+    } else {
+      EstimateJoint(fs, *cs, options, &b);
+      AddCounts(*cs, &b);
+    }
+    out.push_back(std::move(b));
+  }
+  return out;
+}
+
 }  // namespace
 
 DeviationBounds DeviationBounds::Estimate(const DeviationRecorder& recorder,
@@ -389,48 +513,25 @@ DeviationBounds DeviationBounds::Estimate(const DeviationRecorder& fit,
                         fit.frame() == calibration.frame() && fit.frame() == options.frame,
                     "fit and calibration recorders and the options must share horizon and frame");
   const bool same = &fit == &calibration;
+  DTMR_THROW_UNLESS(fit.plan_classes() == options.plan_classes &&
+                        calibration.plan_classes() == options.plan_classes,
+                    "the recorders and the options must share the plan classes");
   DeviationBounds out;
   out.options_ = options;
   out.horizon_steps_ = fit.horizon_steps();
-  // Every pair of either recorder, in key order.
-  std::map<std::pair<std::string, std::string>, int> keys;
-  for (const auto& [key, s] : fit.scores()) keys[key] = 0;
-  for (const auto& [key, s] : calibration.scores()) keys[key] = 0;
-  for (const auto& [key, unused] : keys) {
-    const auto f = fit.scores().find(key);
-    const auto c = calibration.scores().find(key);
-    const DeviationRecorder::Scores* fs = f == fit.scores().end() ? nullptr : &f->second;
-    const DeviationRecorder::Scores* cs = c == calibration.scores().end() ? nullptr : &c->second;
-    PairBounds b;
-    b.controller = key.first;
-    b.failure = key.second;
-    if (options.estimator == Estimator::kMax) {
-      if (same) cs = nullptr;
-      EstimateMax(fs, cs, &b);
-      if (fs) AddCounts(*fs, &b);
-      if (cs) AddCounts(*cs, &b);
-    } else if (!cs && options.estimator == Estimator::kJointConformal) {
-      // No calibration episode of the pair: no scores, so unbounded, with the fit's scale (the
-      // file has the same fields for every pair).
-      DeviationRecorder::Scores none;
-      none.max.assign(out.horizon_steps_ + 1, {-1.0, -1.0});
-      none.samples.assign(out.horizon_steps_ + 1, 0);
-      EstimateJoint(fs, none, options, &b);
-      AddCounts(*fs, &b);
-    } else if (!cs) {
-      // No calibration episode of the pair: unbounded.
-      b.sigma_x.assign(out.horizon_steps_ + 1, kInf);
-      b.sigma_y.assign(out.horizon_steps_ + 1, kInf);
-      AddCounts(*fs, &b);
-    } else if (options.estimator == Estimator::kConformal) {
-      EstimatePerStep(*cs, options.alpha, &b);
-      AddCounts(*cs, &b);
-    } else {
-      EstimateJoint(fs, *cs, options, &b);
-      AddCounts(*cs, &b);
+  out.pairs_ =
+      EstimatePairs(fit.scores(), calibration.scores(), same, options, out.horizon_steps_, -1);
+  for (int k = 0; k < static_cast<int>(fit.class_scores().size()); ++k) {
+    for (PairBounds& b : EstimatePairs(fit.class_scores()[k], calibration.class_scores()[k], same,
+                                       options, out.horizon_steps_, k)) {
+      out.class_pairs_.push_back(std::move(b));
     }
-    out.pairs_.push_back(std::move(b));
   }
+  // Pair then class order.
+  std::stable_sort(out.class_pairs_.begin(), out.class_pairs_.end(),
+                   [](const PairBounds& a, const PairBounds& b) {
+                     return std::tie(a.controller, a.failure) < std::tie(b.controller, b.failure);
+                   });
   return out;
 }
 
@@ -442,6 +543,21 @@ const PairBounds* DeviationBounds::Find(const std::string& controller,
   return nullptr;
 }
 
+const PairBounds* DeviationBounds::FindForPlan(const std::string& controller,
+                                               const std::string& failure,
+                                               const std::vector<geometry::Point2>& plan) const {
+  if (!class_pairs_.empty()) {
+    const int k = options_.plan_classes.Of(plan);
+    for (const auto& p : class_pairs_) {
+      if (p.plan_class == k && p.controller == controller && p.failure == failure) {
+        if (p.Bounded()) return &p;
+        break;
+      }
+    }
+  }
+  return Find(controller, failure);
+}
+
 DeviationBounds DeviationBounds::AtLevel(double alpha) const {
   DTMR_THROW_UNLESS(
       options_.estimator == Estimator::kJointConformal,
@@ -449,8 +565,10 @@ DeviationBounds DeviationBounds::AtLevel(double alpha) const {
   DTMR_THROW_UNLESS(alpha > 0 && alpha < 1, "alpha must be in (0, 1), got " << alpha);
   DeviationBounds out = *this;
   out.options_.alpha = alpha;
-  for (auto& p : out.pairs_) {
-    if (!p.scale_x.empty()) ApplyJointQuantile(alpha, &p);
+  for (auto* pairs : {&out.pairs_, &out.class_pairs_}) {
+    for (auto& p : *pairs) {
+      if (!p.scale_x.empty()) ApplyJointQuantile(alpha, &p);
+    }
   }
   return out;
 }
@@ -489,11 +607,11 @@ std::string DeviationBounds::ToJson() const {
     for (double d : v) a.push_back(std::isfinite(d) ? json(ExactRationalString(d)) : json());
     return a;
   };
-  json pairs = json::array();
-  for (const auto& p : pairs_) {
+  auto pair_json = [&](const PairBounds& p) {
     json e;
     e["controller"] = p.controller;
     e["failure"] = p.failure;
+    if (p.plan_class >= 0) e["plan_class"] = p.plan_class;
     e["episodes"] = p.episodes;
     e["episodes_per_step"] = p.episodes_per_step;
     e["samples_per_step"] = p.samples_per_step;
@@ -505,7 +623,19 @@ std::string DeviationBounds::ToJson() const {
       e["calibration_scores"] = rationals(p.calibration_scores);
       e["quantile"] = std::isfinite(p.quantile) ? json(ExactRationalString(p.quantile)) : json();
     }
-    pairs.push_back(std::move(e));
+    return e;
+  };
+  json pairs = json::array();
+  for (const auto& p : pairs_) pairs.push_back(pair_json(p));
+  if (!options_.plan_classes.empty()) {
+    j["plan_classes"] = {{"edges", rationals(options_.plan_classes.edges)},
+                         {"steps", options_.plan_classes.steps},
+                         {"reach",
+                          "path length of the plan over steps 0..steps (doubles summed in step "
+                          "order); class = number of edges <= it"}};
+    json class_pairs = json::array();
+    for (const auto& p : class_pairs_) class_pairs.push_back(pair_json(p));
+    j["plan_class_pairs"] = std::move(class_pairs);
   }
   j["pairs"] = std::move(pairs);
   return j.dump(1) + "\n";
@@ -563,7 +693,7 @@ DeviationBounds DeviationBounds::FromJson(const std::string& text, const std::st
   if (!j.is_object()) throw r.Fail("", "expected a JSON object");
   r.OnlyKeys(j, "",
              {"format", "version", "estimator", "alpha", "level", "frame", "horizon_steps", "score",
-              "scale_floor", "pairs"});
+              "scale_floor", "pairs", "plan_classes", "plan_class_pairs"});
   if (!j.contains("format") || j["format"] != "dtmr-bounds")
     throw r.Fail("format", "must be \"dtmr-bounds\"");
   if (!j.contains("version") || !j["version"].is_number_integer() ||
@@ -607,20 +737,34 @@ DeviationBounds DeviationBounds::FromJson(const std::string& text, const std::st
   const std::size_t n1 = static_cast<std::size_t>(out.horizon_steps_) + 1;
   const TubeFrame frame = out.options_.frame;
   const bool joint = out.options_.estimator == Estimator::kJointConformal;
-  if (!j.contains("pairs") || !j["pairs"].is_array()) throw r.Fail("pairs", "must be an array");
-  for (std::size_t i = 0; i < j["pairs"].size(); ++i) {
-    const json& e = j["pairs"][i];
-    const std::string key = "pairs[" + std::to_string(i) + "]";
+  if (j.contains("plan_classes") != j.contains("plan_class_pairs")) {
+    throw r.Fail(j.contains("plan_classes") ? "plan_class_pairs" : "plan_classes",
+                 "plan_classes and plan_class_pairs come together");
+  }
+  if (j.contains("plan_classes")) {
+    const json& c = j["plan_classes"];
+    if (!c.is_object()) throw r.Fail("plan_classes", "must be an object");
+    r.OnlyKeys(c, "plan_classes", {"edges", "steps", "reach"});
+    out.options_.plan_classes.edges = r.Bounds(c, "plan_classes", "edges", 0, false);
+    if (!c.contains("steps") || !c["steps"].is_number_integer() || c["steps"] < 1 ||
+        c["steps"] > out.horizon_steps_)
+      throw r.Fail("plan_classes.steps", "must be an integer in [1, horizon_steps]");
+    out.options_.plan_classes.steps = c["steps"];
+    std::string why;
+    if (out.options_.plan_classes.edges.empty() || !out.options_.plan_classes.IsValid(&why))
+      throw r.Fail("plan_classes.edges", why.empty() ? "must not be empty" : why);
+  }
+  auto parse_pair = [&](const json& e, const std::string& key, bool classed) {
     if (!e.is_object()) throw r.Fail(key, "must be an object");
     if (joint) {
       r.OnlyKeys(e, key,
                  {"controller", "failure", "episodes", "episodes_per_step", "samples_per_step",
                   AxisKey(frame, 0, false), AxisKey(frame, 1, false), AxisKey(frame, 0, true),
-                  AxisKey(frame, 1, true), "calibration_scores", "quantile"});
+                  AxisKey(frame, 1, true), "calibration_scores", "quantile", "plan_class"});
     } else {
       r.OnlyKeys(e, key,
                  {"controller", "failure", "episodes", "episodes_per_step", "samples_per_step",
-                  AxisKey(frame, 0, false), AxisKey(frame, 1, false)});
+                  AxisKey(frame, 0, false), AxisKey(frame, 1, false), "plan_class"});
     }
     PairBounds p;
     for (const char* name : {"controller", "failure"}) {
@@ -629,8 +773,21 @@ DeviationBounds DeviationBounds::FromJson(const std::string& text, const std::st
     }
     p.controller = e["controller"];
     p.failure = e["failure"];
-    if (out.Find(p.controller, p.failure))
-      throw r.Fail(key, "pair " + p.controller + "/" + p.failure + " listed twice");
+    if (e.contains("plan_class") != classed) {
+      throw r.Fail(key + ".plan_class", classed ? "missing" : "only in plan_class_pairs");
+    }
+    if (classed) {
+      if (!e["plan_class"].is_number_integer() || e["plan_class"] < 0 ||
+          e["plan_class"] >= out.options_.plan_classes.size())
+        throw r.Fail(key + ".plan_class", "must be an integer in [0, " +
+                                              std::to_string(out.options_.plan_classes.size() - 1) +
+                                              "]");
+      p.plan_class = e["plan_class"];
+    }
+    for (const PairBounds& q : classed ? out.class_pairs_ : out.pairs_) {
+      if (q.controller == p.controller && q.failure == p.failure && q.plan_class == p.plan_class)
+        throw r.Fail(key, "pair " + p.controller + "/" + p.failure + " listed twice");
+    }
     if (!e.contains("episodes") || !e["episodes"].is_number_integer() || e["episodes"] < 0)
       throw r.Fail(key + ".episodes", "must be a non-negative integer");
     p.episodes = e["episodes"];
@@ -658,7 +815,17 @@ DeviationBounds DeviationBounds::FromJson(const std::string& text, const std::st
           p.samples_per_step.push_back(v.get<long>());
       }
     }
-    out.pairs_.push_back(std::move(p));
+    (classed ? out.class_pairs_ : out.pairs_).push_back(std::move(p));
+  };
+  if (!j.contains("pairs") || !j["pairs"].is_array()) throw r.Fail("pairs", "must be an array");
+  for (std::size_t i = 0; i < j["pairs"].size(); ++i) {
+    parse_pair(j["pairs"][i], "pairs[" + std::to_string(i) + "]", false);
+  }
+  if (j.contains("plan_class_pairs")) {
+    if (!j["plan_class_pairs"].is_array()) throw r.Fail("plan_class_pairs", "must be an array");
+    for (std::size_t i = 0; i < j["plan_class_pairs"].size(); ++i) {
+      parse_pair(j["plan_class_pairs"][i], "plan_class_pairs[" + std::to_string(i) + "]", true);
+    }
   }
   return out;
 }

@@ -30,6 +30,19 @@
 //     episodes, P(it leaves its tube at any step j <= J, on either axis) <= alpha (split
 //     conformal; proofs/SOUNDNESS.md, docs/certificates.md).
 // With too few episodes for the level (rank > n) a conformal bound is unbounded (+inf).
+//
+// Plan classes (optional; Mondrian conformal). How far a plan deviates depends on the plan: a
+// plan from rest covers a fraction of the ground of a plan at speed, and deviates ~10x less. With
+// PlanClasses set, every plan also falls in one class by its reach, the path length of its steps
+// 0..steps (a function of the plan alone, known before its outcome; computed on the doubles in a
+// fixed order, so training, the loop and the audit assign a plan the same class), against fixed
+// edges; each estimator then also runs per (pair, class) on that class's plans only
+// (its own scale, its own one drawn plan per episode, its own quantile), and the tube of a fresh
+// plan is its class's when that class is bounded, else the pair's over all plans
+// (DeviationBounds::FindForPlan). The joint guarantee then holds per class: a fresh plan of class
+// k leaves its class tube with probability <= alpha. Certificates and dtmr-check use the pairs
+// over all plans only (bounds.json keeps them under "pairs"; the class tubes are under
+// "plan_class_pairs").
 #include <array>
 #include <cstdint>
 #include <map>
@@ -49,6 +62,19 @@ bool ParseEstimator(const std::string& name, Estimator* estimator);
 enum class TubeFrame { kAxes, kPlanChord };
 const char* ToString(TubeFrame frame);  // "axes", "plan-chord"
 
+// The classes of plans by reach (see above). Empty edges: one class, every plan.
+struct PlanClasses {
+  std::vector<double> edges;  // strictly increasing, finite, > 0 [m]
+  int steps = 0;              // the reach is taken over steps 0..steps (>= 1 when edges are set)
+  bool empty() const { return edges.empty(); }
+  int size() const { return static_cast<int>(edges.size()) + 1; }
+  // The class of a plan: the number of edges <= its reach, the path length of steps 0..steps
+  // (0 .. edges.size()). Not a safety quantity: it only picks which valid tube applies.
+  int Of(const std::vector<geometry::Point2>& plan) const;
+  bool IsValid(std::string* why) const;
+  bool operator==(const PlanClasses&) const = default;
+};
+
 struct BoundsOptions {
   Estimator estimator = Estimator::kMax;
   double alpha = 0.1;  // conformal miscoverage; the level is 1 - alpha
@@ -56,6 +82,7 @@ struct BoundsOptions {
   // Joint: the floor of the per-step scale [m], so that a step without spread (j = 0 of a noise-
   // free plan) does not divide by zero.
   double scale_floor = 1e-3;
+  PlanClasses plan_classes;  // empty: tubes over all plans only
   bool IsValid(std::string* why) const;
 };
 
@@ -71,6 +98,7 @@ std::array<double, 2> TubeDeviation(TubeFrame frame, const std::vector<geometry:
 // sigma_x / sigma_y are the x and y half-widths; in kPlanChord the along and across ones.
 struct PairBounds {
   std::string controller, failure;
+  int plan_class = -1;  // -1: over all plans; else the PlanClasses class it is conditioned on
   int episodes = 0;
   std::vector<double> sigma_x, sigma_y;  // j = 0..N
   std::vector<int> episodes_per_step;    // episodes with a plan that reached step j
@@ -86,9 +114,11 @@ struct PairBounds {
 // Collects per-plan deviations from logs, episode by episode.
 class DeviationRecorder {
  public:
-  DeviationRecorder(int horizon_steps, TubeFrame frame = TubeFrame::kAxes);
+  DeviationRecorder(int horizon_steps, TubeFrame frame = TubeFrame::kAxes,
+                    PlanClasses classes = {});
   int horizon_steps() const { return horizon_steps_; }
   TubeFrame frame() const { return frame_; }
+  const PlanClasses& plan_classes() const { return classes_; }
 
   // Plans between BeginEpisode and EndEpisode form one episode; `seed` draws the one plan per
   // pair that the joint estimator keeps (reservoir sampling, deterministic).
@@ -115,10 +145,14 @@ class DeviationRecorder {
     std::vector<std::vector<std::array<double, 2>>> drawn_plan;   // [episode][j <= J]
     int episodes = 0;
   };
-  const std::map<std::pair<std::string, std::string>, Scores>& scores() const { return scores_; }
-  // Appends the episodes of another recorder's scores (same horizon and frame), in order, as
-  // Merge does: for scores sent from another process (common/job_runner.hpp).
-  void MergeScores(const std::map<std::pair<std::string, std::string>, Scores>& scores);
+  using Key = std::pair<std::string, std::string>;  // (controller, failure)
+  const std::map<Key, Scores>& scores() const { return scores_; }
+  // Per plan class (empty without classes): [class][pair].
+  const std::vector<std::map<Key, Scores>>& class_scores() const { return class_scores_; }
+  // Appends another recorder's scores() and class_scores() (same horizon, frame and classes), in
+  // order, as Merge does: for scores sent from another process (common/job_runner.hpp).
+  void MergeRecorded(const std::map<Key, Scores>& scores,
+                     const std::vector<std::map<Key, Scores>>& class_scores);
 
  private:
   struct Open {  // the episode being recorded, per pair
@@ -126,12 +160,18 @@ class DeviationRecorder {
     std::vector<std::array<double, 2>> drawn;
     long full_plans = 0;  // plans realised over their whole horizon
   };
+  void Record(Scores* s, Open* o, const std::vector<std::array<double, 2>>& dev, bool full);
+  static void EndEpisodeOf(std::map<Key, Open>* open, std::map<Key, Scores>* scores);
+  static void MergeScores(const std::map<Key, Scores>& from, std::map<Key, Scores>* into);
   int horizon_steps_;
   TubeFrame frame_;
+  PlanClasses classes_;
   bool in_episode_ = false;
   std::uint64_t rng_ = 0;
-  std::map<std::pair<std::string, std::string>, Scores> scores_;
-  std::map<std::pair<std::string, std::string>, Open> open_;
+  std::map<Key, Scores> scores_;
+  std::map<Key, Open> open_;
+  std::vector<std::map<Key, Scores>> class_scores_;
+  std::vector<std::map<Key, Open>> class_open_;
 };
 
 class DeviationBounds {
@@ -150,8 +190,14 @@ class DeviationBounds {
   TubeFrame frame() const { return options_.frame; }
   int horizon_steps() const { return horizon_steps_; }
   const std::vector<PairBounds>& pairs() const { return pairs_; }
-  // nullptr if the pair is absent.
+  const PlanClasses& plan_classes() const { return options_.plan_classes; }
+  // The tubes per (pair, plan class), in pair then class order; empty without classes.
+  const std::vector<PairBounds>& class_pairs() const { return class_pairs_; }
+  // The tube over all plans; nullptr if the pair is absent.
   const PairBounds* Find(const std::string& controller, const std::string& failure) const;
+  // The tube for this plan: its class's when that is bounded at every step, else Find's.
+  const PairBounds* FindForPlan(const std::string& controller, const std::string& failure,
+                                const std::vector<geometry::Point2>& plan) const;
   // Joint-conformal bounds at another level, from the stored calibration scores (exact same
   // scales); throws std::invalid_argument for another estimator or alpha outside (0, 1).
   DeviationBounds AtLevel(double alpha) const;
@@ -170,6 +216,7 @@ class DeviationBounds {
   BoundsOptions options_;
   int horizon_steps_ = 0;
   std::vector<PairBounds> pairs_;
+  std::vector<PairBounds> class_pairs_;
 };
 
 // The conformal rank ceil((n + 1)(1 - alpha)) (1-based), computed exactly on the double alpha.

@@ -49,7 +49,7 @@ SafeSetResult SafeControllerSet(const std::vector<CandidatePlan>& candidates,
     }
     for (std::size_t i = 0; i < plausible_failures.size() && finite; ++i) {
       const std::string& f = plausible_failures[i];
-      const PairBounds* b = bounds.Find(c.controller, f);
+      const PairBounds* b = bounds.FindForPlan(c.controller, f, c.prediction);
       Verdict v;
       std::string why;  // built only for a verdict that becomes the controller's
       if (!b || !b->Bounded() || b->sigma_x.size() != c.prediction.size()) {

@@ -1,9 +1,9 @@
 #include "recovery/audit.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <cmath>
 #include <iomanip>
 #include <limits>
 #include <optional>
@@ -69,7 +69,7 @@ void AuditTubes(const sim::Scenario& scenario, const sim::EpisodeResult& r, doub
       [&](const std::string& c, const std::string& f, const std::vector<geometry::Point2>& plan,
           const std::vector<geometry::Point2>& truth) {
         for (const auto& [name, bounds] : tubes) {
-          const reach::PairBounds* b = bounds.Find(c, f);
+          const reach::PairBounds* b = bounds.FindForPlan(c, f, plan);
           if (!b) continue;
           bool left = false;
           for (std::size_t j = 0; j < truth.size() && !left; ++j) {
@@ -166,8 +166,8 @@ void WriteReplay(const std::filesystem::path& dir, const sim::Scenario& scenario
                  const Model& model) {
   char index[16];
   std::snprintf(index, sizeof index, "%03d", o.index);
-  const std::string title = scenario.name + ", audit episode " + index + " (" + o.failure + ", " +
-                            o.outcome + ")";
+  const std::string title =
+      scenario.name + ", audit episode " + index + " (" + o.failure + ", " + o.outcome + ")";
   const std::filesystem::path d =
       dir / ("episode-" + std::string(index) + "-" + o.failure + "-" + o.outcome);
   sim::WriteEpisode(d, scenario, r, title, {.plans = true});
@@ -300,7 +300,8 @@ std::string AuditRunId(const sim::Scenario& scenario, const AuditOptions& option
                    std::to_string(options.episodes) + " seed " + std::to_string(options.seed) +
                    " mode " + std::to_string(static_cast<int>(options.mode)) + " uncertainty " +
                    std::to_string(static_cast<int>(options.uncertainty)) + " alpha " +
-                   FormatDouble(alpha) + " tubes";
+                   FormatDouble(alpha) + " backup " + (options.require_backup ? "1" : "0") +
+                   " tubes";
   for (const auto& [name, bounds] : options.tubes) id += " " + name;
   return id + (options.replay_dir.empty() ? "" : " replays " + options.replay_dir);
 }
@@ -357,6 +358,7 @@ AuditReport RunAudit(const sim::Scenario& scenario, const Model& model,
         ro.mode = options.mode;
         ro.uncertainty = options.uncertainty;
         ro.plausible_alpha = a;
+        ro.require_backup = options.require_backup;
         RecoveryLoop loop(scenario, model, ro);
         const sim::EpisodeResult r = sim::RunEpisode(scenario, loop, eo);
         EpisodeAudit out;
@@ -603,8 +605,7 @@ std::string AuditEpisodesCsv(const AuditReport& r) {
   os << "episode,failure,seed,onset,start_x,start_y,start_theta,outcome,end_time,collision_time,"
         "min_clearance,periods,stopped_periods,toggles,no_safe_action,fallback,last_rule\n";
   for (const EpisodeOutcome& o : r.outcomes) {
-    os << o.index << ',' << o.failure << ',' << o.seed << ','
-       << FormatCell(o.onset) << ','
+    os << o.index << ',' << o.failure << ',' << o.seed << ',' << FormatCell(o.onset) << ','
        << FormatDouble(o.start[0]) << ',' << FormatDouble(o.start[1]) << ','
        << FormatDouble(o.start[2]) << ',' << o.outcome << ',' << FormatDouble(o.end_time) << ','
        << (o.collision_time >= 0 ? FormatDouble(o.collision_time) : std::string()) << ','

@@ -35,7 +35,8 @@ struct AuditOptions {
   int threads = 0;
   Mode mode = Mode::kFull;
   Uncertainty uncertainty = Uncertainty::kKnn;
-  double plausible_alpha = 0;  // 0: the scenario's
+  double plausible_alpha = 0;   // 0: the scenario's
+  bool require_backup = false;  // RecoveryOptions::require_backup
   // The tubes audited, by estimator name ("max", "conformal", "joint-conformal"); the loop itself
   // decides with the model's bounds.json.
   std::map<std::string, reach::DeviationBounds> tubes;
@@ -55,13 +56,13 @@ struct EpisodeOutcome {
   int index = 0;
   std::string failure;
   std::uint64_t seed = 0;
-  double onset = 0;          // +inf for nominal
-  mpc::State start{};        // the jittered start it ran from
-  std::string outcome;       // "goal", "collided", "stuck", or "timeout" (moving at the end)
+  double onset = 0;     // +inf for nominal
+  mpc::State start{};   // the jittered start it ran from
+  std::string outcome;  // "goal", "collided", "stuck", or "timeout" (moving at the end)
   double end_time = 0, collision_time = -1, min_clearance = 0;
   int periods = 0, stopped_periods = 0, toggles = 0;
   int no_safe_action = 0, fallback = 0;  // periods the loop logged as such
-  std::string last_rule;  // the rule of the last period (the one before an impact)
+  std::string last_rule;                 // the rule of the last period (the one before an impact)
 };
 
 // A count and its Wilson interval.

@@ -1,11 +1,14 @@
 #include "recovery/controller_bank.hpp"
 
 #include "common/throw.hpp"
+#include "mpc/brake_controller.hpp"
+#include "mpc/tracking_problem.hpp"
 #include "sim/controller_factory.hpp"
 
 namespace dtmr::recovery {
 
-ControllerBank::ControllerBank(const sim::Scenario& scenario) {
+ControllerBank::ControllerBank(const sim::Scenario& scenario)
+    : limits_(scenario.robot), dt_(scenario.dt), horizon_steps_(scenario.HorizonSteps()) {
   names_ = sim::LibraryControllerNames(scenario);
   for (const auto& n : names_) controllers_.push_back(sim::MakeController(scenario, n));
   stop_ = Find(sim::kStopController);
@@ -30,6 +33,19 @@ mpc::Plan ControllerBank::Solve(int c, int period, const mpc::State& observed,
   }
   last_solved_[c] = period;
   return controller.Solve(observed, reference_time);
+}
+
+mpc::Plan ControllerBank::StopPlanFrom(const mpc::State& start, const mpc::Input& previous) const {
+  mpc::Plan plan;
+  plan.status = mpc::SolveStatus::kConverged;
+  plan.inputs = mpc::BrakeController::BrakingInputs(limits_, previous, horizon_steps_, dt_);
+  plan.states.resize(horizon_steps_ + 1);
+  plan.states[0] = start;
+  const mpc::FailureModel& model = controllers_[stop_]->model();
+  for (int k = 0; k < horizon_steps_; ++k) {
+    plan.states[k + 1] = mpc::DiscreteNext(model, plan.states[k], plan.inputs[k], dt_);
+  }
+  return plan;
 }
 
 void ControllerBank::NotifyApplied(int period, const mpc::Input& applied) {

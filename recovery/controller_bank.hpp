@@ -26,10 +26,15 @@ class ControllerBank {
   const std::vector<std::string>& names() const { return names_; }
   int Find(const std::string& name) const;  // -1 if absent
   int stop() const { return stop_; }        // the index of the built-in stop
+  const std::string& stop_name() const { return names_[stop_]; }
 
   // Plans controller c at period `period` from the observed state with the reference at
   // `reference_time`.
   mpc::Plan Solve(int c, int period, const mpc::State& observed, double reference_time);
+  // The stop's plan from `start`, braking from the input `previous` held over the period before:
+  // what the stop would plan if the robot reached `start` (a driving plan's backup). Changes no
+  // controller's state.
+  mpc::Plan StopPlanFrom(const mpc::State& start, const mpc::Input& previous) const;
   // The input the plant applied over period `period`.
   void NotifyApplied(int period, const mpc::Input& applied);
   const mpc::Input& last_applied() const { return last_applied_; }
@@ -42,6 +47,9 @@ class ControllerBank {
   std::vector<int> last_solved_;
   mpc::Input last_applied_ = mpc::Input::Zero();  // the robot starts at rest
   int stop_ = -1;
+  mpc::RobotLimits limits_;
+  double dt_ = 0;
+  int horizon_steps_ = 0;
 };
 
 }  // namespace dtmr::recovery

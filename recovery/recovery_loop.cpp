@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <limits>
 #include <sstream>
+#include <tuple>
 
 #include "common/exact_double.hpp"
 #include "common/input_error.hpp"
@@ -55,6 +56,8 @@ const char* ToString(EvidenceSource source) {
 struct RecoveryLoop::ExactState {
   reach::FreeSpace free_space;
   std::map<std::string, reach::Footprint> footprints;  // per failure label: radius + chord margin
+  // The backup checks' footprints, grown by a margin in whole millimetres: [margin mm][label].
+  std::map<long, std::map<std::string, reach::Footprint>> grown;
 };
 
 struct RecoveryLoop::Candidate {
@@ -117,11 +120,7 @@ RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
                                     .chord_margin));
   }
   latest_eta_.resize(scenario.controllers.size());
-  safety_steps_ =
-      scenario.recovery.safety_horizon > 0
-          ? std::max(1,
-                     static_cast<int>(std::lround(scenario.recovery.safety_horizon / scenario.dt)))
-          : scenario.HorizonSteps();
+  safety_steps_ = scenario.SafetyHorizonSteps();
   dwell_periods_ =
       scenario.recovery.dwell > 0
           ? std::max(1, static_cast<int>(std::lround(scenario.recovery.dwell / scenario.dt)))
@@ -209,6 +208,83 @@ double RecoveryLoop::WorstCase(int c, const std::vector<std::string>& plausible)
   return worst;
 }
 
+namespace {
+
+std::vector<geometry::Point2> Positions(const mpc::Plan& plan) {
+  std::vector<geometry::Point2> out;
+  out.reserve(plan.states.size());
+  for (const auto& x : plan.states) out.push_back({x[0], x[1]});
+  return out;
+}
+
+// The steps a stop plan is checked over: until it is at rest (its inputs exactly zero from there
+// on), and at least `safety_steps` (a robot at rest still drifts under wind or spins on ice);
+// -1 if it does not come to rest within its horizon (a stop that cannot be checked to its end).
+int StopCheckSteps(const mpc::Plan& plan, int safety_steps) {
+  for (std::size_t k = 0; k < plan.inputs.size(); ++k) {
+    if (plan.inputs[k].isZero(0)) return std::max(safety_steps, static_cast<int>(k));
+  }
+  return -1;
+}
+
+}  // namespace
+
+std::pair<reach::Verdict, std::string> RecoveryLoop::CheckPlan(
+    const std::string& controller, const std::vector<geometry::Point2>& prediction,
+    const std::vector<std::string>& plausible, const std::map<std::string, reach::Footprint>& fp,
+    int steps) const {
+  reach::CandidatePlan rp;
+  rp.controller = controller;
+  rp.prediction = prediction;
+  const reach::SafeSetResult r =
+      reach::SafeControllerSet({rp}, plausible, model_.bounds(), fp, exact_->free_space, steps);
+  return {r.controllers[0].verdict, r.controllers[0].summary};
+}
+
+const std::map<std::string, reach::Footprint>& RecoveryLoop::GrownFootprints(double margin) {
+  // Whole millimetres, rounded up: the grown disc contains the disc grown by `margin`.
+  const long mm = static_cast<long>(std::ceil(margin * 1000));
+  auto it = exact_->grown.find(mm);
+  if (it != exact_->grown.end()) return it->second;
+  if (exact_->grown.size() > 4096) exact_->grown.clear();  // bounded memory
+  std::map<std::string, reach::Footprint> grown;
+  const double radius =
+      std::nextafter(scenario_.robot.radius + mm / 1000.0, std::numeric_limits<double>::infinity());
+  for (const auto& [label, f] : exact_->footprints) {
+    grown.emplace(label, reach::Footprint(radius, f.chord_margin()));
+  }
+  return exact_->grown.emplace(mm, std::move(grown)).first->second;
+}
+
+void RecoveryLoop::CheckBackup(int c, const std::vector<geometry::Point2>& prediction,
+                               const std::vector<std::string>& plausible, Candidate* out) {
+  // Where the robot may be after one period: the plan's step 1, within c's tube there.
+  double margin = 0;
+  for (const auto& f : plausible) {
+    const reach::PairBounds* b = model_.bounds().FindForPlan(bank_.name(c), f, prediction);
+    if (!b || !b->Bounded() || b->sigma_x.size() < 2) {
+      out->verdict = reach::Verdict::kUnknown;
+      out->why = "backup stop: no bounded tube of " + bank_.name(c) + " under " + f;
+      return;
+    }
+    margin = std::max(margin, std::nextafter(std::hypot(b->sigma_x[1], b->sigma_y[1]),
+                                             std::numeric_limits<double>::infinity()));
+  }
+  const mpc::Plan backup = bank_.StopPlanFrom(out->plan.states[1], out->plan.inputs[0]);
+  const int steps = StopCheckSteps(backup, safety_steps_);
+  if (steps < 0) {
+    out->verdict = reach::Verdict::kUnknown;
+    out->why = "backup stop: braking after one period outlasts the horizon";
+    return;
+  }
+  const auto [verdict, why] =
+      CheckPlan(bank_.stop_name(), Positions(backup), plausible, GrownFootprints(margin), steps);
+  if (verdict != reach::Verdict::kSafe) {
+    out->verdict = verdict;
+    out->why = "backup stop after one period: " + why;
+  }
+}
+
 RecoveryLoop::Candidate RecoveryLoop::Evaluate(int c, const mpc::State& observed,
                                                const std::vector<std::string>& plausible) {
   Candidate out;
@@ -219,13 +295,20 @@ RecoveryLoop::Candidate RecoveryLoop::Evaluate(int c, const mpc::State& observed
     out.why = std::string("plan not converged (") + mpc::ToString(out.plan.status) + ")";
     return out;
   }
-  reach::CandidatePlan rp;
-  rp.controller = bank_.name(c);
-  for (const auto& x : out.plan.states) rp.prediction.push_back({x[0], x[1]});
-  const reach::SafeSetResult r = reach::SafeControllerSet(
-      {rp}, plausible, model_.bounds(), exact_->footprints, exact_->free_space, safety_steps_);
-  out.verdict = r.controllers[0].verdict;
-  out.why = r.controllers[0].summary;
+  const bool stop = c == bank_.stop();
+  const int steps = stop ? StopCheckSteps(out.plan, safety_steps_) : safety_steps_;
+  if (steps < 0) {
+    out.verdict = reach::Verdict::kUnknown;
+    out.why = "braking outlasts the plan's horizon";
+    return out;
+  }
+  const std::vector<geometry::Point2> prediction = Positions(out.plan);
+  std::tie(out.verdict, out.why) =
+      CheckPlan(bank_.name(c), prediction, plausible, exact_->footprints, steps);
+  // A driving plan is deployed for one period only if the stop from where it leads stays safe.
+  if (!stop && out.verdict == reach::Verdict::kSafe && options_.require_backup) {
+    CheckBackup(c, prediction, plausible, &out);
+  }
   return out;
 }
 

@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "mpc/controller.hpp"
+#include "reach/safe_set.hpp"
 #include "recovery/calibration.hpp"
 #include "recovery/confidence.hpp"
 #include "recovery/controller_bank.hpp"
@@ -45,7 +46,14 @@ struct RecoveryOptions {
   bool trust_detection = false;           // operator: the plausible set is the detection alone
   std::vector<std::string> add_failures;  // operator: always plausible
   double plausible_alpha = 0;             // miscoverage of the plausible sets; 0: the scenario's
-  bool keep_decisions = true;             // keep every record in decisions()
+  // A driving plan is safe only if, besides its own tube, the stop from its step 1 (grown by its
+  // tube there) is safe until the robot is at rest: whatever the next period finds, a checked
+  // stop remains. Off (default): the plan's own tube over the safety horizon (the paper's check).
+  // Not the default because the stop is no safe state under a drift failure: on the corridor
+  // under wind it made the loop stop where the wind then pushed it into the wall (measured in
+  // benchmarks/RESULTS.md); a backup that holds against a plausible drift is the missing piece.
+  bool require_backup = false;
+  bool keep_decisions = true;  // keep every record in decisions()
   std::function<void(const struct DecisionRecord&)> on_decision;  // called once per period
   // Whether the options are valid (plausible_alpha 0 or in (0, 1)); if not and `why` is given,
   // the reason. (add_failures against the model is checked by the loop.)
@@ -111,10 +119,17 @@ class RecoveryLoop final : public sim::Policy {
   void UpdateEvidence(const mpc::State& observed, DecisionRecord* rec);
   std::vector<int> CandidateControllers() const;
   Candidate Evaluate(int c, const mpc::State& observed, const std::vector<std::string>& plausible);
-  bool Keep(const Candidate& current, const DecisionRecord& rec) const;
+  // The exact safety decision of one plan under every plausible failure over `steps` steps.
+  std::pair<reach::Verdict, std::string> CheckPlan(
+      const std::string& controller, const std::vector<geometry::Point2>& prediction,
+      const std::vector<std::string>& plausible,
+      const std::map<std::string, reach::Footprint>& footprints, int steps) const;
+  // Turns a safe driving candidate unsafe (or unknown) when the stop from its plan's step 1,
+  // grown by its tube there, is not safe to rest.
+  void CheckBackup(int c, const std::vector<geometry::Point2>& prediction,
+                   const std::vector<std::string>& plausible, Candidate* out);
+  const std::map<std::string, reach::Footprint>& GrownFootprints(double margin);
   int SelectFull(const mpc::State& observed, DecisionRecord* rec, mpc::Plan* plan);
-  int FailSafe(const mpc::State& observed, std::vector<Candidate>* examined, DecisionRecord* rec,
-               mpc::Plan* plan);
   int SelectDtOnly(const mpc::State& observed, DecisionRecord* rec, mpc::Plan* plan);
   double WorstCase(int c, const std::vector<std::string>& plausible) const;
 

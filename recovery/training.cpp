@@ -5,6 +5,7 @@
 #include <cmath>
 #include <functional>
 #include <map>
+#include <optional>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -31,9 +32,12 @@ struct Job {
   int episode = 0;  // index within its split
 };
 
+using ScoreMap = std::map<reach::DeviationRecorder::Key, reach::DeviationRecorder::Scores>;
+
 struct JobOutput {
   TrainingEpisode episode;
-  std::map<std::pair<std::string, std::string>, reach::DeviationRecorder::Scores> scores;
+  ScoreMap scores;                     // the recorder's scores()
+  std::vector<ScoreMap> class_scores;  // and class_scores()
 };
 
 // Fit jobs first, then calibration jobs; within a split the labels take turns.
@@ -61,6 +65,40 @@ std::vector<std::array<double, 2>> ReadCells(ByteReader* r) {
   return cells;
 }
 
+void WriteScores(const ScoreMap& scores, ByteWriter* w) {
+  w->U64(scores.size());
+  for (const auto& [key, s] : scores) {
+    w->Str(key.first);
+    w->Str(key.second);
+    WriteCells(s.max, w);
+    w->U64(s.samples.size());
+    for (long n : s.samples) w->I64(n);
+    for (const auto* per_episode : {&s.episode_max, &s.drawn_plan}) {
+      w->U64(per_episode->size());
+      for (const auto& cells : *per_episode) WriteCells(cells, w);
+    }
+    w->I64(s.episodes);
+  }
+}
+
+ScoreMap ReadScores(ByteReader* r) {
+  ScoreMap scores;
+  const std::size_t pairs = r->Count(8 * 7);
+  for (std::size_t p = 0; p < pairs; ++p) {
+    std::string controller = r->Str(), failure = r->Str();
+    reach::DeviationRecorder::Scores& s = scores[{std::move(controller), std::move(failure)}];
+    s.max = ReadCells(r);
+    s.samples.resize(r->Count(8));
+    for (long& n : s.samples) n = r->I64();
+    for (auto* per_episode : {&s.episode_max, &s.drawn_plan}) {
+      per_episode->resize(r->Count(8));
+      for (auto& cells : *per_episode) cells = ReadCells(r);
+    }
+    s.episodes = r->Int();
+  }
+  return scores;
+}
+
 std::string EncodeJobOutput(const TrainingEpisode& e, const reach::DeviationRecorder& recorder) {
   ByteWriter w;
   w.Str(e.failure);
@@ -79,19 +117,9 @@ std::string EncodeJobOutput(const TrainingEpisode& e, const reach::DeviationReco
     w.I64(lw.episode);
     w.F64(lw.t);
   }
-  w.U64(recorder.scores().size());
-  for (const auto& [key, s] : recorder.scores()) {
-    w.Str(key.first);
-    w.Str(key.second);
-    WriteCells(s.max, &w);
-    w.U64(s.samples.size());
-    for (long n : s.samples) w.I64(n);
-    for (const auto* per_episode : {&s.episode_max, &s.drawn_plan}) {
-      w.U64(per_episode->size());
-      for (const auto& cells : *per_episode) WriteCells(cells, &w);
-    }
-    w.I64(s.episodes);
-  }
+  WriteScores(recorder.scores(), &w);
+  w.U64(recorder.class_scores().size());
+  for (const ScoreMap& c : recorder.class_scores()) WriteScores(c, &w);
   return w.Take();
 }
 
@@ -115,34 +143,28 @@ JobOutput DecodeJobOutput(const std::string& bytes, const std::string& source) {
     lw.episode = r.Int();
     lw.t = r.F64();
   }
-  const std::size_t pairs = r.Count(8 * 7);
-  for (std::size_t p = 0; p < pairs; ++p) {
-    const std::string controller = r.Str(), failure = r.Str();
-    reach::DeviationRecorder::Scores& s = out.scores[{controller, failure}];
-    s.max = ReadCells(&r);
-    s.samples.resize(r.Count(8));
-    for (long& n : s.samples) n = r.I64();
-    for (auto* per_episode : {&s.episode_max, &s.drawn_plan}) {
-      per_episode->resize(r.Count(8));
-      for (auto& cells : *per_episode) cells = ReadCells(&r);
-    }
-    s.episodes = r.Int();
-  }
+  out.scores = ReadScores(&r);
+  out.class_scores.resize(r.Count(8));
+  for (ScoreMap& c : out.class_scores) c = ReadScores(&r);
   r.End();
   return out;
 }
 
 // What the episodes depend on, for the record of a resumed run.
-std::string TrainingRunId(const sim::Scenario& scenario, const TrainingOptions& options, int fit,
-                          int calibration) {
-  return "train scenario " + scenario.digest + " fit " + std::to_string(fit) + " calibration " +
-         std::to_string(calibration) + " seed " + std::to_string(options.seed) + " frame " +
-         reach::ToString(options.bounds.frame);
+std::string TrainingRunId(const sim::Scenario& scenario, const TrainingOptions& options,
+                          const reach::BoundsOptions& bounds, int fit, int calibration) {
+  std::string id = "train scenario " + scenario.digest + " fit " + std::to_string(fit) +
+                   " calibration " + std::to_string(calibration) + " seed " +
+                   std::to_string(options.seed) + " frame " + reach::ToString(bounds.frame) +
+                   " plan classes " + std::to_string(bounds.plan_classes.steps);
+  for (double e : bounds.plan_classes.edges) id += " " + FormatDouble(e);
+  return id;
 }
 
 std::vector<JobOutput> RunJobs(const sim::Scenario& scenario, const std::vector<Job>& jobs,
                                const std::vector<std::string>& labels,
-                               const TrainingOptions& options, const std::string& run_id) {
+                               const TrainingOptions& options, const reach::BoundsOptions& bounds,
+                               const std::string& run_id) {
   JobListOptions list;
   list.name = "train";
   list.threads = options.threads;
@@ -157,7 +179,6 @@ std::vector<JobOutput> RunJobs(const sim::Scenario& scenario, const std::vector<
       options.progress(static_cast<int>(done), static_cast<int>(total));
     };
   }
-  const reach::TubeFrame frame = options.bounds.frame;
   const std::vector<std::string> encoded = RunJobList(
       jobs.size(),
       [&](std::size_t i) {
@@ -170,7 +191,8 @@ std::vector<JobOutput> RunJobs(const sim::Scenario& scenario, const std::vector<
         o.label_episode = j.episode / static_cast<int>(labels.size());
         // Calibration seeds are disjoint from fit seeds: a different stream of the base seed.
         o.seed = sim::DeriveSeed(options.seed ^ (j.calibration ? 0xC0FFEEull : 0), j.episode);
-        reach::DeviationRecorder recorder(scenario.HorizonSteps(), frame);
+        reach::DeviationRecorder recorder(scenario.HorizonSteps(), bounds.frame,
+                                          bounds.plan_classes);
         const TrainingEpisode episode = RunTrainingEpisode(scenario, bank, o, &recorder);
         return EncodeJobOutput(episode, recorder);
       },
@@ -234,23 +256,30 @@ double ChooseNominalWeight(const trees::SampleSet& fit, const std::vector<int>& 
 
 }  // namespace
 
-void RequireEnoughCalibration(const sim::Scenario& scenario, const TrainingOptions& options) {
+std::optional<CalibrationShortfall> FindCalibrationShortfall(const sim::Scenario& scenario,
+                                                             const TrainingOptions& options) {
   const int episodes = options.calibration_episodes > 0 ? options.calibration_episodes
                                                         : scenario.training.calibration_episodes;
-  auto require = [&](double alpha, const std::string& key, const std::string& what) {
+  auto shortfall = [&](double alpha, const std::string& key,
+                       const std::string& what) -> std::optional<CalibrationShortfall> {
     const long needed = reach::MinimumCalibrationSize(alpha);
-    if (episodes >= needed) return;
-    throw InputError("command line", 0, key,
-                     what + " at level " + FormatDouble(alpha) + " need at least " +
-                         std::to_string(needed) + " calibration episodes per failure label, got " +
-                         std::to_string(episodes) +
-                         " (raise --calibration-episodes or training.calibration_episodes)");
+    if (episodes >= needed) return std::nullopt;
+    return CalibrationShortfall{
+        false, key,
+        what + " at level " + FormatDouble(alpha) + " need at least " + std::to_string(needed) +
+            " calibration episodes per failure label, got " + std::to_string(episodes) +
+            " (more calibration episodes, or a larger miscoverage)"};
   };
-  require(scenario.recovery.plausible_alpha, "--calibration-episodes",
-          "plausible sets (recovery.plausible_alpha)");
+  if (auto s = shortfall(scenario.recovery.plausible_alpha, "calibration_episodes",
+                         "plausible sets (recovery.plausible_alpha)")) {
+    return s;
+  }
   if (options.bounds.estimator != reach::Estimator::kMax) {
-    require(options.bounds.alpha, "--alpha",
-            std::string(reach::ToString(options.bounds.estimator)) + " deviation tubes");
+    if (auto s = shortfall(
+            options.bounds.alpha, "bounds.alpha",
+            std::string(reach::ToString(options.bounds.estimator)) + " deviation tubes")) {
+      return s;
+    }
   }
   if (options.bounds.estimator == reach::Estimator::kJointConformal) {
     // Only plans followed over the whole horizon calibrate the joint tubes.
@@ -258,13 +287,14 @@ void RequireEnoughCalibration(const sim::Scenario& scenario, const TrainingOptio
     for (const auto& [key, range] :
          {std::pair{"training.dwell", t.dwell}, std::pair{"training.stop_dwell", t.stop_dwell}}) {
       if (range[1] > scenario.horizon) continue;
-      throw InputError(scenario.file, 0, key,
-                       "joint-conformal tubes are calibrated on plans followed over the whole "
-                       "horizon (" +
-                           FormatDouble(scenario.horizon) + " s); segments of at most " +
-                           FormatDouble(range[1]) + " s never are");
+      return CalibrationShortfall{true, key,
+                                  "joint-conformal tubes are calibrated on plans followed over "
+                                  "the whole horizon (" +
+                                      FormatDouble(scenario.horizon) + " s); segments of at most " +
+                                      FormatDouble(range[1]) + " s never are"};
     }
   }
+  return std::nullopt;
 }
 
 bool TrainingOptions::IsValid(std::string* why) const {
@@ -304,16 +334,21 @@ TrainingResult Train(const sim::Scenario& scenario, const TrainingOptions& optio
   const int labels = static_cast<int>(result.labels.size());
 
   const std::vector<Job> jobs = MakeJobs(fit, cal, labels);
-  std::vector<JobOutput> outputs =
-      RunJobs(scenario, jobs, result.labels, options, TrainingRunId(scenario, options, fit, cal));
+  reach::BoundsOptions bounds = options.bounds;
+  if (bounds.plan_classes.empty() && !scenario.training.plan_class_edges.empty()) {
+    bounds.plan_classes.edges = scenario.training.plan_class_edges;
+    bounds.plan_classes.steps = scenario.SafetyHorizonSteps();
+  }
+  std::vector<JobOutput> outputs = RunJobs(scenario, jobs, result.labels, options, bounds,
+                                           TrainingRunId(scenario, options, bounds, fit, cal));
 
   // Merge in job order.
   for (auto* set : {&result.samples, &result.calibration}) {
     set->controller_names = result.controllers;
     set->label_names = result.labels;
   }
-  reach::DeviationRecorder fit_rec(scenario.HorizonSteps(), options.bounds.frame);
-  reach::DeviationRecorder cal_rec(scenario.HorizonSteps(), options.bounds.frame);
+  reach::DeviationRecorder fit_rec(scenario.HorizonSteps(), bounds.frame, bounds.plan_classes);
+  reach::DeviationRecorder cal_rec(scenario.HorizonSteps(), bounds.frame, bounds.plan_classes);
   std::vector<int> fit_episode;  // per fit sample
   for (std::size_t i = 0; i < jobs.size(); ++i) {
     const bool is_cal = jobs[i].calibration;
@@ -325,7 +360,7 @@ TrainingResult Train(const sim::Scenario& scenario, const TrainingOptions& optio
       AddWindow(w, is_cal ? &result.calibration : &result.samples);
       if (!is_cal) fit_episode.push_back(w.episode);
     }
-    (is_cal ? cal_rec : fit_rec).MergeScores(outputs[i].scores);
+    (is_cal ? cal_rec : fit_rec).MergeRecorded(outputs[i].scores, outputs[i].class_scores);
     result.episodes_collided += e.collided;
   }
   result.episodes_run = static_cast<int>(jobs.size());
@@ -372,7 +407,7 @@ TrainingResult Train(const sim::Scenario& scenario, const TrainingOptions& optio
       labels, perturbation, boundary, sim::DeriveSeed(options.seed, 0xCA11B));
 
   for (int e = 0; e < 3; ++e) {
-    reach::BoundsOptions b = options.bounds;
+    reach::BoundsOptions b = bounds;
     b.estimator = static_cast<reach::Estimator>(e);
     result.bounds_by_estimator[e] = reach::DeviationBounds::Estimate(fit_rec, cal_rec, b);
   }

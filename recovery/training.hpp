@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -72,10 +73,17 @@ inline constexpr double kNominalWeights[] = {1, 1.5, 2, 3, 5, 8, 13};
 
 // A conformal level a needs n >= (1 - a) / a scores per cell, else its quantile is +inf (a label
 // always plausible, an infinite tube). A cell (controller, label) gets at most one score per
-// calibration episode of its label, so fewer episodes per label can never reach the level: throws
-// InputError (naming --calibration-episodes or --alpha, and how many are needed). Train() itself
-// accepts any count (small test models) and reports the cells below the level in the manifest.
-void RequireEnoughCalibration(const sim::Scenario& scenario, const TrainingOptions& options);
+// calibration episode of its label, so fewer episodes per label can never reach the level; and
+// joint tubes need segments that outlast the horizon. Train() itself accepts any count (small
+// test models) and reports the cells below the level in the manifest; the commands refuse a run
+// with a shortfall before any episode, each naming its own flag or keyword.
+struct CalibrationShortfall {
+  bool in_scenario = false;  // the scenario's key (else a TrainingOptions field) is at fault
+  std::string key;           // "calibration_episodes", "bounds.alpha", or a scenario key
+  std::string why;
+};
+std::optional<CalibrationShortfall> FindCalibrationShortfall(const sim::Scenario& scenario,
+                                                             const TrainingOptions& options);
 
 TrainingResult Train(const sim::Scenario& scenario, const TrainingOptions& options);
 

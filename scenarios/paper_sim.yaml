@@ -86,5 +86,10 @@ recovery: {gamma: 0.75, eta_star: 0.25, p_meet_given_good: 0.8, p_meet_given_bad
 # that every controller-failure pair has plans realised over the whole horizon to calibrate its
 # joint tube on, also under f1, f2 and f4, where most controllers collide early; 300
 # calibration episodes per label leave every pair the stop and c1 need with >= 19 of them
-# (benchmarks/RESULTS.md, issue 9).
-training: {episodes: 20, calibration_episodes: 300, start_jitter_xy: 0.1, start_jitter_theta: 0.05, dwell: [5.5, 9.0], stop_dwell: [5.5, 7.0], stop_probability: 0.1, focus: 0.5}
+# (benchmarks/RESULTS.md, issue 9). The tubes are also calibrated per plan class, by the plan's
+# path length over the 2.5 s safety horizon (mean planned speed 0.4, 0.6, 0.8, 1.0 m/s at the
+# edges): a plan from rest or through a bend at 0.5 m/s deviates far less than one at 1.2 m/s,
+# and one tube for both would be as wide as the fast plans make it (the room at the first bend
+# is 0.4 m). Stops are a fifth of the segments, so that plans from rest are seen under every
+# failure, not only before the onset.
+training: {episodes: 20, calibration_episodes: 300, start_jitter_xy: 0.1, start_jitter_theta: 0.05, dwell: [5.5, 9.0], stop_dwell: [5.5, 7.0], stop_probability: 0.2, focus: 0.5, plan_class_edges: [1.0, 1.5, 2.0, 2.5]}

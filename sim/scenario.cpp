@@ -298,6 +298,12 @@ int Scenario::HorizonSteps() const {
   return static_cast<int>(std::lround(horizon / dt));
 }
 
+int Scenario::SafetyHorizonSteps() const {
+  return recovery.safety_horizon > 0
+             ? std::max(1, static_cast<int>(std::lround(recovery.safety_horizon / dt)))
+             : HorizonSteps();
+}
+
 const FailureSpec* Scenario::FindFailure(const std::string& name) const {
   for (const auto& f : failures) {
     if (f.name == name) return &f;
@@ -616,9 +622,10 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& file) {
   s.training.stop_dwell = {1.0, s.horizon + 1.0};
   if (root["training"]) {
     const YAML::Node n = root["training"];
-    r.ExpectMap(n, "training",
-                {"episodes", "calibration_episodes", "start_jitter_xy", "start_jitter_theta",
-                 "duration", "dwell", "stop_probability", "stop_dwell", "onset", "focus"});
+    r.ExpectMap(
+        n, "training",
+        {"episodes", "calibration_episodes", "start_jitter_xy", "start_jitter_theta", "duration",
+         "dwell", "stop_probability", "stop_dwell", "onset", "focus", "plan_class_edges"});
     auto& t = s.training;
     if (n["episodes"]) t.episodes = r.Integer(n["episodes"], "training.episodes", 1, 1000000);
     if (n["calibration_episodes"]) {
@@ -651,6 +658,21 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& file) {
       t.stop_probability = r.InRange(n["stop_probability"], "training.stop_probability", 0.0, 1.0);
     }
     if (n["focus"]) t.focus = r.InRange(n["focus"], "training.focus", 0.0, 1.0);
+    if (n["plan_class_edges"]) {
+      const YAML::Node e = n["plan_class_edges"];
+      if (!e.IsSequence() || e.size() < 1 || e.size() > 8) {
+        r.Fail(e, "training.plan_class_edges", "expected a list of 1 to 8 reaches [m]");
+      }
+      t.plan_class_edges = r.Vector(e, "training.plan_class_edges", e.size());
+      for (std::size_t i = 0; i < t.plan_class_edges.size(); ++i) {
+        const double v = t.plan_class_edges[i];
+        if (!(v > 0) || (i > 0 && !(v > t.plan_class_edges[i - 1]))) {
+          r.Fail(e, "training.plan_class_edges",
+                 "expected strictly increasing reaches > 0, got " + FormatDouble(v) +
+                     " at position " + std::to_string(i));
+        }
+      }
+    }
   }
   return s;
 }

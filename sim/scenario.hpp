@@ -96,6 +96,9 @@ struct TrainingSpec {
   double focus = 0.0;
   std::array<double, 2> stop_dwell{1.0, 3.0};
   std::array<double, 2> onset{0.0, 20.0};  // the failure's onset is U[onset] seconds
+  // Plan classes of the deviation tubes (reach::PlanClasses): edges [m] on a plan's reach over
+  // the recovery's safety horizon; empty: one tube per pair over all plans.
+  std::vector<double> plan_class_edges;
 };
 
 struct Scenario {
@@ -133,6 +136,9 @@ struct Scenario {
   TrainingSpec training;
 
   int HorizonSteps() const;
+  // The steps the recovery loop checks a plan over: recovery.safety_horizon / dt (at least 1), or
+  // the whole horizon when it is 0.
+  int SafetyHorizonSteps() const;
   // nullptr if absent. "nominal" yields the nominal model.
   const FailureSpec* FindFailure(const std::string& name) const;
   const ControllerSpec* FindController(const std::string& name) const;

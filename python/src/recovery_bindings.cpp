@@ -11,6 +11,7 @@
 #include "arrays.hpp"
 #include "bindings.hpp"
 #include "common/atomic_file.hpp"
+#include "common/input_error.hpp"
 #include "recovery/recovery_loop.hpp"
 #include "recovery/run_io.hpp"
 #include "sim/controller_factory.hpp"
@@ -190,7 +191,11 @@ std::shared_ptr<ModelHandle> TrainModel(ScenarioPtr s, int episodes, int calibra
   o.tree.max_depth = max_depth;
   o.tree.min_samples_leaf = min_samples_leaf;
   // As `dtmr train`: a calibration split that can never reach the stated levels is refused.
-  recovery::RequireEnoughCalibration(s->scenario, o);
+  if (const auto c = recovery::FindCalibrationShortfall(s->scenario, o)) {
+    if (c->in_scenario) throw dtmr::InputError(s->scenario.file, 0, c->key, c->why);
+    throw py::value_error((c->key == "bounds.alpha" ? "alpha: " : "calibration_episodes: ") +
+                          c->why);
+  }
   ProgressRelay relay(progress);
   recovery::TrainingOptions run = o;
   run.progress = relay.Function();

@@ -151,6 +151,10 @@ def test_train_options_and_progress(tiny):
         dtmr.train(tiny, episodes=1, calibration_episodes=-1)
     with pytest.raises(ValueError, match="episodes"):
         dtmr.train(tiny, episodes=-1)
+    # A calibration split that cannot reach the tubes' level names the keyword, not a CLI flag.
+    with pytest.raises(ValueError, match=r"^alpha: joint-conformal deviation tubes at level 0.05 "
+                       r"need at least 19 calibration episodes"):
+        dtmr.train(tiny, **small)
 
     def fail(done, total):
         calls.append((done, total))

@@ -4,8 +4,11 @@
 #include <cmath>
 #include <memory>
 #include <numeric>
+#include <random>
 
 #include <gtest/gtest.h>
+
+#include "mpc/nlp_solver.hpp"
 
 namespace dtmr::mpc {
 namespace {
@@ -111,6 +114,87 @@ TEST_F(MpcControllerTest, SqpAndIpoptAgreeWithAndWithoutActiveObstacles) {
       ExpectWithinBounds(b);
     }
   }
+}
+
+// The structured solver against Ipopt on many problems: a noisy closed loop through the map (the
+// plant has a 10% steering loss the model lacks), driven by the SQP with its production options.
+// Each period's problem (the controller's half-planes and initial state) is solved from the same
+// initial point (the previous plan's inputs, shifted) by the SQP with the Riccati KKT system and
+// with SuiteSparse LDL (production options: the same iterates up to rounding), and at tight
+// tolerances by the Riccati SQP and Ipopt: the same optimum, to the SQP's tolerance. (Its KKT
+// test scales with 1 + the largest multiplier, which is at least the slacks' l1 weight, 1000: at
+// 1e-9 the SQP's objective is within ~1e-6 of Ipopt's (relative to 1 + |f|) in this loop, at the
+// production 1e-6 within ~1e-2, in the low-cost periods at the end of the path.)
+TEST_F(MpcControllerTest, StructuredSqpReachesIpoptsOptimumOnManyProblems) {
+  FailureTransform loss{FailureTransform::Type::kSteeringLoss};
+  loss.fraction = 0.1;
+  const FailureModel plant = FailureModel::Compose({loss});
+  auto driver = Make(MpcBackend::kSqp, {}, MpcOptions{});
+  const TrackingProblem& problem = driver->problem();
+  SqpOptions riccati, ldl, tight;
+  ldl.kkt = SqpOptions::Kkt::kSparseLdl;
+  tight.max_iterations = 100;
+  tight.tolerance = 1e-9;
+  IpoptOptions ipopt_tight;
+  ipopt_tight.tolerance = 1e-10;
+  const auto sqp = internal::MakeSqpSolver(problem, riccati);
+  const auto sqp_ldl = internal::MakeSqpSolver(problem, ldl);
+  const auto sqp_tight = internal::MakeSqpSolver(problem, tight);
+  const auto ipopt = internal::MakeIpoptSolver(problem, ipopt_tight);
+  auto converged = [&](internal::NlpSolver& solver, internal::NlpSolution* s) {
+    return solver.Solve(problem, s).status == internal::NlpStatus::kConverged;
+  };
+  auto input_difference = [&](const internal::NlpSolution& a, const internal::NlpSolution& b) {
+    double d = 0;
+    for (int k = 0; k < problem.horizon_steps(); ++k) {
+      const int ui = TrackingProblem::InputIndex(k);
+      d = std::max(d, (a.z.segment<2>(ui) - b.z.segment<2>(ui)).cwiseAbs().maxCoeff());
+    }
+    return d;
+  };
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, 0.01);
+  State x(0.0, 0.0, 0.0);
+  std::vector<Input> start(problem.horizon_steps(), Input(0.5, 0.0));
+  const int periods = 130;
+  int compared = 0, active = 0;
+  double kkt_systems = 0, tight_input = 0, tight_objective = 0, loose_objective = 0;
+  for (int step = 0; step < periods; ++step) {
+    const Plan plan = driver->Solve(x, 0.1 * step);
+    ASSERT_TRUE(IsUsable(plan.status)) << step;
+    internal::NlpSolution from;
+    from.Resize(problem);
+    problem.FillFromInputs(start, from.z.data());
+    internal::NlpSolution a = from, b = from, t = from, c = from;
+    if (converged(*sqp, &a) && converged(*sqp_ldl, &b)) {
+      kkt_systems = std::max(kkt_systems, (a.z - b.z).cwiseAbs().maxCoeff());
+    }
+    if (converged(*sqp_tight, &t) && converged(*ipopt, &c)) {
+      ++compared;
+      active += t.lambda_in.size() > 0 && t.lambda_in.maxCoeff() > 1e-3;
+      const double fc = problem.Objective(c.z.data());
+      tight_input = std::max(tight_input, input_difference(t, c));
+      auto objective_difference = [&](const internal::NlpSolution& s) {
+        return std::abs(problem.Objective(s.z.data()) - fc) / (1 + std::abs(fc));
+      };
+      tight_objective = std::max(tight_objective, objective_difference(t));
+      loose_objective = std::max(loose_objective, objective_difference(a));
+    }
+    // Next period: the plant moves; the plan, shifted, is the next start.
+    x = plant.Integrate(x, plan.inputs.front(), 0.1, 10) + State(noise(rng), noise(rng), 0.0);
+    for (std::size_t k = 0; k + 1 < start.size(); ++k) start[k] = plan.inputs[k + 1];
+    start.back() = plan.inputs.back();
+  }
+  std::printf(
+      "%d of %d periods compared (%d with an active row): Riccati vs LDL %.1e; tight SQP vs "
+      "Ipopt: input %.1e, objective %.1e; production SQP objective %.1e\n",
+      compared, periods, active, kkt_systems, tight_input, tight_objective, loose_objective);
+  EXPECT_GE(compared, periods * 9 / 10);
+  EXPECT_GE(active, periods / 4);
+  EXPECT_LT(kkt_systems, 1e-6);
+  EXPECT_LT(tight_input, 1e-3);
+  EXPECT_LT(tight_objective, 1e-5);
+  EXPECT_LT(loose_objective, 1e-2);
 }
 
 TEST_F(MpcControllerTest, PlanStatesAreTheModelRolloutOfTheInputs) {

@@ -70,6 +70,26 @@ TEST(DiscreteStepTest, DerivativesMatchFiniteDifferences) {
   }
 }
 
+// The Lagrangian's curvature from one stage, in one product, equals the weighted sum of the three
+// component Hessians (which the finite-difference test above checks).
+TEST(DiscreteStepTest, WeightedHessianIsTheSumOfTheComponents) {
+  const FailureModel m = AllFailures();
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> th(-3.0, 3.0), v(0.0, 1.5), w(-1.0, 1.0), l(-50, 50);
+  for (int trial = 0; trial < 200; ++trial) {
+    const State x(0.1, 0.2, th(rng));
+    const Input u(v(rng), trial % 7 == 0 ? 1e-9 : w(rng));
+    const double weights[3] = {l(rng), l(rng), l(rng)};
+    const DiscreteStep d = EvaluateDiscreteStep(m, x, u, 0.1, true);
+    const Eigen::Matrix3d sum =
+        weights[0] * d.hessian[0] + weights[1] * d.hessian[1] + weights[2] * d.hessian[2];
+    const Eigen::Matrix3d one = WeightedStepHessian(m, x, u, 0.1, weights);
+    EXPECT_LT((one - sum).cwiseAbs().maxCoeff(), 1e-12 * (1 + sum.cwiseAbs().maxCoeff()));
+    EXPECT_LT((one - one.transpose()).cwiseAbs().maxCoeff(),
+              1e-13 * (1 + sum.cwiseAbs().maxCoeff()));
+  }
+}
+
 class ProblemTest : public ::testing::Test {
  protected:
   ProblemTest() : problem_(8, 0.1, Limits(), AllFailures(), Options(), 2) {

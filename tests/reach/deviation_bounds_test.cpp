@@ -4,6 +4,8 @@
 
 #include <cmath>
 
+#include <nlohmann/json.hpp>
+
 #include "common/input_error.hpp"
 #include "reach/rational.hpp"
 
@@ -341,6 +343,159 @@ TEST(DeviationBounds, ReservoirDrawsEachFullPlanOfAnEpisodeAlike) {
     EXPECT_GT(k, 1000 - 155);
     EXPECT_LT(k, 1000 + 155);
   }
+}
+
+// --- Plan classes (Mondrian tubes by a plan's reach) ---
+
+TEST(PlanClasses, ClassIsTheNumberOfEdgesAtOrBelowTheReach) {
+  PlanClasses c;
+  c.edges = {1.0, 2.0};
+  c.steps = 2;
+  EXPECT_TRUE(c.IsValid(nullptr));
+  EXPECT_EQ(c.size(), 3);
+  // Path length over steps 0..2 only: the far step 3 does not count.
+  EXPECT_EQ(c.Of({{0, 0}, {0.5, 0}, {0.5, 0.25}, {9, 9}}), 0);  // 0.75
+  EXPECT_EQ(c.Of({{0, 0}, {0.5, 0}, {1.0, 0}}), 1);             // exactly at an edge: upper class
+  EXPECT_EQ(c.Of({{0, 0}, {0.6, 0.8}, {0, 0}}), 2);             // there and back: 2, not 0
+  EXPECT_EQ(c.Of({{1, 1}, {1, -0.5}}), 1);                      // 1.5
+  EXPECT_EQ(c.Of({{0, 0}}), 0);
+  std::string why;
+  c.edges = {2.0, 1.0};
+  EXPECT_FALSE(c.IsValid(&why));
+  EXPECT_NE(why.find("strictly increasing"), std::string::npos);
+  c.edges = {1.0};
+  c.steps = 0;
+  EXPECT_FALSE(c.IsValid(&why));
+}
+
+// Slow plans (0.4 m over 4 steps) deviate by 0.01 m per step, fast ones by 0.2 m; one
+// episode holds both.
+void AddSlowAndFast(DeviationRecorder* rec, std::mt19937_64* rng, bool with_slow) {
+  std::uniform_real_distribution<double> u(0.5, 1.0);
+  rec->BeginEpisode((*rng)());
+  for (int kind = with_slow ? 0 : 1; kind < 2; ++kind) {
+    const double speed = kind == 0 ? 0.1 : 1.0, drift = (kind == 0 ? 0.01 : 0.2) * u(*rng);
+    std::vector<Point2> plan, truth;
+    for (int j = 0; j <= rec->horizon_steps(); ++j) {
+      plan.push_back({speed * j, 0});
+      truth.push_back({speed * j, drift * j});
+    }
+    rec->AddPlan("c", "f", plan, truth);
+  }
+  rec->EndEpisode();
+}
+
+// Joint-conformal options with plan classes at `edges` over `steps` steps.
+BoundsOptions JointWithClasses(std::vector<double> edges, int steps, double alpha = 0.1) {
+  BoundsOptions o;
+  o.estimator = Estimator::kJointConformal;
+  o.alpha = alpha;
+  o.plan_classes.edges = std::move(edges);
+  o.plan_classes.steps = steps;
+  return o;
+}
+
+TEST(PlanClasses, EachClassHasItsOwnTubeAndAClassWithoutDataFallsBack) {
+  const BoundsOptions o = JointWithClasses({1.0, 3.0}, 4);
+  const PlanClasses& classes = o.plan_classes;
+  std::mt19937_64 rng(5);
+  DeviationRecorder fit(6, TubeFrame::kAxes, classes), cal(6, TubeFrame::kAxes, classes);
+  for (int e = 0; e < 20; ++e) AddSlowAndFast(&fit, &rng, true);
+  for (int e = 0; e < 30; ++e) AddSlowAndFast(&cal, &rng, e % 2 == 0);  // 15 slow: too few
+  const auto b = DeviationBounds::Estimate(fit, cal, o);
+  ASSERT_EQ(b.class_pairs().size(), 2u);  // classes 0 and 2 were seen
+  const PairBounds* all = b.Find("c", "f");
+  ASSERT_TRUE(all && all->Bounded());
+  const std::vector<Point2> slow{{0, 0},   {0.1, 0}, {0.2, 0}, {0.3, 0},
+                                 {0.4, 0}, {0.5, 0}, {0.6, 0}};
+  const std::vector<Point2> fast{{0, 0}, {1, 0}, {2, 0}, {3, 0}, {4, 0}, {5, 0}, {6, 0}};
+  // Class 0 has 15 calibration episodes: enough at 0.1 (9 needed), not at 0.05 (19 needed).
+  EXPECT_EQ(b.FindForPlan("c", "f", fast)->plan_class, 2);
+  const PairBounds* slow_tube = b.FindForPlan("c", "f", slow);
+  ASSERT_EQ(slow_tube->plan_class, 0);
+  EXPECT_LT(slow_tube->sigma_y[6], all->sigma_y[6] / 5);  // the slow tube is far narrower
+  const auto strict = b.AtLevel(0.05);
+  EXPECT_EQ(strict.FindForPlan("c", "f", slow), strict.Find("c", "f"));  // 15 < 19: fallback
+  EXPECT_EQ(strict.FindForPlan("c", "f", fast)->plan_class, 2);          // 30 >= 19
+  // A class never seen (path length in [1, 3) over 4 steps) has no tube of its own.
+  const std::vector<Point2> mid{{0, 0}, {0.5, 0}, {1, 0}, {1.5, 0}, {2, 0}, {2.5, 0}, {3, 0}};
+  EXPECT_EQ(b.FindForPlan("c", "f", mid), all);
+  // Round trip, exactly; dtmr-check's pairs are the ones over all plans.
+  const auto back = DeviationBounds::FromJson(b.ToJson(), "b.json");
+  EXPECT_EQ(back.ToJson(), b.ToJson());
+  EXPECT_EQ(back.plan_classes(), classes);
+  ASSERT_EQ(back.class_pairs().size(), 2u);
+  EXPECT_EQ(back.FindForPlan("c", "f", slow)->sigma_y, slow_tube->sigma_y);
+}
+
+TEST(PlanClasses, ClassedBoundsJsonIsStrict) {
+  const BoundsOptions o = JointWithClasses({1.0}, 3);
+  const PlanClasses& classes = o.plan_classes;
+  std::mt19937_64 rng(9);
+  DeviationRecorder fit(4, TubeFrame::kAxes, classes), cal(4, TubeFrame::kAxes, classes);
+  for (int e = 0; e < 10; ++e) AddSlowAndFast(&fit, &rng, true);
+  for (int e = 0; e < 10; ++e) AddSlowAndFast(&cal, &rng, true);
+  const nlohmann::json good =
+      nlohmann::json::parse(DeviationBounds::Estimate(fit, cal, o).ToJson());
+  auto rejects = [&](nlohmann::json j, const std::string& key) {
+    try {
+      DeviationBounds::FromJson(j.dump(), "b.json");
+      ADD_FAILURE() << "accepted a bad " << key;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+    }
+  };
+  auto j = good;
+  j.erase("plan_class_pairs");
+  rejects(j, "plan_class_pairs");
+  j = good;
+  j["pairs"][0]["plan_class"] = 0;
+  rejects(j, "pairs[0].plan_class");
+  j = good;
+  j["plan_class_pairs"][0]["plan_class"] = 7;
+  rejects(j, "plan_class_pairs[0].plan_class");
+  j = good;
+  j["plan_class_pairs"][1] = j["plan_class_pairs"][0];
+  rejects(j, "plan_class_pairs[1]");
+  j = good;
+  j["plan_classes"]["edges"] = nlohmann::json::array();
+  rejects(j, "plan_classes.edges");
+  j = good;
+  j["plan_classes"]["steps"] = 5;
+  rejects(j, "plan_classes.steps");
+  // Recorders with other classes do not merge.
+  DeviationRecorder plain(4);
+  EXPECT_THROW(plain.Merge(fit), std::exception);
+}
+
+// The per-class guarantee: over many repetitions, a fresh slow plan leaves its class tube at
+// most alpha of the time although the class's plans deviate far less than the pair's.
+TEST(PlanClasses, ClassTubesCoverAFreshPlanOfTheirClassAtTheLevel) {
+  const BoundsOptions o = JointWithClasses({1.0}, 4);
+  const PlanClasses& classes = o.plan_classes;
+  std::mt19937_64 rng(77);
+  const int repetitions = 1500;
+  int covered = 0;
+  for (int r = 0; r < repetitions; ++r) {
+    DeviationRecorder fit(6, TubeFrame::kAxes, classes), cal(6, TubeFrame::kAxes, classes);
+    for (int e = 0; e < 5; ++e) AddSlowAndFast(&fit, &rng, true);
+    for (int e = 0; e < 9; ++e) AddSlowAndFast(&cal, &rng, true);
+    const auto b = DeviationBounds::Estimate(fit, cal, o);
+    DeviationRecorder fresh(6, TubeFrame::kAxes, classes);
+    AddSlowAndFast(&fresh, &rng, true);
+    const auto& drawn = fresh.class_scores()[0].begin()->second.drawn_plan[0];
+    std::vector<Point2> slow;
+    for (int j = 0; j <= 6; ++j) slow.push_back({0.1 * j, 0});
+    const PairBounds* t = b.FindForPlan("c", "f", slow);
+    ASSERT_EQ(t->plan_class, 0);
+    bool inside = true;
+    for (std::size_t j = 0; j < drawn.size(); ++j) {
+      inside = inside && drawn[j][0] <= t->sigma_x[j] && drawn[j][1] <= t->sigma_y[j];
+    }
+    covered += inside;
+  }
+  EXPECT_GE(covered, BinomialLowerQuantile(repetitions, 0.9, 1e-6))
+      << "class coverage " << double(covered) / repetitions;
 }
 
 TEST(Rational, ExactTextOfDoubles) {

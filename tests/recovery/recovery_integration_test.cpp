@@ -127,6 +127,44 @@ TEST_F(RecoveryLoopTest, DecisionsKeepTheDwellTheRuleAndOnlyConvergedPlans) {
   EXPECT_EQ(runs, 12);
 }
 
+// The fail-safe is checked to its end: a stop is safe only if it comes to rest within its plan,
+// and a driving plan only if the stop from its step 1 does. With a_max 0.3 m/s^2 the corridor's
+// 2 s horizon holds braking from at most 0.6 m/s, below the 0.8 m/s reference: the loop never
+// applies more than that (the turn rate has its own, faster ramp), and says why it refused.
+TEST_F(RecoveryLoopTest, EveryAppliedPlanKeepsAStopThatComesToRestWithinTheHorizon) {
+  std::string text = ReadFileToString(kScenario);
+  const auto at = text.find("a_max: 1.5");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, 10, "a_max: 0.3");
+  const sim::Scenario slow = sim::ParseScenario(text, "slow-braking corridor");
+  const double reachable = slow.robot.a_max * slow.dt * slow.HorizonSteps();  // 0.6 m/s
+  for (const bool backup : {true, false}) {
+    RecoveryOptions o;
+    o.require_backup = backup;
+    RecoveryLoop loop(slow, *model_, o);
+    sim::EpisodeOptions eo;
+    eo.failure = "nominal";
+    eo.seed = 3;
+    const auto r = sim::RunEpisode(slow, loop, eo);
+    double fastest = 0;
+    int refused = 0;
+    for (std::size_t k = 0; k < r.steps.size(); ++k) {
+      const DecisionRecord& d = loop.decisions()[k];
+      for (const auto& u : d.unsafe) {
+        refused += u.find("outlasts") != std::string::npos;
+      }
+      if (d.rule == SelectionRule::kNoSafeAction) continue;
+      fastest = std::max(fastest, r.steps[k].input[0]);
+    }
+    if (backup) {
+      EXPECT_LE(fastest, reachable + 1e-9);
+      EXPECT_GT(refused, 0);
+    } else {
+      EXPECT_GT(fastest, reachable + 0.05);  // without the backup the loop outruns its stop
+    }
+  }
+}
+
 TEST_F(RecoveryLoopTest, DtOnlyDeploysTheDetectionsController) {
   RecoveryOptions o;
   o.mode = Mode::kDtOnly;
@@ -398,9 +436,8 @@ TEST(AuditCommand, FlagsADeliberatelyShrunkTube) {
   const fs::path out = fs::temp_directory_path() / ("dtmr_audit_" + std::to_string(::getpid()));
   fs::remove_all(out);
   const std::string common = "audit --scenario " + kScenario + " --episodes 12 --threads 2";
-  EXPECT_EQ(Dtmr(common + " --model " + kModel.string() + " --replay --out " +
-                 (out / "a").string()),
-            0);
+  EXPECT_EQ(
+      Dtmr(common + " --model " + kModel.string() + " --replay --out " + (out / "a").string()), 0);
   const std::string md = ReadFileToString(out / "a" / "audit.md");
   EXPECT_NE(md.find("## Deviation tubes"), std::string::npos);
   EXPECT_NE(md.find("| joint-conformal | 0.05 |"), std::string::npos);

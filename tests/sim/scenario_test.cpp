@@ -144,6 +144,18 @@ TEST(ScenarioTest, TrainingFocusIsAProbability) {
             "bad.yaml:16: key 'training.focus': must be in [0, 1], got 1.5");
 }
 
+TEST(ScenarioTest, PlanClassEdgesAreIncreasingLengths) {
+  const std::string base = kBase + "training: {episodes: 2, plan_class_edges: [1.0, 2.5]}\n";
+  EXPECT_EQ(ParseScenario(base, "ok.yaml").training.plan_class_edges,
+            (std::vector<double>{1.0, 2.5}));
+  EXPECT_TRUE(ParseScenario(kBase, "ok.yaml").training.plan_class_edges.empty());
+  EXPECT_EQ(ErrorOf(Replace(base, "[1.0, 2.5]", "[2.5, 1.0]")),
+            "bad.yaml:16: key 'training.plan_class_edges': expected strictly increasing reaches > "
+            "0, got 1 at position 1");
+  EXPECT_EQ(ErrorOf(Replace(base, "[1.0, 2.5]", "[]")),
+            "bad.yaml:16: key 'training.plan_class_edges': expected a list of 1 to 8 reaches [m]");
+}
+
 TEST(ScenarioTest, YamlSyntaxError) {
   EXPECT_EQ(ErrorOf(Replace(kBase, "goal: [8, 0]", "goal: [8, 0")).substr(0, 36),
             "bad.yaml:7: YAML syntax error: end o");
