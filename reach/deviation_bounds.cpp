@@ -323,6 +323,23 @@ void DeviationRecorder::Merge(const DeviationRecorder& other) {
   }
 }
 
+void DeviationRecorder::MergeRecorded(const std::map<Key, Scores>& scores,
+                                      const std::vector<std::map<Key, Scores>>& class_scores) {
+  DTMR_THROW_UNLESS(!in_episode_, "merge inside an episode");
+  DTMR_THROW_UNLESS(class_scores.size() == class_scores_.size(),
+                    "scores of " << class_scores.size() << " plan classes; the recorder has "
+                                 << class_scores_.size());
+  for (const auto& [key, o] : scores) {
+    DTMR_THROW_UNLESS(o.max.size() == static_cast<std::size_t>(horizon_steps_) + 1 &&
+                          o.samples.size() == o.max.size(),
+                      "scores of " << key.first << "/" << key.second << " have " << o.max.size()
+                                   << " steps; the horizon has " << horizon_steps_ + 1);
+  }
+  MergeScores(scores, &scores_);
+  for (std::size_t k = 0; k < class_scores_.size(); ++k)
+    MergeScores(class_scores[k], &class_scores_[k]);
+}
+
 void DeviationRecorder::MergeScores(const std::map<Key, Scores>& from,
                                     std::map<Key, Scores>* into) {
   for (const auto& [key, o] : from) {

@@ -149,6 +149,10 @@ class DeviationRecorder {
   const std::map<Key, Scores>& scores() const { return scores_; }
   // Per plan class (empty without classes): [class][pair].
   const std::vector<std::map<Key, Scores>>& class_scores() const { return class_scores_; }
+  // Appends another recorder's scores() and class_scores() (same horizon, frame and classes), in
+  // order, as Merge does: for scores sent from another process (common/job_runner.hpp).
+  void MergeRecorded(const std::map<Key, Scores>& scores,
+                     const std::vector<std::map<Key, Scores>>& class_scores);
 
  private:
   struct Open {  // the episode being recorded, per pair
