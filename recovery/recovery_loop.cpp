@@ -109,7 +109,7 @@ RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
     DTMR_THROW_UNLESS(model.LabelCode(f) >= 0, "the model has no failure '" << f << "'");
   }
   // Exact free space and, per failure the model knows, the chord margin of its motion bounds.
-  exact_.reset(new ExactState{reach::FreeSpace(scenario.map), {}});
+  exact_.reset(new ExactState{reach::FreeSpace(scenario.map), {}, {}});
   for (const auto& label : model.tree().label_names()) {
     const mpc::FailureModel m = scenario.ModelOf(label);
     exact_->footprints.emplace(

@@ -157,7 +157,10 @@ std::string TrainingRunId(const sim::Scenario& scenario, const TrainingOptions& 
                    " calibration " + std::to_string(calibration) + " seed " +
                    std::to_string(options.seed) + " frame " + reach::ToString(bounds.frame) +
                    " plan classes " + std::to_string(bounds.plan_classes.steps);
-  for (double e : bounds.plan_classes.edges) id += " " + FormatDouble(e);
+  for (double e : bounds.plan_classes.edges) {
+    id += ' ';  // (" " + FormatDouble(e) trips GCC 12's -Wrestrict false positive)
+    id += FormatDouble(e);
+  }
   return id;
 }
 
