@@ -270,6 +270,11 @@ void RecoveryLoop::CheckBackup(int c, const std::vector<geometry::Point2>& predi
     margin = std::max(margin, std::nextafter(std::hypot(b->sigma_x[1], b->sigma_y[1]),
                                              std::numeric_limits<double>::infinity()));
   }
+  if (!(margin < 100)) {  // a tube this wide decides nothing (and bounds the cache key)
+    out->verdict = reach::Verdict::kUnknown;
+    out->why = "backup stop: the tube at step 1 is wider than 100 m";
+    return;
+  }
   const mpc::Plan backup = bank_.StopPlanFrom(out->plan.states[1], out->plan.inputs[0]);
   const int steps = StopCheckSteps(backup, safety_steps_);
   if (steps < 0) {

@@ -151,10 +151,6 @@ def test_train_options_and_progress(tiny):
         dtmr.train(tiny, episodes=1, calibration_episodes=-1)
     with pytest.raises(ValueError, match="episodes"):
         dtmr.train(tiny, episodes=-1)
-    # A calibration split that cannot reach the tubes' level names the keyword, not a CLI flag.
-    with pytest.raises(ValueError, match=r"^alpha: joint-conformal deviation tubes at level 0.05 "
-                       r"need at least 19 calibration episodes"):
-        dtmr.train(tiny, **small)
 
     def fail(done, total):
         calls.append((done, total))
@@ -172,10 +168,12 @@ def test_train_options_and_progress(tiny):
     # As `dtmr train`: calibration too small for a stated level is refused before any episode
     # (the joint-conformal tubes' default alpha 0.05 needs 19 episodes per label, the
     # scenario's plausible_alpha 0.5 one).
-    with pytest.raises(dtmr.InputError, match="alpha") as info:
+    # The error names the keyword at fault (alpha, calibration_episodes), not a CLI flag.
+    with pytest.raises(ValueError, match=r"^alpha: joint-conformal deviation tubes at level 0.05 "
+                       r"need at least 19 calibration episodes"):
         dtmr.train(tiny, **small)
-    assert info.value.key == "--alpha" and "19" in info.value.reason
-    with pytest.raises(dtmr.InputError, match="plausible_alpha"):
+    with pytest.raises(ValueError, match=r"^calibration_episodes: plausible sets "
+                       r"\(recovery.plausible_alpha\)"):
         dtmr.train(dtmr.Scenario.parse(TINY.read_text().replace("plausible_alpha: 0.5",
                                                                 "plausible_alpha: 0.05")),
                    bounds="max", **small)
