@@ -10,11 +10,13 @@
 
 #include <atomic>
 #include <bit>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "common/atomic_file.hpp"
@@ -123,9 +125,20 @@ TEST(JobRunnerTest, AFailedJobIsNamedAndTheFinishedOnesAreRecordedForAResumedRun
   o.record.run_id = "run A";
   o.describe = [](std::size_t i) { return "job number " + std::to_string(i); };
   std::atomic<int> calls{0};
+  std::atomic<bool> failing_job_started{false};
   auto failing = [&](std::size_t i) {
     ++calls;
-    if (i == 30) throw InputError("some.yaml", 3, "key", "bad value");
+    if (i == 30) {
+      failing_job_started = true;
+      throw InputError("some.yaml", 3, "key", "bad value");
+    }
+    // The jobs after the failing one are slow once it has started, so that the other thread
+    // cannot drain the list while the exception unwinds (a sanitizer build unwinds slowly): the
+    // property asserted is that no job is handed out after the failure is stored.
+    if (i > 30) {
+      while (!failing_job_started) std::this_thread::yield();
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
     return Job(i);
   };
   try {
