@@ -20,6 +20,7 @@ namespace fs = std::filesystem;
 
 struct AuditArgs {
   std::string scenario, model, out, policy = "full", uncertainty = "knn";
+  std::string safety_check = "horizon";
   bool replay = false, resume = false;
   recovery::AuditOptions options;
 };
@@ -30,6 +31,7 @@ int RunAuditCommand(AuditArgs a) {
   const recovery::PolicyKind policy = RunPolicyOf(a.policy, a.uncertainty);
   a.options.mode = recovery::ModeOf(policy);
   a.options.uncertainty = recovery::UncertaintyOf(policy);
+  a.options.safety_check = ParseSafetyCheckFlag(a.safety_check);
   std::string why;
   if (!a.options.IsValid(&why)) throw InputError("command line", 0, "audit options", why);
   const sim::Scenario scenario = sim::LoadScenario(a.scenario);
@@ -96,9 +98,7 @@ void AddAuditCommand(CLI::App& app, Context& context) {
                    "Miscoverage of the plausible sets, in (0, 1) (default: the scenario's)")
       ->check(NumberIn(0, 1, true, true));
   audit->add_option("--out", a->out, "Output directory")->required();
-  audit->add_flag("--backup", a->options.require_backup,
-                  "Also require of each driving plan that the stop from its next step comes to "
-                  "rest safely (RecoveryOptions::require_backup; experimental)");
+  AddSafetyCheckOption(audit, &a->safety_check);
   audit->add_flag("--replay", a->replay,
                   "Also write every episode that did not reach the goal (trajectory, plans, "
                   "decisions) under OUT/replays/");

@@ -154,6 +154,33 @@ CLI::Validator UncertaintyName() {
   return OneOf(names);
 }
 
+CLI::Validator SafetyCheckName() {
+  std::vector<std::string> names;
+  for (recovery::SafetyCheck c : recovery::kAllSafetyChecks) names.push_back(ToString(c));
+  return OneOf(names);
+}
+
+recovery::SafetyCheck ParseSafetyCheckFlag(const std::string& name) {
+  const auto c = recovery::ParseSafetyCheck(name);
+  if (!c) {  // SafetyCheckName() refuses it while parsing
+    throw InputError(
+        "command line", 0, "--safety-check",
+        "must be one of horizon, horizon-and-backup, backup, horizon-or-backup, got '" + name +
+            "'");
+  }
+  return *c;
+}
+
+void AddSafetyCheckOption(CLI::App* command, std::string* name) {
+  command
+      ->add_option("--safety-check", *name,
+                   "What makes a driving plan safe: horizon (its reachable set over the safety "
+                   "horizon), backup (its next step, and the stop from there to rest), "
+                   "horizon-and-backup (both), horizon-or-backup (either); docs/recovery.md")
+      ->capture_default_str()
+      ->check(SafetyCheckName());
+}
+
 recovery::PolicyKind RunPolicyOf(const std::string& policy, const std::string& uncertainty) {
   if (policy == "full") {
     const auto u = recovery::ParseUncertainty(uncertainty);

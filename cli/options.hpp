@@ -31,6 +31,12 @@ CLI::Validator OneOf(std::vector<std::string> names);
 CLI::Validator PolicyName(bool allow_full, bool allow_none = true);
 // knn, boundary.
 CLI::Validator UncertaintyName();
+// horizon, horizon-and-backup, backup, horizon-or-backup (recovery::SafetyCheck).
+CLI::Validator SafetyCheckName();
+// The safety check named by --safety-check; InputError naming the flag for anything else.
+recovery::SafetyCheck ParseSafetyCheckFlag(const std::string& name);
+// `--safety-check NAME` on `command`, stored as text in `name` (parsed by ParseSafetyCheckFlag).
+void AddSafetyCheckOption(CLI::App* command, std::string* name);
 // The policy named by `run --policy NAME [--uncertainty knn|boundary]`.
 recovery::PolicyKind RunPolicyOf(const std::string& policy, const std::string& uncertainty);
 

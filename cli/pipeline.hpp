@@ -28,7 +28,8 @@ struct RunSpec {
   bool trust_detection = false;
   std::vector<std::string> add_failures;
   double plausible_alpha = 0;  // 0: the scenario's recovery.plausible_alpha
-  bool plans = false;          // also write plans.csv
+  recovery::SafetyCheck safety_check = recovery::SafetyCheck::kHorizon;
+  bool plans = false;  // also write plans.csv
 };
 
 // Checks a RunSpec against the scenario and the model (the failure, the onset, the operator's

@@ -84,6 +84,7 @@ RunOutcome RunPolicy(const sim::Scenario& scenario, const recovery::Model* model
   ro.trust_detection = spec.trust_detection;
   ro.add_failures = spec.add_failures;
   ro.plausible_alpha = spec.plausible_alpha;
+  ro.safety_check = spec.safety_check;
   out.loop = std::make_unique<recovery::RecoveryLoop>(scenario, *model, ro);
   out.episode = sim::RunEpisode(scenario, *out.loop, o);
   return out;
@@ -145,6 +146,7 @@ int RunTrain(const TrainArgs& a) {
 struct RunArgs {
   std::string scenario, model, out;
   std::string policy, uncertainty = "knn";  // as given; spec.policy is parsed from them
+  std::string safety_check = "horizon";     // as given; spec.safety_check is parsed from it
   RunSpec spec;
 };
 
@@ -257,6 +259,7 @@ struct CampaignArgs {
   bool resume = false;
   std::uint64_t seed = 1000;
   std::vector<std::string> failures, policies{"none", "dt-only", "full-knn", "full-boundary"};
+  std::string safety_check = "horizon";
 };
 
 std::string Fmt(const std::optional<Interval>& i, int digits) {
@@ -304,7 +307,7 @@ std::string CampaignRunId(const sim::Scenario& scenario, const CampaignArgs& a,
   for (const auto& f : failures) id += " " + f;
   id += " policies";
   for (const auto p : policies) id += std::string(" ") + recovery::ToString(p);
-  return id;
+  return id + " safety check " + a.safety_check;
 }
 
 }  // namespace
@@ -314,6 +317,7 @@ int RunCampaign(const CampaignArgs& a) {
     throw InputError("command line", 0, "--seeds", "must be >= 1, got " + std::to_string(a.seeds));
   }
   CheckOutputDirectory(a.out);
+  const recovery::SafetyCheck safety_check = ParseSafetyCheckFlag(a.safety_check);
   std::vector<recovery::PolicyKind> policies;
   for (const auto& p : a.policies) {
     const auto parsed = recovery::ParsePolicy(p);
@@ -356,6 +360,7 @@ int RunCampaign(const CampaignArgs& a) {
         spec.failure = cells[i].failure;
         spec.policy = cells[i].policy;
         spec.seed = sim::DeriveSeed(a.seed, cells[i].seed_index);  // same seeds for every policy
+        spec.safety_check = safety_check;
         return EncodeCampaignEpisode(RunPolicy(scenario, model.get(), spec, nullptr).episode);
       },
       jobs);
@@ -372,8 +377,9 @@ int RunCampaign(const CampaignArgs& a) {
          "fail_safe_lo,fail_safe_hi\n";
   md << "# Campaign: " << scenario.name << "\n\n"
      << a.seeds << " seeds per failure and policy (the same "
-     << "seeds for every policy), failure onset " << scenario.failure_onset
-     << " s. Rates and means with 95% intervals (Wilson for rates, normal approximation for "
+     << "seeds for every policy), failure onset " << scenario.failure_onset << " s, safety check "
+     << a.safety_check
+     << ". Rates and means with 95% intervals (Wilson for rates, normal approximation for "
         "means).\n\n"
      << "| failure | policy | collision rate | goal-reached rate | time to goal [s] | mean "
         "tracking error [m] | fail-safe stops |\n"
@@ -488,10 +494,12 @@ void AddRecoveryCommands(CLI::App& app, Context& context) {
                   "Miscoverage of the plausible sets, in (0, 1) (default: the scenario's "
                   "recovery.plausible_alpha)")
       ->check(NumberIn(0, 1, true, true));
+  AddSafetyCheckOption(run, &r->safety_check);
   run->add_flag("--plans", r->spec.plans, "Also write plans.csv: every period's plan x_p(0..N)");
   run->add_option("--out", r->out, "Run directory")->required();
   run->callback([r, &context] {
     r->spec.policy = RunPolicyOf(r->policy, r->uncertainty);
+    r->spec.safety_check = ParseSafetyCheckFlag(r->safety_check);
     if (r->spec.policy != recovery::PolicyKind::kNone && r->model.empty()) {
       throw InputError("command line", 0, "--model",
                        "required for --policy " + r->policy + " (see `dtmr run --help`)");
@@ -523,6 +531,7 @@ void AddRecoveryCommands(CLI::App& app, Context& context) {
       ->check(PolicyName(false));
   campaign->add_option("--threads", c->threads, "Worker threads (default: all cores)")
       ->check(IntegerIn(0, kMaxThreads));
+  AddSafetyCheckOption(campaign, &c->safety_check);
   campaign->add_option("--out", c->out, "Output directory")->required();
   AddResumeFlag(campaign, &c->resume);
   campaign->callback([c, &context] { context.exit_code = RunCampaign(*c); });

@@ -300,7 +300,7 @@ std::string AuditRunId(const sim::Scenario& scenario, const AuditOptions& option
                    std::to_string(options.episodes) + " seed " + std::to_string(options.seed) +
                    " mode " + std::to_string(static_cast<int>(options.mode)) + " uncertainty " +
                    std::to_string(static_cast<int>(options.uncertainty)) + " alpha " +
-                   FormatDouble(alpha) + " backup " + (options.require_backup ? "1" : "0") +
+                   FormatDouble(alpha) + " safety check " + ToString(options.safety_check) +
                    " tubes";
   for (const auto& [name, bounds] : options.tubes) id += " " + name;
   return id + (options.replay_dir.empty() ? "" : " replays " + options.replay_dir);
@@ -358,7 +358,7 @@ AuditReport RunAudit(const sim::Scenario& scenario, const Model& model,
         ro.mode = options.mode;
         ro.uncertainty = options.uncertainty;
         ro.plausible_alpha = a;
-        ro.require_backup = options.require_backup;
+        ro.safety_check = options.safety_check;
         RecoveryLoop loop(scenario, model, ro);
         const sim::EpisodeResult r = sim::RunEpisode(scenario, loop, eo);
         EpisodeAudit out;
@@ -496,8 +496,8 @@ std::string AuditMarkdown(const sim::Scenario& scenario, const AuditReport& r,
      << r.episodes << " fresh episodes (failure labels in turn, onset uniform in ["
      << FormatDouble(scenario.training.onset[0]) << ", " << FormatDouble(scenario.training.onset[1])
      << "] s, seeds never used in training or calibration), policy "
-     << ToString(PolicyOf(options.mode, options.uncertainty))
-     << ". Rates with Wilson 95% intervals.\n\n"
+     << ToString(PolicyOf(options.mode, options.uncertainty)) << ", safety check "
+     << ToString(options.safety_check) << ". Rates with Wilson 95% intervals.\n\n"
      << "Outcomes: " << r.collided << " collided, " << r.reached_goal << " reached the goal, "
      << r.stuck << " ended stuck (stopped for the last " << kStuckSeconds << " s).\n\n";
   md << "## Deviation tubes\n\nShare of deployed plans that leave their tube at some step while "

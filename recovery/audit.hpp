@@ -35,8 +35,8 @@ struct AuditOptions {
   int threads = 0;
   Mode mode = Mode::kFull;
   Uncertainty uncertainty = Uncertainty::kKnn;
-  double plausible_alpha = 0;   // 0: the scenario's
-  bool require_backup = false;  // RecoveryOptions::require_backup
+  double plausible_alpha = 0;                        // 0: the scenario's
+  SafetyCheck safety_check = SafetyCheck::kHorizon;  // RecoveryOptions::safety_check
   // The tubes audited, by estimator name ("max", "conformal", "joint-conformal"); the loop itself
   // decides with the model's bounds.json.
   std::map<std::string, reach::DeviationBounds> tubes;

@@ -308,12 +308,31 @@ RecoveryLoop::Candidate RecoveryLoop::Evaluate(int c, const mpc::State& observed
     return out;
   }
   const std::vector<geometry::Point2> prediction = Positions(out.plan);
-  std::tie(out.verdict, out.why) =
-      CheckPlan(bank_.name(c), prediction, plausible, exact_->footprints, steps);
-  // A driving plan is deployed for one period only if the stop from where it leads stays safe.
-  if (!stop && out.verdict == reach::Verdict::kSafe && options_.require_backup) {
-    CheckBackup(c, prediction, plausible, &out);
+  if (stop) {
+    std::tie(out.verdict, out.why) =
+        CheckPlan(bank_.name(c), prediction, plausible, exact_->footprints, steps);
+    return out;
   }
+  const SafetyCheck check = options_.safety_check;
+  if (check != SafetyCheck::kBackup) {
+    std::tie(out.verdict, out.why) =
+        CheckPlan(bank_.name(c), prediction, plausible, exact_->footprints, steps);
+    const bool safe = out.verdict == reach::Verdict::kSafe;
+    if (check == SafetyCheck::kHorizon || (safe && check == SafetyCheck::kHorizonOrBackup) ||
+        (!safe && check == SafetyCheck::kHorizonAndBackup)) {
+      return out;
+    }
+    if (check == SafetyCheck::kHorizonAndBackup) {
+      CheckBackup(c, prediction, plausible, &out);
+      return out;
+    }
+  }
+  // Its first period, and the stop from where that leads: the stop answers for the rest.
+  const std::string horizon_why = out.why;
+  std::tie(out.verdict, out.why) =
+      CheckPlan(bank_.name(c), prediction, plausible, exact_->footprints, 1);
+  if (out.verdict == reach::Verdict::kSafe) CheckBackup(c, prediction, plausible, &out);
+  if (!out.safe() && !horizon_why.empty()) out.why = horizon_why + "; " + out.why;
   return out;
 }
 

@@ -10,7 +10,8 @@
 //     chosen, as long as it stays safe: every choice is followed by one clean evidence window.
 //  3. Candidates (controllers tuned for a plausible failure, any with confidence >= gamma, and the
 //     deployed one) solve their MPCs; a candidate is safe iff its plan is deployable (the solver
-//     converged) and its exact reachable set is in free space for every plausible failure.
+//     converged) and its exact reachable set is in free space for every plausible failure, over
+//     the safety horizon or, by RecoveryOptions::safety_check, up to its backup stop.
 //  4. Selection by the paper's rule (recovery/selection.hpp). With no safe candidate, the stop
 //     (mpc::BrakeController), if its own reachable set under every plausible failure is safe;
 //     else any other library controller that is (the fallback); else nothing is safe: the stop
@@ -46,13 +47,11 @@ struct RecoveryOptions {
   bool trust_detection = false;           // operator: the plausible set is the detection alone
   std::vector<std::string> add_failures;  // operator: always plausible
   double plausible_alpha = 0;             // miscoverage of the plausible sets; 0: the scenario's
-  // A driving plan is safe only if, besides its own tube, the stop from its step 1 (grown by its
-  // tube there) is safe until the robot is at rest: whatever the next period finds, a checked
-  // stop remains. Off (default): the plan's own tube over the safety horizon (the paper's check).
-  // Not the default because the stop is no safe state under a drift failure: on the corridor
-  // under wind it made the loop stop where the wind then pushed it into the wall (measured in
-  // benchmarks/RESULTS.md); a backup that holds against a plausible drift is the missing piece.
-  bool require_backup = false;
+  // What makes a driving plan safe (recovery/policy.hpp). The backup checks are not the default
+  // because the stop is no safe state under a drift failure: on the corridor under wind the
+  // horizon+backup check made the loop stop where the wind then pushed it into the wall
+  // (benchmarks/RESULTS.md); a backup that holds against a plausible drift is the missing piece.
+  SafetyCheck safety_check = SafetyCheck::kHorizon;
   bool keep_decisions = true;  // keep every record in decisions()
   std::function<void(const struct DecisionRecord&)> on_decision;  // called once per period
   // Whether the options are valid (plausible_alpha 0 or in (0, 1)); if not and `why` is given,

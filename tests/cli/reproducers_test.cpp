@@ -142,6 +142,9 @@ TEST(Issue12NumbersTest, TubeCalibrationAndAuditFlagsHaveRanges) {
   ExpectUsage(audit + " --policy none", {"--policy", "dt-only, full, full-knn, full-boundary"});
   ExpectUsage(audit + " --uncertainty knm", {"--uncertainty", "knn, boundary"});
   ExpectUsage(audit + " --plausible-alpha 1", {"--plausible-alpha", "(0, 1)"});
+  ExpectUsage(audit + " --safety-check stop",
+              {"--safety-check", "horizon, horizon-and-backup, backup, horizon-or-backup"});
+  ExpectUsage(run + " --safety-check horizon+backup", {"--safety-check", "'horizon+backup'"});
   ExpectUsage(audit, {"/nonexistent: model directory not found"});
   EXPECT_TRUE(fs::is_empty(out.path()));
   // The output directory before the model (and before any episode).

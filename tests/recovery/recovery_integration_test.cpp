@@ -128,9 +128,11 @@ TEST_F(RecoveryLoopTest, DecisionsKeepTheDwellTheRuleAndOnlyConvergedPlans) {
 }
 
 // The fail-safe is checked to its end: a stop is safe only if it comes to rest within its plan,
-// and a driving plan only if the stop from its step 1 does. With a_max 0.3 m/s^2 the corridor's
-// 2 s horizon holds braking from at most 0.6 m/s, below the 0.8 m/s reference: the loop never
-// applies more than that (the turn rate has its own, faster ramp), and says why it refused.
+// and under the backup checks a driving plan only if the stop from its step 1 does. With a_max
+// 0.3 m/s^2 the corridor's 2 s horizon holds braking from at most 0.6 m/s, below the 0.8 m/s
+// reference: under the backup checks the loop never applies more than that (the turn rate has
+// its own, faster ramp), says why it refused, and still reaches the goal; the horizon check alone
+// outruns its stop.
 TEST_F(RecoveryLoopTest, EveryAppliedPlanKeepsAStopThatComesToRestWithinTheHorizon) {
   std::string text = ReadFileToString(kScenario);
   const auto at = text.find("a_max: 1.5");
@@ -138,9 +140,10 @@ TEST_F(RecoveryLoopTest, EveryAppliedPlanKeepsAStopThatComesToRestWithinTheHoriz
   text.replace(at, 10, "a_max: 0.3");
   const sim::Scenario slow = sim::ParseScenario(text, "slow-braking corridor");
   const double reachable = slow.robot.a_max * slow.dt * slow.HorizonSteps();  // 0.6 m/s
-  for (const bool backup : {true, false}) {
+  for (const SafetyCheck check : kAllSafetyChecks) {
+    SCOPED_TRACE(ToString(check));
     RecoveryOptions o;
-    o.require_backup = backup;
+    o.safety_check = check;
     RecoveryLoop loop(slow, *model_, o);
     sim::EpisodeOptions eo;
     eo.failure = "nominal";
@@ -156,11 +159,21 @@ TEST_F(RecoveryLoopTest, EveryAppliedPlanKeepsAStopThatComesToRestWithinTheHoriz
       if (d.rule == SelectionRule::kNoSafeAction) continue;
       fastest = std::max(fastest, r.steps[k].input[0]);
     }
-    if (backup) {
-      EXPECT_LE(fastest, reachable + 1e-9);
-      EXPECT_GT(refused, 0);
-    } else {
-      EXPECT_GT(fastest, reachable + 0.05);  // without the backup the loop outruns its stop
+    EXPECT_FALSE(r.collided);
+    switch (check) {
+      case SafetyCheck::kHorizon:
+        EXPECT_GT(fastest, reachable + 0.05);  // without the backup the loop outruns its stop
+        break;
+      case SafetyCheck::kHorizonAndBackup:
+      case SafetyCheck::kBackup:
+        EXPECT_LE(fastest, reachable + 1e-9);
+        EXPECT_GT(refused, 0);
+        // Past the bend at x = 7 and on to within 1.3 m of the goal at 0.6 m/s by the time limit.
+        EXPECT_GT(r.steps.back().state[0], 10.5);
+        break;
+      case SafetyCheck::kHorizonOrBackup:  // either argument: the horizon's speed is allowed
+        EXPECT_TRUE(r.reached_goal);
+        break;
     }
   }
 }
