@@ -129,3 +129,16 @@ def ticks_during(call):
         ticks += 1
     worker.join()
     return ticks, took[0]
+
+
+def ticks_during_long(make_call, at_least, max_doublings=6):
+    """ticks_during(make_call(scale)) for scale 1, 2, 4, ... until the call lasts at_least seconds
+    (a fast machine finishes a fixed workload too soon to tell); returns (ticks, seconds) of the
+    last try."""
+    scale = 1
+    for _ in range(max_doublings + 1):
+        ticks, seconds = ticks_during(make_call(scale))
+        if seconds >= at_least:
+            break
+        scale *= 2
+    return ticks, seconds

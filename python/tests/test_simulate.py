@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import dtmr
-from conftest import SOURCE_DIR, TINY, read_csv, run_cli, ticks_during
+from conftest import SOURCE_DIR, TINY, read_csv, run_cli, ticks_during_long
 
 
 @pytest.fixture(scope="module")
@@ -100,10 +100,15 @@ def test_plant_matches_the_runner(tiny, episode_and_cli):
 
 def test_simulate_releases_the_gil():
     # While one thread simulates, another keeps running Python. One long call: the ellipse
-    # patrol for 300 s instead of 75 s (about 13 laps, 3000 periods).
+    # patrol for 300 s instead of 75 s (about 13 laps, 3000 periods), longer on a fast machine.
     text = (SOURCE_DIR / "scenarios" / "jackal_ellipse.yaml").read_text()
     assert "duration: 75.0" in text
-    patrol = dtmr.Scenario.parse(text.replace("duration: 75.0", "duration: 300.0"), "patrol.yaml")
-    ticks, seconds = ticks_during(lambda: dtmr.simulate(patrol, seed=1))
+
+    def patrol(scale):
+        longer = text.replace("duration: 75.0", f"duration: {300.0 * scale}")
+        scenario = dtmr.Scenario.parse(longer, "patrol.yaml")
+        return lambda: dtmr.simulate(scenario, seed=1)
+
+    ticks, seconds = ticks_during_long(patrol, 0.3)
     assert seconds > 0.3, "the call is too short to tell"
     assert ticks >= 10, f"{ticks} ticks during a {seconds:.2f} s call"

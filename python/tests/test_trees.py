@@ -5,7 +5,7 @@ import pytest
 
 import dtmr
 from dtmr.trees import DecisionTree
-from conftest import run_cli, ticks_during
+from conftest import run_cli, ticks_during_long
 from reference import brute_label_distances, point_distance
 
 PI = np.pi
@@ -261,7 +261,12 @@ def test_batch_queries_release_the_gil(fitted):
     tree, _ = fitted
     x, _, c = dataset(200_000, 3)
     tree.label_distances(x[:10], controller=c[:10])    # builds the box partition
-    ticks, seconds = ticks_during(lambda: tree.label_distances(x, controller=c))
+
+    def batch(scale):  # more rows on a fast machine
+        xs, cs = np.tile(x, (scale, 1)), np.tile(c, scale)
+        return lambda: tree.label_distances(xs, controller=cs)
+
+    ticks, seconds = ticks_during_long(batch, 0.1)
     # Were the GIL held, this thread could not wake at all during the call (a tick or two around).
     assert seconds > 0.1, "the call is too short to tell"
     assert ticks >= 5, f"{ticks} ticks during a {seconds:.2f} s call"
