@@ -76,7 +76,8 @@ void MpcController::SetUpStages(const State& observed, double t) {
   // Headings unwrapped into a continuous sequence starting next to the observed heading.
   double theta = observed[2], prev_raw = 0.0;
   for (int k = 0; k <= n; ++k) {
-    ReferenceSample r = reference_.At(t + k * problem_.dt());
+    ReferenceSample r = reference_.At(options_.hold ? t : t + k * problem_.dt());
+    if (options_.hold) r.v = r.omega = 0.0;
     theta = k == 0 ? observed[2] + WrapAngle(r.theta - observed[2])
                    : theta + WrapAngle(r.theta - prev_raw);
     prev_raw = r.theta;

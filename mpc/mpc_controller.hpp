@@ -27,6 +27,11 @@ struct MpcOptions {
   IpoptOptions ipopt;
   // A converged plan whose rolled-out trajectory needs a slack above this is kInfeasibleSoft.
   double slack_tolerance = 1e-3;  // [m]
+  // A hold manoeuvre: every stage tracks the reference point of time t with zero feed-forward
+  // speed and turn rate, so the robot brakes to that point and stays there, working against a
+  // drift its model knows (a wind controller holding against the wind). A fail-safe where a stop
+  // is none (docs/recovery.md).
+  bool hold = false;
   bool IsValid(std::string* why) const;
 };
 

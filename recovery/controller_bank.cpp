@@ -8,12 +8,19 @@
 namespace dtmr::recovery {
 
 ControllerBank::ControllerBank(const sim::Scenario& scenario)
-    : limits_(scenario.robot), dt_(scenario.dt), horizon_steps_(scenario.HorizonSteps()) {
+    : limits_(scenario.robot),
+      dt_(scenario.dt),
+      horizon_steps_(scenario.HorizonSteps()),
+      reference_speed_(scenario.reference.speed()) {
   names_ = sim::LibraryControllerNames(scenario);
   for (const auto& n : names_) controllers_.push_back(sim::MakeController(scenario, n));
   stop_ = Find(sim::kStopController);
   DTMR_THROW_UNLESS(stop_ == size() - 1, "the stop must be the library's last controller");
+  num_controllers_ = static_cast<int>(scenario.controllers.size());
+  for (int h = num_controllers_; h < stop_; ++h)
+    backup_holds_.push_back(sim::MakeController(scenario, names_[h]));
   last_solved_.assign(controllers_.size(), -2);
+  hold_anchor_.assign(controllers_.size(), 0.0);
 }
 
 int ControllerBank::Find(const std::string& name) const {
@@ -27,11 +34,16 @@ mpc::Plan ControllerBank::Solve(int c, int period, const mpc::State& observed,
                                 double reference_time) {
   DTMR_THROW_UNLESS(c >= 0 && c < size(), "controller index " << c << " out of range");
   mpc::Controller& controller = *controllers_[c];
-  if (last_solved_[c] != period - 1) {
+  const bool starts = last_solved_[c] != period - 1;
+  if (starts) {
     controller.Reset();
     controller.NotifyApplied(last_applied_);
   }
   last_solved_[c] = period;
+  if (c >= num_controllers_ && c < stop_) {
+    if (starts) hold_anchor_[c] = HoldAnchor(reference_time, last_applied_[0]);
+    reference_time = hold_anchor_[c];
+  }
   return controller.Solve(observed, reference_time);
 }
 
@@ -46,6 +58,20 @@ mpc::Plan ControllerBank::StopPlanFrom(const mpc::State& start, const mpc::Input
     plan.states[k + 1] = mpc::DiscreteNext(model, plan.states[k], plan.inputs[k], dt_);
   }
   return plan;
+}
+
+mpc::Plan ControllerBank::HoldPlanFrom(int h, const mpc::State& start, const mpc::Input& previous,
+                                       double reference_time) {
+  DTMR_THROW_UNLESS(h >= num_controllers_ && h < stop_, "controller " << h << " is no hold");
+  mpc::Controller& hold = *backup_holds_[h - num_controllers_];
+  hold.Reset();
+  hold.NotifyApplied(previous);
+  return hold.Solve(start, HoldAnchor(reference_time, previous[0]));
+}
+
+double ControllerBank::HoldAnchor(double reference_time, double speed) const {
+  if (!(limits_.a_max > 0) || !(reference_speed_ > 0)) return reference_time;
+  return reference_time + speed * speed / (2 * limits_.a_max) / reference_speed_;
 }
 
 void ControllerBank::NotifyApplied(int period, const mpc::Input& applied) {

@@ -174,8 +174,8 @@ void RecoveryLoop::UpdateEvidence(const mpc::State& observed, DecisionRecord* re
     rec->alpha_controller = bank_.name(e.controller);
     rec->eta =
         std::sqrt(e.alpha[0] * e.alpha[0] + e.alpha[1] * e.alpha[1] + e.alpha[2] * e.alpha[2]);
-    // The stop is not a corrective measure: it has no confidence.
-    if (e.controller != bank_.stop()) {
+    // The fail-safes are no corrective measures: they have no confidence.
+    if (!bank_.IsFailSafe(e.controller)) {
       latest_eta_[e.controller] = rec->eta;
       if (options_.mode == Mode::kFull) {
         confidence_.Update(e.controller, rec->eta < scenario_.recovery.eta_star);
@@ -275,19 +275,35 @@ void RecoveryLoop::CheckBackup(int c, const std::vector<geometry::Point2>& predi
     out->why = "backup stop: the tube at step 1 is wider than 100 m";
     return;
   }
+  const std::map<std::string, reach::Footprint>& grown = GrownFootprints(margin);
   const mpc::Plan backup = bank_.StopPlanFrom(out->plan.states[1], out->plan.inputs[0]);
   const int steps = StopCheckSteps(backup, safety_steps_);
-  if (steps < 0) {
-    out->verdict = reach::Verdict::kUnknown;
-    out->why = "backup stop: braking after one period outlasts the horizon";
-    return;
+  reach::Verdict verdict = reach::Verdict::kUnknown;
+  std::string why = "braking after one period outlasts the horizon";
+  if (steps >= 0) {
+    std::tie(verdict, why) =
+        CheckPlan(bank_.stop_name(), Positions(backup), plausible, grown, steps);
+    if (verdict == reach::Verdict::kSafe) return;
   }
-  const auto [verdict, why] =
-      CheckPlan(bank_.stop_name(), Positions(backup), plausible, GrownFootprints(margin), steps);
-  if (verdict != reach::Verdict::kSafe) {
-    out->verdict = verdict;
-    out->why = "backup stop after one period: " + why;
+  // Where the stop is no backup (it drifts), a hold from the same place may be: checked over the
+  // safety horizon, its footprint grown the same way (for a hold, whose plan is re-solved from
+  // the real state, the growth is an approximation, docs/recovery.md).
+  if (bank_.num_controllers() < bank_.stop()) {
+    sim::ProgressTracker ahead = progress_;
+    ahead.Update({out->plan.states[1][0], out->plan.states[1][1]});
+    for (int h = bank_.num_controllers(); h < bank_.stop(); ++h) {
+      const mpc::Plan hold =
+          bank_.HoldPlanFrom(h, out->plan.states[1], out->plan.inputs[0], ahead.ReferenceTime());
+      if (!IsDeployable(hold.status) || hold.inputs.empty()) continue;
+      if (CheckPlan(bank_.name(h), Positions(hold), plausible, grown, safety_steps_).first ==
+          reach::Verdict::kSafe) {
+        return;
+      }
+    }
+    why += " (and no hold from there is safe)";
   }
+  out->verdict = verdict;
+  out->why = "backup stop after one period: " + why;
 }
 
 RecoveryLoop::Candidate RecoveryLoop::Evaluate(int c, const mpc::State& observed,
@@ -302,13 +318,14 @@ RecoveryLoop::Candidate RecoveryLoop::Evaluate(int c, const mpc::State& observed
   }
   const bool stop = c == bank_.stop();
   const int steps = stop ? StopCheckSteps(out.plan, safety_steps_) : safety_steps_;
+  // A fail-safe answers for itself: the stop until it is at rest, a hold over the safety horizon.
   if (steps < 0) {
     out.verdict = reach::Verdict::kUnknown;
     out.why = "braking outlasts the plan's horizon";
     return out;
   }
   const std::vector<geometry::Point2> prediction = Positions(out.plan);
-  if (stop) {
+  if (bank_.IsFailSafe(c)) {
     std::tie(out.verdict, out.why) =
         CheckPlan(bank_.name(c), prediction, plausible, exact_->footprints, steps);
     return out;
@@ -345,7 +362,7 @@ std::vector<int> RecoveryLoop::CandidateControllers() const {
   for (int c = 0; c < confidence_.size(); ++c) {
     if (confidence_[c] >= scenario_.recovery.gamma) out.push_back(c);
   }
-  if (deployed_ >= 0 && deployed_ != bank_.stop()) out.push_back(deployed_);
+  if (deployed_ >= 0 && !bank_.IsFailSafe(deployed_)) out.push_back(deployed_);
   std::sort(out.begin(), out.end());
   out.erase(std::unique(out.begin(), out.end()), out.end());
   return out;
@@ -366,7 +383,7 @@ int RecoveryLoop::SelectFull(const mpc::State& observed, DecisionRecord* rec, mp
     (e.safe() ? rec->safe : rec->unsafe)
         .push_back(e.safe() ? bank_.name(c) : bank_.name(c) + " " + e.why);
     rec->worst_case.push_back(c == bank_.stop() ? 0.0 : WorstCase(c, plausible));
-    rec->latest_eta.push_back(c == bank_.stop() ? std::nullopt : latest_eta_[c]);
+    rec->latest_eta.push_back(bank_.IsFailSafe(c) ? std::nullopt : latest_eta_[c]);
     return e;
   };
   // Dwell: every choice is kept until one clean evidence window has followed it, while safe.
@@ -398,16 +415,25 @@ int RecoveryLoop::SelectFull(const mpc::State& observed, DecisionRecord* rec, mp
     *plan = evaluate(sel.controller).plan;
     return sel.controller;
   }
-  // The fail-safe: the stop if it is safe, else any library controller that is.
+  // The fail-safe: of the stop and the holds that are safe, the one with the smallest worst-case
+  // tube under the plausible failures (under a drift a hold keeps closer to its plan than a
+  // stop that drifts); else any library controller that is safe.
   const Candidate& stop = evaluate(bank_.stop());
   rec->stop_verdict = stop.safe() ? "safe" : stop.why;
-  if (stop.safe()) {
+  int fail_safe = stop.safe() ? bank_.stop() : -1;
+  for (int c = bank_.num_controllers(); c < bank_.stop(); ++c) {
+    if (evaluate(c).safe() &&
+        (fail_safe < 0 || WorstCase(c, plausible) < WorstCase(fail_safe, plausible))) {
+      fail_safe = c;
+    }
+  }
+  if (fail_safe >= 0) {
     rec->rule = SelectionRule::kFailSafe;
-    *plan = stop.plan;
-    return bank_.stop();
+    *plan = evaluate(fail_safe).plan;
+    return fail_safe;
   }
   int best = -1;
-  for (int c = 0; c < bank_.stop(); ++c) {
+  for (int c = 0; c < bank_.num_controllers(); ++c) {
     if (evaluate(c).safe() && (best < 0 || WorstCase(c, plausible) < WorstCase(best, plausible))) {
       best = c;
     }
@@ -448,14 +474,14 @@ sim::Action RecoveryLoop::Act(const mpc::State& observed, double t) {
   const int chosen = options_.mode == Mode::kFull ? SelectFull(observed, &rec, &plan)
                                                   : SelectDtOnly(observed, &rec, &plan);
   if (chosen != deployed_) {
-    if (deployed_ >= 0 && (chosen == bank_.stop()) != (deployed_ == bank_.stop())) ++toggles_;
+    if (deployed_ >= 0 && bank_.IsFailSafe(chosen) != bank_.IsFailSafe(deployed_)) ++toggles_;
     deployed_since_ = period_;
     deployed_ = chosen;
   }
   sim::Action action;
   action.controller = bank_.name(chosen);
   action.input = plan.inputs.front();
-  action.fail_safe = chosen == bank_.stop();
+  action.fail_safe = bank_.IsFailSafe(chosen);
   evidence_.Push({chosen, plan.states});
   rec.chosen = action.controller;
   rec.stopped = action.fail_safe;

@@ -13,9 +13,11 @@
 //     converged) and its exact reachable set is in free space for every plausible failure, over
 //     the safety horizon or, by RecoveryOptions::safety_check, up to its backup stop.
 //  4. Selection by the paper's rule (recovery/selection.hpp). With no safe candidate, the stop
-//     (mpc::BrakeController), if its own reachable set under every plausible failure is safe;
-//     else any other library controller that is (the fallback); else nothing is safe: the stop
-//     is applied and the period is logged as kNoSafeAction.
+//     (mpc::BrakeController), if its own reachable set under every plausible failure is safe
+//     until it is at rest; else the safe hold (scenario `recovery.holds`: a controller holding a
+//     waiting reference point against a drift) with the smallest worst case; else any other
+//     library controller that is safe (the fallback); else nothing is safe: the stop is applied
+//     and the period is logged as kNoSafeAction.
 //  5. The chosen plan's first input is applied; the period is pushed to the evidence buffer.
 // Policy kDtOnly deploys the controller of the single detection: no uncertainty, no reachability,
 // no validation (the paper's magenta path).
@@ -99,14 +101,15 @@ class RecoveryLoop final : public sim::Policy {
   void NotifyApplied(const mpc::Input& applied) override;
 
   const std::vector<DecisionRecord>& decisions() const { return decisions_; }
-  // The library (the scenario's controllers, then the stop); confidences cover all but the stop.
+  // The library (the scenario's controllers, their holds, then the stop); confidences cover the
+  // scenario's controllers only.
   const std::vector<std::string>& controller_names() const { return bank_.names(); }
-  // The controllers that carry a confidence (the library without the stop), in order.
+  // The controllers that carry a confidence (the library without the fail-safes), in order.
   std::vector<std::string> confidence_names() const {
-    return {bank_.names().begin(), bank_.names().end() - 1};
+    return {bank_.names().begin(), bank_.names().begin() + bank_.num_controllers()};
   }
   const BayesianConfidence& confidence() const { return confidence_; }
-  // Stop/drive changes so far (a stop followed by a drive, or the reverse).
+  // Fail-safe/drive changes so far (the stop or a hold followed by a drive, or the reverse).
   int toggles() const { return toggles_; }
   int periods() const { return period_; }
 
@@ -123,8 +126,8 @@ class RecoveryLoop final : public sim::Policy {
       const std::string& controller, const std::vector<geometry::Point2>& prediction,
       const std::vector<std::string>& plausible,
       const std::map<std::string, reach::Footprint>& footprints, int steps) const;
-  // Turns a safe driving candidate unsafe (or unknown) when the stop from its plan's step 1,
-  // grown by its tube there, is not safe to rest.
+  // Turns a safe driving candidate unsafe (or unknown) when neither the stop from its plan's
+  // step 1, grown by its tube there, is safe to rest, nor a hold from there over the horizon.
   void CheckBackup(int c, const std::vector<geometry::Point2>& prediction,
                    const std::vector<std::string>& plausible, Candidate* out);
   const std::map<std::string, reach::Footprint>& GrownFootprints(double margin);

@@ -44,7 +44,7 @@ class ScheduledPolicy final : public sim::Policy {
     }
     a.controller = bank_.name(deployed);
     a.input = a.plan.inputs.front();
-    a.fail_safe = deployed == bank_.stop();
+    a.fail_safe = bank_.IsFailSafe(deployed);
     return a;
   }
 
@@ -58,11 +58,20 @@ class ScheduledPolicy final : public sim::Policy {
     if (spec_.focus > 0 && random_.Uniform() < spec_.focus) {
       current_ = focus_;
     } else {
-      const bool stop = random_.Uniform() < spec_.stop_probability;
-      // The controllers other than the stop (the library's last), uniformly.
-      current_ = stop ? bank_.stop() : static_cast<int>(random_.Uniform() * bank_.stop());
+      // A fail-safe segment: the stop with stop_probability, and each hold with it too (without
+      // holds the draws are those of earlier versions). Else one of the scenario's controllers,
+      // uniformly.
+      const int fail_safes = bank_.size() - bank_.num_controllers();  // holds + the stop
+      const double u = random_.Uniform();
+      int k = 0;  // the fail-safe drawn: 0 .. holds - 1 a hold, holds the stop
+      while (k < fail_safes && !(u < spec_.stop_probability * (k + 1))) ++k;
+      if (k < fail_safes) {
+        current_ = k + 1 == fail_safes ? bank_.stop() : bank_.num_controllers() + k;
+      } else {
+        current_ = static_cast<int>(random_.Uniform() * bank_.num_controllers());
+      }
     }
-    const auto& range = current_ == bank_.stop() ? spec_.stop_dwell : spec_.dwell;
+    const auto& range = bank_.IsFailSafe(current_) ? spec_.stop_dwell : spec_.dwell;
     segment_end_ = t + random_.Uniform(range[0], range[1]);
   }
 

@@ -1,7 +1,10 @@
 #include "sim/controller_factory.hpp"
 
+#include <algorithm>
+
 #include "common/class_semantics.hpp"
 #include "common/input_error.hpp"
+#include "common/throw.hpp"
 #include "mpc/brake_controller.hpp"
 #include "mpc/mpc_controller.hpp"
 #include "mpc/pure_pursuit.hpp"
@@ -47,8 +50,11 @@ class ParamReader {
 
 }  // namespace
 
-std::unique_ptr<mpc::Controller> MakeController(const Scenario& scenario,
-                                                const ControllerSpec& spec) {
+namespace {
+
+// The controller of `spec`; with `hold`, its hold manoeuvre named `name` (an MPC).
+std::unique_ptr<mpc::Controller> Make(const Scenario& scenario, const ControllerSpec& spec,
+                                      bool hold, const std::string& name) {
   const mpc::FailureModel model = scenario.ModelOf(spec.model);
   ParamReader params(scenario, spec);
   if (spec.type == ControllerType::kPurePursuit) {
@@ -65,6 +71,7 @@ std::unique_ptr<mpc::Controller> MakeController(const Scenario& scenario,
     if (!o.IsValid(&why)) {
       throw InputError(scenario.file, spec.line, "controllers." + spec.name, why);
     }
+    DTMR_THROW_UNLESS(!hold, "controller '" << spec.name << "' is no MPC: it has no hold");
     return std::make_unique<mpc::PurePursuit>(spec.name, scenario.reference, scenario.robot, model,
                                               o);
   }
@@ -101,11 +108,20 @@ std::unique_ptr<mpc::Controller> MakeController(const Scenario& scenario,
       params.Take("tolerance", &o.ipopt.tolerance);
     }
     params.Finish();
+    if (hold) {
+      // A hold is about where the robot is, not where it points: its heading is all but free (a
+      // wind hold faces into the wind; the weights must stay > 0), and it is given more
+      // iterations than the tracking (a cold start far from the waiting point turns the robot).
+      o.hold = true;
+      t.q_theta = t.q_terminal_theta = 1e-4;
+      o.sqp.max_iterations = std::max(o.sqp.max_iterations, 30);
+      o.ipopt.max_iterations = std::max(o.ipopt.max_iterations, 600);
+    }
     std::string why;
     if (!o.IsValid(&why)) {
       throw InputError(scenario.file, spec.line, "controllers." + spec.name, why);
     }
-    return std::make_unique<mpc::MpcController>(spec.name, scenario.reference, scenario.map,
+    return std::make_unique<mpc::MpcController>(name, scenario.reference, scenario.map,
                                                 scenario.robot, model, o);
   }
   throw InputError(
@@ -113,17 +129,38 @@ std::unique_ptr<mpc::Controller> MakeController(const Scenario& scenario,
       std::string("controller type '") + ToString(spec.type) + "' is not available in this build");
 }
 
+}  // namespace
+
+std::unique_ptr<mpc::Controller> MakeController(const Scenario& scenario,
+                                                const ControllerSpec& spec) {
+  return Make(scenario, spec, false, spec.name);
+}
+
 std::vector<std::string> LibraryControllerNames(const Scenario& scenario) {
   std::vector<std::string> names;
   for (const auto& c : scenario.controllers) names.push_back(c.name);
+  for (const auto& h : scenario.recovery.holds) names.push_back(HoldControllerName(h));
   names.push_back(kStopController);
   return names;
+}
+
+std::string PlanningModelName(const Scenario& scenario, const std::string& library_name) {
+  if (library_name == kStopController) return "nominal";
+  for (const auto& h : scenario.recovery.holds) {
+    if (library_name == HoldControllerName(h)) return scenario.FindController(h)->model;
+  }
+  const ControllerSpec* spec = scenario.FindController(library_name);
+  return spec ? spec->model : std::string();
 }
 
 std::unique_ptr<mpc::Controller> MakeController(const Scenario& scenario, const std::string& name) {
   if (name == kStopController) {
     return std::make_unique<mpc::BrakeController>(
         kStopController, scenario.robot, mpc::FailureModel(), scenario.HorizonSteps(), scenario.dt);
+  }
+  for (const auto& h : scenario.recovery.holds) {
+    if (name == HoldControllerName(h))
+      return Make(scenario, *scenario.FindController(h), true, name);
   }
   const ControllerSpec* spec = scenario.FindController(name);
   if (!spec) {

@@ -16,14 +16,20 @@ namespace dtmr::sim {
 // any other. No scenario controller may take this name.
 inline constexpr const char* kStopController = "stop";
 
-// The run-time controller library: the scenario's controllers in file order, then the stop.
+// The run-time controller library: the scenario's controllers in file order, then the holds of
+// `recovery.holds` (HoldControllerName), then the stop.
 std::vector<std::string> LibraryControllerNames(const Scenario& scenario);
+
+// The failure a library controller plans with, by library name: "nominal" for the stop, the
+// scenario controller's `model` otherwise (a hold's is its controller's); "" if there is none.
+std::string PlanningModelName(const Scenario& scenario, const std::string& library_name);
 
 // The controller keeps a reference to `scenario.reference`: the scenario must outlive it (the
 // overloads for a temporary scenario are deleted).
 std::unique_ptr<mpc::Controller> MakeController(const Scenario& scenario,
                                                 const ControllerSpec& spec);
-// By name (kStopController included); throws InputError listing the known controllers if absent.
+// By name (kStopController and the holds included); throws InputError listing the known
+// controllers if absent.
 std::unique_ptr<mpc::Controller> MakeController(const Scenario& scenario, const std::string& name);
 std::unique_ptr<mpc::Controller> MakeController(Scenario&&, const ControllerSpec&) = delete;
 std::unique_ptr<mpc::Controller> MakeController(Scenario&&, const std::string&) = delete;

@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <set>
@@ -311,6 +312,10 @@ const FailureSpec* Scenario::FindFailure(const std::string& name) const {
   return nullptr;
 }
 
+std::string HoldControllerName(const std::string& controller) {
+  return "hold-" + controller;
+}
+
 const ControllerSpec* Scenario::FindController(const std::string& name) const {
   for (const auto& c : controllers) {
     if (c.name == name) return &c;
@@ -581,7 +586,27 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& file) {
     r.ExpectMap(n, "recovery",
                 {"gamma", "eta_star", "p_meet_given_good", "p_meet_given_bad", "neighbors",
                  "deviation_steps", "boundary_radius", "safety_horizon", "false_alarm",
-                 "plausible_alpha", "dwell"});
+                 "plausible_alpha", "dwell", "holds"});
+    if (n["holds"]) {
+      const YAML::Node h = n["holds"];
+      if (!h.IsSequence()) r.Fail(h, "recovery.holds", "expected a list of controller names");
+      for (const auto& e : h) {
+        const std::string name = r.String(e, "recovery.holds");
+        const ControllerSpec* c = s.FindController(name);
+        if (!c || c->type != ControllerType::kMpc) {
+          r.Fail(e, "recovery.holds", "'" + name + "' is not an MPC controller of this scenario");
+        }
+        if (std::find(s.recovery.holds.begin(), s.recovery.holds.end(), name) !=
+            s.recovery.holds.end()) {
+          r.Fail(e, "recovery.holds", "'" + name + "' is listed twice");
+        }
+        if (s.FindController(HoldControllerName(name))) {
+          r.Fail(e, "recovery.holds",
+                 "a controller is already named '" + HoldControllerName(name) + "'");
+        }
+        s.recovery.holds.push_back(name);
+      }
+    }
     if (n["false_alarm"]) {
       s.recovery.false_alarm = r.InRange(n["false_alarm"], "recovery.false_alarm", 0.0, 1.0);
     }
@@ -656,6 +681,15 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& file) {
     range("onset", &t.onset, false);
     if (n["stop_probability"]) {
       t.stop_probability = r.InRange(n["stop_probability"], "training.stop_probability", 0.0, 1.0);
+    }
+    // Each hold is drawn as often as the stop (recovery/training_episode.cpp).
+    const double fail_safe = t.stop_probability * (1.0 + s.recovery.holds.size());
+    if (!s.recovery.holds.empty() && fail_safe > 1.0) {
+      r.Fail(n["stop_probability"] ? n["stop_probability"] : n, "training.stop_probability",
+             "with " + std::to_string(s.recovery.holds.size()) +
+                 " holds (each drawn as often as the stop) must be at most " +
+                 FormatDouble(1.0 / (1.0 + s.recovery.holds.size())) + ", got " +
+                 FormatDouble(t.stop_probability));
     }
     if (n["focus"]) t.focus = r.InRange(n["focus"], "training.focus", 0.0, 1.0);
     if (n["plan_class_edges"]) {

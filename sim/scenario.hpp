@@ -71,7 +71,14 @@ struct RecoverySpec {
   // A deployed controller is kept at least this long [s] unless it becomes unsafe (0: one
   // evidence window, deviation_steps periods).
   double dwell = 0.0;
+  // MPC controllers whose hold manoeuvre (HoldControllerName: the controller tracking a waiting
+  // reference point, mpc::MpcOptions::hold) joins the library as a fail-safe where the stop is
+  // none: a wind controller holds against the wind while a stopped robot drifts.
+  std::vector<std::string> holds;
 };
+
+// The library name of controller `controller`'s hold manoeuvre: "hold-" + controller.
+std::string HoldControllerName(const std::string& controller);
 
 // How the training and calibration episodes are generated (recovery/training.hpp): run-time-like
 // episodes in which the failure starts at a random onset and the robot is driven by a random
@@ -87,7 +94,8 @@ struct TrainingSpec {
   // and [1, horizon + 1]). Only plans whose controller stays deployed over the whole horizon
   // calibrate the joint-conformal tubes, so both ranges must reach beyond the horizon.
   std::array<double, 2> dwell{2.0, 6.0};
-  double stop_probability = 0.15;  // a segment is the stop with this probability
+  // A segment is the stop with this probability, and each hold (recovery.holds) with it too.
+  double stop_probability = 0.15;
   // Each episode has a focus controller (the library's controllers and the stop in turn, by the
   // episode's index in its split); a segment is the focus with this probability, else drawn as
   // above. It spreads the plans realised over the whole horizon (one per episode and pair

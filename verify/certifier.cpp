@@ -346,7 +346,7 @@ void WriteTables(const sim::Scenario& scenario, const reach::DeviationBounds& bo
 }  // namespace
 
 std::vector<std::string> CertifiedControllers(const sim::Scenario& scenario) {
-  return sim::LibraryControllerNames(scenario);  // the scenario's, then the stop
+  return sim::LibraryControllerNames(scenario);  // the scenario's, its holds, then the stop
 }
 
 std::vector<ReferenceStep> RunReference(const sim::Scenario& scenario,
@@ -559,8 +559,7 @@ std::string TrustedInputsJson(const sim::Scenario& scenario, const std::string& 
   j["failures"] = std::move(failures);
   json controllers = json::object();
   for (const auto& c : CertifiedControllers(scenario))
-    controllers[c] = {{"model", c == sim::kStopController ? std::string("nominal")
-                                                          : scenario.FindController(c)->model}};
+    controllers[c] = {{"model", sim::PlanningModelName(scenario, c)}};
   j["controllers"] = std::move(controllers);
   return j.dump(1) + "\n";
 }

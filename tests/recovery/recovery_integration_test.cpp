@@ -178,6 +178,65 @@ TEST_F(RecoveryLoopTest, EveryAppliedPlanKeepsAStopThatComesToRestWithinTheHoriz
   }
 }
 
+// The corridor with the wind controller's hold in its library (recovery.holds): the hold waits
+// at its anchor against the wind while the stop drifts; under the backup check, where the stop
+// is the only backup, the wind pushes the stopped robot into the post or the wall, and with the
+// hold as a fail-safe and a backup most of those episodes end well. A model of its own (2 s).
+TEST_F(RecoveryLoopTest, UnderWindAHoldIsTheFailSafeWhereTheStopDrifts) {
+  std::string text = ReadFileToString(kScenario);
+  const std::string key = "recovery: {eta_star: 0.2, neighbors: 5, safety_horizon: 1.5";
+  const auto at = text.find(key);
+  ASSERT_NE(at, std::string::npos);
+  text.insert(at + key.size(), ", holds: [cw]");
+  const sim::Scenario held = sim::ParseScenario(text, "corridor with a hold");
+  ASSERT_EQ(sim::LibraryControllerNames(held),
+            (std::vector<std::string>{"c0", "cw", "cs", "hold-cw", "stop"}));
+
+  // The manoeuvres alone, under the wind from t = 0.
+  for (const std::string name : {"hold-cw", "stop"}) {
+    auto c = sim::MakeController(held, name);
+    sim::FixedControllerPolicy policy(*c, held.reference, name);
+    sim::EpisodeOptions eo;
+    eo.failure = "wind";
+    eo.onset = 0;
+    eo.duration = 8;
+    const auto r = sim::RunEpisode(held, policy, eo);
+    const double moved = std::hypot(r.steps.back().state[0], r.steps.back().state[1]);
+    if (name == "stop") {
+      EXPECT_GT(moved, 1.5) << "the stopped robot drifts with the wind (0.3 m/s)";
+    } else {
+      EXPECT_LT(moved, 0.6) << "the hold stays near its anchor";
+      for (const auto& step : r.steps) EXPECT_EQ(step.status, mpc::SolveStatus::kConverged);
+    }
+  }
+
+  TrainingOptions to;
+  to.seed = 3;
+  to.threads = 2;
+  const fs::path dir =
+      fs::temp_directory_path() / ("dtmr_hold_model_" + std::to_string(::getpid()));
+  WriteModel(dir, held, to, Train(held, to));
+  const auto model = Model::Load(dir, &held);
+  fs::remove_all(dir);
+  int collided_without = 0, collided_with = 0, held_periods = 0;
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+    RecoveryOptions o;
+    o.safety_check = SafetyCheck::kBackup;
+    sim::EpisodeOptions eo;
+    eo.failure = "wind";
+    eo.seed = seed;
+    eo.onset = held.failure_onset;
+    RecoveryLoop without(*scenario_, *model_, o);
+    collided_without += sim::RunEpisode(*scenario_, without, eo).collided;
+    RecoveryLoop with(held, *model, o);
+    collided_with += sim::RunEpisode(held, with, eo).collided;
+    for (const auto& d : with.decisions()) held_periods += d.chosen == "hold-cw";
+  }
+  EXPECT_GE(collided_without, 4);
+  EXPECT_LT(collided_with, collided_without);
+  EXPECT_GT(held_periods, 0);
+}
+
 TEST_F(RecoveryLoopTest, DtOnlyDeploysTheDetectionsController) {
   RecoveryOptions o;
   o.mode = Mode::kDtOnly;

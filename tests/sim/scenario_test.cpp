@@ -156,6 +156,30 @@ TEST(ScenarioTest, PlanClassEdgesAreIncreasingLengths) {
             "bad.yaml:16: key 'training.plan_class_edges': expected a list of 1 to 8 reaches [m]");
 }
 
+TEST(ScenarioTest, HoldsNameMpcControllersOnceAndLeaveRoomForDriving) {
+  const std::string base =
+      Replace(kBase, "  c1: {type: pure_pursuit, model: f1, params: {lookahead: 0.8}}\n",
+              "  c1: {type: pure_pursuit, model: f1, params: {lookahead: 0.8}}\n"
+              "  c2: {type: mpc, model: f1, backend: sqp}\n") +
+      "recovery: {holds: [c2]}\n";
+  const Scenario s = ParseScenario(base, "ok.yaml");
+  EXPECT_EQ(s.recovery.holds, (std::vector<std::string>{"c2"}));
+  EXPECT_EQ(HoldControllerName("c2"), "hold-c2");
+  EXPECT_TRUE(ParseScenario(kBase, "ok.yaml").recovery.holds.empty());
+  EXPECT_EQ(ErrorOf(Replace(base, "[c2]", "[c1]")),
+            "bad.yaml:17: key 'recovery.holds': 'c1' is not an MPC controller of this scenario");
+  EXPECT_EQ(ErrorOf(Replace(base, "[c2]", "[c9]")),
+            "bad.yaml:17: key 'recovery.holds': 'c9' is not an MPC controller of this scenario");
+  EXPECT_EQ(ErrorOf(Replace(base, "[c2]", "[c2, c2]")),
+            "bad.yaml:17: key 'recovery.holds': 'c2' is listed twice");
+  EXPECT_EQ(ErrorOf(Replace(base, "[c2]", "c2")),
+            "bad.yaml:17: key 'recovery.holds': expected a list of controller names");
+  // The stop and each hold are drawn as often in training: 2 x 0.6 leaves no driving segment.
+  EXPECT_EQ(ErrorOf(base + "training: {stop_probability: 0.6}\n"),
+            "bad.yaml:18: key 'training.stop_probability': with 1 holds (each drawn as often as "
+            "the stop) must be at most 0.5, got 0.6");
+}
+
 TEST(ScenarioTest, YamlSyntaxError) {
   EXPECT_EQ(ErrorOf(Replace(kBase, "goal: [8, 0]", "goal: [8, 0")).substr(0, 36),
             "bad.yaml:7: YAML syntax error: end o");
