@@ -20,7 +20,7 @@ namespace fs = std::filesystem;
 
 struct AuditArgs {
   std::string scenario, model, out, policy = "full", uncertainty = "knn";
-  std::string safety_check = "horizon";
+  std::string safety_check;  // as given (empty: the scenario's)
   bool replay = false, resume = false;
   recovery::AuditOptions options;
 };

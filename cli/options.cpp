@@ -160,7 +160,8 @@ CLI::Validator SafetyCheckName() {
   return OneOf(names);
 }
 
-recovery::SafetyCheck ParseSafetyCheckFlag(const std::string& name) {
+std::optional<recovery::SafetyCheck> ParseSafetyCheckFlag(const std::string& name) {
+  if (name.empty()) return std::nullopt;
   const auto c = recovery::ParseSafetyCheck(name);
   if (!c) {  // SafetyCheckName() refuses it while parsing
     throw InputError(
@@ -175,9 +176,9 @@ void AddSafetyCheckOption(CLI::App* command, std::string* name) {
   command
       ->add_option("--safety-check", *name,
                    "What makes a driving plan safe: horizon (its reachable set over the safety "
-                   "horizon), backup (its next step, and the stop from there to rest), "
-                   "horizon-and-backup (both), horizon-or-backup (either); docs/recovery.md")
-      ->capture_default_str()
+                   "horizon), backup (its next step, and the stop or a hold from there), "
+                   "horizon-and-backup (both), horizon-or-backup (either) (default: the "
+                   "scenario's recovery.safety_check); docs/recovery.md")
       ->check(SafetyCheckName());
 }
 

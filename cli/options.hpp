@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -33,8 +34,9 @@ CLI::Validator PolicyName(bool allow_full, bool allow_none = true);
 CLI::Validator UncertaintyName();
 // horizon, horizon-and-backup, backup, horizon-or-backup (recovery::SafetyCheck).
 CLI::Validator SafetyCheckName();
-// The safety check named by --safety-check; InputError naming the flag for anything else.
-recovery::SafetyCheck ParseSafetyCheckFlag(const std::string& name);
+// The safety check named by --safety-check (empty: none given, the scenario's); InputError
+// naming the flag for anything else.
+std::optional<recovery::SafetyCheck> ParseSafetyCheckFlag(const std::string& name);
 // `--safety-check NAME` on `command`, stored as text in `name` (parsed by ParseSafetyCheckFlag).
 void AddSafetyCheckOption(CLI::App* command, std::string* name);
 // The policy named by `run --policy NAME [--uncertainty knn|boundary]`.

@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,9 +28,9 @@ struct RunSpec {
   double onset = -1;  // < 0: the scenario's failure_onset; else in [0, duration]
   bool trust_detection = false;
   std::vector<std::string> add_failures;
-  double plausible_alpha = 0;  // 0: the scenario's recovery.plausible_alpha
-  recovery::SafetyCheck safety_check = recovery::SafetyCheck::kHorizon;
-  bool plans = false;  // also write plans.csv
+  double plausible_alpha = 0;                         // 0: the scenario's recovery.plausible_alpha
+  std::optional<recovery::SafetyCheck> safety_check;  // unset: the scenario's
+  bool plans = false;                                 // also write plans.csv
 };
 
 // Checks a RunSpec against the scenario and the model (the failure, the onset, the operator's

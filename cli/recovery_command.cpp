@@ -146,7 +146,7 @@ int RunTrain(const TrainArgs& a) {
 struct RunArgs {
   std::string scenario, model, out;
   std::string policy, uncertainty = "knn";  // as given; spec.policy is parsed from them
-  std::string safety_check = "horizon";     // as given; spec.safety_check is parsed from it
+  std::string safety_check;  // as given (empty: the scenario's); spec.safety_check from it
   RunSpec spec;
 };
 
@@ -259,7 +259,7 @@ struct CampaignArgs {
   bool resume = false;
   std::uint64_t seed = 1000;
   std::vector<std::string> failures, policies{"none", "dt-only", "full-knn", "full-boundary"};
-  std::string safety_check = "horizon";
+  std::string safety_check;  // as given (empty: the scenario's)
 };
 
 std::string Fmt(const std::optional<Interval>& i, int digits) {
@@ -307,7 +307,7 @@ std::string CampaignRunId(const sim::Scenario& scenario, const CampaignArgs& a,
   for (const auto& f : failures) id += " " + f;
   id += " policies";
   for (const auto p : policies) id += std::string(" ") + recovery::ToString(p);
-  return id + " safety check " + a.safety_check;
+  return id + " safety check " + (a.safety_check.empty() ? "scenario" : a.safety_check);
 }
 
 }  // namespace
@@ -317,7 +317,7 @@ int RunCampaign(const CampaignArgs& a) {
     throw InputError("command line", 0, "--seeds", "must be >= 1, got " + std::to_string(a.seeds));
   }
   CheckOutputDirectory(a.out);
-  const recovery::SafetyCheck safety_check = ParseSafetyCheckFlag(a.safety_check);
+  const std::optional<recovery::SafetyCheck> safety_check = ParseSafetyCheckFlag(a.safety_check);
   std::vector<recovery::PolicyKind> policies;
   for (const auto& p : a.policies) {
     const auto parsed = recovery::ParsePolicy(p);
@@ -378,7 +378,7 @@ int RunCampaign(const CampaignArgs& a) {
   md << "# Campaign: " << scenario.name << "\n\n"
      << a.seeds << " seeds per failure and policy (the same "
      << "seeds for every policy), failure onset " << scenario.failure_onset << " s, safety check "
-     << a.safety_check
+     << recovery::ToString(safety_check.value_or(scenario.recovery.safety_check))
      << ". Rates and means with 95% intervals (Wilson for rates, normal approximation for "
         "means).\n\n"
      << "| failure | policy | collision rate | goal-reached rate | time to goal [s] | mean "

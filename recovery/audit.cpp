@@ -300,7 +300,8 @@ std::string AuditRunId(const sim::Scenario& scenario, const AuditOptions& option
                    std::to_string(options.episodes) + " seed " + std::to_string(options.seed) +
                    " mode " + std::to_string(static_cast<int>(options.mode)) + " uncertainty " +
                    std::to_string(static_cast<int>(options.uncertainty)) + " alpha " +
-                   FormatDouble(alpha) + " safety check " + ToString(options.safety_check) +
+                   FormatDouble(alpha) + " safety check " +
+                   ToString(options.safety_check.value_or(scenario.recovery.safety_check)) +
                    " tubes";
   for (const auto& [name, bounds] : options.tubes) id += " " + name;
   return id + (options.replay_dir.empty() ? "" : " replays " + options.replay_dir);
@@ -497,7 +498,8 @@ std::string AuditMarkdown(const sim::Scenario& scenario, const AuditReport& r,
      << FormatDouble(scenario.training.onset[0]) << ", " << FormatDouble(scenario.training.onset[1])
      << "] s, seeds never used in training or calibration), policy "
      << ToString(PolicyOf(options.mode, options.uncertainty)) << ", safety check "
-     << ToString(options.safety_check) << ". Rates with Wilson 95% intervals.\n\n"
+     << ToString(options.safety_check.value_or(scenario.recovery.safety_check))
+     << ". Rates with Wilson 95% intervals.\n\n"
      << "Outcomes: " << r.collided << " collided, " << r.reached_goal << " reached the goal, "
      << r.stuck << " ended stuck (stopped for the last " << kStuckSeconds << " s).\n\n";
   md << "## Deviation tubes\n\nShare of deployed plans that leave their tube at some step while "

@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -35,8 +36,8 @@ struct AuditOptions {
   int threads = 0;
   Mode mode = Mode::kFull;
   Uncertainty uncertainty = Uncertainty::kKnn;
-  double plausible_alpha = 0;                        // 0: the scenario's
-  SafetyCheck safety_check = SafetyCheck::kHorizon;  // RecoveryOptions::safety_check
+  double plausible_alpha = 0;               // 0: the scenario's
+  std::optional<SafetyCheck> safety_check;  // RecoveryOptions::safety_check (unset: the scenario's)
   // The tubes audited, by estimator name ("max", "conformal", "joint-conformal"); the loop itself
   // decides with the model's bounds.json.
   std::map<std::string, reach::DeviationBounds> tubes;

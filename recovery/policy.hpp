@@ -9,6 +9,8 @@
 #include <string>
 #include <string_view>
 
+#include "sim/scenario.hpp"
+
 namespace dtmr::recovery {
 
 // How the recovery loop decides: from the tree's single detection, or the full method
@@ -33,42 +35,12 @@ inline std::optional<Uncertainty> ParseUncertainty(std::string_view name) {
   return std::nullopt;
 }
 
-// What makes a driving plan safe in the full policy (the stop itself is always checked until it
-// is at rest, docs/recovery.md):
-//  - kHorizon: its reachable set over the safety horizon (the paper's check; the default);
-//  - kHorizonAndBackup: that, and the stop from its step 1, grown by its tube there, to rest;
-//  - kBackup: its step 1, and the stop from there to rest. Whatever the next period finds, a
-//    checked stop remains, so the rest of the plan need not be safe: far less conservative near
-//    obstacles, but a stop is no safe state under a drift (wind), where little passes;
-//  - kHorizonOrBackup: either of the two. Every applied input has a continuation checked safe
-//    over at least the safety horizon: the plan itself, or the stop from where it leads.
-enum class SafetyCheck { kHorizon, kHorizonAndBackup, kBackup, kHorizonOrBackup };
-
-inline constexpr std::array<SafetyCheck, 4> kAllSafetyChecks{
-    SafetyCheck::kHorizon, SafetyCheck::kHorizonAndBackup, SafetyCheck::kBackup,
-    SafetyCheck::kHorizonOrBackup};
-
-// "horizon", "horizon-and-backup", "backup", "horizon-or-backup".
-inline const char* ToString(SafetyCheck check) {
-  switch (check) {
-    case SafetyCheck::kHorizon:
-      return "horizon";
-    case SafetyCheck::kHorizonAndBackup:
-      return "horizon-and-backup";
-    case SafetyCheck::kBackup:
-      return "backup";
-    case SafetyCheck::kHorizonOrBackup:
-      return "horizon-or-backup";
-  }
-  return "?";
-}
-
-inline std::optional<SafetyCheck> ParseSafetyCheck(std::string_view name) {
-  for (SafetyCheck c : kAllSafetyChecks) {
-    if (name == ToString(c)) return c;
-  }
-  return std::nullopt;
-}
+// What makes a driving plan safe in the full policy: defined with the scenario
+// (sim/scenario.hpp, `recovery.safety_check`), named here with the policies.
+using sim::kAllSafetyChecks;
+using sim::ParseSafetyCheck;
+using sim::SafetyCheck;
+using sim::ToString;
 
 enum class PolicyKind { kNone, kDtOnly, kFullKnn, kFullBoundary };
 

@@ -121,6 +121,7 @@ RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
   }
   latest_eta_.resize(scenario.controllers.size());
   safety_steps_ = scenario.SafetyHorizonSteps();
+  safety_check_ = options_.safety_check.value_or(scenario.recovery.safety_check);
   dwell_periods_ =
       scenario.recovery.dwell > 0
           ? std::max(1, static_cast<int>(std::lround(scenario.recovery.dwell / scenario.dt)))
@@ -330,7 +331,7 @@ RecoveryLoop::Candidate RecoveryLoop::Evaluate(int c, const mpc::State& observed
         CheckPlan(bank_.name(c), prediction, plausible, exact_->footprints, steps);
     return out;
   }
-  const SafetyCheck check = options_.safety_check;
+  const SafetyCheck check = safety_check_;
   if (check != SafetyCheck::kBackup) {
     std::tie(out.verdict, out.why) =
         CheckPlan(bank_.name(c), prediction, plausible, exact_->footprints, steps);

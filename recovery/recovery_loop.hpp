@@ -53,7 +53,8 @@ struct RecoveryOptions {
   // because the stop is no safe state under a drift failure: on the corridor under wind the
   // horizon+backup check made the loop stop where the wind then pushed it into the wall
   // (benchmarks/RESULTS.md); a backup that holds against a plausible drift is the missing piece.
-  SafetyCheck safety_check = SafetyCheck::kHorizon;
+  // Unset: the scenario's recovery.safety_check.
+  std::optional<SafetyCheck> safety_check;
   bool keep_decisions = true;  // keep every record in decisions()
   std::function<void(const struct DecisionRecord&)> on_decision;  // called once per period
   // Whether the options are valid (plausible_alpha 0 or in (0, 1)); if not and `why` is given,
@@ -144,6 +145,7 @@ class RecoveryLoop final : public sim::Policy {
   std::unique_ptr<ExactState> exact_;
   std::vector<std::vector<double>> set_threshold_;  // [tree controller code][label]: q_cy
   int safety_steps_ = 0;
+  SafetyCheck safety_check_ = SafetyCheck::kHorizon;  // options_' or the scenario's
   int dwell_periods_ = 0;
   int nominal_ = 0;
   BayesianConfidence confidence_;

@@ -586,7 +586,19 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& file) {
     r.ExpectMap(n, "recovery",
                 {"gamma", "eta_star", "p_meet_given_good", "p_meet_given_bad", "neighbors",
                  "deviation_steps", "boundary_radius", "safety_horizon", "false_alarm",
-                 "plausible_alpha", "dwell", "holds"});
+                 "plausible_alpha", "dwell", "holds", "safety_check"});
+    if (n["safety_check"]) {
+      const std::string name = r.String(n["safety_check"], "recovery.safety_check");
+      const auto check = ParseSafetyCheck(name);
+      if (!check) {
+        std::string names;
+        for (SafetyCheck c : kAllSafetyChecks)
+          names += (names.empty() ? "" : ", ") + std::string(ToString(c));
+        r.Fail(n["safety_check"], "recovery.safety_check",
+               "must be one of " + names + ", got '" + name + "'");
+      }
+      s.recovery.safety_check = *check;
+    }
     if (n["holds"]) {
       const YAML::Node h = n["holds"];
       if (!h.IsSequence()) r.Fail(h, "recovery.holds", "expected a list of controller names");

@@ -176,6 +176,19 @@ TEST_F(RecoveryLoopTest, EveryAppliedPlanKeepsAStopThatComesToRestWithinTheHoriz
         break;
     }
   }
+  // Without an option the loop takes the scenario's check.
+  std::string keyed = text;
+  const std::string key = "safety_horizon: 1.5";
+  keyed.insert(keyed.find(key) + key.size(), ", safety_check: backup");
+  const sim::Scenario scenario_check = sim::ParseScenario(keyed, "slow corridor, backup check");
+  RecoveryLoop loop(scenario_check, *model_, RecoveryOptions{});
+  sim::EpisodeOptions eo;
+  eo.failure = "nominal";
+  eo.seed = 3;
+  const auto r = sim::RunEpisode(scenario_check, loop, eo);
+  double fastest = 0;
+  for (const auto& step : r.steps) fastest = std::max(fastest, step.input[0]);
+  EXPECT_LE(fastest, reachable + 1e-9);
 }
 
 // The corridor with the wind controller's hold in its library (recovery.holds): the hold waits

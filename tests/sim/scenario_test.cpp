@@ -180,6 +180,18 @@ TEST(ScenarioTest, HoldsNameMpcControllersOnceAndLeaveRoomForDriving) {
             "the stop) must be at most 0.5, got 0.6");
 }
 
+TEST(ScenarioTest, TheSafetyCheckIsNamed) {
+  EXPECT_EQ(ParseScenario(kBase, "ok.yaml").recovery.safety_check, SafetyCheck::kHorizon);
+  const std::string base = kBase + "recovery: {safety_check: backup}\n";
+  EXPECT_EQ(ParseScenario(base, "ok.yaml").recovery.safety_check, SafetyCheck::kBackup);
+  EXPECT_EQ(
+      ParseScenario(Replace(base, "backup", "horizon-or-backup"), "ok.yaml").recovery.safety_check,
+      SafetyCheck::kHorizonOrBackup);
+  EXPECT_EQ(ErrorOf(Replace(base, "backup", "stop")),
+            "bad.yaml:16: key 'recovery.safety_check': must be one of horizon, horizon-and-backup, "
+            "backup, horizon-or-backup, got 'stop'");
+}
+
 TEST(ScenarioTest, YamlSyntaxError) {
   EXPECT_EQ(ErrorOf(Replace(kBase, "goal: [8, 0]", "goal: [8, 0")).substr(0, 36),
             "bad.yaml:7: YAML syntax error: end o");
