@@ -319,13 +319,13 @@ RecoveryLoop::Candidate RecoveryLoop::Evaluate(int c, const mpc::State& observed
   }
   const bool stop = c == bank_.stop();
   const int steps = stop ? StopCheckSteps(out.plan, safety_steps_) : safety_steps_;
-  // A fail-safe answers for itself: the stop until it is at rest, a hold over the safety horizon.
   if (steps < 0) {
     out.verdict = reach::Verdict::kUnknown;
     out.why = "braking outlasts the plan's horizon";
     return out;
   }
   const std::vector<geometry::Point2> prediction = Positions(out.plan);
+  // A fail-safe answers for itself: the stop until it is at rest, a hold over the safety horizon.
   if (bank_.IsFailSafe(c)) {
     std::tie(out.verdict, out.why) =
         CheckPlan(bank_.name(c), prediction, plausible, exact_->footprints, steps);
