@@ -164,10 +164,8 @@ std::optional<recovery::SafetyCheck> ParseSafetyCheckFlag(const std::string& nam
   if (name.empty()) return std::nullopt;
   const auto c = recovery::ParseSafetyCheck(name);
   if (!c) {  // SafetyCheckName() refuses it while parsing
-    throw InputError(
-        "command line", 0, "--safety-check",
-        "must be one of horizon, horizon-and-backup, backup, horizon-or-backup, got '" + name +
-            "'");
+    throw InputError("command line", 0, "--safety-check",
+                     "must be one of " + recovery::SafetyCheckNames() + ", got '" + name + "'");
   }
   return *c;
 }

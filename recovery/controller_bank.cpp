@@ -40,7 +40,7 @@ mpc::Plan ControllerBank::Solve(int c, int period, const mpc::State& observed,
     controller.NotifyApplied(last_applied_);
   }
   last_solved_[c] = period;
-  if (c >= num_controllers_ && c < stop_) {
+  if (IsHold(c)) {
     if (starts) hold_anchor_[c] = HoldAnchor(reference_time, last_applied_[0]);
     reference_time = hold_anchor_[c];
   }
@@ -62,7 +62,7 @@ mpc::Plan ControllerBank::StopPlanFrom(const mpc::State& start, const mpc::Input
 
 mpc::Plan ControllerBank::HoldPlanFrom(int h, const mpc::State& start, const mpc::Input& previous,
                                        double reference_time) {
-  DTMR_THROW_UNLESS(h >= num_controllers_ && h < stop_, "controller " << h << " is no hold");
+  DTMR_THROW_UNLESS(IsHold(h), "controller " << h << " is no hold");
   mpc::Controller& hold = *backup_holds_[h - num_controllers_];
   hold.Reset();
   hold.NotifyApplied(previous);

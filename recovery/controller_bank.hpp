@@ -32,6 +32,7 @@ class ControllerBank {
   int num_controllers() const { return num_controllers_; }
   // A hold or the stop: a fail-safe, not a corrective controller (no confidence).
   bool IsFailSafe(int c) const { return c >= num_controllers_; }
+  bool IsHold(int c) const { return c >= num_controllers_ && c < stop_; }
 
   // Plans controller c at period `period` from the observed state with the reference at
   // `reference_time`. A hold waits at an anchor set when it starts (it did not solve in the

@@ -9,7 +9,7 @@
 #include <string>
 #include <string_view>
 
-#include "sim/scenario.hpp"
+#include "sim/safety_check.hpp"
 
 namespace dtmr::recovery {
 
@@ -36,10 +36,11 @@ inline std::optional<Uncertainty> ParseUncertainty(std::string_view name) {
 }
 
 // What makes a driving plan safe in the full policy: defined with the scenario
-// (sim/scenario.hpp, `recovery.safety_check`), named here with the policies.
+// (sim/safety_check.hpp, `recovery.safety_check`), named here with the policies.
 using sim::kAllSafetyChecks;
 using sim::ParseSafetyCheck;
 using sim::SafetyCheck;
+using sim::SafetyCheckNames;
 using sim::ToString;
 
 enum class PolicyKind { kNone, kDtOnly, kFullKnn, kFullBoundary };

@@ -332,20 +332,21 @@ RecoveryLoop::Candidate RecoveryLoop::Evaluate(int c, const mpc::State& observed
     return out;
   }
   const SafetyCheck check = safety_check_;
+  // The horizon argument: the plan's own tube over the safety horizon.
   if (check != SafetyCheck::kBackup) {
     std::tie(out.verdict, out.why) =
         CheckPlan(bank_.name(c), prediction, plausible, exact_->footprints, steps);
     const bool safe = out.verdict == reach::Verdict::kSafe;
-    if (check == SafetyCheck::kHorizon || (safe && check == SafetyCheck::kHorizonOrBackup) ||
-        (!safe && check == SafetyCheck::kHorizonAndBackup)) {
+    if (check == SafetyCheck::kHorizon || (check == SafetyCheck::kHorizonOrBackup && safe)) {
       return out;
     }
     if (check == SafetyCheck::kHorizonAndBackup) {
-      CheckBackup(c, prediction, plausible, &out);
+      if (safe) CheckBackup(c, prediction, plausible, &out);
       return out;
     }
   }
-  // Its first period, and the stop from where that leads: the stop answers for the rest.
+  // The backup argument: its first period, and the stop (or a hold) from where that leads, which
+  // answers for the rest.
   const std::string horizon_why = out.why;
   std::tie(out.verdict, out.why) =
       CheckPlan(bank_.name(c), prediction, plausible, exact_->footprints, 1);

@@ -146,9 +146,7 @@ std::vector<std::string> LibraryControllerNames(const Scenario& scenario) {
 
 std::string PlanningModelName(const Scenario& scenario, const std::string& library_name) {
   if (library_name == kStopController) return "nominal";
-  for (const auto& h : scenario.recovery.holds) {
-    if (library_name == HoldControllerName(h)) return scenario.FindController(h)->model;
-  }
+  if (const ControllerSpec* held = scenario.FindHeldController(library_name)) return held->model;
   const ControllerSpec* spec = scenario.FindController(library_name);
   return spec ? spec->model : std::string();
 }
@@ -158,10 +156,8 @@ std::unique_ptr<mpc::Controller> MakeController(const Scenario& scenario, const 
     return std::make_unique<mpc::BrakeController>(
         kStopController, scenario.robot, mpc::FailureModel(), scenario.HorizonSteps(), scenario.dt);
   }
-  for (const auto& h : scenario.recovery.holds) {
-    if (name == HoldControllerName(h))
-      return Make(scenario, *scenario.FindController(h), true, name);
-  }
+  if (const ControllerSpec* held = scenario.FindHeldController(name))
+    return Make(scenario, *held, true, name);
   const ControllerSpec* spec = scenario.FindController(name);
   if (!spec) {
     std::string known;

@@ -316,6 +316,13 @@ std::string HoldControllerName(const std::string& controller) {
   return "hold-" + controller;
 }
 
+const ControllerSpec* Scenario::FindHeldController(const std::string& library_name) const {
+  for (const auto& h : recovery.holds) {
+    if (library_name == HoldControllerName(h)) return FindController(h);
+  }
+  return nullptr;
+}
+
 const ControllerSpec* Scenario::FindController(const std::string& name) const {
   for (const auto& c : controllers) {
     if (c.name == name) return &c;
@@ -591,11 +598,8 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& file) {
       const std::string name = r.String(n["safety_check"], "recovery.safety_check");
       const auto check = ParseSafetyCheck(name);
       if (!check) {
-        std::string names;
-        for (SafetyCheck c : kAllSafetyChecks)
-          names += (names.empty() ? "" : ", ") + std::string(ToString(c));
         r.Fail(n["safety_check"], "recovery.safety_check",
-               "must be one of " + names + ", got '" + name + "'");
+               "must be one of " + SafetyCheckNames() + ", got '" + name + "'");
       }
       s.recovery.safety_check = *check;
     }

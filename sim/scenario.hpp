@@ -13,6 +13,7 @@
 #include "mpc/mpc_backend.hpp"
 #include "mpc/reference.hpp"
 #include "mpc/unicycle.hpp"
+#include "sim/safety_check.hpp"
 
 namespace dtmr::sim {
 
@@ -48,43 +49,6 @@ struct NoiseSpec {
 };
 
 // Parameters of the run-time loop (the paper's gamma, eta*, Bayesian likelihoods and N_s).
-// What makes a driving plan safe in the full policy (the stop itself is always checked until it
-// is at rest, docs/recovery.md; recovery/policy.hpp names it with the policies):
-//  - kHorizon: its reachable set over the safety horizon (the paper's check; the default);
-//  - kHorizonAndBackup: that, and the stop from its step 1, grown by its tube there, to rest;
-//  - kBackup: its step 1, and the stop from there to rest. Whatever the next period finds, a
-//    checked stop remains, so the rest of the plan need not be safe: far less conservative near
-//    obstacles, but a stop is no safe state under a drift (wind), where little passes;
-//  - kHorizonOrBackup: either of the two. Every applied input has a continuation checked safe
-//    over at least the safety horizon: the plan itself, or the stop from where it leads.
-enum class SafetyCheck { kHorizon, kHorizonAndBackup, kBackup, kHorizonOrBackup };
-
-inline constexpr std::array<SafetyCheck, 4> kAllSafetyChecks{
-    SafetyCheck::kHorizon, SafetyCheck::kHorizonAndBackup, SafetyCheck::kBackup,
-    SafetyCheck::kHorizonOrBackup};
-
-// "horizon", "horizon-and-backup", "backup", "horizon-or-backup".
-inline const char* ToString(SafetyCheck check) {
-  switch (check) {
-    case SafetyCheck::kHorizon:
-      return "horizon";
-    case SafetyCheck::kHorizonAndBackup:
-      return "horizon-and-backup";
-    case SafetyCheck::kBackup:
-      return "backup";
-    case SafetyCheck::kHorizonOrBackup:
-      return "horizon-or-backup";
-  }
-  return "?";
-}
-
-inline std::optional<SafetyCheck> ParseSafetyCheck(std::string_view name) {
-  for (SafetyCheck c : kAllSafetyChecks) {
-    if (name == ToString(c)) return c;
-  }
-  return std::nullopt;
-}
-
 struct RecoverySpec {
   double gamma = 0.75;             // confidence threshold
   double eta_star = 0.25;          // performance threshold on ||(dx, dy, dtheta)||
@@ -190,6 +154,8 @@ struct Scenario {
   // nullptr if absent. "nominal" yields the nominal model.
   const FailureSpec* FindFailure(const std::string& name) const;
   const ControllerSpec* FindController(const std::string& name) const;
+  // The controller whose hold (recovery.holds) is named `library_name`; nullptr if none is.
+  const ControllerSpec* FindHeldController(const std::string& library_name) const;
   // The model for a failure name ("nominal" or a listed failure); throws InputError if unknown.
   mpc::FailureModel ModelOf(const std::string& failure) const;
   // Names: "nominal" first, then the listed failures.
