@@ -1,14 +1,33 @@
 # Helpers to declare a stage library with uniform warnings, include paths and install rules.
-#   dtmr_add_library(NAME stage SOURCES ... [PUBLIC_DEPS ...] [PRIVATE_DEPS ...])
+#   dtmr_add_library(NAME stage SOURCES ... [PUBLIC_DEPS ...] [PRIVATE_DEPS ...]
+#                    [CGAL_SOURCES ... CGAL_DEPS ...])
 # creates target dtmr_<stage> with alias dtmr::<stage>; headers are included as <stage/foo.hpp>.
+# CGAL_SOURCES are the translation units that include CGAL: they are compiled in an object library
+# of their own that links CGAL_DEPS (CGAL::CGAL or dtmr::geometry_exact), so CGAL's include paths,
+# definitions and -frounding-math reach them and no other file of the stage; the stage links
+# CGAL's libraries (GMP, MPFR) only, not its compile flags.
 function(dtmr_set_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic)
 endfunction()
 
 function(dtmr_add_library)
-  cmake_parse_arguments(A "" "NAME" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  cmake_parse_arguments(A "" "NAME" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS;CGAL_SOURCES;CGAL_DEPS"
+                        ${ARGN})
   set(t dtmr_${A_NAME})
   add_library(${t} ${A_SOURCES})
+  if(A_CGAL_SOURCES)
+    set(o dtmr_${A_NAME}_cgal)
+    add_library(${o} OBJECT ${A_CGAL_SOURCES})
+    target_include_directories(${o} PRIVATE ${PROJECT_SOURCE_DIR})
+    target_compile_features(${o} PRIVATE cxx_std_20)
+    target_link_libraries(${o} PRIVATE ${A_PUBLIC_DEPS} ${A_PRIVATE_DEPS} ${A_CGAL_DEPS})
+    dtmr_set_warnings(${o})
+    target_sources(${t} PRIVATE $<TARGET_OBJECTS:${o}>)
+    # CGAL::CGAL's libraries without the target: linking the target, even as $<LINK_ONLY>,
+    # would put its compile options on every file of the stage.
+    get_target_property(cgal_libraries CGAL::CGAL INTERFACE_LINK_LIBRARIES)
+    target_link_libraries(${t} PRIVATE ${cgal_libraries})
+  endif()
   add_library(dtmr::${A_NAME} ALIAS ${t})
   set_target_properties(${t} PROPERTIES EXPORT_NAME ${A_NAME} OUTPUT_NAME dtmr_${A_NAME})
   target_include_directories(${t} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>

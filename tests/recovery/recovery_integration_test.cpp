@@ -346,7 +346,8 @@ TEST_F(RecoveryLoopTest, WindowsThatSpanASwitchAreNotEvidence) {
   EXPECT_FALSE(buffer.Current(mpc::State::Zero()).clean);
 }
 
-// Memory does not grow with the number of periods when the caller streams the decisions.
+// Memory does not grow with the number of periods (10^5, issue 12) when the caller streams the
+// decisions.
 TEST_F(RecoveryLoopTest, TheLoopRunsInConstantMemory) {
   RecoveryOptions o;
   o.keep_decisions = false;
@@ -358,8 +359,8 @@ TEST_F(RecoveryLoopTest, TheLoopRunsInConstantMemory) {
   auto heap = [] { return static_cast<long>(mallinfo2().uordblks); };
   for (int k = 0; k < 2000; ++k) loop.NotifyApplied(loop.Act(x, 0.1 * k).input);
   const long after_warmup = heap();
-  for (int k = 2000; k < 20000; ++k) loop.NotifyApplied(loop.Act(x, 0.1 * k).input);
-  EXPECT_EQ(rows, 20000);
+  for (int k = 2000; k < 100000; ++k) loop.NotifyApplied(loop.Act(x, 0.1 * k).input);
+  EXPECT_EQ(rows, 100000);
   EXPECT_TRUE(loop.decisions().empty());
   EXPECT_LT(std::abs(heap() - after_warmup), 64 * 1024) << heap() << " vs " << after_warmup;
 }
