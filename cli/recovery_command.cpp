@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "cli/campaign_report.hpp"
 #include "cli/commands.hpp"
 #include "cli/job_options.hpp"
 #include "cli/options.hpp"
@@ -262,14 +263,6 @@ struct CampaignArgs {
   std::string safety_check;  // as given (empty: the scenario's)
 };
 
-std::string Fmt(const std::optional<Interval>& i, int digits) {
-  if (!i) return "-";
-  std::ostringstream os;
-  os << std::fixed << std::setprecision(digits) << i->value << " [" << i->lo << ", " << i->hi
-     << "]";
-  return os.str();
-}
-
 // What runs.csv and the tables take of an episode, as a campaign job's result (bit for bit).
 std::string EncodeCampaignEpisode(const sim::EpisodeResult& r) {
   ByteWriter w;
@@ -280,6 +273,9 @@ std::string EncodeCampaignEpisode(const sim::EpisodeResult& r) {
   w.F64(r.min_clearance);
   w.F64(r.mean_tracking_error);
   w.I64(r.fail_safe_steps);
+  w.Bool(r.ended_stuck);
+  w.F64(r.mean_path_error);
+  w.F64s(r.lap_path_errors);
   return w.Take();
 }
 
@@ -293,6 +289,9 @@ sim::EpisodeResult DecodeCampaignEpisode(const std::string& bytes, const std::st
   r.min_clearance = in.F64();
   r.mean_tracking_error = in.F64();
   r.fail_safe_steps = in.Int();
+  r.ended_stuck = in.Bool();
+  r.mean_path_error = in.F64();
+  r.lap_path_errors = in.F64s();
   in.End();
   return r;
 }
@@ -301,9 +300,10 @@ sim::EpisodeResult DecodeCampaignEpisode(const std::string& bytes, const std::st
 std::string CampaignRunId(const sim::Scenario& scenario, const CampaignArgs& a,
                           const std::vector<std::string>& failures,
                           const std::vector<recovery::PolicyKind>& policies) {
-  std::string id = "campaign scenario " + scenario.digest + " model " + ModelDigest(a.model) +
-                   " seed " + std::to_string(a.seed) + " seeds " + std::to_string(a.seeds) +
-                   " failures";
+  // "episode record 2": the layout of EncodeCampaignEpisode (stuck and path errors added).
+  std::string id = "campaign episode record 2 scenario " + scenario.digest + " model " +
+                   ModelDigest(a.model) + " seed " + std::to_string(a.seed) + " seeds " +
+                   std::to_string(a.seeds) + " failures";
   for (const auto& f : failures) id += " " + f;
   id += " policies";
   for (const auto p : policies) id += std::string(" ") + recovery::ToString(p);
@@ -365,69 +365,30 @@ int RunCampaign(const CampaignArgs& a) {
       },
       jobs);
   progress.Done();
-  std::vector<sim::EpisodeResult> results;
-  for (std::size_t i = 0; i < encoded.size(); ++i)
-    results.push_back(DecodeCampaignEpisode(encoded[i], "campaign job " + std::to_string(i)));
-
-  EnsureDirectory(a.out);
-  std::ostringstream csv, md;
-  csv << "failure,policy,episodes,collision_rate,collision_lo,collision_hi,goal_rate,goal_lo,goal_"
-         "hi,"
-         "time_to_goal,time_lo,time_hi,tracking_error,tracking_lo,tracking_hi,fail_safe_rate,"
-         "fail_safe_lo,fail_safe_hi\n";
-  md << "# Campaign: " << scenario.name << "\n\n"
-     << a.seeds << " seeds per failure and policy (the same "
-     << "seeds for every policy), failure onset " << scenario.failure_onset << " s, safety check "
-     << recovery::ToString(safety_check.value_or(scenario.recovery.safety_check))
-     << ". Rates and means with 95% intervals (Wilson for rates, normal approximation for "
-        "means).\n\n"
-     << "| failure | policy | collision rate | goal-reached rate | time to goal [s] | mean "
-        "tracking error [m] | fail-safe stops |\n"
-     << "|---|---|---|---|---|---|---|\n";
-  std::ostringstream runs;
-  runs << "failure,policy,seed,collided,reached_goal,time_to_goal,min_clearance,mean_tracking_"
-          "error,fail_safe_steps\n";
-  for (const auto& f : failures) {
-    for (const auto policy : policies) {
-      const std::string p = recovery::ToString(policy);
-      int n = 0, collided = 0, reached = 0, fail_safe = 0;
-      std::vector<double> times, errors;
-      for (std::size_t i = 0; i < cells.size(); ++i) {
-        if (cells[i].failure != f || cells[i].policy != policy) continue;
-        const auto& r = results[i];
-        ++n;
-        collided += r.collided;
-        reached += r.reached_goal;
-        fail_safe += r.fail_safe_steps > 0;
-        if (r.reached_goal) times.push_back(r.time_to_goal);
-        errors.push_back(r.mean_tracking_error);
-        runs << f << ',' << p << ',' << r.seed << ',' << r.collided << ',' << r.reached_goal << ','
-             << (r.reached_goal ? FormatCell(r.time_to_goal) : "") << ','
-             << FormatCell(r.min_clearance) << ',' << FormatCell(r.mean_tracking_error) << ','
-             << r.fail_safe_steps << '\n';
-      }
-      const std::optional<Interval> c = WilsonInterval(collided, n), g = WilsonInterval(reached, n),
-                                    s = WilsonInterval(fail_safe, n);
-      const std::optional<Interval> t = MeanInterval(times), e = MeanInterval(errors);
-      csv << f << ',' << p << ',' << n;
-      // A statistic without data (no episode reached the goal) is an empty cell, never nan.
-      for (const auto& i : {c, g, t, e, s}) {
-        if (!i) {
-          csv << ",,,";
-          continue;
-        }
-        csv << ',' << FormatCell(i->value) << ',' << FormatCell(i->lo) << ',' << FormatCell(i->hi);
-      }
-      csv << '\n';
-      md << "| " << f << " | " << p << " | " << Fmt(c, 2) << " | " << Fmt(g, 2) << " | "
-         << Fmt(t, 1) << " | " << Fmt(e, 3) << " | " << Fmt(s, 2) << " |\n";
+  CampaignReportInput report_input;
+  report_input.scenario_name = scenario.name;
+  report_input.patrol = !scenario.goal;
+  report_input.seeds = a.seeds;
+  report_input.onset = scenario.failure_onset;
+  report_input.safety_check =
+      recovery::ToString(safety_check.value_or(scenario.recovery.safety_check));
+  for (std::size_t i = 0; i < encoded.size(); ++i) {
+    // Cells are failure-major, policy, then seed: a new cell starts at seed index 0.
+    if (cells[i].seed_index == 0) {
+      report_input.cells.push_back({cells[i].failure, recovery::ToString(cells[i].policy), {}});
     }
+    report_input.cells.back().episodes.push_back(
+        DecodeCampaignEpisode(encoded[i], "campaign job " + std::to_string(i)));
   }
-  WriteFileAtomically(fs::path(a.out) / "campaign.csv", csv.str());
-  WriteFileAtomically(fs::path(a.out) / "campaign.md", md.str());
-  WriteFileAtomically(fs::path(a.out) / "runs.csv", runs.str());
+  const CampaignReport report = MakeCampaignReport(report_input);
+  EnsureDirectory(a.out);
+  WriteFileAtomically(fs::path(a.out) / "campaign.csv", report.csv);
+  WriteFileAtomically(fs::path(a.out) / "campaign.md", report.md);
+  WriteFileAtomically(fs::path(a.out) / "runs.csv", report.runs);
+  WriteFileAtomically(fs::path(a.out) / "campaign.svg", report.svg);
   RemoveJobRecord(jobs.record);
-  std::cout << md.str() << "\nwrote " << a.out << "/{campaign.csv,campaign.md,runs.csv}\n";
+  std::cout << report.md << "\nwrote " << a.out
+            << "/{campaign.csv,campaign.md,runs.csv,campaign.svg}\n";
   return 0;
 }
 

@@ -25,6 +25,8 @@ class SvgCanvas {
   SvgCanvas(double xmin, double xmax, double ymin, double ymax, double width_px, double height_px);
   // Replaces the numeric y tick labels by names at integer rows (row i at y = i).
   void RowLabels(std::vector<std::string> labels) { row_labels_ = std::move(labels); }
+  // Room left of the drawing area for the y tick labels [px] (default 60).
+  void LeftMargin(double px) { margin_left_ = px; }
 
   void Polygon(const std::vector<std::pair<double, double>>& points, const SvgStyle& style);
   void Polyline(const std::vector<std::pair<double, double>>& points, const SvgStyle& style);

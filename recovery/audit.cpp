@@ -28,8 +28,6 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr std::array<Uncertainty, 2> kSchemes{Uncertainty::kKnn, Uncertainty::kBoundary};
 // The grid of miscoverage levels of the coverage-against-size curve.
 constexpr double kLevels[] = {0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.5};
-// An episode that ends stopped for this long without reaching the goal ended stuck [s].
-constexpr double kStuckSeconds = 5.0;
 
 void Add(Rate* r, bool event) {
   r->k += event;
@@ -129,13 +127,6 @@ void AuditEvidence(const sim::Scenario& scenario, const Model& model,
     }
   }
   (void)labels;
-}
-
-bool EndsStuck(const sim::EpisodeResult& r, double dt) {
-  if (r.reached_goal || r.collided) return false;
-  int stopped = 0;
-  for (auto it = r.steps.rbegin(); it != r.steps.rend() && it->fail_safe; ++it) ++stopped;
-  return stopped * dt >= kStuckSeconds - 1e-9;
 }
 
 EpisodeOutcome OutcomeOf(int index, const sim::EpisodeOptions& eo, const sim::EpisodeResult& r,
@@ -366,7 +357,7 @@ AuditReport RunAudit(const sim::Scenario& scenario, const Model& model,
         out.failure = failure;
         out.collided = r.collided;
         out.reached_goal = r.reached_goal;
-        out.stuck = EndsStuck(r, scenario.dt);
+        out.stuck = r.ended_stuck;
         out.outcome = OutcomeOf(static_cast<int>(i), eo, r, loop, out.stuck);
         if (!options.replay_dir.empty() && !r.reached_goal) {
           WriteReplay(options.replay_dir, scenario, out.outcome, r, loop, model);
@@ -501,7 +492,7 @@ std::string AuditMarkdown(const sim::Scenario& scenario, const AuditReport& r,
      << ToString(options.safety_check.value_or(scenario.recovery.safety_check))
      << ". Rates with Wilson 95% intervals.\n\n"
      << "Outcomes: " << r.collided << " collided, " << r.reached_goal << " reached the goal, "
-     << r.stuck << " ended stuck (stopped for the last " << kStuckSeconds << " s).\n\n";
+     << r.stuck << " ended stuck (stopped for the last " << sim::kStuckSeconds << " s).\n\n";
   md << "## Deviation tubes\n\nShare of deployed plans that leave their tube at some step while "
         "their controller stays deployed and their failure acts.\n\n"
      << "| estimator | stated level | all plans | worst pair |\n|---|---|---|---|\n";

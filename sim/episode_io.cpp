@@ -94,6 +94,7 @@ nlohmann::json SummaryJson(const Scenario& scenario, const EpisodeResult& r) {
   j["mean_path_error"] = r.mean_path_error;
   if (!scenario.goal) j["lap_path_errors"] = r.lap_path_errors;
   j["fail_safe_steps"] = r.fail_safe_steps;
+  j["ended_stuck"] = r.ended_stuck;
   j["unusable_plans"] = r.unusable_plans;
   j["steps"] = r.steps.size();
   j["end_time"] = r.end_time;

@@ -65,6 +65,13 @@ class LapPathErrors {
   std::vector<long> counts_;
 };
 
+bool EndsStuck(const EpisodeResult& r, double dt) {
+  if (r.reached_goal || r.collided) return false;
+  int stopped = 0;
+  for (auto it = r.steps.rbegin(); it != r.steps.rend() && it->fail_safe; ++it) ++stopped;
+  return stopped * dt >= kStuckSeconds - 1e-9;
+}
+
 }  // namespace
 
 EpisodeResult RunEpisode(const Scenario& scenario, Policy& policy, const EpisodeOptions& options) {
@@ -157,6 +164,7 @@ EpisodeResult RunEpisode(const Scenario& scenario, Policy& policy, const Episode
     }
   }
   result.end_time = plant.time();
+  result.ended_stuck = EndsStuck(result, scenario.dt);
   const double n = std::max<std::size_t>(1, result.steps.size());
   result.mean_tracking_error = sum_track / n;
   result.mean_path_error = sum_path / n;

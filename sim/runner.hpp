@@ -108,7 +108,13 @@ struct EpisodeResult {
   int fail_safe_steps = 0;
   int unusable_plans = 0;
   double end_time = 0;
+  // Neither at the goal nor collided, and under a fail-safe (the stop or a hold) for at least the
+  // last kStuckSeconds of the episode: the loop found no way on (issue 10's "stuck").
+  bool ended_stuck = false;
 };
+
+// How long an episode must end under a fail-safe to count as stuck [s].
+inline constexpr double kStuckSeconds = 5.0;
 
 EpisodeResult RunEpisode(const Scenario& scenario, Policy& policy, const EpisodeOptions& options);
 

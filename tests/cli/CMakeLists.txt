@@ -12,3 +12,7 @@ add_dependencies(cli_reproducers_test dtmr)
 dtmr_add_test(NAME cli_campaign_test SOURCES campaign_test.cpp DEPS dtmr::common)
 target_compile_definitions(cli_campaign_test PRIVATE DTMR_EXE="$<TARGET_FILE:dtmr>")
 add_dependencies(cli_campaign_test dtmr)
+# The campaign report (a pure formatter) from hand-made episodes.
+dtmr_add_test(NAME cli_campaign_report_test
+              SOURCES campaign_report_test.cpp ${PROJECT_SOURCE_DIR}/cli/campaign_report.cpp
+              DEPS dtmr::sim dtmr::common)

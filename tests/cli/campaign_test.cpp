@@ -65,8 +65,8 @@ TEST(CampaignTest, TablesReportTheIntervalsOfTheEpisodesInRunsCsv) {
   for (std::size_t row = 0; row < table.rows(); ++row) {
     const std::string failure = table.Cell(row, table.Column("failure"));
     const std::string policy = table.Cell(row, table.Column("policy"));
-    long n = 0, collided = 0, reached = 0, fail_safe = 0;
-    std::vector<double> times, errors;
+    long n = 0, collided = 0, reached = 0, fail_safe = 0, stuck = 0;
+    std::vector<double> times, errors, path_errors;
     for (std::size_t i = 0; i < runs.rows(); ++i) {
       if (runs.Cell(i, runs.Column("failure")) != failure ||
           runs.Cell(i, runs.Column("policy")) != policy) {
@@ -79,24 +79,37 @@ TEST(CampaignTest, TablesReportTheIntervalsOfTheEpisodesInRunsCsv) {
       fail_safe += runs.Number(i, runs.Column("fail_safe_steps")) > 0;
       if (goal) times.push_back(runs.Number(i, runs.Column("time_to_goal")));
       errors.push_back(runs.Number(i, runs.Column("mean_tracking_error")));
+      path_errors.push_back(runs.Number(i, runs.Column("mean_path_error")));
+      const bool ended_stuck = runs.Cell(i, runs.Column("ended_stuck")) == "1";
+      EXPECT_FALSE(ended_stuck && goal) << "an episode at the goal is not stuck";
+      stuck += ended_stuck;
+      EXPECT_EQ(runs.Cell(i, runs.Column("lap_path_errors")), "") << "not a patrol";
     }
     ASSERT_EQ(n, 4) << failure << " " << policy;
     EXPECT_EQ(table.Cell(row, table.Column("episodes")), "4");
     const Interval c = WilsonInterval(collided, n), g = WilsonInterval(reached, n),
-                   s = WilsonInterval(fail_safe, n);
-    const auto t = MeanInterval(times), e = MeanInterval(errors);
+                   s = WilsonInterval(fail_safe, n), k = WilsonInterval(stuck, n);
+    const auto t = MeanInterval(times), e = MeanInterval(errors), p = MeanInterval(path_errors);
     ExpectCells(table, row, "collision_rate", "collision", c);
     ExpectCells(table, row, "goal_rate", "goal", g);
     ExpectCells(table, row, "time_to_goal", "time", t);
     ExpectCells(table, row, "tracking_error", "tracking", e);
     ExpectCells(table, row, "fail_safe_rate", "fail_safe", s);
+    ExpectCells(table, row, "stuck_rate", "stuck", k);
+    ExpectCells(table, row, "path_error", "path", p);
     const std::string md_row = "| " + failure + " | " + policy + " | " + Fixed(c, 2) + " | " +
-                               Fixed(g, 2) + " | " + (t ? Fixed(*t, 1) : "-") + " | " +
-                               (e ? Fixed(*e, 3) : "-") + " | " + Fixed(s, 2) + " |";
+                               Fixed(g, 2) + " | " + Fixed(k, 2) + " | " +
+                               (t ? Fixed(*t, 1) : "-") + " | " + (e ? Fixed(*e, 3) : "-") + " | " +
+                               (p ? Fixed(*p, 3) : "-") + " | " + Fixed(s, 2) + " |";
     EXPECT_NE(md.find(md_row), std::string::npos) << md_row << "\n" << md;
   }
-  for (const char* f : {"runs.csv", "campaign.csv", "campaign.md"}) {
+  for (const char* f : {"runs.csv", "campaign.csv", "campaign.md", "campaign.svg"}) {
     EXPECT_EQ(ReadFileToString(fs::path(out) / f).find("nan"), std::string::npos) << f;
+  }
+  // The figure has a row per cell.
+  const std::string svg = ReadFileToString(fs::path(out) / "campaign.svg");
+  for (const char* cell : {"s30 / none", "s30 / full-knn", "wind / dt-only"}) {
+    EXPECT_NE(svg.find(cell), std::string::npos) << cell;
   }
 
   // The flags that need a model, on the same model.
