@@ -352,7 +352,8 @@ same scenario, seed and options:
   fine_path (m, 3)    every RK4 sub-step state
 
 and the outcome: collided, collision_time, reached_goal, time_to_goal, min_clearance,
-mean_tracking_error, mean_path_error, fail_safe_steps, unusable_plans, end_time; summary() is
+mean_tracking_error, mean_path_error, fail_safe_steps, unusable_plans, end_time, ended_stuck,
+lap_path_errors (patrols); summary() is
 summary.json; decisions are the recovery loop's records (dicts), empty for a fixed controller.)doc");
   for (const char* key :
        {"t", "trajectory", "inputs", "observed", "predicted", "clearance", "solve_seconds",
@@ -400,6 +401,12 @@ summary.json; decisions are the recovery loop's records (dicts), empty for a fix
   c.def_property_readonly("unusable_plans",
                           [](const Episode& e) { return e.handle->result.unusable_plans; });
   c.def_property_readonly("end_time", [](const Episode& e) { return e.handle->result.end_time; });
+  c.def_property_readonly(
+      "ended_stuck", [](const Episode& e) { return e.handle->result.ended_stuck; },
+      "Neither at the goal nor collided, and under a fail-safe for the last 5 s.");
+  c.def_property_readonly(
+      "lap_path_errors", [](const Episode& e) { return e.handle->result.lap_path_errors; },
+      "A patrol's mean cross-track error of each completed lap [m] (empty with a goal).");
   c.def(
       "__len__", [](const Episode& e) { return e.handle->result.steps.size(); },
       "Number of control periods.");

@@ -51,6 +51,9 @@ def test_plans_and_outcome(episode_and_cli, tiny):
     assert ep.decisions == []
     assert ep.reached_goal == (ep.time_to_goal is not None)
     assert ep.collided == (ep.collision_time is not None)
+    summary = ep.summary()
+    assert ep.ended_stuck == summary["ended_stuck"] and ep.ended_stuck is False  # a fixed controller
+    assert ep.lap_path_errors == []  # not a patrol
 
 
 def test_same_seed_same_episode_other_seed_differs(tiny, episode_and_cli):
