@@ -9,6 +9,7 @@
 #include <sstream>
 #include <tuple>
 
+#include "common/class_semantics.hpp"
 #include "common/exact_double.hpp"
 #include "common/input_error.hpp"
 #include "common/throw.hpp"
@@ -370,24 +371,55 @@ std::vector<int> RecoveryLoop::CandidateControllers() const {
   return out;
 }
 
-int RecoveryLoop::SelectFull(const mpc::State& observed, DecisionRecord* rec, mpc::Plan* plan) {
-  const std::vector<std::string>& plausible = rec->plausible;
-  // Each controller is examined at most once per period; the references handed out stay valid.
-  std::vector<Candidate> examined;
-  examined.reserve(bank_.size());
-  auto evaluate = [&](int c) -> const Candidate& {
-    for (const auto& e : examined) {
+// The controllers examined in one period, each at most once (its plan solved and checked), and
+// recorded in the period's decision record in the order examined. The references handed out stay
+// valid for the period: room for the whole library is reserved.
+class RecoveryLoop::PeriodCandidates {
+ public:
+  PeriodCandidates(RecoveryLoop& loop, const mpc::State& observed, DecisionRecord* rec)
+      : loop_(loop), observed_(observed), rec_(rec) {
+    examined_.reserve(loop.bank_.size());
+  }
+  DTMR_NO_COPY_NO_MOVE(PeriodCandidates);
+
+  const Candidate& operator()(int c) {
+    for (const auto& e : examined_) {
       if (e.controller == c) return e;
     }
-    examined.push_back(Evaluate(c, observed, plausible));
-    const Candidate& e = examined.back();
-    rec->candidates.push_back(bank_.name(c));
-    (e.safe() ? rec->safe : rec->unsafe)
-        .push_back(e.safe() ? bank_.name(c) : bank_.name(c) + " " + e.why);
-    rec->worst_case.push_back(c == bank_.stop() ? 0.0 : WorstCase(c, plausible));
-    rec->latest_eta.push_back(bank_.IsFailSafe(c) ? std::nullopt : latest_eta_[c]);
+    const std::vector<std::string>& plausible = rec_->plausible;
+    examined_.push_back(loop_.Evaluate(c, observed_, plausible));
+    const Candidate& e = examined_.back();
+    const ControllerBank& bank = loop_.bank_;
+    rec_->candidates.push_back(bank.name(c));
+    (e.safe() ? rec_->safe : rec_->unsafe)
+        .push_back(e.safe() ? bank.name(c) : bank.name(c) + " " + e.why);
+    rec_->worst_case.push_back(c == bank.stop() ? 0.0 : loop_.WorstCase(c, plausible));
+    rec_->latest_eta.push_back(bank.IsFailSafe(c) ? std::nullopt : loop_.latest_eta_[c]);
     return e;
+  }
+
+ private:
+  RecoveryLoop& loop_;
+  const mpc::State& observed_;
+  DecisionRecord* rec_;
+  std::vector<Candidate> examined_;
+};
+
+int RecoveryLoop::SelectFailSafe(PeriodCandidates& evaluate,
+                                 const std::vector<std::string>& plausible) const {
+  int best = -1;
+  auto consider = [&](int f) {
+    if (!evaluate(f).safe()) return;
+    if (best < 0 || WorstCase(f, plausible) < WorstCase(best, plausible)) best = f;
   };
+  consider(bank_.stop());  // first: it is kept on a tie
+  for (int h = bank_.num_controllers(); h < bank_.stop(); ++h) consider(h);
+  return best;
+}
+
+int RecoveryLoop::SelectFull(const mpc::State& observed, DecisionRecord* rec, mpc::Plan* plan) {
+  const std::vector<std::string>& plausible = rec->plausible;
+  PeriodCandidates evaluate(*this, observed, rec);
   // Dwell: every choice is kept until one clean evidence window has followed it, while safe.
   if (deployed_ >= 0 && period_ - deployed_since_ < dwell_periods_) {
     const Candidate& current = evaluate(deployed_);
@@ -422,17 +454,10 @@ int RecoveryLoop::SelectFull(const mpc::State& observed, DecisionRecord* rec, mp
   // stop that drifts); else any library controller that is safe.
   const Candidate& stop = evaluate(bank_.stop());
   rec->stop_verdict = stop.safe() ? "safe" : stop.why;
-  int fail_safe = stop.safe() ? bank_.stop() : -1;
-  for (int c = bank_.num_controllers(); c < bank_.stop(); ++c) {
-    if (evaluate(c).safe() &&
-        (fail_safe < 0 || WorstCase(c, plausible) < WorstCase(fail_safe, plausible))) {
-      fail_safe = c;
-    }
-  }
-  if (fail_safe >= 0) {
+  if (const int f = SelectFailSafe(evaluate, plausible); f >= 0) {
     rec->rule = SelectionRule::kFailSafe;
-    *plan = evaluate(fail_safe).plan;
-    return fail_safe;
+    *plan = evaluate(f).plan;
+    return f;
   }
   int best = -1;
   for (int c = 0; c < bank_.num_controllers(); ++c) {

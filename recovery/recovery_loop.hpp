@@ -116,7 +116,8 @@ class RecoveryLoop final : public sim::Policy {
 
  private:
   struct Candidate;
-  struct ExactState;  // CGAL types, kept out of this header
+  class PeriodCandidates;  // the candidates examined in one period (recovery_loop.cpp)
+  struct ExactState;       // CGAL types, kept out of this header
 
   std::uint64_t PlausibleMask(const Evidence& e, int code, int detection) const;
   void UpdateEvidence(const mpc::State& observed, DecisionRecord* rec);
@@ -133,6 +134,9 @@ class RecoveryLoop final : public sim::Policy {
                    const std::vector<std::string>& plausible, Candidate* out);
   const std::map<std::string, reach::Footprint>& GrownFootprints(double margin);
   int SelectFull(const mpc::State& observed, DecisionRecord* rec, mpc::Plan* plan);
+  // Of the stop and the holds that are safe, the one with the smallest worst-case tube under the
+  // plausible failures (the stop on a tie); -1 if none is safe.
+  int SelectFailSafe(PeriodCandidates& candidates, const std::vector<std::string>& plausible) const;
   int SelectDtOnly(const mpc::State& observed, DecisionRecord* rec, mpc::Plan* plan);
   double WorstCase(int c, const std::vector<std::string>& plausible) const;
 
