@@ -95,5 +95,10 @@ recovery: {gamma: 0.75, eta_star: 0.25, p_meet_given_good: 0.8, p_meet_given_bad
 # edges): a plan from rest or through a bend at 0.5 m/s deviates far less than one at 1.2 m/s,
 # and one tube for both would be as wide as the fast plans make it (the room at the first bend
 # is 0.4 m). Stops are a fifth of the segments, so that plans from rest are seen under every
-# failure, not only before the onset.
-training: {episodes: 20, calibration_episodes: 300, start_jitter_xy: 0.1, start_jitter_theta: 0.05, dwell: [5.5, 9.0], stop_dwell: [5.5, 7.0], stop_probability: 0.2, focus: 0.5, plan_class_edges: [1.0, 1.5, 2.0, 2.5]}
+# failure, not only before the onset. 60 fit episodes per label (not 20): the fit episodes give
+# each class its tube's shape (the largest deviation per step), and with 20 the slow classes had
+# so few fit plans that the shape was nearly flat while their calibration plans deviated 4-24x
+# more late in the horizon; the one quantile then inflated the early steps too (c1 at 0.1 s in
+# the from-rest class: 0.13 m instead of 0.04 m), and the robot stalled beside the ledge, where
+# the backup check needs those early steps (benchmarks/RESULTS.md, "Fit episodes").
+training: {episodes: 60, calibration_episodes: 300, start_jitter_xy: 0.1, start_jitter_theta: 0.05, dwell: [5.5, 9.0], stop_dwell: [5.5, 7.0], stop_probability: 0.2, focus: 0.5, plan_class_edges: [1.0, 1.5, 2.0, 2.5]}
