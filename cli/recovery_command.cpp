@@ -140,7 +140,8 @@ int RunTrain(const TrainArgs& a) {
             << ", false alarms on the calibration windows "
             << FormatDouble(static_cast<double>(r.calibration_false_alarms) /
                             std::max<long>(1, r.calibration_nominal_windows))
-            << "; " << r.seconds << " s; wrote " << a.out << "\n";
+            << "; matched eta* " << FormatDouble(r.matched_eta_star) << "; " << r.seconds
+            << " s; wrote " << a.out << "\n";
   return 0;
 }
 

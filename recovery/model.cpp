@@ -82,6 +82,11 @@ std::unique_ptr<Model> Model::Load(const std::filesystem::path& dir,
       !(m["median_delta"].get<double>() >= 0)) {
     throw InputError(manifest_path, 0, "median_delta", "missing or not a number >= 0");
   }
+  if (m.contains("matched_eta_star") &&
+      (!m["matched_eta_star"].is_number() || !(m["matched_eta_star"].get<double>() >= 0))) {
+    throw InputError(manifest_path, 0, "matched_eta_star", "not a number >= 0");
+  }
+  const double matched_eta_star = m.value("matched_eta_star", 0.0);
   const int neighbors = get_int("neighbors", 1, 100000);
   const int lag = get_int("deviation_steps", 1, 1000);
   trees::DecisionTree tree = trees::DecisionTree::Load(dir / "tree.json");
@@ -108,6 +113,7 @@ std::unique_ptr<Model> Model::Load(const std::filesystem::path& dir,
                                          std::move(plausible), neighbors, lag,
                                          m["median_delta"].get<double>());
     model->directory_ = dir.string();
+    model->matched_eta_star_ = matched_eta_star;
     return model;
   };
   if (!scenario) return make();

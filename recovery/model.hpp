@@ -43,6 +43,9 @@ class Model {
   // The directory it was loaded from ("" for a model built in memory), for messages.
   const std::string& directory() const { return directory_; }
   double median_delta() const { return median_delta_; }
+  // manifest.json's matched_eta_star (recovery/training.hpp, MatchedEtaStar); 0 for a model
+  // trained before it was written, or built in memory.
+  double matched_eta_star() const { return matched_eta_star_; }
   // Codes of a controller / failure name in the tree's vocabulary (-1 if absent).
   int ControllerCode(const std::string& name) const;
   int LabelCode(const std::string& name) const;
@@ -56,6 +59,7 @@ class Model {
   std::unique_ptr<trees::BoundaryDistanceQuery> boundary_;
   int deviation_steps_ = 10;
   double median_delta_ = 0;
+  double matched_eta_star_ = 0;
   std::string directory_;
 };
 

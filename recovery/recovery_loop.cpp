@@ -123,6 +123,16 @@ RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
   latest_eta_.resize(scenario.controllers.size());
   safety_steps_ = scenario.SafetyHorizonSteps();
   safety_check_ = options_.safety_check.value_or(scenario.recovery.safety_check);
+  eta_star_ = scenario.recovery.eta_star;
+  if (scenario.recovery.eta_star_auto) {
+    eta_star_ = model.matched_eta_star();
+    if (!(eta_star_ > 0)) {
+      throw InputError((std::filesystem::path(model.directory()) / "manifest.json").string(), 0,
+                       "matched_eta_star",
+                       "the scenario's recovery.eta_star is auto, and the model has no matched "
+                       "eta* (train it again with this version of dtmr)");
+    }
+  }
   dwell_periods_ =
       scenario.recovery.dwell > 0
           ? std::max(1, static_cast<int>(std::lround(scenario.recovery.dwell / scenario.dt)))
@@ -180,7 +190,7 @@ void RecoveryLoop::UpdateEvidence(const mpc::State& observed, DecisionRecord* re
     if (!bank_.IsFailSafe(e.controller)) {
       latest_eta_[e.controller] = rec->eta;
       if (options_.mode == Mode::kFull) {
-        confidence_.Update(e.controller, rec->eta < scenario_.recovery.eta_star);
+        confidence_.Update(e.controller, rec->eta < eta_star_);
       }
     }
     last_detection_ = model_.tree().Predict(e.alpha.data(), code);
@@ -440,8 +450,7 @@ int RecoveryLoop::SelectFull(const mpc::State& observed, DecisionRecord* rec, mp
     s.latest_eta = latest_eta_[c];
     states.push_back(s);
   }
-  const Selection sel =
-      SelectController(states, scenario_.recovery.gamma, scenario_.recovery.eta_star);
+  const Selection sel = SelectController(states, scenario_.recovery.gamma, eta_star_);
   if (sel.controller >= 0) {
     rec->rule = sel.rule;
     rec->reset = sel.reset_confidences;

@@ -112,6 +112,9 @@ class RecoveryLoop final : public sim::Policy {
   const BayesianConfidence& confidence() const { return confidence_; }
   // Fail-safe/drive changes so far (the stop or a hold followed by a drive, or the reverse).
   int toggles() const { return toggles_; }
+  // The performance threshold of the confidence: the scenario's recovery.eta_star, or with
+  // `eta_star: auto` the model's matched eta*.
+  double eta_star() const { return eta_star_; }
   int periods() const { return period_; }
 
  private:
@@ -150,6 +153,7 @@ class RecoveryLoop final : public sim::Policy {
   std::vector<std::vector<double>> set_threshold_;  // [tree controller code][label]: q_cy
   int safety_steps_ = 0;
   SafetyCheck safety_check_ = SafetyCheck::kHorizon;  // options_' or the scenario's
+  double eta_star_ = 0;
   int dwell_periods_ = 0;
   int nominal_ = 0;
   BayesianConfidence confidence_;

@@ -392,6 +392,8 @@ TrainingResult Train(const sim::Scenario& scenario, const TrainingOptions& optio
     result.nominal_weight = tree.class_weights[0];
   }
   result.tree = trees::DecisionTree::Fit(result.samples, tree);
+  result.matched_eta_star =
+      MatchedEtaStar(scenario, result.calibration, scenario.recovery.p_meet_given_good);
   FalseAlarmRate(result.tree, result.calibration, &result.calibration_nominal_windows,
                  &result.calibration_false_alarms);
   trees::KnnOptions knn;
@@ -454,6 +456,33 @@ std::string WindowsCsv(const TrainingResult& r) {
 
 }  // namespace
 
+double MatchedEtaStar(const sim::Scenario& scenario, const trees::SampleSet& calibration,
+                      double p_meet) {
+  DTMR_THROW_UNLESS(p_meet > 0 && p_meet < 1, "p_meet must be in (0, 1), got " << p_meet);
+  auto code_of = [](const std::vector<std::string>& names, const std::string& name) {
+    const auto it = std::find(names.begin(), names.end(), name);
+    return it == names.end() ? -1 : static_cast<int>(it - names.begin());
+  };
+  double eta_star = 0;
+  std::vector<double> etas;
+  for (const auto& c : scenario.controllers) {
+    const int controller = code_of(calibration.controller_names, c.name);
+    const int label = code_of(calibration.label_names, c.model);
+    if (controller < 0 || label < 0) continue;
+    etas.clear();
+    for (std::size_t i = 0; i < calibration.size(); ++i) {
+      if (calibration.controller[i] != controller || calibration.label[i] != label) continue;
+      const auto& a = calibration.x[i];
+      etas.push_back(std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]));
+    }
+    if (etas.empty()) continue;
+    const auto k = static_cast<std::size_t>(std::ceil(p_meet * etas.size())) - 1;
+    std::nth_element(etas.begin(), etas.begin() + k, etas.end());
+    eta_star = std::max(eta_star, etas[k]);
+  }
+  return eta_star;
+}
+
 std::string ManifestJson(const sim::Scenario& scenario, const TrainingOptions& options,
                          const TrainingResult& result) {
   nlohmann::json m;
@@ -475,6 +504,7 @@ std::string ManifestJson(const sim::Scenario& scenario, const TrainingOptions& o
   m["deviation_steps"] = scenario.recovery.deviation_steps;
   m["neighbors"] = scenario.recovery.neighbors;
   m["median_delta"] = result.median_delta;
+  m["matched_eta_star"] = result.matched_eta_star;
   m["nominal_weight"] = result.nominal_weight;
   m["false_alarm_target"] = scenario.recovery.false_alarm;
   m["false_alarm_cv"] = result.false_alarm_cv;

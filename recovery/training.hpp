@@ -60,6 +60,7 @@ struct TrainingResult {
   double nominal_weight = 1;
   double false_alarm_cv = 0;
   long calibration_nominal_windows = 0, calibration_false_alarms = 0;
+  double matched_eta_star = 0;  // MatchedEtaStar of the calibration windows (manifest.json)
   PlausibleSetCalibration plausible;
   // The tubes of each estimator, and the one chosen by the options.
   std::array<reach::DeviationBounds, 3> bounds_by_estimator;
@@ -86,6 +87,16 @@ std::optional<CalibrationShortfall> FindCalibrationShortfall(const sim::Scenario
                                                              const TrainingOptions& options);
 
 TrainingResult Train(const sim::Scenario& scenario, const TrainingOptions& options);
+
+// The eta* the Bayesian confidence assumes (`recovery.eta_star: auto`): the smallest threshold
+// that each of the scenario's controllers meets with probability `p_meet` (the scenario's
+// p_meet_given_good) on its calibration windows under the failure it is tuned for (its `model`,
+// nominal included): the largest over those pairs of the ceil(p_meet n)-th smallest
+// eta = ||alpha|| of the pair's n windows. 0 if no pair has a window. A fixed eta* that every
+// controller meets under most failures (paper_sim's 0.25 passes c1 on the nominal robot in 92%
+// of the windows) makes the confidence learn little about which controller is matched.
+double MatchedEtaStar(const sim::Scenario& scenario, const trees::SampleSet& calibration,
+                      double p_meet);
 
 // manifest.json's text for a training run: the scenario, the options and the run's statistics
 // (WriteModel writes it; the Python module shows it for a model trained in memory).

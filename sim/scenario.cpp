@@ -632,7 +632,17 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& file) {
     }
     if (n["dwell"]) s.recovery.dwell = r.NonNegative(n["dwell"], "recovery.dwell");
     if (n["gamma"]) s.recovery.gamma = r.InRange(n["gamma"], "recovery.gamma", 0.0, 1.0);
-    if (n["eta_star"]) s.recovery.eta_star = r.Positive(n["eta_star"], "recovery.eta_star");
+    if (n["eta_star"]) {
+      double unused = 0;
+      if (n["eta_star"].IsScalar() && n["eta_star"].Scalar() == "auto") {
+        s.recovery.eta_star_auto = true;
+      } else if (n["eta_star"].IsScalar() && !ParseFiniteDouble(n["eta_star"].Scalar(), &unused)) {
+        r.Fail(n["eta_star"], "recovery.eta_star",
+               "expected a number > 0 or 'auto', got '" + n["eta_star"].Scalar() + "'");
+      } else {
+        s.recovery.eta_star = r.Positive(n["eta_star"], "recovery.eta_star");
+      }
+    }
     if (n["p_meet_given_good"])
       s.recovery.p_meet_given_good =
           r.InRange(n["p_meet_given_good"], "recovery.p_meet_given_good", 0.001, 0.999);

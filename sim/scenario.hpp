@@ -50,8 +50,12 @@ struct NoiseSpec {
 
 // Parameters of the run-time loop (the paper's gamma, eta*, Bayesian likelihoods and N_s).
 struct RecoverySpec {
-  double gamma = 0.75;             // confidence threshold
-  double eta_star = 0.25;          // performance threshold on ||(dx, dy, dtheta)||
+  double gamma = 0.75;     // confidence threshold
+  double eta_star = 0.25;  // performance threshold on ||(dx, dy, dtheta)||
+  // `eta_star: auto`: the model's matched eta* instead (recovery/training.hpp, MatchedEtaStar):
+  // the smallest threshold that every controller meets, under the failure it is tuned for, with
+  // probability p_meet_given_good on the calibration windows, as the Bayesian update assumes.
+  bool eta_star_auto = false;
   double p_meet_given_good = 0.8;  // Pr(eta < eta* | controller is right)
   double p_meet_given_bad = 0.3;   // Pr(eta < eta* | controller is wrong)
   int neighbors = 10;              // N_s of the perturbation scheme

@@ -168,6 +168,7 @@ dtmr.InputError with .file, .line and .key.)doc");
         py::dict d;
         d["gamma"] = r.gamma;
         d["eta_star"] = r.eta_star;
+        d["eta_star_auto"] = r.eta_star_auto;
         d["p_meet_given_good"] = r.p_meet_given_good;
         d["p_meet_given_bad"] = r.p_meet_given_bad;
         d["neighbors"] = r.neighbors;

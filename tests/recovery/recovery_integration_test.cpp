@@ -7,6 +7,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 
 #include <filesystem>
@@ -25,6 +27,7 @@
 #include "recovery/training_episode.hpp"
 #include "sim/controller_factory.hpp"
 #include "sim/scenario.hpp"
+#include "trees/samples.hpp"
 
 namespace dtmr::recovery {
 namespace {
@@ -344,6 +347,59 @@ TEST_F(RecoveryLoopTest, WindowsThatSpanASwitchAreNotEvidence) {
   buffer.Push({1, plan});
   buffer.Push({1, plan});
   EXPECT_FALSE(buffer.Current(mpc::State::Zero()).clean);
+}
+
+// `eta_star: auto`: the threshold is the model's matched eta*, the smallest that each controller
+// meets with probability p_meet_given_good under the failure it is tuned for, recomputed here from
+// calibration.csv; a model without one is refused by name.
+TEST_F(RecoveryLoopTest, AnAutomaticEtaStarIsTheMatchedControllersQuantile) {
+  trees::SampleReadOptions read;
+  read.controller_names = model_->tree().controller_names();
+  read.label_names = model_->tree().label_names();
+  const trees::SampleSet calibration =
+      trees::ReadSamples((kModel / "calibration.csv").string(), read);
+  const double p = scenario_->recovery.p_meet_given_good;
+  double expected = 0;
+  for (const auto& c : scenario_->controllers) {
+    std::vector<double> etas;
+    for (std::size_t i = 0; i < calibration.size(); ++i) {
+      if (calibration.controller_names[calibration.controller[i]] != c.name ||
+          calibration.label_names[calibration.label[i]] != c.model) {
+        continue;
+      }
+      const auto& a = calibration.x[i];  // eta as the loop computes it
+      etas.push_back(std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]));
+    }
+    ASSERT_GT(etas.size(), 10u) << c.name;
+    std::sort(etas.begin(), etas.end());
+    std::size_t k = 0;  // the smallest k with (k + 1) / n >= p
+    while ((k + 1) < p * etas.size()) ++k;
+    // Meets: the share of the pair's windows at or below it is p or more.
+    expected = std::max(expected, etas[k]);
+  }
+  EXPECT_EQ(MatchedEtaStar(*scenario_, calibration, p), expected);
+  EXPECT_EQ(model_->matched_eta_star(), expected);
+  EXPECT_LT(expected, scenario_->recovery.eta_star) << "the corridor's fixed eta* is looser";
+
+  sim::Scenario automatic = *scenario_;
+  automatic.recovery.eta_star_auto = true;
+  EXPECT_EQ(RecoveryLoop(*scenario_, *model_, {}).eta_star(), scenario_->recovery.eta_star);
+  EXPECT_EQ(RecoveryLoop(automatic, *model_, {}).eta_star(), expected);
+
+  const fs::path copy = fs::temp_directory_path() / ("dtmr_noeta_" + std::to_string(::getpid()));
+  fs::remove_all(copy);
+  fs::copy(kModel, copy);
+  nlohmann::json manifest = nlohmann::json::parse(ReadFileToString(copy / "manifest.json"));
+  manifest.erase("matched_eta_star");
+  WriteFileAtomically(copy / "manifest.json", manifest.dump(2));
+  const auto old_model = Model::Load(copy, &automatic);
+  fs::remove_all(copy);
+  try {
+    RecoveryLoop loop(automatic, *old_model, {});
+    FAIL() << "an automatic eta* without the model's matched one";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("matched_eta_star"), std::string::npos) << e.what();
+  }
 }
 
 // Memory does not grow with the number of periods (10^5, issue 12) when the caller streams the

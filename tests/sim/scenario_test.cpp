@@ -192,6 +192,19 @@ TEST(ScenarioTest, TheSafetyCheckIsNamed) {
             "backup, horizon-or-backup, got 'stop'");
 }
 
+TEST(ScenarioTest, EtaStarIsANumberOrAuto) {
+  EXPECT_FALSE(ParseScenario(kBase, "ok.yaml").recovery.eta_star_auto);
+  const std::string base = kBase + "recovery: {eta_star: 0.05}\n";
+  EXPECT_EQ(ParseScenario(base, "ok.yaml").recovery.eta_star, 0.05);
+  EXPECT_FALSE(ParseScenario(base, "ok.yaml").recovery.eta_star_auto);
+  EXPECT_TRUE(ParseScenario(Replace(base, "0.05", "auto"), "ok.yaml").recovery.eta_star_auto);
+  EXPECT_EQ(ErrorOf(Replace(base, "0.05", "sometimes")),
+            "bad.yaml:16: key 'recovery.eta_star': expected a number > 0 or 'auto', got "
+            "'sometimes'");
+  EXPECT_EQ(ErrorOf(Replace(base, "0.05", "-1")),
+            "bad.yaml:16: key 'recovery.eta_star': must be > 0, got -1");
+}
+
 TEST(ScenarioTest, YamlSyntaxError) {
   EXPECT_EQ(ErrorOf(Replace(kBase, "goal: [8, 0]", "goal: [8, 0")).substr(0, 36),
             "bad.yaml:7: YAML syntax error: end o");
