@@ -1,6 +1,7 @@
 // dtmr demo: the paper's studies end to end from fresh models (small episode counts), with a
 // report.md and figures: trajectories of nominal, no correction, dt-only and full; decisions and
-// confidences over time; the unknown failure between f2 and f5; the Jackal lab run and patrol.
+// confidences over time; the unknown failure between f2 and f5; the Jackal lab run and patrol;
+// a small campaign with its rates figure.
 #include <cmath>
 #include <filesystem>
 #include <iomanip>
@@ -8,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "cli/campaign_report.hpp"
 #include "cli/commands.hpp"
 #include "cli/embedded_scenarios.hpp"
 #include "cli/options.hpp"
@@ -17,6 +19,7 @@
 #include "common/exact_double.hpp"
 #include "common/json.hpp"
 #include "sim/episode_io.hpp"
+#include "sim/random.hpp"
 
 namespace dtmr::cli {
 namespace {
@@ -27,6 +30,7 @@ struct DemoArgs {
   std::string out = "dtmr-demo";
   int episodes = 2;
   std::uint64_t seed = 1;
+  int campaign_seeds = 10;  // per failure and policy; 0: no campaign
 };
 
 struct NamedRun {
@@ -110,6 +114,53 @@ std::string Study(const std::string& name, const std::string& yaml, const fs::pa
   return md.str();
 }
 
+// A small campaign on the paper_sim study's model: the designed failure and the untrained one,
+// every policy on the same seeds as `dtmr campaign --seeds K` (base seed 1000), with the rates
+// figure (cli/campaign_report.hpp).
+std::string CampaignStudy(const fs::path& out, const DemoArgs& args) {
+  const fs::path study = out / "paper_sim";
+  const sim::Scenario scenario =
+      sim::ParseScenario(kPaperSimYaml, (study / "paper_sim.yaml").string());
+  const auto model = recovery::Model::Load(study / "model", &scenario);
+  CampaignReportInput in;
+  in.scenario_name = scenario.name;
+  in.seeds = args.campaign_seeds;
+  in.onset = scenario.failure_onset;
+  in.safety_check = recovery::ToString(scenario.recovery.safety_check);
+  for (const char* failure : {"f1", "unknown"}) {
+    for (const auto policy : recovery::kAllPolicies) {
+      if (!Progress::quiet()) {
+        std::cerr << "[demo] campaign: " << failure << ", " << recovery::ToString(policy) << "\n";
+      }
+      CampaignCell cell{failure, recovery::ToString(policy), {}};
+      for (int k = 0; k < args.campaign_seeds; ++k) {
+        RunSpec spec;
+        spec.failure = failure;
+        spec.policy = policy;
+        spec.seed = sim::DeriveSeed(1000, k);
+        sim::EpisodeResult r = RunPolicy(scenario, model.get(), spec, nullptr).episode;
+        r.steps.clear();  // the report needs the outcome only
+        r.fine_path.clear();
+        cell.episodes.push_back(std::move(r));
+      }
+      in.cells.push_back(std::move(cell));
+    }
+  }
+  const CampaignReport report = MakeCampaignReport(in);
+  const fs::path dir = out / "campaign";
+  EnsureDirectory(dir);
+  WriteFileAtomically(dir / "campaign.md", report.md);
+  WriteFileAtomically(dir / "campaign.csv", report.csv);
+  WriteFileAtomically(dir / "runs.csv", report.runs);
+  WriteFileAtomically(dir / "campaign.svg", report.svg);
+  // The report's table without its title.
+  const std::string table = report.md.substr(report.md.find("\n\n") + 2);
+  return "## campaign\n\nThe paper_sim study's model under the designed failure and the untrained "
+         "one (`dtmr campaign` runs the same with more seeds; benchmarks/RESULTS.md has 200 with "
+         "the shipped training). " +
+         table + "\n![campaign](campaign/campaign.svg)\n\n";
+}
+
 NamedRun Run(const std::string& label, const std::string& color, const std::string& dir,
              const std::string& failure, recovery::PolicyKind policy) {
   NamedRun r;
@@ -140,12 +191,16 @@ int RunDemo(const DemoArgs& args) {
                     cyan = "#17becf";
   report << Study("paper_sim", kPaperSimYaml, out, args,
                   {Run("nominal", green, "nominal", "nominal", none),
-                   Run("no correction", red, "none_f4", "f4", none),
-                   Run("dt-only", magenta, "dt_only_f4", "f4", dt_only),
-                   Run("full (kNN)", blue, "full_knn_f4", "f4", full_knn),
-                   Run("full (boundary)", cyan, "full_boundary_f4", "f4", full_boundary)},
-                  "The simulation study: from (0, 0) to (25, 0) through a chicane, failure f4 "
-                  "(wind pushing the robot towards the pillar) from t = 2 s.");
+                   Run("no correction", red, "none_f1", "f1", none),
+                   Run("dt-only", magenta, "dt_only_f1", "f1", dt_only),
+                   Run("full (kNN)", blue, "full_knn_f1", "f1", full_knn),
+                   Run("full (boundary)", cyan, "full_boundary_f1", "f1", full_boundary)},
+                  "The simulation study: from (0, 0) to (25, 0) through right-angle bends, the "
+                  "designed failure f1 (a speed-dependent steering loss) from t = 2 s. "
+                  "Uncorrected, the robot cannot turn at speed and runs wide out of the descent "
+                  "into the ledge; the controller of an early wrong detection (f5) runs wide "
+                  "later; c1, which brakes before each bend, is safe for every steering failure "
+                  "(scenarios/paper_sim.yaml says which obstacle does what).");
   report << Study("paper_sim_unknown", kPaperSimYaml, out, args,
                   {Run("no correction", red, "none_unknown", "unknown", none),
                    Run("full (kNN)", blue, "full_knn_unknown", "unknown", full_knn),
@@ -166,6 +221,7 @@ int RunDemo(const DemoArgs& args) {
                    Run("full (kNN)", blue, "full_knn_s30", "s30", full_knn)},
                   "The second hardware experiment: an ellipse patrol around the lab's centre, "
                   "30% steering loss from t = 1 s.");
+  if (args.campaign_seeds > 0) report << CampaignStudy(out, args);
   WriteFileAtomically(out / "report.md", report.str());
   std::cout << "wrote " << (out / "report.md").string() << " with its figures and runs\n";
   return 0;
@@ -184,6 +240,10 @@ void AddDemoCommand(CLI::App& app, Context& context) {
   demo->add_option("--seed", a->seed, "Base seed of the training episodes")
       ->capture_default_str()
       ->check(Seed());
+  demo->add_option("--campaign-seeds", a->campaign_seeds,
+                   "Seeds per failure and policy of the paper_sim campaign (0: none)")
+      ->capture_default_str()
+      ->check(IntegerIn(0, 10000));
   demo->callback([a, &context] { context.exit_code = RunDemo(*a); });
 }
 
