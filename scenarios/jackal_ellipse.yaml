@@ -55,7 +55,12 @@ controllers:
   pp: {type: pure_pursuit, model: nominal, params: {lookahead: 0.5}}
 nominal_controller: c0
 noise: {process_xy: 0.005, process_theta: 0.005, measurement_xy: 0.005, measurement_theta: 0.005}
-recovery: {gamma: 0.75, eta_star: 0.1, p_meet_given_good: 0.8, p_meet_given_bad: 0.3, neighbors: 10, safety_horizon: 2.0}
+# eta_star: auto, the model's matched eta* (0.021 m with seed 1; docs/recovery.md): with the
+# fixed 0.1 every controller met eta* on the nominal robot, c3 (30% loss) in 97% of the windows,
+# and the full policy kept c3 on the nominal robot with 8x the path error; with auto it converges
+# to the nominal controller (1.01x after two laps) and still corrects the losses
+# (benchmarks/RESULTS.md, "jackal_ellipse").
+recovery: {gamma: 0.75, eta_star: auto, p_meet_given_good: 0.8, p_meet_given_bad: 0.3, neighbors: 10, safety_horizon: 2.0}
 # Training: segments outlast the 3 s horizon and each episode favours one controller (focus), so
 # that every controller-failure pair has plans realised over the whole horizon for its joint tube.
 training: {episodes: 20, calibration_episodes: 200, start_jitter_xy: 0.05, start_jitter_theta: 0.05, dwell: [3.5, 7.0], stop_dwell: [3.5, 5.0], stop_probability: 0.1, focus: 0.5}
