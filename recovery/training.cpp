@@ -228,6 +228,21 @@ double FalseAlarmRate(const trees::DecisionTree& tree, const trees::SampleSet& t
 // The nominal class weight: the smallest candidate whose false-alarm rate, cross-validated over
 // two halves of the fit episodes (each half fitted on the other), meets `target`; the largest
 // candidate if none does. `episode_of` gives each fit sample's episode.
+// Controller c's fit windows weigh N / (C n_c): every controller present weighs N / C in all.
+std::vector<double> BalancedControllerWeights(const trees::SampleSet& samples) {
+  std::vector<long> count(samples.controller_names.size(), 0);
+  for (const int c : samples.controller) ++count[c];
+  long present = 0;
+  for (const long n : count) present += n > 0;
+  std::vector<double> weights(count.size(), 1.0);
+  for (std::size_t c = 0; c < count.size(); ++c) {
+    if (count[c] > 0) {
+      weights[c] = static_cast<double>(samples.size()) / (static_cast<double>(present) * count[c]);
+    }
+  }
+  return weights;
+}
+
 double ChooseNominalWeight(const trees::SampleSet& fit, const std::vector<int>& episode_of,
                            int labels, trees::TreeOptions tree, double target, double* cv_rate) {
   std::array<trees::SampleSet, 2> half;
@@ -382,6 +397,9 @@ TrainingResult Train(const sim::Scenario& scenario, const TrainingOptions& optio
   }
 
   trees::TreeOptions tree = options.tree;
+  if (scenario.training.balance_controllers && tree.controller_weights.empty()) {
+    tree.controller_weights = BalancedControllerWeights(result.samples);
+  }
   if (tree.class_weights.empty()) {
     result.nominal_weight =
         ChooseNominalWeight(result.samples, fit_episode, labels, tree,

@@ -673,10 +673,10 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& file) {
   s.training.stop_dwell = {1.0, s.horizon + 1.0};
   if (root["training"]) {
     const YAML::Node n = root["training"];
-    r.ExpectMap(
-        n, "training",
-        {"episodes", "calibration_episodes", "start_jitter_xy", "start_jitter_theta", "duration",
-         "dwell", "stop_probability", "stop_dwell", "onset", "focus", "plan_class_edges"});
+    r.ExpectMap(n, "training",
+                {"episodes", "calibration_episodes", "start_jitter_xy", "start_jitter_theta",
+                 "duration", "dwell", "stop_probability", "stop_dwell", "onset", "focus",
+                 "plan_class_edges", "balance_controllers"});
     auto& t = s.training;
     if (n["episodes"]) t.episodes = r.Integer(n["episodes"], "training.episodes", 1, 1000000);
     if (n["calibration_episodes"]) {
@@ -718,6 +718,9 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& file) {
                  FormatDouble(t.stop_probability));
     }
     if (n["focus"]) t.focus = r.InRange(n["focus"], "training.focus", 0.0, 1.0);
+    if (n["balance_controllers"]) {
+      t.balance_controllers = r.Bool(n["balance_controllers"], "training.balance_controllers");
+    }
     if (n["plan_class_edges"]) {
       const YAML::Node e = n["plan_class_edges"];
       if (!e.IsSequence() || e.size() < 1 || e.size() > 8) {

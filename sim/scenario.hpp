@@ -115,6 +115,10 @@ struct TrainingSpec {
   // Plan classes of the deviation tubes (reach::PlanClasses): edges [m] on a plan's reach over
   // the recovery's safety horizon; empty: one tube per pair over all plans.
   std::vector<double> plan_class_edges;
+  // The tree weighs each controller's fit windows alike (controller c's weigh N / (C n_c)), so
+  // that a controller with few windows (a hold) is not outvoted by the others' labels where its
+  // alpha means something else; false: every window weighs its class weight only.
+  bool balance_controllers = false;
 };
 
 struct Scenario {

@@ -32,6 +32,13 @@ bool TreeOptions::IsValid(std::string* why) const {
         reason << "class weight " << w << " is not positive and finite";
         break;
       }
+  if (reason.str().empty()) {
+    for (double w : controller_weights)
+      if (!(std::isfinite(w) && w > 0)) {
+        reason << "controller weight " << w << " is not positive and finite";
+        break;
+      }
+  }
   if (why) *why = reason.str();
   return reason.str().empty();
 }
@@ -92,6 +99,17 @@ DecisionTree DecisionTree::Fit(const SampleSet& s, const TreeOptions& options) {
                     "too many samples: " << n);
   std::vector<double> class_weight(k, 1.0);
   if (!options.class_weights.empty()) class_weight = options.class_weights;
+  DTMR_THROW_UNLESS(options.controller_weights.empty() ||
+                        static_cast<int>(options.controller_weights.size()) == num_controllers,
+                    "controller_weights has " << options.controller_weights.size()
+                                              << " entries for " << num_controllers
+                                              << " controllers");
+  std::vector<double> weight(n);  // per sample: its class's weight times its controller's
+  for (std::size_t i = 0; i < n; ++i) {
+    weight[i] =
+        class_weight[s.label[i]] *
+        (options.controller_weights.empty() ? 1.0 : options.controller_weights[s.controller[i]]);
+  }
 
   DecisionTree tree;
   tree.label_names_ = s.label_names;
@@ -136,7 +154,7 @@ DecisionTree DecisionTree::Fit(const SampleSet& s, const TreeOptions& options) {
     std::fill(uc.begin(), uc.end(), 0);
     for (std::size_t j = b; j < e; ++j) {
       const int y = sorted[0][j].label;
-      wc[y] += class_weight[y];
+      wc[y] += weight[sorted[0][j].index];
       ++uc[y];
     }
     double total = 0;
@@ -165,8 +183,8 @@ DecisionTree DecisionTree::Fit(const SampleSet& s, const TreeOptions& options) {
       double left_total = 0;
       for (std::size_t j = b; j + 1 < e; ++j) {
         const int y = v[j].label;
-        lw[y] += class_weight[y];
-        left_total += class_weight[y];
+        lw[y] += weight[v[j].index];
+        left_total += weight[v[j].index];
         const std::size_t left_count = j - b + 1;
         if (left_count < msl) continue;
         if (count - left_count < msl) break;
@@ -189,7 +207,7 @@ DecisionTree DecisionTree::Fit(const SampleSet& s, const TreeOptions& options) {
     for (std::size_t j = b; j < e; ++j) {
       const int i = sorted[0][j].index;
       const int c = s.controller[i];
-      cw[static_cast<std::size_t>(c) * k + s.label[i]] += class_weight[s.label[i]];
+      cw[static_cast<std::size_t>(c) * k + s.label[i]] += weight[i];
       ++cn[c];
     }
     std::vector<int> present;
@@ -282,6 +300,7 @@ DecisionTree DecisionTree::Fit(const SampleSet& s, const TreeOptions& options) {
                     {"min_samples_leaf", options.min_samples_leaf},
                     {"min_samples_split", options.min_samples_split},
                     {"class_weights", options.class_weights},
+                    {"controller_weights", options.controller_weights},
                     {"samples", n}};
   return tree;
 }

@@ -38,6 +38,9 @@ struct TreeOptions {
   int min_samples_split = 2;
   // Empty: every class weighs 1. Else one positive weight per label code.
   std::vector<double> class_weights;
+  // Empty: every controller's samples weigh 1. Else one positive weight per controller code; a
+  // sample weighs its class's weight times its controller's.
+  std::vector<double> controller_weights;
   // Exhaustive subset search is over at most this many controllers present at a node.
   static constexpr int kMaxControllersForSubsetSearch = 16;
 

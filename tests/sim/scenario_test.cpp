@@ -205,6 +205,14 @@ TEST(ScenarioTest, EtaStarIsANumberOrAuto) {
             "bad.yaml:16: key 'recovery.eta_star': must be > 0, got -1");
 }
 
+TEST(ScenarioTest, BalanceControllersIsABoolean) {
+  EXPECT_FALSE(ParseScenario(kBase, "ok.yaml").training.balance_controllers);
+  const std::string base = kBase + "training: {balance_controllers: true}\n";
+  EXPECT_TRUE(ParseScenario(base, "ok.yaml").training.balance_controllers);
+  EXPECT_NE(ErrorOf(Replace(base, "true", "often")).find("training.balance_controllers"),
+            std::string::npos);
+}
+
 TEST(ScenarioTest, YamlSyntaxError) {
   EXPECT_EQ(ErrorOf(Replace(kBase, "goal: [8, 0]", "goal: [8, 0")).substr(0, 36),
             "bad.yaml:7: YAML syntax error: end o");

@@ -127,6 +127,34 @@ TEST(DecisionTreeTest, ClassWeightsMoveTheLeafLabel) {
   EXPECT_THROW(DecisionTree::Fit(s, o), std::invalid_argument);
 }
 
+// A controller with few windows is outvoted where the others' labels differ; weighing each
+// controller's samples alike (training.balance_controllers) gives it its say, and the controller
+// split that serves it is then worth making.
+TEST(DecisionTreeTest, ControllerWeightsGiveARareControllerItsSay) {
+  SampleSet s = Make({"many", "few"}, {"nominal", "wind"});
+  for (int i = 0; i < 40; ++i) s.Add({0, 0, 0}, 0, 0);  // alpha 0 under "many": nominal
+  for (int i = 0; i < 4; ++i) s.Add({0, 0, 0}, 1, 1);   // alpha 0 under "few": wind
+  TreeOptions o;
+  o.max_depth = 1;
+  o.min_samples_leaf = 5;  // the controller split would leave a leaf of 4: not allowed
+  EXPECT_EQ(DecisionTree::Fit(s, o).nodes()[0].label, 0);
+  o.controller_weights = {1.0, 20.0};  // "few" weighs 80 in all against 40
+  const DecisionTree balanced = DecisionTree::Fit(s, o);
+  EXPECT_EQ(balanced.nodes()[0].label, 1);
+  EXPECT_EQ(balanced.ToJson()["training"]["controller_weights"].size(), 2u);
+  o.min_samples_leaf = 1;
+  const DecisionTree split = DecisionTree::Fit(s, o);
+  const double zero[3] = {0, 0, 0};
+  EXPECT_EQ(split.Predict(zero, 1), 1);
+  EXPECT_EQ(split.Predict(zero, 0), 0);
+  o.controller_weights = {1.0};
+  EXPECT_THROW(DecisionTree::Fit(s, o), std::invalid_argument);
+  o.controller_weights = {1.0, -2.0};
+  std::string why;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("controller weight -2"), std::string::npos) << why;
+}
+
 TEST(DecisionTreeTest, ExplanationKeepsTheTightestBoundPerFeature) {
   SampleSet s = Make({"a"}, {"p", "q"});
   // Labels alternate along dx, so the path to the middle cell splits dx repeatedly.
