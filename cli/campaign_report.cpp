@@ -6,6 +6,7 @@
 #include <optional>
 #include <sstream>
 
+#include "common/atomic_file.hpp"
 #include "common/csv.hpp"
 #include "common/statistics.hpp"
 #include "common/svg.hpp"
@@ -97,17 +98,22 @@ void AppendRuns(const CampaignCell& cell, std::ostream& runs) {
   }
 }
 
+// "| failure | policy | lap 1 | ... |" and its separator row.
+void LapHeader(std::ostream& md, std::size_t laps) {
+  md << "| failure | policy |";
+  for (std::size_t i = 0; i < laps; ++i) md << " lap " << i + 1 << " |";
+  md << "\n|---|---|";
+  for (std::size_t i = 0; i < laps; ++i) md << "---|";
+  md << '\n';
+}
+
 std::string LapTable(const CampaignReportInput& input, const std::vector<CellStatistics>& stats) {
   std::size_t laps = 0;
   for (const auto& s : stats) laps = std::max(laps, s.laps.size());
   std::ostringstream md;
   md << "\n## Path error per lap\n\nThe mean cross-track error of each lap [m], with its 95% "
-        "interval, over the episodes that completed the lap (their number in parentheses).\n\n"
-     << "| failure | policy |";
-  for (std::size_t i = 0; i < laps; ++i) md << " lap " << i + 1 << " |";
-  md << "\n|---|---|";
-  for (std::size_t i = 0; i < laps; ++i) md << "---|";
-  md << '\n';
+        "interval, over the episodes that completed the lap (their number in parentheses).\n\n";
+  LapHeader(md, laps);
   for (std::size_t c = 0; c < stats.size(); ++c) {
     md << "| " << input.cells[c].failure << " | " << input.cells[c].policy << " |";
     for (std::size_t i = 0; i < laps; ++i) {
@@ -125,11 +131,8 @@ std::string LapTable(const CampaignReportInput& input, const std::vector<CellSta
   });
   if (nominal == input.cells.end()) return md.str();
   const CellStatistics& ref = stats[nominal - input.cells.begin()];
-  md << "\nEach lap's mean against the same lap of nominal / none:\n\n| failure | policy |";
-  for (std::size_t i = 0; i < laps; ++i) md << " lap " << i + 1 << " |";
-  md << "\n|---|---|";
-  for (std::size_t i = 0; i < laps; ++i) md << "---|";
-  md << '\n';
+  md << "\nEach lap's mean against the same lap of nominal / none:\n\n";
+  LapHeader(md, laps);
   for (std::size_t c = 0; c < stats.size(); ++c) {
     md << "| " << input.cells[c].failure << " | " << input.cells[c].policy << " |";
     for (std::size_t i = 0; i < laps; ++i) {
@@ -188,6 +191,13 @@ std::string Figure(const CampaignReportInput& input, const std::vector<CellStati
 }
 
 }  // namespace
+
+void WriteCampaignReport(const std::filesystem::path& dir, const CampaignReport& report) {
+  WriteFileAtomically(dir / "campaign.csv", report.csv);
+  WriteFileAtomically(dir / "campaign.md", report.md);
+  WriteFileAtomically(dir / "runs.csv", report.runs);
+  WriteFileAtomically(dir / "campaign.svg", report.svg);
+}
 
 CampaignReport MakeCampaignReport(const CampaignReportInput& input) {
   std::vector<CellStatistics> stats;

@@ -1,8 +1,9 @@
 #pragma once
 // The report of `dtmr campaign`: from the episodes of every (failure, policy) cell, the rate
 // tables (campaign.csv, campaign.md), the episode rows (runs.csv) and the summary figure
-// (campaign.svg: collision, goal and stuck rates with their Wilson intervals). Pure: it formats,
-// it does not run or write anything.
+// (campaign.svg: collision, goal and stuck rates with their Wilson intervals). MakeCampaignReport
+// formats only; WriteCampaignReport writes its four files.
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -29,5 +30,8 @@ struct CampaignReport {
 };
 
 CampaignReport MakeCampaignReport(const CampaignReportInput& input);
+
+// DIR/{campaign.csv, campaign.md, runs.csv, campaign.svg}, each atomically; DIR must exist.
+void WriteCampaignReport(const std::filesystem::path& dir, const CampaignReport& report);
 
 }  // namespace dtmr::cli

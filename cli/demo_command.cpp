@@ -149,10 +149,7 @@ std::string CampaignStudy(const fs::path& out, const DemoArgs& args) {
   const CampaignReport report = MakeCampaignReport(in);
   const fs::path dir = out / "campaign";
   EnsureDirectory(dir);
-  WriteFileAtomically(dir / "campaign.md", report.md);
-  WriteFileAtomically(dir / "campaign.csv", report.csv);
-  WriteFileAtomically(dir / "runs.csv", report.runs);
-  WriteFileAtomically(dir / "campaign.svg", report.svg);
+  WriteCampaignReport(dir, report);
   // The report's table without its title.
   const std::string table = report.md.substr(report.md.find("\n\n") + 2);
   return "## campaign\n\nThe paper_sim study's model under the designed failure and the untrained "

@@ -383,10 +383,7 @@ int RunCampaign(const CampaignArgs& a) {
   }
   const CampaignReport report = MakeCampaignReport(report_input);
   EnsureDirectory(a.out);
-  WriteFileAtomically(fs::path(a.out) / "campaign.csv", report.csv);
-  WriteFileAtomically(fs::path(a.out) / "campaign.md", report.md);
-  WriteFileAtomically(fs::path(a.out) / "runs.csv", report.runs);
-  WriteFileAtomically(fs::path(a.out) / "campaign.svg", report.svg);
+  WriteCampaignReport(a.out, report);
   RemoveJobRecord(jobs.record);
   std::cout << report.md << "\nwrote " << a.out
             << "/{campaign.csv,campaign.md,runs.csv,campaign.svg}\n";

@@ -14,6 +14,7 @@
 // and at run time give no new evidence (the loop holds the last clean evidence, docs/recovery.md).
 // The buffer keeps the last L periods only (constant memory over any run).
 #include <array>
+#include <cmath>
 #include <vector>
 
 #include "mpc/controller.hpp"
@@ -37,6 +38,12 @@ struct Evidence {
   double planned_distance = 0;   // sum of |p(k+1) - p(k)| for k < L [m]
   double along = 0, across = 0;  // [m]
 };
+
+// eta = ||alpha||, the performance the Bayesian confidence compares with eta* (one definition for
+// the loop and for the matched eta* of training).
+inline double Eta(const std::array<double, 3>& alpha) {
+  return std::sqrt(alpha[0] * alpha[0] + alpha[1] * alpha[1] + alpha[2] * alpha[2]);
+}
 
 class EvidenceBuffer {
  public:

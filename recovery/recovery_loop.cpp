@@ -184,8 +184,7 @@ void RecoveryLoop::UpdateEvidence(const mpc::State& observed, DecisionRecord* re
     rec->evidence = EvidenceSource::kFresh;
     rec->alpha = e.alpha;
     rec->alpha_controller = bank_.name(e.controller);
-    rec->eta =
-        std::sqrt(e.alpha[0] * e.alpha[0] + e.alpha[1] * e.alpha[1] + e.alpha[2] * e.alpha[2]);
+    rec->eta = Eta(e.alpha);
     // The fail-safes are no corrective measures: they have no confidence.
     if (!bank_.IsFailSafe(e.controller)) {
       latest_eta_[e.controller] = rec->eta;

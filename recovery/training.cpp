@@ -17,6 +17,7 @@
 #include "common/job_runner.hpp"
 #include "common/throw.hpp"
 #include "common/version.hpp"
+#include "recovery/evidence.hpp"
 #include "recovery/model.hpp"
 #include "sim/controller_factory.hpp"
 #include "sim/random.hpp"
@@ -490,8 +491,7 @@ double MatchedEtaStar(const sim::Scenario& scenario, const trees::SampleSet& cal
     etas.clear();
     for (std::size_t i = 0; i < calibration.size(); ++i) {
       if (calibration.controller[i] != controller || calibration.label[i] != label) continue;
-      const auto& a = calibration.x[i];
-      etas.push_back(std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]));
+      etas.push_back(Eta(calibration.x[i]));
     }
     if (etas.empty()) continue;
     const auto k = static_cast<std::size_t>(std::ceil(p_meet * etas.size())) - 1;
