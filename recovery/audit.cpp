@@ -47,7 +47,7 @@ struct EpisodeAudit {
   std::array<std::map<std::string, Rate>, 2> misses;
   std::array<double, 2> size_sum{};
   long windows = 0;
-  Rate held, fresh, false_alarms;
+  Rate held, fresh, false_alarms, tree_false_alarms;
   std::array<std::vector<long>, 2> level_covered, level_size;
   std::optional<double> set_delay, detection_delay;
 };
@@ -95,6 +95,9 @@ void AuditEvidence(const sim::Scenario& scenario, const Model& model,
   for (const DecisionRecord& d : decisions) {
     // The monitor: false alarms while nominal acts, delays after the onset.
     if (d.t < onset && !d.detection.empty()) Add(&out->false_alarms, d.detection != "nominal");
+    if (d.t < onset && !d.tree_detection.empty()) {
+      Add(&out->tree_false_alarms, d.tree_detection != "nominal");
+    }
     if (d.t >= onset - 1e-9) {
       const bool in_set =
           std::find(d.plausible.begin(), d.plausible.end(), failure) != d.plausible.end();
@@ -111,7 +114,8 @@ void AuditEvidence(const sim::Scenario& scenario, const Model& model,
     Add(&out->fresh, !set_covers);
     // Both schemes on the same window, at the stated level and over the grid.
     const int code = model.ControllerCode(d.alpha_controller);
-    const int detection = model.LabelCode(d.detection);
+    // The loop's sets hold the tree's label at the window (recovery_loop.cpp, UpdateEvidence).
+    const int detection = model.LabelCode(d.tree_detection);
     ++out->windows;
     for (int s = 0; s < 2; ++s) {
       LabelScores(kSchemes[s], model.knn(), model.boundary(), d.alpha.data(), code, scores.data());
@@ -239,7 +243,9 @@ std::string EncodeEpisodeAudit(const EpisodeAudit& e) {
   }
   for (double x : e.size_sum) w.F64(x);
   w.I64(e.windows);
-  for (const Rate* r : {&e.held, &e.fresh, &e.false_alarms}) WriteRate(*r, &w);
+  for (const Rate* r : {&e.held, &e.fresh, &e.false_alarms, &e.tree_false_alarms}) {
+    WriteRate(*r, &w);
+  }
   for (const auto* counts : {&e.level_covered, &e.level_size}) {
     for (const auto& v : *counts) {
       w.U64(v.size());
@@ -272,7 +278,9 @@ EpisodeAudit DecodeEpisodeAudit(const std::string& bytes, const std::string& sou
   }
   for (double& x : e.size_sum) x = r.F64();
   e.windows = r.I64();
-  for (Rate* rate : {&e.held, &e.fresh, &e.false_alarms}) *rate = ReadRate(&r);
+  for (Rate* rate : {&e.held, &e.fresh, &e.false_alarms, &e.tree_false_alarms}) {
+    *rate = ReadRate(&r);
+  }
   for (auto* counts : {&e.level_covered, &e.level_size}) {
     for (auto& v : *counts) {
       v.resize(r.Count(8));
@@ -287,7 +295,8 @@ EpisodeAudit DecodeEpisodeAudit(const std::string& bytes, const std::string& sou
 
 // What the audited episodes depend on besides the model, for the record of a resumed run.
 std::string AuditRunId(const sim::Scenario& scenario, const AuditOptions& options, double alpha) {
-  std::string id = " audit scenario " + scenario.digest + " episodes " +
+  // "record 2": EncodeEpisodeAudit's layout with the tree's own false alarms.
+  std::string id = " audit record 2 scenario " + scenario.digest + " episodes " +
                    std::to_string(options.episodes) + " seed " + std::to_string(options.seed) +
                    " mode " + std::to_string(static_cast<int>(options.mode)) + " uncertainty " +
                    std::to_string(static_cast<int>(options.uncertainty)) + " alpha " +
@@ -402,6 +411,7 @@ AuditReport RunAudit(const sim::Scenario& scenario, const Model& model,
     Merge(&rep.held_misses, e.held);
     Merge(&rep.fresh_misses, e.fresh);
     Merge(&rep.false_alarms, e.false_alarms);
+    Merge(&rep.tree_false_alarms, e.tree_false_alarms);
     if (e.failure != "nominal") {
       rep.set_delays[e.failure].push_back(e.set_delay.value_or(kInf));
       rep.detection_delays[e.failure].push_back(e.detection_delay.value_or(kInf));
@@ -535,7 +545,10 @@ std::string AuditMarkdown(const sim::Scenario& scenario, const AuditReport& r,
        << r.level_size[1][g] << " |\n";
   }
   md << "\n## Monitor\n\nFalse alarms (a failure detected in a period before the onset): "
-     << Percent(r.false_alarms) << ", target " << FormatDouble(r.false_alarm_target) << ".\n\n"
+     << Percent(r.false_alarms) << ", target " << FormatDouble(r.false_alarm_target)
+     << "; the tree's own label at the clean windows before the onset: "
+     << Percent(r.tree_false_alarms) << " (recovery.detection_confirm "
+     << scenario.recovery.detection_confirm << ").\n\n"
      << "| failure | onset to the failure in the plausible set | onset to its detection |\n"
      << "|---|---|---|\n";
   for (const auto& [f, d] : r.set_delays) {
@@ -575,6 +588,7 @@ std::string AuditCsv(const AuditReport& r) {
   row("set_miss_loop", "fresh", r.fresh_misses, r.plausible_alpha);
   row("set_miss_loop", "held", r.held_misses, r.plausible_alpha);
   row("false_alarm", "before_onset", r.false_alarms, r.false_alarm_target);
+  row("false_alarm_tree", "clean_before_onset", r.tree_false_alarms, r.false_alarm_target);
   row("collision", "episodes", {r.collided, r.episodes}, 0);
   row("goal", "episodes", {r.reached_goal, r.episodes}, 0);
   row("stuck", "episodes", {r.stuck, r.episodes}, 0);

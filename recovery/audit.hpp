@@ -87,7 +87,11 @@ struct AuditReport {
   std::vector<double> levels;
   std::array<std::vector<double>, 2> level_coverage, level_size;
   // Monitor.
-  Rate false_alarms;  // periods before the onset with a failure detected
+  Rate false_alarms;  // periods before the onset with a failure detected (the monitor's)
+  // Clean windows before the onset at which the tree's own label is a failure (the monitor's
+  // detection before recovery.detection_confirm; the two coincide when it is 1 but for the
+  // periods of held evidence, which only the first counts).
+  Rate tree_false_alarms;
   std::map<std::string, std::vector<double>> set_delays, detection_delays;  // per failure [s]
   // Which stated levels are exceeded beyond their interval, one line each.
   std::vector<std::string> exceeded;

@@ -7,6 +7,25 @@
 
 namespace dtmr::recovery {
 
+ConfirmedDetection::ConfirmedDetection(int confirm, int nominal)
+    : confirm_(confirm), nominal_(nominal) {
+  DTMR_THROW_UNLESS(confirm >= 1, "detection confirmation must be >= 1 window, got " << confirm);
+}
+
+int ConfirmedDetection::Update(int label) {
+  const bool alarm = detection_ >= 0 && detection_ != nominal_;
+  if (detection_ < 0 || alarm == (label != nominal_)) {
+    detection_ = label;  // the first window, or the same kind: at once
+    streak_ = 0;
+    return detection_;
+  }
+  if (++streak_ >= confirm_) {
+    detection_ = label;
+    streak_ = 0;
+  }
+  return detection_;
+}
+
 EvidenceBuffer::EvidenceBuffer(int lag) : lag_(lag), ring_(lag) {
   DTMR_THROW_UNLESS(lag >= 1, "deviation lag must be >= 1, got " << lag);
   for (auto& p : ring_) p.plan.reserve(lag + 1);

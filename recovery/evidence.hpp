@@ -45,6 +45,29 @@ inline double Eta(const std::array<double, 3>& alpha) {
   return std::sqrt(alpha[0] * alpha[0] + alpha[1] * alpha[1] + alpha[2] * alpha[2]);
 }
 
+// The monitor's detection over time: an alarm with confirmation. The detection is either the
+// nominal label or a failure label; it crosses between the two only once the tree has given the
+// other kind at `confirm` clean windows in a row (nominal -> a failure: `confirm` failure labels
+// in a row, whichever; a failure -> nominal: `confirm` nominal labels in a row), and then takes
+// the last label. While a failure is detected, the detection follows the tree's failure label at
+// once (within the failure family the tree's confusions are the evidence's, not noise to hold
+// back). The first clean window's label is taken at once: before it there is no detection to
+// keep. confirm = 1 is the paper's monitor: every clean window's label at once.
+class ConfirmedDetection {
+ public:
+  // `nominal`: the nominal label's code (-1: none, every label is a failure).
+  ConfirmedDetection(int confirm, int nominal);
+  // The tree's label at a clean window; returns the detection (a label code).
+  int Update(int label);
+  int current() const { return detection_; }  // -1 before the first clean window
+
+ private:
+  int confirm_;
+  int nominal_;
+  int detection_ = -1;
+  int streak_ = 0;  // clean windows in a row of the other kind than the detection
+};
+
 class EvidenceBuffer {
  public:
   explicit EvidenceBuffer(int lag);

@@ -89,6 +89,7 @@ RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
       confidence_(static_cast<int>(scenario.controllers.size()),
                   {scenario.recovery.p_meet_given_good, scenario.recovery.p_meet_given_bad}),
       evidence_(model.deviation_steps()),
+      detection_filter_(scenario.recovery.detection_confirm, model.LabelCode("nominal")),
       progress_(scenario.reference) {
   std::string why;
   DTMR_THROW_UNLESS(options_.IsValid(&why), "invalid recovery options: " << why);
@@ -192,9 +193,13 @@ void RecoveryLoop::UpdateEvidence(const mpc::State& observed, DecisionRecord* re
         confidence_.Update(e.controller, rec->eta < eta_star_);
       }
     }
-    last_detection_ = model_.tree().Predict(e.alpha.data(), code);
+    const int tree_label = model_.tree().Predict(e.alpha.data(), code);
+    rec->tree_detection = labels[tree_label];
     rec->explanation = model_.tree().ExplanationText(model_.tree().Explain(e.alpha.data(), code));
-    if (options_.mode == Mode::kFull) last_plausible_ = PlausibleMask(e, code, last_detection_);
+    last_detection_ = detection_filter_.Update(tree_label);
+    // The set takes the tree's label at this window, not the filtered detection: the filter
+    // delays what the monitor reports, never what the safety check must consider.
+    if (options_.mode == Mode::kFull) last_plausible_ = PlausibleMask(e, code, tree_label);
   } else {
     rec->evidence = last_detection_ < 0 ? EvidenceSource::kNone : EvidenceSource::kHeld;
     rec->evidence_note = !e.available ? "fewer than one window of periods so far"
@@ -537,7 +542,8 @@ void RecoveryLoop::NotifyApplied(const mpc::Input& applied) {
 std::string DecisionsCsvHeader(const std::vector<std::string>& controller_names) {
   std::string h =
       "t,evidence,evidence_note,alpha_dx,alpha_dy,alpha_dtheta,alpha_controller,eta,detection,"
-      "explanation,plausible,candidates,safe,unsafe_why,worst_case,latest_eta,rule,reset,chosen,"
+      "tree_detection,explanation,plausible,candidates,safe,unsafe_why,worst_case,latest_eta,rule,"
+      "reset,chosen,"
       "stopped,stop_verdict,status,seconds";
   for (const auto& c : controller_names) h += ",conf_" + c;
   return h + "\n";
@@ -558,12 +564,12 @@ std::string DecisionsCsvRow(const DecisionRecord& d) {
   auto number = [&](double v) { return fresh ? FormatDouble(v) : std::string(); };
   os << FormatDouble(d.t) << ',' << ToString(d.evidence) << ',' << Cell(d.evidence_note) << ','
      << number(d.alpha[0]) << ',' << number(d.alpha[1]) << ',' << number(d.alpha[2]) << ','
-     << d.alpha_controller << ',' << number(d.eta) << ',' << d.detection << ','
-     << Cell(d.explanation) << ',' << JoinNames(d.plausible) << ',' << JoinNames(d.candidates)
-     << ',' << JoinNames(d.safe) << ',' << JoinNames(d.unsafe) << ',' << wc << ',' << le << ','
-     << ToString(d.rule) << ',' << (d.reset ? 1 : 0) << ',' << d.chosen << ','
-     << (d.stopped ? 1 : 0) << ',' << Cell(d.stop_verdict) << ',' << mpc::ToString(d.status) << ','
-     << FormatDouble(d.seconds);
+     << d.alpha_controller << ',' << number(d.eta) << ',' << d.detection << ',' << d.tree_detection
+     << ',' << Cell(d.explanation) << ',' << JoinNames(d.plausible) << ','
+     << JoinNames(d.candidates) << ',' << JoinNames(d.safe) << ',' << JoinNames(d.unsafe) << ','
+     << wc << ',' << le << ',' << ToString(d.rule) << ',' << (d.reset ? 1 : 0) << ',' << d.chosen
+     << ',' << (d.stopped ? 1 : 0) << ',' << Cell(d.stop_verdict) << ',' << mpc::ToString(d.status)
+     << ',' << FormatDouble(d.seconds);
   for (double c : d.confidences) os << ',' << FormatDouble(c);
   os << "\n";
   return os.str();

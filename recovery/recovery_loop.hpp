@@ -3,9 +3,11 @@
 // from a robot's own loop as well as from the simulator. Each period:
 //  1. Evidence (recovery/evidence.hpp): if the window [t - L, t] is clean (one controller
 //     deployed over all of it), alpha(t), eta = ||alpha|| and the Bayesian confidence update of
-//     that controller, the detection P(t) = T(alpha) with its explanation, and the calibrated
-//     plausible set (recovery/calibration.hpp) with the operator's overrides. Otherwise the last
-//     clean evidence is held; before the first clean window every failure is plausible.
+//     that controller, the tree's label T(alpha) with its explanation, the monitor's detection
+//     (that label once it has come recovery.detection_confirm clean windows in a row:
+//     ConfirmedDetection), and the calibrated plausible set (recovery/calibration.hpp) plus the
+//     tree's label, with the operator's overrides. Otherwise the last clean evidence is held;
+//     before the first clean window every failure is plausible.
 //  2. Dwell: the deployed controller (or the stop) is kept for `dwell` periods after it was
 //     chosen, as long as it stays safe: every choice is followed by one clean evidence window.
 //  3. Candidates (controllers tuned for a plausible failure, any with confidence >= gamma, and the
@@ -74,7 +76,10 @@ struct DecisionRecord {
   std::array<double, 3> alpha{};
   std::string alpha_controller;
   double eta = 0;
-  std::string detection, explanation;
+  // The monitor's detection (held over windows that span a switch), and the tree's own label at
+  // this period's clean window with its explanation (empty when the evidence is held); they
+  // differ while a new label waits for recovery.detection_confirm windows in a row.
+  std::string detection, tree_detection, explanation;
   std::vector<std::string> plausible, candidates, safe;
   std::vector<std::string> unsafe;  // "controller why" for each unsafe candidate
   std::string chosen;
@@ -159,6 +164,7 @@ class RecoveryLoop final : public sim::Policy {
   BayesianConfidence confidence_;
   std::vector<std::optional<double>> latest_eta_;
   EvidenceBuffer evidence_;
+  ConfirmedDetection detection_filter_;  // the scenario's recovery.detection_confirm
   sim::ProgressTracker progress_;
   int last_detection_ = -1;  // label code; -1 before the first clean window
   std::uint64_t last_plausible_ = 0;

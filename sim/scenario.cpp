@@ -593,7 +593,7 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& file) {
     r.ExpectMap(n, "recovery",
                 {"gamma", "eta_star", "p_meet_given_good", "p_meet_given_bad", "neighbors",
                  "deviation_steps", "boundary_radius", "safety_horizon", "false_alarm",
-                 "plausible_alpha", "dwell", "holds", "safety_check"});
+                 "plausible_alpha", "dwell", "holds", "safety_check", "detection_confirm"});
     if (n["safety_check"]) {
       const std::string name = r.String(n["safety_check"], "recovery.safety_check");
       const auto check = ParseSafetyCheck(name);
@@ -631,6 +631,10 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& file) {
           r.InRange(n["plausible_alpha"], "recovery.plausible_alpha", 1e-6, 0.999999);
     }
     if (n["dwell"]) s.recovery.dwell = r.NonNegative(n["dwell"], "recovery.dwell");
+    if (n["detection_confirm"]) {
+      s.recovery.detection_confirm =
+          r.Integer(n["detection_confirm"], "recovery.detection_confirm", 1, 1000);
+    }
     if (n["gamma"]) s.recovery.gamma = r.InRange(n["gamma"], "recovery.gamma", 0.0, 1.0);
     if (n["eta_star"]) {
       double unused = 0;

@@ -76,6 +76,11 @@ struct RecoverySpec {
   // A deployed controller is kept at least this long [s] unless it becomes unsafe (0: one
   // evidence window, deviation_steps periods).
   double dwell = 0.0;
+  // The monitor's detection changes to a failure label only once the tree has given that label
+  // in this many consecutive clean windows (1: every clean window's label at once, the paper's
+  // monitor). One stray window then neither raises an alarm nor, held over the windows that
+  // span the switch it caused, keeps it raised for a whole window (docs/recovery.md).
+  int detection_confirm = 1;
   // MPC controllers whose hold manoeuvre (HoldControllerName: the controller tracking a waiting
   // reference point, mpc::MpcOptions::hold) joins the library as a fail-safe where the stop is
   // none: a wind controller holds against the wind while a stopped robot drifts.

@@ -79,6 +79,7 @@ py::dict AuditDict(const recovery::AuditReport& r) {
   d["level_coverage"] = coverage;
   d["level_size"] = level_size;
   d["false_alarms"] = RateDict(r.false_alarms);
+  d["tree_false_alarms"] = RateDict(r.tree_false_alarms);
   d["set_delays"] = r.set_delays;
   d["detection_delays"] = r.detection_delays;
   d["exceeded"] = r.exceeded;
@@ -146,7 +147,8 @@ it is not empty).)doc");
       "Every field as a dict: episodes, collided, reached_goal, stuck, plausible_alpha, "
       "false_alarm_target, tube_violations {estimator: {(controller, failure): rate}} ('*' for "
       "all pairs), tube_alpha, set_misses {scheme: {failure: rate}}, mean_set_size, "
-      "held_misses, fresh_misses, levels, level_coverage, level_size, false_alarms, set_delays, "
+      "held_misses, fresh_misses, levels, level_coverage, level_size, false_alarms, "
+      "tree_false_alarms, set_delays, "
       "detection_delays ({failure: [s]}), exceeded.");
   c.def_property_readonly("exceeded", [](const A& a) { return a.report.exceeded; });
   c.def_property_readonly(

@@ -85,6 +85,7 @@ py::dict DecisionDict(const recovery::DecisionRecord& d,
   r["alpha_controller"] = d.alpha_controller;
   r["eta"] = OptionalNumber(fresh, d.eta);
   r["detection"] = d.detection;
+  r["tree_detection"] = d.tree_detection;
   r["explanation"] = d.explanation;
   r["plausible"] = d.plausible;
   r["candidates"] = d.candidates;
@@ -518,8 +519,8 @@ Returns (action, decision). action: input (array [v, omega] to apply until the n
 controller (str), fail_safe (bool: the stop), status (solver status), plan ((N+1, 3) predicted
 states), plan_inputs ((N, 2)). decision (decisions.csv's row): t; evidence ('fresh', 'held' or
 'none'), evidence_note (why it was held); alpha (array [dx, dy, dtheta]) and eta (float), None
-unless fresh; alpha_controller; detection, explanation; plausible, candidates, safe, unsafe
-(lists of names; unsafe as 'controller why'); rule ('confident', 'reset_lowest_eta',
+unless fresh; alpha_controller; detection (the monitor's), tree_detection and explanation (the
+tree's at a clean window); plausible, candidates, safe, unsafe (lists of names; unsafe as 'controller why'); rule ('confident', 'reset_lowest_eta',
 'lowest_worst_case', 'dwell', 'fail_safe', 'fallback', 'no_safe_action', 'detection',
 'warmup'); reset; chosen; stopped (the stop was applied); stop_verdict (the stop's own verdict
 when it was examined); status; confidences ({controller: value} after this period, the library

@@ -78,6 +78,7 @@ def check_record_against_cell(rec, cell, loop):
     assert rec["evidence"] == col("evidence") in ("fresh", "held", "none")
     assert cells(rec["evidence_note"]) == col("evidence_note")
     assert rec["chosen"] == col("chosen") and rec["detection"] == col("detection")
+    assert rec["tree_detection"] == col("tree_detection")
     assert cells(rec["explanation"]) == col("explanation")
     assert joined(rec["plausible"]) == col("plausible")
     assert joined(rec["candidates"]) == col("candidates")

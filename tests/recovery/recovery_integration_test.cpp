@@ -349,6 +349,92 @@ TEST_F(RecoveryLoopTest, WindowsThatSpanASwitchAreNotEvidence) {
   EXPECT_FALSE(buffer.Current(mpc::State::Zero()).clean);
 }
 
+TEST(ConfirmedDetection, TheAlarmCrossesOnlyAfterKWindowsInARow) {
+  constexpr int kNominal = 0;
+  ConfirmedDetection paper(1, kNominal);
+  for (int label : {0, 2, 0, 3, 3, 1}) EXPECT_EQ(paper.Update(label), label);
+  ConfirmedDetection k3(3, kNominal);
+  EXPECT_EQ(k3.current(), -1);
+  EXPECT_EQ(k3.Update(2), 2);  // the first window's label at once: nothing to keep before it
+  // Leaving an alarm takes three nominal windows in a row; until then the failure stands.
+  EXPECT_EQ(k3.Update(0), 2);
+  EXPECT_EQ(k3.Update(0), 2);
+  EXPECT_EQ(k3.Update(0), 0);
+  // Stray failure labels, or failure streaks broken by nominal, raise no alarm.
+  for (int label : {1, 0, 4, 4, 0, 1, 0}) EXPECT_EQ(k3.Update(label), 0) << label;
+  // Three failure labels in a row, whichever: the alarm, with the last label.
+  EXPECT_EQ(k3.Update(1), 0);
+  EXPECT_EQ(k3.Update(4), 0);
+  EXPECT_EQ(k3.Update(3), 3);
+  // Within the alarm the detection follows the tree's failure label at once.
+  EXPECT_EQ(k3.Update(1), 1);
+  EXPECT_EQ(k3.Update(0), 1);  // one nominal window does not end it
+  EXPECT_EQ(k3.Update(4), 4);  // and the streak of nominal windows restarts
+  EXPECT_EQ(k3.Update(0), 4);
+  EXPECT_EQ(k3.Update(0), 4);
+  EXPECT_EQ(k3.Update(0), 0);
+  EXPECT_THROW(ConfirmedDetection(0, kNominal), std::invalid_argument);
+}
+
+// recovery.detection_confirm delays what the monitor reports, not what the safety check
+// considers: the full policy decides every period as with the paper's monitor (the set holds the
+// tree's label at the window), while the detection moves to a label only after the tree has given
+// that kind `confirm` clean windows in a row when it crosses between nominal and a failure; on
+// these episodes it changes less often than the paper's.
+TEST_F(RecoveryLoopTest, DetectionConfirmationDelaysTheMonitorNotThePlausibleSet) {
+  sim::Scenario confirmed = *scenario_;
+  confirmed.recovery.detection_confirm = 3;
+  long changes_paper = 0, changes_confirmed = 0, differing = 0;
+  for (const std::uint64_t seed : {5, 6}) {
+    for (const std::string failure : {"wind", "s30"}) {
+      std::vector<DecisionRecord> paper, filtered;
+      Run(seed, failure, RecoveryOptions{}, &paper);
+      {
+        sim::EpisodeOptions o;
+        o.failure = failure;
+        o.seed = seed;
+        o.onset = confirmed.failure_onset;
+        RecoveryLoop loop(confirmed, *model_, RecoveryOptions{});
+        sim::RunEpisode(confirmed, loop, o);
+        filtered = loop.decisions();
+      }
+      ASSERT_EQ(paper.size(), filtered.size());
+      std::vector<std::string> tree_labels;  // the clean windows' labels so far
+      for (std::size_t i = 0; i < paper.size(); ++i) {
+        const DecisionRecord &a = paper[i], &b = filtered[i];
+        ASSERT_EQ(a.chosen, b.chosen) << failure << " " << a.t;
+        ASSERT_EQ(a.plausible, b.plausible) << failure << " " << a.t;
+        ASSERT_EQ(a.tree_detection, b.tree_detection) << failure << " " << a.t;
+        if (a.evidence == EvidenceSource::kFresh) {
+          EXPECT_EQ(a.detection, a.tree_detection);  // confirm 1: the tree's label at once
+          tree_labels.push_back(b.tree_detection);
+        } else {
+          EXPECT_TRUE(b.tree_detection.empty());
+        }
+        differing += a.detection != b.detection;
+        if (i == 0) continue;
+        changes_paper += a.detection != paper[i - 1].detection;
+        if (b.detection != filtered[i - 1].detection && !filtered[i - 1].detection.empty()) {
+          ++changes_confirmed;
+          // A change is to this clean window's label; one that crosses between nominal and a
+          // failure needs three clean windows in a row of the new kind, this one the last.
+          ASSERT_EQ(b.evidence, EvidenceSource::kFresh) << b.t;
+          EXPECT_EQ(b.detection, b.tree_detection) << b.t;
+          const bool alarm = b.detection != "nominal";
+          if (alarm != (filtered[i - 1].detection != "nominal")) {
+            ASSERT_GE(tree_labels.size(), 3u);
+            for (std::size_t k = tree_labels.size() - 3; k < tree_labels.size(); ++k) {
+              EXPECT_EQ(tree_labels[k] != "nominal", alarm) << b.t;
+            }
+          }
+        }
+      }
+    }
+  }
+  EXPECT_GT(differing, 0);  // the filter acted
+  EXPECT_LT(changes_confirmed, changes_paper);
+}
+
 // `eta_star: auto`: the threshold is the model's matched eta*, the smallest that each controller
 // meets with probability p_meet_given_good under the failure it is tuned for, recomputed here from
 // calibration.csv; a model without one is refused by name.

@@ -192,6 +192,18 @@ TEST(ScenarioTest, TheSafetyCheckIsNamed) {
             "backup, horizon-or-backup, got 'stop'");
 }
 
+TEST(ScenarioTest, TheDetectionConfirmationIsAWindowCount) {
+  EXPECT_EQ(ParseScenario(kBase, "ok.yaml").recovery.detection_confirm, 1);
+  const std::string base = kBase + "recovery: {detection_confirm: 3}\n";
+  EXPECT_EQ(ParseScenario(base, "ok.yaml").recovery.detection_confirm, 3);
+  EXPECT_NE(ErrorOf(Replace(base, "confirm: 3", "confirm: 0"))
+                .find("bad.yaml:16: key 'recovery.detection_confirm'"),
+            std::string::npos);
+  EXPECT_NE(
+      ErrorOf(Replace(base, "confirm: 3", "confirm: 1.5")).find("key 'recovery.detection_confirm'"),
+      std::string::npos);
+}
+
 TEST(ScenarioTest, EtaStarIsANumberOrAuto) {
   EXPECT_FALSE(ParseScenario(kBase, "ok.yaml").recovery.eta_star_auto);
   const std::string base = kBase + "recovery: {eta_star: 0.05}\n";
