@@ -1,5 +1,6 @@
 #include "recovery/evidence.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "common/throw.hpp"
@@ -24,6 +25,23 @@ int ConfirmedDetection::Update(int label) {
     streak_ = 0;
   }
   return detection_;
+}
+
+RecentPlausibleSets::RecentPlausibleSets(int count) : ring_(count, 0) {
+  DTMR_THROW_UNLESS(count >= 1, "held sets must be >= 1 window, got " << count);
+}
+
+void RecentPlausibleSets::Push(std::uint64_t set) {
+  ring_[next_] = set;
+  next_ = (next_ + 1) % static_cast<int>(ring_.size());
+  size_ = std::min(size_ + 1, static_cast<int>(ring_.size()));
+}
+
+std::uint64_t RecentPlausibleSets::Union(std::uint64_t before_any) const {
+  if (size_ == 0) return before_any;
+  std::uint64_t out = 0;
+  for (int k = 0; k < size_; ++k) out |= ring_[k];
+  return out;
 }
 
 EvidenceBuffer::EvidenceBuffer(int lag) : lag_(lag), ring_(lag) {

@@ -15,6 +15,7 @@
 // The buffer keeps the last L periods only (constant memory over any run).
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <vector>
 
 #include "mpc/controller.hpp"
@@ -66,6 +67,23 @@ class ConfirmedDetection {
   int nominal_;
   int detection_ = -1;
   int streak_ = 0;  // clean windows in a row of the other kind than the detection
+};
+
+// The plausible sets (label bit masks) of the last `count` clean windows, and their union: the
+// set a period of held evidence takes (recovery.held_sets). A set that misses the true failure
+// tends to be the one that makes the loop switch, and is then held for a whole window; the union
+// keeps an isolated miss from being held. Constant memory.
+class RecentPlausibleSets {
+ public:
+  explicit RecentPlausibleSets(int count);
+  void Push(std::uint64_t set);
+  // The union of the sets pushed last (up to `count`); `before_any` if none was pushed.
+  std::uint64_t Union(std::uint64_t before_any) const;
+
+ private:
+  std::vector<std::uint64_t> ring_;
+  int size_ = 0;
+  int next_ = 0;
 };
 
 class EvidenceBuffer {

@@ -90,6 +90,7 @@ RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
                   {scenario.recovery.p_meet_given_good, scenario.recovery.p_meet_given_bad}),
       evidence_(model.deviation_steps()),
       detection_filter_(scenario.recovery.detection_confirm, model.LabelCode("nominal")),
+      recent_sets_(scenario.recovery.held_sets),
       progress_(scenario.reference) {
   std::string why;
   DTMR_THROW_UNLESS(options_.IsValid(&why), "invalid recovery options: " << why);
@@ -199,8 +200,13 @@ void RecoveryLoop::UpdateEvidence(const mpc::State& observed, DecisionRecord* re
     last_detection_ = detection_filter_.Update(tree_label);
     // The set takes the tree's label at this window, not the filtered detection: the filter
     // delays what the monitor reports, never what the safety check must consider.
-    if (options_.mode == Mode::kFull) last_plausible_ = PlausibleMask(e, code, tree_label);
+    if (options_.mode == Mode::kFull) {
+      last_plausible_ = PlausibleMask(e, code, tree_label);
+      recent_sets_.Push(last_plausible_);
+    }
   } else {
+    // Held: the union of the last clean windows' sets (recovery.held_sets; the ring holds them).
+    last_plausible_ = recent_sets_.Union(last_plausible_);
     rec->evidence = last_detection_ < 0 ? EvidenceSource::kNone : EvidenceSource::kHeld;
     rec->evidence_note = !e.available ? "fewer than one window of periods so far"
                                       : "the window spans a controller switch";

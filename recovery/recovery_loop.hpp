@@ -165,11 +165,12 @@ class RecoveryLoop final : public sim::Policy {
   std::vector<std::optional<double>> latest_eta_;
   EvidenceBuffer evidence_;
   ConfirmedDetection detection_filter_;  // the scenario's recovery.detection_confirm
+  RecentPlausibleSets recent_sets_;  // the last recovery.held_sets clean windows' (full policy)
   sim::ProgressTracker progress_;
   int last_detection_ = -1;  // label code; -1 before the first clean window
   std::uint64_t last_plausible_ = 0;
-  int deployed_ = -1;       // library index of the controller applied last period
-  int deployed_since_ = 0;  // the period it was chosen in
+  int deployed_ = -1;                // library index of the controller applied last period
+  int deployed_since_ = 0;           // the period it was chosen in
   int period_ = 0;
   int toggles_ = 0;
   std::vector<DecisionRecord> decisions_;

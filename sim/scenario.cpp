@@ -590,10 +590,11 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& file) {
   }
   if (root["recovery"]) {
     const YAML::Node n = root["recovery"];
-    r.ExpectMap(n, "recovery",
-                {"gamma", "eta_star", "p_meet_given_good", "p_meet_given_bad", "neighbors",
-                 "deviation_steps", "boundary_radius", "safety_horizon", "false_alarm",
-                 "plausible_alpha", "dwell", "holds", "safety_check", "detection_confirm"});
+    r.ExpectMap(
+        n, "recovery",
+        {"gamma", "eta_star", "p_meet_given_good", "p_meet_given_bad", "neighbors",
+         "deviation_steps", "boundary_radius", "safety_horizon", "false_alarm", "plausible_alpha",
+         "dwell", "holds", "safety_check", "detection_confirm", "held_sets"});
     if (n["safety_check"]) {
       const std::string name = r.String(n["safety_check"], "recovery.safety_check");
       const auto check = ParseSafetyCheck(name);
@@ -634,6 +635,9 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& file) {
     if (n["detection_confirm"]) {
       s.recovery.detection_confirm =
           r.Integer(n["detection_confirm"], "recovery.detection_confirm", 1, 1000);
+    }
+    if (n["held_sets"]) {
+      s.recovery.held_sets = r.Integer(n["held_sets"], "recovery.held_sets", 1, 1000);
     }
     if (n["gamma"]) s.recovery.gamma = r.InRange(n["gamma"], "recovery.gamma", 0.0, 1.0);
     if (n["eta_star"]) {

@@ -81,6 +81,11 @@ struct RecoverySpec {
   // monitor). One stray window then neither raises an alarm nor, held over the windows that
   // span the switch it caused, keeps it raised for a whole window (docs/recovery.md).
   int detection_confirm = 1;
+  // While the evidence is held (windows that span a switch), the plausible set is the union of
+  // the sets of the last `held_sets` clean windows (1: the last one's, as before). A set that
+  // misses the true failure tends to be the one that makes the loop switch, and is then held for
+  // a whole window; the union keeps such an isolated miss from being held (docs/recovery.md).
+  int held_sets = 1;
   // MPC controllers whose hold manoeuvre (HoldControllerName: the controller tracking a waiting
   // reference point, mpc::MpcOptions::hold) joins the library as a fail-safe where the stop is
   // none: a wind controller holds against the wind while a stopped robot drifts.

@@ -435,6 +435,65 @@ TEST_F(RecoveryLoopTest, DetectionConfirmationDelaysTheMonitorNotThePlausibleSet
   EXPECT_LT(changes_confirmed, changes_paper);
 }
 
+// recovery.held_sets in the loop: a period of held evidence takes the union of the plausible sets
+// of the last h clean windows (replayed from the log: a fresh row's set is its window's), and a
+// clean window its own set alone; h = 1 holds the last set, as the paper's loop does. (The
+// corridor's sets rarely change just before a switch; the union itself is tested below.)
+TEST_F(RecoveryLoopTest, HeldEvidenceTakesTheUnionOfTheLastCleanSets) {
+  for (const int h : {1, 3}) {
+    sim::Scenario held = *scenario_;
+    held.recovery.held_sets = h;
+    long held_rows = 0, grown = 0;
+    for (std::uint64_t seed = 1; seed <= 16; ++seed) {
+      sim::EpisodeOptions o;
+      o.failure = seed % 2 ? "wind" : "s30";
+      o.seed = seed;
+      o.onset = held.failure_onset;
+      RecoveryLoop loop(held, *model_, RecoveryOptions{});
+      sim::RunEpisode(held, loop, o);
+      std::vector<std::set<std::string>> recent;  // the last h clean windows' sets
+      for (const DecisionRecord& r : loop.decisions()) {
+        const std::set<std::string> set(r.plausible.begin(), r.plausible.end());
+        if (r.evidence == EvidenceSource::kFresh) {
+          recent.push_back(set);
+          if (static_cast<int>(recent.size()) > h) recent.erase(recent.begin());
+        } else if (r.evidence == EvidenceSource::kHeld) {
+          ASSERT_FALSE(recent.empty());
+          std::set<std::string> want;
+          for (const auto& s : recent) want.insert(s.begin(), s.end());
+          ASSERT_EQ(set, want) << "h " << h << " t " << r.t;
+          ++held_rows;
+          grown += set.size() > recent.back().size();
+        }
+      }
+    }
+    EXPECT_GT(held_rows, 20) << h;
+    if (h == 1) {
+      EXPECT_EQ(grown, 0);
+    }
+  }
+}
+
+TEST(RecentPlausibleSets, IsTheUnionOfTheLastSetsPushed) {
+  RecentPlausibleSets three(3);
+  EXPECT_EQ(three.Union(0b111), 0b111u);  // nothing pushed: all plausible, as the loop starts
+  three.Push(0b0001);
+  EXPECT_EQ(three.Union(0b111), 0b0001u);
+  three.Push(0b0010);
+  three.Push(0b0100);
+  EXPECT_EQ(three.Union(0), 0b0111u);
+  three.Push(0b0100);  // the first set leaves the window
+  EXPECT_EQ(three.Union(0), 0b0110u);
+  three.Push(0b1000);
+  three.Push(0b1000);
+  EXPECT_EQ(three.Union(0), 0b1100u);
+  RecentPlausibleSets one(1);
+  one.Push(0b01);
+  one.Push(0b10);
+  EXPECT_EQ(one.Union(0), 0b10u);
+  EXPECT_THROW(RecentPlausibleSets(0), std::invalid_argument);
+}
+
 // `eta_star: auto`: the threshold is the model's matched eta*, the smallest that each controller
 // meets with probability p_meet_given_good under the failure it is tuned for, recomputed here from
 // calibration.csv; a model without one is refused by name.

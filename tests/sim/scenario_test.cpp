@@ -204,6 +204,15 @@ TEST(ScenarioTest, TheDetectionConfirmationIsAWindowCount) {
       std::string::npos);
 }
 
+TEST(ScenarioTest, HeldSetsIsAWindowCount) {
+  EXPECT_EQ(ParseScenario(kBase, "ok.yaml").recovery.held_sets, 1);
+  const std::string base = kBase + "recovery: {held_sets: 4}\n";
+  EXPECT_EQ(ParseScenario(base, "ok.yaml").recovery.held_sets, 4);
+  EXPECT_NE(
+      ErrorOf(Replace(base, "sets: 4", "sets: 0")).find("bad.yaml:16: key 'recovery.held_sets'"),
+      std::string::npos);
+}
+
 TEST(ScenarioTest, EtaStarIsANumberOrAuto) {
   EXPECT_FALSE(ParseScenario(kBase, "ok.yaml").recovery.eta_star_auto);
   const std::string base = kBase + "recovery: {eta_star: 0.05}\n";
