@@ -52,9 +52,10 @@ BoundaryDistanceQuery::BoundaryDistanceQuery(const DecisionTree& tree, const Met
     // Preorder, empty subtrees and controller splits removed: the left child of an inner node
     // is the next node.
     Specialised& s = specialised_[c];
-    std::function<void(int)> emit = [&](int n) {
+    std::function<void(int, int)> emit = [&](int n, int depth) {
       const TreeNode& t = nodes[n];
       if (t.is_leaf()) {
+        max_depth_ = std::max(max_depth_, depth);
         Node leaf;
         leaf.child = box_of_leaf[n];
         leaf.labels = labels[n];
@@ -62,21 +63,21 @@ BoundaryDistanceQuery::BoundaryDistanceQuery(const DecisionTree& tree, const Met
         return;
       }
       if (t.feature == kControllerFeature)
-        return emit(((t.left_controllers >> c) & 1u) ? t.left : t.right);
-      if (labels[t.left] == 0) return emit(t.right);
-      if (labels[t.right] == 0) return emit(t.left);
+        return emit(((t.left_controllers >> c) & 1u) ? t.left : t.right, depth);
+      if (labels[t.left] == 0) return emit(t.right, depth);
+      if (labels[t.right] == 0) return emit(t.left, depth);
       const int self = static_cast<int>(s.nodes.size());
       Node inner;
       inner.axis = t.feature;
       inner.threshold = t.threshold;
       inner.labels = labels[n];
       s.nodes.push_back(inner);
-      emit(t.left);
+      emit(t.left, depth + 1);
       s.nodes[self].child = static_cast<int>(s.nodes.size());
-      emit(t.right);
+      emit(t.right, depth + 1);
     };
     DTMR_THROW_UNLESS(labels[0] != 0, "controller " << c << " has no non-empty leaf");
-    emit(0);
+    emit(0, 0);
   }
 }
 
@@ -109,18 +110,18 @@ inline std::uint64_t UpTo(int label) {
 
 }  // namespace
 
-// One search: the query point, the region of the node being visited (restored on return) and
-// the per-axis terms of its bound, and what is sought:
+// One search: the query point, the pending regions (an explicit stack) and what is sought:
 //  - kNearestOther (Query): the nearest box of another label (ties: lowest label code, then
 //    lowest box index) and the labels within `limit`;
 //  - kAllLabels (QueryAllLabels): per label the nearest box (ties: lowest box index).
+// The result does not depend on the visiting order (ties are decided by codes and indices, and
+// equal bounds are searched), only the amount of pruning does.
 template <MetricKind kKind, bool kAllLabels>
 struct BoundaryDistanceQuery::Search {
   const Node* nodes;
   const double* x;
   const double* w;
-  std::uint64_t own_bit;
-  double lo[kNumAxes], hi[kNumAxes], terms[kNumAxes];
+  std::uint64_t own_bit = 0;
   // kNearestOther
   double limit = 0, best = std::numeric_limits<double>::infinity();
   int best_label = -1, best_box = -1;
@@ -145,8 +146,9 @@ struct BoundaryDistanceQuery::Search {
     }
   }
 
-  void Leaf(const Node& node) {
-    const double d = Combine<kKind>(terms);
+  // At a leaf the region is the leaf's box, so the bound is its distance (BoxRaw's operations,
+  // bit for bit).
+  void Leaf(const Node& node, double d) {
     const int label = __builtin_ctzll(node.labels), box = node.child;
     if constexpr (kAllLabels) {
       if (d < label_best[label] || (d == label_best[label] && box < label_box[label]))
@@ -160,104 +162,84 @@ struct BoundaryDistanceQuery::Search {
     }
   }
 
-  // Depth-first, near child first; the caller has checked that node n is useful. At a leaf the
-  // region is the leaf's box, so the bound is its distance (BoxRaw's operations, bit for bit).
-  void Visit(int n) {
-    const Node& node = nodes[n];
-    if (node.axis < 0) return Leaf(node);
-    const int a = node.axis;
-    const double t = node.threshold, p = x[a];
-    const double old_lo = lo[a], old_hi = hi[a], old_term = terms[a];
-    // An inner node's split lies strictly inside its region (an empty side was removed), so the
-    // children's intervals are [lo, t] and [t, hi]. On a line axis the child on p's side keeps
-    // the node's gap and the other one's gap is |p - t|: AxisGap's values, bit for bit.
-    const bool near_left = p <= t;
-    const int near = near_left ? n + 1 : node.child, far = near_left ? node.child : n + 1;
-    (near_left ? hi[a] : lo[a]) = t;
-    if (a == 2) terms[a] = Term<kKind>(w[a], internal::AxisGap(a, p, lo[a], hi[a]));
-    if (Useful(nodes[near].labels, Combine<kKind>(terms))) Visit(near);
-    lo[a] = near_left ? t : old_lo;
-    hi[a] = near_left ? old_hi : t;
-    terms[a] = a == 2 ? Term<kKind>(w[a], internal::AxisGap(a, p, lo[a], hi[a]))
-                      : Term<kKind>(w[a], near_left ? t - p : p - t);
-    if (Useful(nodes[far].labels, Combine<kKind>(terms))) Visit(far);
-    lo[a] = old_lo;
-    hi[a] = old_hi;
-    terms[a] = old_term;
-  }
-
   // Descends to x's leaf as Predict does (same thresholds, same path; x stays inside the region,
-  // so every term on the path is 0), noting each far sibling; then searches the siblings from the
-  // deepest (usually nearest) up, each with its region: the path region at its depth (restored
-  // level by level) narrowed to its side. Returns x's box.
-  int Run() {
-    const double inf = std::numeric_limits<double>::infinity();
-    struct Level {
-      int sibling, axis;
-      bool left_taken;
-      double threshold, saved;
-    };
-    constexpr int kMaxDepth = 256;
-    Level path[kMaxDepth];
-    int depth = 0;
-    lo[0] = lo[1] = -inf, lo[2] = -std::numbers::pi;
-    hi[0] = hi[1] = inf, hi[2] = std::numbers::pi;
-    terms[0] = terms[1] = terms[2] = 0.0;
+  // so every term on the path is 0), pushing each far sibling with its region's terms; then
+  // searches depth-first from the top of the stack (the deepest sibling, usually the nearest),
+  // near child first. `stack` holds max_depth + 1 entries. Returns x's box.
+  int Run(Entry* stack) {
+    int top = 0;
+    double lo2 = -std::numbers::pi, hi2 = std::numbers::pi;  // the path's dtheta interval
     int n = 0;
     while (nodes[n].axis >= 0) {
       const Node& node = nodes[n];
       const int a = node.axis;
-      const double t = node.threshold;
-      const bool left = x[a] <= t;
-      if (depth < kMaxDepth) {
-        Level& f = path[depth++];
-        f.sibling = left ? node.child : n + 1;
-        f.axis = a, f.left_taken = left, f.threshold = t;
-        f.saved = left ? hi[a] : lo[a];
+      const double t = node.threshold, p = x[a];
+      const bool left = p <= t;
+      Entry& e = stack[top++];
+      e.node = left ? node.child : n + 1;
+      e.terms[0] = e.terms[1] = e.terms[2] = 0.0;
+      // The sibling's interval is [t, hi] or [lo, t]; on a line axis its gap is |p - t|
+      // (AxisGap's value bit for bit: t - p is -(p - t) exactly), on dtheta AxisGap's.
+      if (a == 2) {
+        e.lo2 = left ? t : lo2;
+        e.hi2 = left ? hi2 : t;
+        e.terms[2] = Term<kKind>(w[2], internal::AxisGap(2, p, e.lo2, e.hi2));
+        (left ? hi2 : lo2) = t;
+      } else {
+        e.lo2 = lo2, e.hi2 = hi2;
+        e.terms[a] = Term<kKind>(w[a], std::abs(p - t));
       }
-      (left ? hi[a] : lo[a]) = t;
+      e.bound = e.terms[a];  // the other terms are 0
       n = left ? n + 1 : node.child;
     }
-    const int own_box = nodes[n].child;
     own_bit = nodes[n].labels;
-    if (depth == kMaxDepth) {
-      FromRoot();  // deeper than the fixed path (not for trees of sane depth)
-      return own_box;
+    while (top > 0) {
+      Entry e = stack[--top];
+      if (!Useful(nodes[e.node].labels, e.bound)) continue;
+      for (int m = e.node;;) {
+        const Node& node = nodes[m];
+        if (node.axis < 0) {
+          Leaf(node, e.bound);
+          break;
+        }
+        // An inner node's split lies strictly inside its region (an empty side was removed),
+        // so the children's intervals are [lo, t] and [t, hi]. On a line axis the near child
+        // keeps the node's gap and the far one's gap is |p - t|: AxisGap's values, bit for bit.
+        const int a = node.axis;
+        const double t = node.threshold, p = x[a];
+        const bool near_left = p <= t;
+        const int near = near_left ? m + 1 : node.child;
+        Entry& f = stack[top++];
+        f = e;
+        f.node = near_left ? node.child : m + 1;
+        if (a == 2) {
+          (near_left ? f.lo2 : f.hi2) = t;
+          (near_left ? e.hi2 : e.lo2) = t;
+          f.terms[2] = Term<kKind>(w[2], internal::AxisGap(2, p, f.lo2, f.hi2));
+          e.terms[2] = Term<kKind>(w[2], internal::AxisGap(2, p, e.lo2, e.hi2));
+          e.bound = Combine<kKind>(e.terms);
+        } else {
+          f.terms[a] = Term<kKind>(w[a], std::abs(p - t));
+        }
+        f.bound = Combine<kKind>(f.terms);
+        if (!Useful(nodes[near].labels, e.bound)) break;
+        m = near;
+      }
     }
-    for (int k = depth - 1; k >= 0; --k) {
-      const Level& f = path[k];
-      const int a = f.axis;
-      // The region at level k: undo its narrowing on the path, then narrow to the sibling's side;
-      // the other axes' terms are 0 (x is inside the region).
-      (f.left_taken ? hi[a] : lo[a]) = f.saved;
-      const std::uint64_t labels = nodes[f.sibling].labels;
-      if ((labels & ~own_bit) == 0) continue;
-      // As in Visit: the sibling's interval is [t, hi] or [lo, t], its line gap |x - t|.
-      const double region = f.left_taken ? lo[a] : hi[a];
-      const double sib_lo = f.left_taken ? f.threshold : lo[a];
-      const double sib_hi = f.left_taken ? hi[a] : f.threshold;
-      const double term =
-          a == 2 ? Term<kKind>(w[a], internal::AxisGap(a, x[a], sib_lo, sib_hi))
-                 : Term<kKind>(w[a], f.left_taken ? f.threshold - x[a] : x[a] - f.threshold);
-      if (!Useful(labels, term)) continue;
-      lo[a] = sib_lo, hi[a] = sib_hi;
-      terms[a] = term;
-      Visit(f.sibling);
-      terms[a] = 0.0;
-      (f.left_taken ? lo[a] : hi[a]) = region;
-    }
-    return own_box;
-  }
-
-  // The plain search from the root (own_bit set by the caller).
-  void FromRoot() {
-    const double inf = std::numeric_limits<double>::infinity();
-    lo[0] = lo[1] = -inf, lo[2] = -std::numbers::pi;
-    hi[0] = hi[1] = inf, hi[2] = std::numbers::pi;
-    terms[0] = terms[1] = terms[2] = 0.0;
-    if (Useful(nodes[0].labels, 0.0)) Visit(0);
+    return nodes[n].child;
   }
 };
+
+template <class S>
+int BoundaryDistanceQuery::RunSearch(S* search) const {
+  // The stack holds at most one entry per level; trees deeper than the inline stack (not of
+  // sane depth) take one from the heap.
+  constexpr int kInlineDepth = 128;
+  Entry inline_stack[kInlineDepth + 1];
+  std::vector<Entry> deep;
+  if (max_depth_ > kInlineDepth) deep.resize(max_depth_ + 1);
+  return search->Run(max_depth_ > kInlineDepth ? deep.data() : inline_stack);
+}
 
 void BoundaryDistanceQuery::Query(const double* x, int controller, double radius,
                                   BoundaryResult* out) const {
@@ -281,7 +263,7 @@ void BoundaryDistanceQuery::QueryNearest(const double* x, int controller, double
   q.limit = kKind == MetricKind::kL2
                 ? limit * limit * (1 + 4 * std::numeric_limits<double>::epsilon())
                 : limit;
-  const int own = q.Run();
+  const int own = RunSearch(&q);
   const LeafBox& box = partition_.Boxes(controller)[own];
   out->leaf = box.leaf;
   out->label = box.label;
@@ -316,7 +298,7 @@ void BoundaryDistanceQuery::QueryAll(const double* x, int controller, BoundaryRe
   q.w = metric_.weights.data();
   q.label_best = out->label_distance.data();
   q.label_box = out->nearest_box.data();
-  const int own = q.Run();
+  const int own = RunSearch(&q);
   const LeafBox& box = partition_.Boxes(controller)[own];
   out->label_distance[box.label] = 0.0;
   out->nearest_box[box.label] = own;
@@ -385,8 +367,12 @@ void BoundaryDistanceQuery::SetWitness(const double* x, int controller, int box_
     }
     out->witness[a] = w;
   }
+  // Inside its box the tree predicts the box's label (the partition is the tree's); Predict
+  // only where the witness left the box (not seen, but checked).
   out->witness_verified =
-      tree_.Predict(out->witness.data(), controller) == out->nearest_other_label;
+      box.Contains(out->witness.data())
+          ? box.label == out->nearest_other_label
+          : tree_.Predict(out->witness.data(), controller) == out->nearest_other_label;
 }
 
 std::uint64_t BoundaryDistanceQuery::LabelsWithin(const BoundaryResult& result, double r) const {

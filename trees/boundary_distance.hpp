@@ -12,11 +12,13 @@
 //
 // The search walks the tree specialised to each controller (preorder, no controller splits, no
 // empty subtrees): it descends to x's leaf as Predict does, then searches the far siblings of
-// that path from the deepest up, depth-first and near child first, skipping a subtree when its
-// region's lower bound exceeds the best distance found so far for every label under it (equal
-// bounds are searched: ties between boxes of a label go to the lowest box index, between labels
-// to the lowest code, exactly as in the brute-force scan, so the witness is the brute force's
-// too). Query() allocates nothing once the result has been sized.
+// that path from the deepest up, depth-first and near child first (an explicit stack of pending
+// regions that the descent fills: no recursion, no region to restore), skipping a subtree when
+// its region's lower bound exceeds the best distance found so far for every label under it
+// (equal bounds are searched: ties between boxes of a label go to the lowest box index, between
+// labels to the lowest code, exactly as in the brute-force scan, so the witness is the brute
+// force's too). Query() allocates nothing once the result has been sized (except for trees deeper
+// than 128 levels, which take their stack from the heap).
 #include <array>
 #include <cstdint>
 #include <vector>
@@ -89,9 +91,18 @@ class BoundaryDistanceQuery {
   struct Specialised {
     std::vector<Node> nodes;  // root: nodes[0]
   };
+  // A pending region of the search: its node, per-axis bound terms and their combination, and
+  // its dtheta interval (a line axis' term follows from the threshold alone).
+  struct Entry {
+    double terms[kNumAxes];
+    double bound, lo2, hi2;
+    int node;
+  };
   double BoxRaw(const double* x, const LeafBox& box) const;
   template <MetricKind kKind, bool kAllLabels>
   struct Search;  // state of one query
+  template <class S>
+  int RunSearch(S* search) const;
   template <MetricKind kKind>
   void QueryNearest(const double* x, int controller, double radius, BoundaryResult* out) const;
   template <MetricKind kKind>
@@ -104,6 +115,7 @@ class BoundaryDistanceQuery {
   Metric metric_;
   BoxPartition partition_;
   std::vector<Specialised> specialised_;
+  int max_depth_ = 0;  // inner nodes on the longest path of the specialised trees
 };
 
 }  // namespace dtmr::trees
