@@ -308,6 +308,150 @@ TEST(BoundaryDistanceTest, SearchEqualsBruteForceOnRandomTrees) {
   EXPECT_EQ(compared, 12 * 400);
 }
 
+// Everything the search returns against the brute force at x: per-label distances (bit for
+// bit), the nearest other label, its distance and witness, and the labels within `radius`.
+void ExpectSearchEqualsBruteForce(const BoundaryDistanceQuery& q, const double* x, int c,
+                                  double radius) {
+  BoundaryResult fast, all, brute;
+  q.QueryBruteForce(x, c, &brute);
+  q.QueryAllLabels(x, c, &all);
+  q.Query(x, c, radius, &fast);
+  ASSERT_EQ(all.label, brute.label);
+  ASSERT_EQ(fast.label, brute.label);
+  ASSERT_EQ(all.leaf, brute.leaf);
+  ASSERT_EQ(all.nearest_box, brute.nearest_box);
+  for (std::size_t l = 0; l < brute.label_distance.size(); ++l)
+    ASSERT_EQ(std::bit_cast<std::uint64_t>(all.label_distance[l]),
+              std::bit_cast<std::uint64_t>(brute.label_distance[l]))
+        << "label " << l;
+  for (const BoundaryResult* r : {&all, &fast}) {
+    ASSERT_EQ(r->nearest_other_label, brute.nearest_other_label);
+    ASSERT_EQ(std::bit_cast<std::uint64_t>(r->distance),
+              std::bit_cast<std::uint64_t>(brute.distance));
+    ASSERT_EQ(r->witness, brute.witness);
+    ASSERT_EQ(r->witness_verified, brute.witness_verified);
+  }
+  const std::uint64_t inner = q.LabelsWithin(brute, radius);
+  const std::uint64_t outer = q.LabelsWithin(brute, radius * (1 + 1e-12));
+  ASSERT_EQ(inner & ~fast.within_radius, 0u);
+  ASSERT_EQ(fast.within_radius & ~outer, 0u);
+}
+
+std::vector<std::array<double, 3>> EdgeQueries(std::uint64_t seed, double span) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  std::vector<std::array<double, 3>> xs{{0, 0, kPi}, {0, 0, std::nextafter(-kPi, 0.0)}};
+  for (int k = 0; k < 300; ++k) {
+    std::array<double, 3> x{span * uni(rng), span * uni(rng), kPi * uni(rng)};
+    if (k % 3 == 1) x[0] = std::round(x[0] * 10) / 10, x[2] = std::round(x[2] * 25) / 25;
+    x[2] = std::min(x[2], kPi);  // in (-pi, pi]
+    if (!(x[2] > -kPi)) x[2] = kPi;
+    xs.push_back(x);
+  }
+  return xs;
+}
+
+std::vector<Metric> EdgeMetrics() {
+  Metric l2, linf;
+  l2.weights = {1.0, 2.0, 0.5};
+  linf.kind = MetricKind::kLinf;
+  linf.weights = {0.5, 1.0, 3.0};
+  return {l2, linf};
+}
+
+TEST(BoundaryDistanceTest, OneLeafTree) {
+  // No split: the one box is the whole domain; no other label anywhere (also a declared label
+  // without a box).
+  for (int num_labels : {1, 2}) {
+    std::vector<TreeNode> nodes(1);
+    nodes[0].label = 0;
+    std::vector<std::int64_t> counts(num_labels, 0);
+    counts[0] = 3;
+    std::vector<std::string> labels{"f0", "f1"};
+    labels.resize(num_labels);
+    const DecisionTree t =
+        DecisionTree::FromParts(nodes, counts, labels, {"a"}, {1, 1, 1}, "one-leaf");
+    for (const Metric& m : EdgeMetrics()) {
+      const BoundaryDistanceQuery q(t, m);
+      for (const auto& x : EdgeQueries(5, 3.0))
+        for (double radius : {0.0, 0.5}) ExpectSearchEqualsBruteForce(q, x.data(), 0, radius);
+      BoundaryResult r;
+      q.Query(EdgeQueries(5, 3.0)[3].data(), 0, 0.5, &r);
+      EXPECT_EQ(r.label, 0);
+      EXPECT_EQ(r.nearest_other_label, -1);
+      EXPECT_EQ(r.distance, std::numeric_limits<double>::infinity());
+      EXPECT_EQ(r.within_radius, 1u);
+    }
+  }
+}
+
+TEST(BoundaryDistanceTest, SingleLabelOverManyLeaves) {
+  // Splits whose leaves all carry one label (label 1 is declared but has no box): the search
+  // has nothing to find and must say so, as the brute force does.
+  std::vector<TreeNode> nodes(5);
+  nodes[0] = {0, 0.5, 0, 1, 2, 0};
+  nodes[1].label = 0;
+  nodes[2] = {2, 1.0, 0, 3, 4, 0};
+  nodes[3].label = 0;
+  nodes[4].label = 0;
+  std::vector<std::int64_t> counts(5 * 2, 0);
+  for (int n = 0; n < 5; ++n) counts[n * 2] = 1;
+  const DecisionTree t =
+      DecisionTree::FromParts(nodes, counts, {"f0", "f1"}, {"a"}, {1, 1, 1}, "one-label");
+  for (const Metric& m : EdgeMetrics()) {
+    const BoundaryDistanceQuery q(t, m);
+    for (const auto& x : EdgeQueries(6, 2.0))
+      for (double radius : {0.0, 0.3, 2.0}) ExpectSearchEqualsBruteForce(q, x.data(), 0, radius);
+  }
+}
+
+TEST(BoundaryDistanceTest, TreeDeeperThanTheInlineStack) {
+  // A caterpillar of 150 splits (the search keeps 128 levels inline and takes a deeper stack
+  // from the heap), cycling through the three axes, dtheta included, with four labels; and a
+  // controller split on top, so that the two controllers see different trees.
+  constexpr int kSplits = 150;
+  std::vector<TreeNode> nodes;
+  TreeNode root;
+  root.feature = kControllerFeature;
+  root.left_controllers = 1;  // controller a left, b right
+  root.label = 0;
+  nodes.push_back(root);
+  auto caterpillar = [&](double offset) {
+    const int first = static_cast<int>(nodes.size());
+    for (int k = 0; k < kSplits; ++k) {
+      TreeNode split;
+      split.feature = k % 3;
+      split.threshold = split.feature == 2 ? -3.0 + 0.04 * (k / 3) : offset - 8.0 + 0.1 * k;
+      split.label = 0;
+      nodes.push_back(split);
+      TreeNode leaf;
+      leaf.label = (k + (offset > 0)) % 4;
+      nodes.push_back(leaf);
+    }
+    TreeNode last;
+    last.label = 3;
+    nodes.push_back(last);
+    for (int k = 0; k < kSplits; ++k) {
+      nodes[first + 2 * k].left = first + 2 * k + 1;
+      nodes[first + 2 * k].right = first + 2 * k + 2;
+    }
+    return first;
+  };
+  nodes[0].left = caterpillar(0.0);
+  nodes[0].right = caterpillar(0.5);
+  std::vector<std::int64_t> counts(nodes.size() * 4, 0);
+  for (std::size_t n = 0; n < nodes.size(); ++n) counts[n * 4 + nodes[n].label] = 1;
+  const DecisionTree t = DecisionTree::FromParts(nodes, counts, {"f0", "f1", "f2", "f3"},
+                                                 {"a", "b"}, {1, 1, 1}, "deep");
+  ASSERT_GT(t.depth(), 128);
+  for (const Metric& m : EdgeMetrics()) {
+    const BoundaryDistanceQuery q(t, m);
+    for (int c = 0; c < 2; ++c)
+      for (const auto& x : EdgeQueries(7 + c, 10.0))
+        for (double radius : {0.0, 0.05, 0.5}) ExpectSearchEqualsBruteForce(q, x.data(), c, radius);
+  }
+}
+
 TEST(BoundaryDistanceTest, NextUpIsNextafter) {
   for (double v : {0.0, -0.0, 1.0, -1.0, 1e-310, -1e-310, -kPi, 0.1, -5e300})
     EXPECT_EQ(internal::NextUp(v), std::nextafter(v, std::numeric_limits<double>::infinity())) << v;
