@@ -7,3 +7,4 @@ dtmr_add_test(NAME mpc_closed_loop_test SOURCES closed_loop_test.cpp DEPS dtmr::
   SLOW ClosedLoopTest.BackEndsGiveTheSameClosedLoop)
 dtmr_add_test(NAME mpc_brake_controller_test SOURCES brake_controller_test.cpp DEPS dtmr::mpc)
 dtmr_add_test(NAME mpc_acceleration_limits_test SOURCES acceleration_limits_test.cpp DEPS dtmr::mpc)
+dtmr_add_test(NAME mpc_solve_pool_test SOURCES solve_pool_test.cpp DEPS dtmr::mpc)
