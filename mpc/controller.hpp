@@ -44,6 +44,11 @@ class Controller {
   virtual const FailureModel& model() const = 0;
   // Plans at time t from the observed state. Controllers may keep warm-start state between calls.
   virtual Plan Solve(const State& observed, double t) = 0;
+  // Solve into `plan`, whose storage may be reused (the same plan as Solve's). MpcController's
+  // SQP back end allocates nothing here once `plan` has held a plan of its horizon.
+  virtual void SolveInto(const State& observed, double t, Plan* plan) {
+    *plan = Solve(observed, t);
+  }
   // Forgets warm-start state (a new episode).
   virtual void Reset() {}
   // The input actually applied over the last period, when it was not this controller's own first

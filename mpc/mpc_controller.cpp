@@ -180,7 +180,14 @@ void MpcController::ShiftWarmStart(const State& observed) {
 }
 
 Plan MpcController::Solve(const State& observed, double t) {
+  Plan plan;
+  SolveInto(observed, t, &plan);
+  return plan;
+}
+
+void MpcController::SolveInto(const State& observed, double t, Plan* out) {
   const auto start = std::chrono::steady_clock::now();
+  Plan& plan = *out;
   DTMR_THROW_UNLESS(observed.allFinite(), "observed state must be finite");
   const int n = problem_.horizon_steps();
   SetUpStages(observed, t);
@@ -204,7 +211,6 @@ Plan MpcController::Solve(const State& observed, double t) {
 
   const internal::NlpResult r = solver_->Solve(problem_, &solution_);
 
-  Plan plan;
   plan.iterations = r.iterations;
   last_inner_iterations_ = r.inner_iterations;
   plan.inputs.resize(n);
@@ -225,6 +231,8 @@ Plan MpcController::Solve(const State& observed, double t) {
   if (r.status == internal::NlpStatus::kFailed || !finite) {
     plan.status = SolveStatus::kNumericalFailure;
     plan.inputs.clear();
+    plan.states.clear();
+    plan.cost = 0.0;
     warm_ = false;  // next period starts cold
   } else {
     Eigen::VectorXd& rolled = rolled_;
@@ -249,7 +257,6 @@ Plan MpcController::Solve(const State& observed, double t) {
   }
   plan.solve_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return plan;
 }
 
 }  // namespace dtmr::mpc

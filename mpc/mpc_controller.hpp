@@ -47,6 +47,7 @@ class MpcController final : public Controller {
   const std::string& name() const override { return name_; }
   const FailureModel& model() const override { return problem_.model(); }
   Plan Solve(const State& observed, double t) override;
+  void SolveInto(const State& observed, double t, Plan* plan) override;
   void Reset() override;
   void NotifyApplied(const Input& applied) override;
 

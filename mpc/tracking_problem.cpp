@@ -502,15 +502,22 @@ double TrackingProblem::RequiredSlack(int k, double px, double py) const {
 }
 
 void TrackingProblem::FillFromInputs(const std::vector<Input>& inputs, double* z) const {
-  const std::vector<State> states = Rollout(inputs);
-  for (int k = 0; k <= n_; ++k) {
-    for (int i = 0; i < 3; ++i) z[StateIndex(k) + i] = states[k][i];
+  // Rollout's states, computed in place (no allocation: the controller calls this every solve).
+  DTMR_THROW_UNLESS(static_cast<int>(inputs.size()) == n_,
+                    "need " << n_ << " inputs, got " << inputs.size());
+  State x = x0_;
+  for (int k = 0;; ++k) {
+    for (int i = 0; i < 3; ++i) z[StateIndex(k) + i] = x[i];
+    if (k == n_) break;
+    x = DiscreteNext(model_, x, inputs[k], dt_);
   }
   for (int k = 0; k < n_; ++k) {
     z[InputIndex(k)] = inputs[k][0];
     z[InputIndex(k) + 1] = inputs[k][1];
   }
-  for (int k = 1; k <= n_; ++k) z[SlackIndex(k)] = RequiredSlack(k, states[k][0], states[k][1]);
+  for (int k = 1; k <= n_; ++k) {
+    z[SlackIndex(k)] = RequiredSlack(k, z[StateIndex(k)], z[StateIndex(k) + 1]);
+  }
 }
 
 }  // namespace dtmr::mpc

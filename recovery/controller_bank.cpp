@@ -7,11 +7,12 @@
 
 namespace dtmr::recovery {
 
-ControllerBank::ControllerBank(const sim::Scenario& scenario)
+ControllerBank::ControllerBank(const sim::Scenario& scenario, int solve_threads)
     : limits_(scenario.robot),
       dt_(scenario.dt),
       horizon_steps_(scenario.HorizonSteps()),
-      reference_speed_(scenario.reference.speed()) {
+      reference_speed_(scenario.reference.speed()),
+      pool_(solve_threads) {
   names_ = sim::LibraryControllerNames(scenario);
   for (const auto& n : names_) controllers_.push_back(sim::MakeController(scenario, n));
   stop_ = Find(sim::kStopController);
@@ -23,6 +24,8 @@ ControllerBank::ControllerBank(const sim::Scenario& scenario)
   hold_anchor_.assign(controllers_.size(), 0.0);
 }
 
+ControllerBank::~ControllerBank() = default;
+
 int ControllerBank::Find(const std::string& name) const {
   for (std::size_t i = 0; i < names_.size(); ++i) {
     if (names_[i] == name) return static_cast<int>(i);
@@ -32,6 +35,13 @@ int ControllerBank::Find(const std::string& name) const {
 
 mpc::Plan ControllerBank::Solve(int c, int period, const mpc::State& observed,
                                 double reference_time) {
+  mpc::Plan plan;
+  SolveInto(c, period, observed, reference_time, &plan);
+  return plan;
+}
+
+void ControllerBank::SolveInto(int c, int period, const mpc::State& observed, double reference_time,
+                               mpc::Plan* plan) {
   DTMR_THROW_UNLESS(c >= 0 && c < size(), "controller index " << c << " out of range");
   mpc::Controller& controller = *controllers_[c];
   const bool starts = last_solved_[c] != period - 1;
@@ -44,7 +54,21 @@ mpc::Plan ControllerBank::Solve(int c, int period, const mpc::State& observed,
     if (starts) hold_anchor_[c] = HoldAnchor(reference_time, last_applied_[0]);
     reference_time = hold_anchor_[c];
   }
-  return controller.Solve(observed, reference_time);
+  controller.SolveInto(observed, reference_time, plan);
+}
+
+void ControllerBank::SolveEach(std::span<const int> controllers, int period,
+                               const mpc::State& observed, double reference_time,
+                               mpc::Plan* plans) {
+  for (std::size_t i = 0; i < controllers.size(); ++i) {
+    const int c = controllers[i];
+    DTMR_THROW_UNLESS(c >= 0 && c < size(), "controller index " << c << " out of range");
+    for (std::size_t j = 0; j < i; ++j) {
+      DTMR_THROW_UNLESS(controllers[j] != c, "controller " << c << " solved twice at once");
+    }
+  }
+  pool_.Run(static_cast<int>(controllers.size()),
+            [&](int i) { SolveInto(controllers[i], period, observed, reference_time, &plans[i]); });
 }
 
 mpc::Plan ControllerBank::StopPlanFrom(const mpc::State& start, const mpc::Input& previous) const {

@@ -7,10 +7,12 @@
 // robot's real input. Shared by the training episodes and the run-time loop, so that plans are
 // made the same way in both.
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "mpc/controller.hpp"
+#include "mpc/solve_pool.hpp"
 #include "sim/scenario.hpp"
 
 namespace dtmr::recovery {
@@ -18,9 +20,10 @@ namespace dtmr::recovery {
 class ControllerBank {
  public:
   // Keeps a reference to `scenario` (through its controllers), which must outlive the bank.
-  explicit ControllerBank(const sim::Scenario& scenario);
-  ControllerBank(const ControllerBank&) = delete;
-  ControllerBank& operator=(const ControllerBank&) = delete;
+  // SolveEach runs on `solve_threads` threads (the caller's included; 1: in the caller).
+  explicit ControllerBank(const sim::Scenario& scenario, int solve_threads = 1);
+  ~ControllerBank();
+  DTMR_NO_COPY_NO_MOVE(ControllerBank);
 
   int size() const { return static_cast<int>(controllers_.size()); }
   const std::string& name(int c) const { return names_[c]; }
@@ -39,6 +42,15 @@ class ControllerBank {
   // previous period): the reference point where braking from the last applied speed ends
   // (HoldAnchor); its plan and the realised hold then aim at the same point.
   mpc::Plan Solve(int c, int period, const mpc::State& observed, double reference_time);
+  // Solve into `plan`, reusing its storage (an MPC's warm solve then allocates nothing).
+  void SolveInto(int c, int period, const mpc::State& observed, double reference_time,
+                 mpc::Plan* plan);
+  // SolveInto(controllers[i], ..., &plans[i]) for every i, at once on the bank's threads. Each
+  // solve touches only its own controller's state, so the plans are those of Solve one after the
+  // other, in any order, bit for bit, whatever the thread count. The controllers must differ.
+  void SolveEach(std::span<const int> controllers, int period, const mpc::State& observed,
+                 double reference_time, mpc::Plan* plans);
+  int solve_threads() const { return pool_.threads(); }
   // The stop's plan from `start`, braking from the input `previous` held over the period before:
   // what the stop would plan if the robot reached `start` (a driving plan's backup). Changes no
   // controller's state.
@@ -72,6 +84,7 @@ class ControllerBank {
   double dt_ = 0;
   int horizon_steps_ = 0;
   double reference_speed_ = 0;
+  mpc::SolvePool pool_;
 };
 
 }  // namespace dtmr::recovery

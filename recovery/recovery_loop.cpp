@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <limits>
 #include <sstream>
+#include <thread>
 #include <tuple>
 
 #include "common/class_semantics.hpp"
@@ -38,6 +39,12 @@ std::string JoinNames(const std::vector<std::string>& names) {
 // A computed score up to q (1 + 16 eps) counts as within q: rounding never drops a label.
 bool WithinThreshold(double score, double q) {
   return score <= q * (1 + 16 * std::numeric_limits<double>::epsilon());
+}
+
+// RecoveryOptions::solve_threads: 0 is one per hardware thread (at least 1).
+int SolveThreads(int requested) {
+  if (requested > 0) return requested;
+  return std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
 }
 
 }  // namespace
@@ -76,6 +83,10 @@ bool RecoveryOptions::IsValid(std::string* why) const {
     reason = "plausible_alpha must be 0 (the scenario's) or in (0, 1), got " +
              FormatDouble(plausible_alpha);
   }
+  if (solve_threads < 0) {
+    reason = "solve_threads must be >= 0 (0: one per hardware thread), got " +
+             std::to_string(solve_threads);
+  }
   if (why) *why = reason;
   return reason.empty();
 }
@@ -85,7 +96,7 @@ RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
     : scenario_(scenario),
       model_(model),
       options_(std::move(options)),
-      bank_(scenario),
+      bank_(scenario, SolveThreads(options_.solve_threads)),
       confidence_(static_cast<int>(scenario.controllers.size()),
                   {scenario.recovery.p_meet_given_good, scenario.recovery.p_meet_given_bad}),
       evidence_(model.deviation_steps()),
@@ -317,11 +328,11 @@ void RecoveryLoop::CheckBackup(int c, const std::vector<geometry::Point2>& predi
   out->why = "backup stop after one period: " + why;
 }
 
-RecoveryLoop::Candidate RecoveryLoop::Evaluate(int c, const mpc::State& observed,
+RecoveryLoop::Candidate RecoveryLoop::Evaluate(int c, mpc::Plan plan,
                                                const std::vector<std::string>& plausible) {
   Candidate out;
   out.controller = c;
-  out.plan = bank_.Solve(c, period_, observed, progress_.ReferenceTime());
+  out.plan = std::move(plan);
   out.deployable = IsDeployable(out.plan.status) && !out.plan.inputs.empty();
   if (!out.deployable) {
     out.why = std::string("plan not converged (") + mpc::ToString(out.plan.status) + ")";
@@ -382,21 +393,42 @@ std::vector<int> RecoveryLoop::CandidateControllers() const {
 
 // The controllers examined in one period, each at most once (its plan solved and checked), and
 // recorded in the period's decision record in the order examined. The references handed out stay
-// valid for the period: room for the whole library is reserved.
+// valid for the period: room for the whole library is reserved. Solve() solves the MPCs of
+// controllers about to be examined at once (on the bank's threads); a controller examined
+// without it is solved when it is examined. Either way each controller is solved once, from the
+// same state, so the plans do not depend on which.
 class RecoveryLoop::PeriodCandidates {
  public:
   PeriodCandidates(RecoveryLoop& loop, const mpc::State& observed, DecisionRecord* rec)
       : loop_(loop), observed_(observed), rec_(rec) {
     examined_.reserve(loop.bank_.size());
+    solved_.resize(loop.bank_.size());
+    has_solved_.assign(loop.bank_.size(), 0);
   }
   DTMR_NO_COPY_NO_MOVE(PeriodCandidates);
 
-  const Candidate& operator()(int c) {
-    for (const auto& e : examined_) {
-      if (e.controller == c) return e;
+  // Solves the MPCs of those of `controllers` not yet solved or examined, at once.
+  void Solve(const std::vector<int>& controllers) {
+    to_solve_.clear();
+    for (int c : controllers) {
+      if (!has_solved_[c] && !Examined(c)) to_solve_.push_back(c);
     }
+    plans_.resize(to_solve_.size());
+    loop_.bank_.SolveEach(to_solve_, loop_.period_, observed_, loop_.progress_.ReferenceTime(),
+                          plans_.data());
+    for (std::size_t i = 0; i < to_solve_.size(); ++i) {
+      solved_[to_solve_[i]] = std::move(plans_[i]);
+      has_solved_[to_solve_[i]] = 1;
+    }
+  }
+
+  const Candidate& operator()(int c) {
+    if (const Candidate* e = Examined(c)) return *e;
     const std::vector<std::string>& plausible = rec_->plausible;
-    examined_.push_back(loop_.Evaluate(c, observed_, plausible));
+    mpc::Plan plan = has_solved_[c] ? std::move(solved_[c])
+                                    : loop_.bank_.Solve(c, loop_.period_, observed_,
+                                                        loop_.progress_.ReferenceTime());
+    examined_.push_back(loop_.Evaluate(c, std::move(plan), plausible));
     const Candidate& e = examined_.back();
     const ControllerBank& bank = loop_.bank_;
     rec_->candidates.push_back(bank.name(c));
@@ -408,10 +440,21 @@ class RecoveryLoop::PeriodCandidates {
   }
 
  private:
+  const Candidate* Examined(int c) const {
+    for (const auto& e : examined_) {
+      if (e.controller == c) return &e;
+    }
+    return nullptr;
+  }
+
   RecoveryLoop& loop_;
   const mpc::State& observed_;
   DecisionRecord* rec_;
   std::vector<Candidate> examined_;
+  std::vector<mpc::Plan> solved_;  // [controller]: solved by Solve(), not yet examined
+  std::vector<char> has_solved_;
+  std::vector<int> to_solve_;
+  std::vector<mpc::Plan> plans_;
 };
 
 int RecoveryLoop::SelectFailSafe(PeriodCandidates& evaluate,
@@ -439,7 +482,9 @@ int RecoveryLoop::SelectFull(const mpc::State& observed, DecisionRecord* rec, mp
     }
   }
   std::vector<CandidateState> states;
-  for (int c : CandidateControllers()) {
+  const std::vector<int> candidates = CandidateControllers();
+  evaluate.Solve(candidates);  // every candidate is examined below: their MPCs at once
+  for (int c : candidates) {
     const Candidate& e = evaluate(c);
     CandidateState s;
     s.controller = c;

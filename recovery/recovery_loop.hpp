@@ -55,10 +55,15 @@ struct RecoveryOptions {
   // (benchmarks/RESULTS.md); a backup that holds against a plausible drift is the missing piece.
   // Unset: the scenario's recovery.safety_check.
   std::optional<SafetyCheck> safety_check;
+  // Threads that solve the period's candidate MPCs at once (the loop's own, the caller's
+  // included): 1, the default, solves them one after the other in the caller, as a campaign
+  // that runs episodes in parallel wants; 0: one per hardware thread. The plans, and so every
+  // decision, are the same for every thread count (each solve touches only its own controller).
+  int solve_threads = 1;
   bool keep_decisions = true;  // keep every record in decisions()
   std::function<void(const struct DecisionRecord&)> on_decision;  // called once per period
-  // Whether the options are valid (plausible_alpha 0 or in (0, 1)); if not and `why` is given,
-  // the reason. (add_failures against the model is checked by the loop.)
+  // Whether the options are valid (plausible_alpha 0 or in (0, 1), solve_threads >= 0); if not
+  // and `why` is given, the reason. (add_failures against the model is checked by the loop.)
   bool IsValid(std::string* why) const;
 };
 
@@ -125,7 +130,8 @@ class RecoveryLoop final : public sim::Policy {
   std::uint64_t PlausibleMask(const Evidence& e, int code, int detection) const;
   void UpdateEvidence(const mpc::State& observed, DecisionRecord* rec);
   std::vector<int> CandidateControllers() const;
-  Candidate Evaluate(int c, const mpc::State& observed, const std::vector<std::string>& plausible);
+  // The safety decision of controller c's plan, solved this period.
+  Candidate Evaluate(int c, mpc::Plan plan, const std::vector<std::string>& plausible);
   // The exact safety decision of one plan under every plausible failure over `steps` steps.
   std::pair<reach::Verdict, std::string> CheckPlan(
       const std::string& controller, const std::vector<geometry::Point2>& prediction,

@@ -55,6 +55,10 @@ void Period(benchmark::State& state, recovery::RecoveryOptions options) {
   std::unique_ptr<sim::Plant> plant;
   int steps = 0;
   std::vector<double> times;
+  long candidates = 0;
+  options.on_decision = [&](const recovery::DecisionRecord& d) {
+    candidates += static_cast<long>(d.candidates.size());
+  };
   for (auto _ : state) {
     if (!loop || steps == 250) {  // a fresh episode every 25 s of simulated time
       loop = std::make_unique<recovery::RecoveryLoop>(f.scenario, *f.model, options);
@@ -77,15 +81,30 @@ void Period(benchmark::State& state, recovery::RecoveryOptions options) {
     state.counters["median_ms"] = 1e3 * times[times.size() / 2];
     state.counters["p95_ms"] = 1e3 * times[std::min(times.size() - 1, times.size() * 95 / 100)];
     state.counters["max_ms"] = 1e3 * times.back();
+    state.counters["candidates_per_period"] = static_cast<double>(candidates) / times.size();
   }
 }
 
+// The candidates' MPCs on every hardware thread (RecoveryOptions::solve_threads 0), and one
+// after the other (the campaigns' setting).
 void BM_PeriodFivePlausibleFailures(benchmark::State& state) {
   recovery::RecoveryOptions o;
   o.add_failures = {"f1", "f2", "f3", "f4", "f5"};
+  o.solve_threads = 0;
   Period(state, o);
 }
 BENCHMARK(BM_PeriodFivePlausibleFailures)
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1000);
+
+void BM_PeriodFivePlausibleFailuresSerial(benchmark::State& state) {
+  recovery::RecoveryOptions o;
+  o.add_failures = {"f1", "f2", "f3", "f4", "f5"};
+  o.solve_threads = 1;
+  Period(state, o);
+}
+BENCHMARK(BM_PeriodFivePlausibleFailuresSerial)
     ->UseManualTime()
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1000);

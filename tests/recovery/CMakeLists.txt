@@ -19,3 +19,16 @@ dtmr_discover_tests(recovery_integration_test
                     PROPERTIES FIXTURES_REQUIRED corridor_model)
 add_dependencies(recovery_integration_test dtmr)
 dtmr_add_test(NAME recovery_lifetime_test SOURCES lifetime_test.cpp DEPS dtmr::recovery)
+
+# The period's candidate MPCs solved at once: the same decisions for every thread count.
+add_executable(recovery_parallel_period_test parallel_period_test.cpp)
+target_link_libraries(recovery_parallel_period_test PRIVATE dtmr::recovery GTest::gtest
+                                                            GTest::gtest_main)
+target_compile_definitions(recovery_parallel_period_test
+                           PRIVATE DTMR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                   DTMR_BINARY_DIR="${PROJECT_BINARY_DIR}")
+dtmr_set_warnings(recovery_parallel_period_test)
+dtmr_discover_tests(recovery_parallel_period_test PROPERTIES FIXTURES_REQUIRED corridor_model)
+add_dependencies(recovery_parallel_period_test dtmr)
+dtmr_add_test(NAME recovery_solve_allocation_test SOURCES solve_allocation_test.cpp
+  DEPS dtmr::recovery)
