@@ -8,8 +8,11 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
+#include <cstdlib>
 #include <memory>
+#include <new>
 #include <vector>
 
 #include "common/atomic_file.hpp"
@@ -18,6 +21,26 @@
 #include "recovery/training.hpp"
 #include "sim/plant.hpp"
 #include "sim/scenario.hpp"
+
+// Every heap allocation of the process is counted (allocations_per_period: those of Act).
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+// GCC cannot see that the replaced new/delete pair both use malloc/free.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+void* operator new(std::size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
+#pragma GCC diagnostic pop
 
 namespace {
 
@@ -55,7 +78,7 @@ void Period(benchmark::State& state, recovery::RecoveryOptions options) {
   std::unique_ptr<sim::Plant> plant;
   int steps = 0;
   std::vector<double> times;
-  long candidates = 0;
+  long candidates = 0, allocations = 0;
   options.on_decision = [&](const recovery::DecisionRecord& d) {
     candidates += static_cast<long>(d.candidates.size());
   };
@@ -66,10 +89,12 @@ void Period(benchmark::State& state, recovery::RecoveryOptions options) {
       steps = 0;
     }
     const mpc::State observed = plant->Observe();
+    const long allocations_before = g_allocations.load(std::memory_order_relaxed);
     const auto start = std::chrono::steady_clock::now();
     const sim::Action a = loop->Act(observed, plant->time());
     const double s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    allocations += g_allocations.load(std::memory_order_relaxed) - allocations_before;
     state.SetIterationTime(s);
     times.push_back(s);
     plant->Step(a.input);
@@ -82,6 +107,7 @@ void Period(benchmark::State& state, recovery::RecoveryOptions options) {
     state.counters["p95_ms"] = 1e3 * times[std::min(times.size() - 1, times.size() * 95 / 100)];
     state.counters["max_ms"] = 1e3 * times.back();
     state.counters["candidates_per_period"] = static_cast<double>(candidates) / times.size();
+    state.counters["allocations_per_period"] = static_cast<double>(allocations) / times.size();
   }
 }
 
