@@ -208,6 +208,7 @@ void RecoveryLoop::UpdateEvidence(const mpc::State& observed, DecisionRecord* re
     const int tree_label = model_.tree().Predict(e.alpha.data(), code);
     rec->tree_detection = labels[tree_label];
     rec->explanation = model_.tree().ExplanationText(model_.tree().Explain(e.alpha.data(), code));
+    last_tree_label_ = tree_label;
     last_detection_ = detection_filter_.Update(tree_label);
     // The set takes the tree's label at this window, not the filtered detection: the filter
     // delays what the monitor reports, never what the safety check must consider.
@@ -540,12 +541,14 @@ int RecoveryLoop::SelectFull(const mpc::State& observed, DecisionRecord* rec, mp
 }
 
 int RecoveryLoop::SelectDtOnly(const mpc::State& observed, DecisionRecord* rec, mpc::Plan* plan) {
+  // The paper's dt-only follows the tree's label at the last clean window, whatever the
+  // monitor's confirmation (recovery.detection_confirm) reports: the baseline is not changed by it.
   int c = nominal_;
   rec->rule = SelectionRule::kWarmup;
-  if (last_detection_ >= 0) {
+  if (last_tree_label_ >= 0) {
     rec->rule = SelectionRule::kDetection;
-    if (controller_of_label_[last_detection_] >= 0) c = controller_of_label_[last_detection_];
-    rec->plausible = {model_.tree().label_names()[last_detection_]};
+    if (controller_of_label_[last_tree_label_] >= 0) c = controller_of_label_[last_tree_label_];
+    rec->plausible = {model_.tree().label_names()[last_tree_label_]};
   } else {
     rec->plausible.clear();
   }

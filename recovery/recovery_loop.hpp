@@ -21,8 +21,9 @@
 //     library controller that is safe (the fallback); else nothing is safe: the stop is applied
 //     and the period is logged as kNoSafeAction.
 //  5. The chosen plan's first input is applied; the period is pushed to the evidence buffer.
-// Policy kDtOnly deploys the controller of the single detection: no uncertainty, no reachability,
-// no validation (the paper's magenta path).
+// Policy kDtOnly deploys the controller of the tree's label at the last clean window (the
+// paper's monitor, whatever recovery.detection_confirm): no uncertainty, no reachability, no
+// validation (the paper's magenta path).
 // Memory is bounded: the evidence buffer keeps L periods; decision records are streamed to
 // `on_decision` and kept only if `keep_decisions`.
 #include <functional>
@@ -171,12 +172,13 @@ class RecoveryLoop final : public sim::Policy {
   std::vector<std::optional<double>> latest_eta_;
   EvidenceBuffer evidence_;
   ConfirmedDetection detection_filter_;  // the scenario's recovery.detection_confirm
-  RecentPlausibleSets recent_sets_;  // the last recovery.held_sets clean windows' (full policy)
+  RecentPlausibleSets recent_sets_;      // the last recovery.held_sets clean windows' (full policy)
   sim::ProgressTracker progress_;
-  int last_detection_ = -1;  // label code; -1 before the first clean window
+  int last_detection_ = -1;   // the monitor's (confirmed) label code; -1 before the first window
+  int last_tree_label_ = -1;  // the tree's label at the last clean window (dt-only acts on it)
   std::uint64_t last_plausible_ = 0;
-  int deployed_ = -1;                // library index of the controller applied last period
-  int deployed_since_ = 0;           // the period it was chosen in
+  int deployed_ = -1;       // library index of the controller applied last period
+  int deployed_since_ = 0;  // the period it was chosen in
   int period_ = 0;
   int toggles_ = 0;
   std::vector<DecisionRecord> decisions_;

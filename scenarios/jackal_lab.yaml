@@ -57,7 +57,10 @@ noise: {process_xy: 0.005, process_theta: 0.005, measurement_xy: 0.005, measurem
 # The backup check (docs/recovery.md): every applied input keeps a stop checked to rest. With the
 # horizon check, 4 of 60 audited episodes collided after a plan from which no stop was safe; with
 # the backup check none, and 59 reached the goal (benchmarks/RESULTS.md, "The safety check").
-recovery: {gamma: 0.75, eta_star: 0.1, p_meet_given_good: 0.8, p_meet_given_bad: 0.3, neighbors: 10, safety_horizon: 2.0, safety_check: backup}
+# detection_confirm 2: the monitor's alarm rises or ends only after two clean windows in a row
+# agree; the plausible sets are not delayed (docs/recovery.md; benchmarks/RESULTS.md, "The
+# monitor's detection").
+recovery: {gamma: 0.75, eta_star: 0.1, p_meet_given_good: 0.8, p_meet_given_bad: 0.3, neighbors: 10, safety_horizon: 2.0, safety_check: backup, detection_confirm: 2}
 # Training: segments outlast the 3 s horizon and each episode favours one controller (focus), so
 # that every controller-failure pair has plans realised over the whole horizon for its joint tube.
 training: {episodes: 20, calibration_episodes: 200, start_jitter_xy: 0.05, start_jitter_theta: 0.05, dwell: [3.5, 7.0], stop_dwell: [3.5, 5.0], stop_probability: 0.1, focus: 0.5}

@@ -85,7 +85,10 @@ noise: {process_xy: 0.01, process_theta: 0.005, measurement_xy: 0.01, measuremen
 # where that leads for the rest. The horizon check left the robot stopped at the first bend in
 # every episode (no plan has its whole 2.5 s tube clear of the wall there); the backup check
 # reaches the goal (benchmarks/RESULTS.md, "The safety check"). Under the wind f4 neither does.
-recovery: {gamma: 0.75, eta_star: 0.25, p_meet_given_good: 0.8, p_meet_given_bad: 0.3, neighbors: 10, safety_horizon: 2.5, safety_check: backup}
+# detection_confirm 2: the monitor's alarm rises or ends only after two clean windows in a row
+# agree; the plausible sets are not delayed (docs/recovery.md; benchmarks/RESULTS.md, "The
+# monitor's detection").
+recovery: {gamma: 0.75, eta_star: 0.25, p_meet_given_good: 0.8, p_meet_given_bad: 0.3, neighbors: 10, safety_horizon: 2.5, safety_check: backup, detection_confirm: 2}
 # Training: segments outlast the 5 s horizon and each episode favours one controller (focus), so
 # that every controller-failure pair has plans realised over the whole horizon to calibrate its
 # joint tube on, also under f1, f2 and f4, where most controllers collide early; 300

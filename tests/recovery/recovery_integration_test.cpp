@@ -253,27 +253,51 @@ TEST_F(RecoveryLoopTest, UnderWindAHoldIsTheFailSafeWhereTheStopDrifts) {
   EXPECT_GT(held_periods, 0);
 }
 
-TEST_F(RecoveryLoopTest, DtOnlyDeploysTheDetectionsController) {
+// dt-only deploys the controller of the tree's label at the last clean window (held over the
+// windows that span a switch), with or without the monitor's confirmation: the baseline is the
+// paper's.
+TEST_F(RecoveryLoopTest, DtOnlyDeploysTheTreeLabelsController) {
   RecoveryOptions o;
   o.mode = Mode::kDtOnly;
-  std::vector<DecisionRecord> d;
-  Run(4, "wind", o, &d);
-  int detections = 0;
-  for (const auto& r : d) {
-    if (r.rule == SelectionRule::kWarmup) {
-      EXPECT_EQ(r.chosen, "c0");
-      continue;
+  std::vector<std::string> chosen_paper;
+  for (const int confirm : {1, 3}) {
+    sim::Scenario s = *scenario_;
+    s.recovery.detection_confirm = confirm;
+    sim::EpisodeOptions eo;
+    eo.failure = "wind";
+    eo.seed = 4;
+    eo.onset = s.failure_onset;
+    RecoveryLoop loop(s, *model_, o);
+    sim::RunEpisode(s, loop, eo);
+    int detections = 0;
+    std::string label;  // the tree's label at the last clean window
+    std::vector<std::string> chosen;
+    for (const auto& r : loop.decisions()) {
+      chosen.push_back(r.chosen);
+      if (r.evidence == EvidenceSource::kFresh) label = r.tree_detection;
+      if (r.rule == SelectionRule::kWarmup) {
+        EXPECT_EQ(r.chosen, "c0");
+        continue;
+      }
+      ASSERT_EQ(r.rule, SelectionRule::kDetection);
+      ++detections;
+      ASSERT_EQ(r.plausible, std::vector<std::string>{label});
+      if (confirm == 1) {
+        EXPECT_EQ(r.detection, label);
+      }
+      const std::string want = label == "wind" ? "cw" : label == "s30" ? "cs" : "c0";
+      if (!r.stopped) {
+        EXPECT_EQ(r.chosen, want) << r.t;
+      }
+      EXPECT_TRUE(r.candidates.empty());  // no reachability in dt-only
     }
-    ASSERT_EQ(r.rule, SelectionRule::kDetection);
-    ++detections;
-    ASSERT_EQ(r.plausible, std::vector<std::string>{r.detection});
-    const std::string want = r.detection == "wind" ? "cw" : r.detection == "s30" ? "cs" : "c0";
-    if (!r.stopped) {
-      EXPECT_EQ(r.chosen, want) << r.t;
+    EXPECT_GT(detections, 50);
+    if (confirm == 1) {
+      chosen_paper = chosen;
+    } else {
+      EXPECT_EQ(chosen, chosen_paper);
     }
-    EXPECT_TRUE(r.candidates.empty());  // no reachability in dt-only
   }
-  EXPECT_GT(detections, 50);
 }
 
 TEST_F(RecoveryLoopTest, OperatorOverridesShapeThePlausibleSet) {
