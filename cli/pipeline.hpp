@@ -31,6 +31,7 @@ struct RunSpec {
   double plausible_alpha = 0;                         // 0: the scenario's recovery.plausible_alpha
   std::optional<recovery::SafetyCheck> safety_check;  // unset: the scenario's
   bool plans = false;                                 // also write plans.csv
+  int solve_threads = 1;  // RecoveryOptions::solve_threads (the same plans for every count)
 };
 
 // Checks a RunSpec against the scenario and the model (the failure, the onset, the operator's

@@ -86,6 +86,7 @@ RunOutcome RunPolicy(const sim::Scenario& scenario, const recovery::Model* model
   ro.add_failures = spec.add_failures;
   ro.plausible_alpha = spec.plausible_alpha;
   ro.safety_check = spec.safety_check;
+  ro.solve_threads = spec.solve_threads;
   out.loop = std::make_unique<recovery::RecoveryLoop>(scenario, *model, ro);
   out.episode = sim::RunEpisode(scenario, *out.loop, o);
   return out;
@@ -446,7 +447,7 @@ void AddRecoveryCommands(CLI::App& app, Context& context) {
   run->add_option("--onset", r->spec.onset, "Failure onset [s] (default: the scenario's)")
       ->check(NumberIn(0, 1e9));
   run->add_flag("--trust-detection", r->spec.trust_detection,
-                "Operator: the plausible set is the detection alone");
+                "Operator: the plausible set is the tree's label alone");
   run->add_option("--add-failure", r->spec.add_failures,
                   "Operator: a failure that is always plausible (repeatable)");
   run->add_option("--plausible-alpha", r->spec.plausible_alpha,
@@ -455,6 +456,11 @@ void AddRecoveryCommands(CLI::App& app, Context& context) {
       ->check(NumberIn(0, 1, true, true));
   AddSafetyCheckOption(run, &r->safety_check);
   run->add_flag("--plans", r->spec.plans, "Also write plans.csv: every period's plan x_p(0..N)");
+  run->add_option("--solve-threads", r->spec.solve_threads,
+                  "Threads that solve a period's candidate MPCs at once (0: one per hardware "
+                  "thread); the plans are the same for every count")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1024));
   run->add_option("--out", r->out, "Run directory")->required();
   run->callback([r, &context] {
     r->spec.policy = RunPolicyOf(r->policy, r->uncertainty);
