@@ -36,8 +36,11 @@ std::string JoinNames(const std::vector<std::string>& names) {
 }
 
 // A computed score up to q (1 + 16 eps) counts as within q: rounding never drops a label.
+double ThresholdRadius(double q) {
+  return q * (1 + 16 * std::numeric_limits<double>::epsilon());
+}
 bool WithinThreshold(double score, double q) {
-  return score <= q * (1 + 16 * std::numeric_limits<double>::epsilon());
+  return score <= ThresholdRadius(q);
 }
 
 }  // namespace
@@ -152,6 +155,17 @@ RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
             " (train with more training.calibration_episodes, or choose a larger miscoverage)");
   }
   set_threshold_ = model.plausible().Thresholds(options_.uncertainty, a);
+  if (options_.uncertainty == Uncertainty::kBoundary) {
+    set_radii_.resize(set_threshold_.size());
+    for (std::size_t c = 0; c < set_threshold_.size(); ++c) {
+      DTMR_THROW_UNLESS(static_cast<int>(set_threshold_[c].size()) == model.tree().num_labels(),
+                        "one plausible-set threshold per label");
+      std::vector<double> radii(set_threshold_[c].size());
+      std::transform(set_threshold_[c].begin(), set_threshold_[c].end(), radii.begin(),
+                     ThresholdRadius);
+      model.boundary().PrepareRadii(radii.data(), &set_radii_[c]);
+    }
+  }
   // Before the first clean window nothing is known: every failure is plausible.
   last_plausible_ = model.tree().num_labels() >= 64
                         ? ~std::uint64_t{0}
@@ -166,7 +180,11 @@ std::string RecoveryLoop::name() const {
 
 std::uint64_t RecoveryLoop::PlausibleMask(const Evidence& e, int code, int detection) const {
   std::uint64_t mask = std::uint64_t{1} << detection;
-  if (!options_.trust_detection) {
+  if (!options_.trust_detection && options_.uncertainty == Uncertainty::kBoundary) {
+    // The same set as comparing every label's distance with its radius, without finding every
+    // label's distance: the search stops once each label is known in or out.
+    mask |= model_.boundary().LabelsWithin(e.alpha.data(), code, set_radii_[code]);
+  } else if (!options_.trust_detection) {
     double scores[trees::kMaxLabels];
     LabelScores(options_.uncertainty, model_.knn(), model_.boundary(), e.alpha.data(), code,
                 scores);

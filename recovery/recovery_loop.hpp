@@ -156,6 +156,8 @@ class RecoveryLoop final : public sim::Policy {
   std::vector<int> controller_of_label_;  // tree label code -> library index (-1: none)
   std::unique_ptr<ExactState> exact_;
   std::vector<std::vector<double>> set_threshold_;  // [tree controller code][label]: q_cy
+  // Uncertainty::kBoundary: per tree controller code the radii q_cy (1 + 16 eps), prepared once.
+  std::vector<trees::BoundaryDistanceQuery::Radii> set_radii_;
   int safety_steps_ = 0;
   SafetyCheck safety_check_ = SafetyCheck::kHorizon;  // options_' or the scenario's
   double eta_star_ = 0;
@@ -165,12 +167,12 @@ class RecoveryLoop final : public sim::Policy {
   std::vector<std::optional<double>> latest_eta_;
   EvidenceBuffer evidence_;
   ConfirmedDetection detection_filter_;  // the scenario's recovery.detection_confirm
-  RecentPlausibleSets recent_sets_;  // the last recovery.held_sets clean windows' (full policy)
+  RecentPlausibleSets recent_sets_;      // the last recovery.held_sets clean windows' (full policy)
   sim::ProgressTracker progress_;
   int last_detection_ = -1;  // label code; -1 before the first clean window
   std::uint64_t last_plausible_ = 0;
-  int deployed_ = -1;                // library index of the controller applied last period
-  int deployed_since_ = 0;           // the period it was chosen in
+  int deployed_ = -1;       // library index of the controller applied last period
+  int deployed_since_ = 0;  // the period it was chosen in
   int period_ = 0;
   int toggles_ = 0;
   std::vector<DecisionRecord> decisions_;

@@ -113,11 +113,14 @@ inline std::uint64_t UpTo(int label) {
 // One search: the query point, the pending regions (an explicit stack) and what is sought:
 //  - kNearestOther (Query): the nearest box of another label (ties: lowest label code, then
 //    lowest box index) and the labels within `limit`;
-//  - kAllLabels (QueryAllLabels): per label the nearest box (ties: lowest box index).
+//  - kAllLabels (QueryAllLabels): per label the nearest box (ties: lowest box index);
+//  - kWithin (LabelsWithin): the labels with a box whose combined value is <= their own limit.
 // The result does not depend on the visiting order (ties are decided by codes and indices, and
 // equal bounds are searched), only the amount of pruning does.
-template <MetricKind kKind, bool kAllLabels>
+template <MetricKind kKind, internal::Sought kSought>
 struct BoundaryDistanceQuery::Search {
+  static constexpr bool kAllLabels = kSought == internal::Sought::kAllLabels;
+  static constexpr bool kWithin = kSought == internal::Sought::kWithin;
   const Node* nodes;
   const double* x;
   const double* w;
@@ -129,13 +132,28 @@ struct BoundaryDistanceQuery::Search {
   // kAllLabels (the result's arrays)
   double* label_best = nullptr;
   int* label_box = nullptr;
+  // kWithin: per-label limits, and the labels still undecided (sought, not yet found within)
+  const double* label_limit = nullptr;
+  std::uint64_t pending = 0;
+
+  // Whether nothing left can change the result (kWithin: every label decided).
+  bool Done() const {
+    if constexpr (kWithin) return pending == 0;
+    return false;
+  }
 
   // Whether a region with this bound and labels may change the result. Equal bounds count, as
   // an equal distance may still win a tie.
   bool Useful(std::uint64_t labels, double bound) const {
     const std::uint64_t others = labels & ~own_bit;
     if (others == 0) return false;
-    if constexpr (kAllLabels) {
+    if constexpr (kWithin) {
+      // A box's value is >= its region's bound: a region whose bound exceeds the limit of every
+      // undecided label under it cannot add a label.
+      for (std::uint64_t m = labels & pending; m != 0; m &= m - 1)
+        if (bound <= label_limit[__builtin_ctzll(m)]) return true;
+      return false;
+    } else if constexpr (kAllLabels) {
       for (std::uint64_t m = others; m != 0; m &= m - 1)
         if (bound <= label_best[__builtin_ctzll(m)]) return true;
       return false;
@@ -150,7 +168,9 @@ struct BoundaryDistanceQuery::Search {
   // bit for bit).
   void Leaf(const Node& node, double d) {
     const int label = __builtin_ctzll(node.labels), box = node.child;
-    if constexpr (kAllLabels) {
+    if constexpr (kWithin) {
+      if (d <= label_limit[label]) within |= node.labels, pending &= ~node.labels;
+    } else if constexpr (kAllLabels) {
       if (d < label_best[label] || (d == label_best[label] && box < label_box[label]))
         label_best[label] = d, label_box[label] = box;
     } else {
@@ -193,7 +213,12 @@ struct BoundaryDistanceQuery::Search {
       n = left ? n + 1 : node.child;
     }
     own_bit = nodes[n].labels;
-    while (top > 0) {
+    if constexpr (kWithin) {
+      // x's own box: value 0 (QueryAllLabels' distance 0 for the predicted label).
+      if (0.0 <= label_limit[__builtin_ctzll(own_bit)]) within |= own_bit;
+      pending &= ~own_bit;
+    }
+    while (top > 0 && !Done()) {
       Entry e = stack[--top];
       if (!Useful(nodes[e.node].labels, e.bound)) continue;
       for (int m = e.node;;) {
@@ -255,7 +280,7 @@ template <MetricKind kKind>
 void BoundaryDistanceQuery::QueryNearest(const double* x, int controller, double radius,
                                          BoundaryResult* out) const {
   const double inf = std::numeric_limits<double>::infinity();
-  Search<kKind, false> q;
+  Search<kKind, internal::Sought::kNearestOther> q;
   q.nodes = specialised_[controller].nodes.data();
   q.x = x;
   q.w = metric_.weights.data();
@@ -292,7 +317,7 @@ void BoundaryDistanceQuery::QueryAll(const double* x, int controller, BoundaryRe
   const double inf = std::numeric_limits<double>::infinity();
   out->label_distance.assign(tree_.num_labels(), inf);
   out->nearest_box.assign(tree_.num_labels(), -1);
-  Search<kKind, true> q;
+  Search<kKind, internal::Sought::kAllLabels> q;
   q.nodes = specialised_[controller].nodes.data();
   q.x = x;
   q.w = metric_.weights.data();
@@ -381,6 +406,63 @@ std::uint64_t BoundaryDistanceQuery::LabelsWithin(const BoundaryResult& result, 
   for (int l = 0; l < tree_.num_labels(); ++l)
     if (result.label_distance[l] <= limit) mask |= std::uint64_t{1} << l;
   return mask;
+}
+
+void BoundaryDistanceQuery::PrepareRadii(const double* radii, Radii* out) const {
+  const double inf = std::numeric_limits<double>::infinity();
+  const double max = std::numeric_limits<double>::max();
+  out->always = out->sought = 0;
+  out->limit.fill(-inf);
+  for (int l = 0; l < tree_.num_labels(); ++l) {
+    const double r = radii[l];
+    const std::uint64_t bit = std::uint64_t{1} << l;
+    if (r == inf) {
+      out->always |= bit, out->limit[l] = inf;
+      continue;
+    }
+    if (!(r >= 0)) continue;  // negative or NaN: no distance is <= r
+    out->sought |= bit;
+    if (metric_.kind == MetricKind::kLinf) {
+      out->limit[l] = r;  // the distance is the combined value
+      continue;
+    }
+    // The largest v with sqrt(v) <= r: sqrt is correctly rounded, hence monotone, so
+    // sqrt(d) <= r exactly when d <= v. r * r is within an ulp or two of it (subnormal squares
+    // a few more steps); the steps make it exact.
+    double v = std::min(r * r, max);
+    while (v > 0 && std::sqrt(v) > r) v = std::nextafter(v, 0.0);
+    while (v < max && std::sqrt(std::nextafter(v, inf)) <= r) v = std::nextafter(v, inf);
+    out->limit[l] = v;
+  }
+}
+
+std::uint64_t BoundaryDistanceQuery::LabelsWithin(const double* x, int controller,
+                                                  const Radii& radii) const {
+  DTMR_THROW_UNLESS(controller >= 0 && controller < tree_.num_controllers(),
+                    "controller code " << controller);
+  return metric_.kind == MetricKind::kL2 ? Within<MetricKind::kL2>(x, controller, radii)
+                                         : Within<MetricKind::kLinf>(x, controller, radii);
+}
+
+std::uint64_t BoundaryDistanceQuery::LabelsWithin(const double* x, int controller,
+                                                  const double* radii) const {
+  Radii prepared;
+  PrepareRadii(radii, &prepared);
+  return LabelsWithin(x, controller, prepared);
+}
+
+template <MetricKind kKind>
+std::uint64_t BoundaryDistanceQuery::Within(const double* x, int controller,
+                                            const Radii& radii) const {
+  Search<kKind, internal::Sought::kWithin> q;
+  q.nodes = specialised_[controller].nodes.data();
+  q.x = x;
+  q.w = metric_.weights.data();
+  q.label_limit = radii.limit.data();
+  // Labels without a box for this controller stay pending: nothing in the tree holds them.
+  q.pending = radii.sought;
+  RunSearch(&q);
+  return q.within | radii.always;
 }
 
 }  // namespace dtmr::trees

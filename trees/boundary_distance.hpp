@@ -1,7 +1,8 @@
 #pragma once
 // Exact boundary distance on a tree's box partition: for an observation x and its controller,
 // the distance to the nearest box of every label (0 for the label predicted at x), the nearest
-// box of another label with a witness point inside it, and the labels within a radius.
+// box of another label with a witness point inside it, the labels within a radius, and the labels
+// within a radius of their own (the recovery loop's plausible set).
 //
 // What is exact: the boxes are the tree's own regions with its exact double thresholds (no
 // sampling, no perturbation); the distance is the infimum over the (half-open) box, evaluated in
@@ -27,6 +28,7 @@
 #include "trees/box_partition.hpp"
 #include "trees/decision_tree.hpp"
 #include "trees/metric.hpp"
+#include "trees/samples.hpp"
 
 namespace dtmr::trees {
 
@@ -44,6 +46,11 @@ struct BoundaryResult {
   bool witness_verified = false;           // tree.Predict(witness) == nearest_other_label
   std::vector<int> nearest_box;            // internal: per label, index into Boxes(controller)
 };
+
+namespace internal {
+// What one search of BoundaryDistanceQuery looks for (Query, QueryAllLabels, LabelsWithin).
+enum class Sought { kNearestOther, kAllLabels, kWithin };
+}  // namespace internal
 
 class BoundaryDistanceQuery {
  public:
@@ -68,6 +75,26 @@ class BoundaryDistanceQuery {
 
   // Labels whose label_distance is <= r (same conservative rule), from QueryAllLabels.
   std::uint64_t LabelsWithin(const BoundaryResult& result, double r) const;
+
+  // Per-label radii in the search's own units, prepared once (PrepareRadii) for radii that
+  // change rarely, such as a calibration's thresholds.
+  struct Radii {
+    // Per label: the largest combined value (squared for L2) whose distance is <= the radius,
+    // so that the search compares without a sqrt; -inf if no distance is (radius < 0, NaN).
+    std::array<double, kMaxLabels> limit{};
+    std::uint64_t always = 0;  // radius +inf: in at any distance, even without a box
+    std::uint64_t sought = 0;  // finite radius >= 0: in if a box is near enough
+  };
+  // `radii` holds one radius per label code (tree().num_labels()).
+  void PrepareRadii(const double* radii, Radii* out) const;
+
+  // The labels whose distance is within their own radius: bit y set exactly when
+  // QueryAllLabels' label_distance[y] <= radii[y] (the same values, no slack; a label without a
+  // box for the controller has distance +inf). Prunes like Query with a radius and stops once
+  // every label is decided. Allocates nothing.
+  std::uint64_t LabelsWithin(const double* x, int controller, const Radii& radii) const;
+  // The same, preparing the radii on each call (one sqrt per label for L2).
+  std::uint64_t LabelsWithin(const double* x, int controller, const double* radii) const;
 
   // Brute force over all boxes of the controller (for tests and benchmarks); same formula.
   void QueryBruteForce(const double* x, int controller, BoundaryResult* out) const;
@@ -99,12 +126,14 @@ class BoundaryDistanceQuery {
     int node;
   };
   double BoxRaw(const double* x, const LeafBox& box) const;
-  template <MetricKind kKind, bool kAllLabels>
+  template <MetricKind kKind, internal::Sought kSought>
   struct Search;  // state of one query
   template <class S>
   int RunSearch(S* search) const;
   template <MetricKind kKind>
   void QueryNearest(const double* x, int controller, double radius, BoundaryResult* out) const;
+  template <MetricKind kKind>
+  std::uint64_t Within(const double* x, int controller, const Radii& radii) const;
   template <MetricKind kKind>
   void QueryAll(const double* x, int controller, BoundaryResult* out) const;
   void SetWitness(const double* x, int controller, int box, BoundaryResult* out) const;

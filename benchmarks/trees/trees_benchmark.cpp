@@ -4,9 +4,11 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <memory>
 #include <vector>
@@ -215,6 +217,62 @@ void BM_BoundaryAllLabelsLargeTree(benchmark::State& state) {
       1);
 }
 BENCHMARK(BM_BoundaryAllLabelsLargeTree);
+
+// Per-controller radii as the recovery loop's thresholds: a split conformal calibration at
+// miscoverage 0.05 (the scenarios' default) on 4096 further samples of the workload's
+// distribution: per (controller, label) the ceil((n + 1)(1 - a))-th smallest distance of a
+// sample to its own label (+inf if n is too small), times (1 + 16 eps) as the loop applies it.
+std::vector<BoundaryDistanceQuery::Radii> CalibratedRadii(const Workload& w) {
+  const SampleSet cal = bench::SyntheticSamples(4096, 13);
+  const int num_controllers = w.tree.num_controllers(), num_labels = w.tree.num_labels();
+  std::vector<std::vector<std::vector<double>>> scores(
+      num_controllers, std::vector<std::vector<double>>(num_labels));
+  BoundaryResult r;
+  for (std::size_t i = 0; i < cal.size(); ++i) {
+    w.l2->QueryAllLabels(cal.x[i].data(), cal.controller[i], &r);
+    scores[cal.controller[i]][cal.label[i]].push_back(r.label_distance[cal.label[i]]);
+  }
+  std::vector<BoundaryDistanceQuery::Radii> radii(num_controllers);
+  std::vector<double> q(num_labels);
+  for (int c = 0; c < num_controllers; ++c) {
+    for (int l = 0; l < num_labels; ++l) {
+      auto& s = scores[c][l];
+      std::sort(s.begin(), s.end());
+      const auto n = static_cast<long>(s.size());
+      const long rank = ((n + 1) * 19 + 19) / 20;  // ceil((n + 1) 0.95), exactly
+      const double t =
+          rank > n ? std::numeric_limits<double>::infinity() : s[std::max<long>(rank, 1) - 1];
+      q[l] = t * (1 + 16 * std::numeric_limits<double>::epsilon());
+    }
+    w.l2->PrepareRadii(q.data(), &radii[c]);
+  }
+  return radii;
+}
+
+// The loop's plausible-set query on the same tree and queries as BM_BoundaryAllLabelsLargeTree:
+// the labels within their calibrated radius (the same set as comparing the all-labels
+// distances with the thresholds).
+void BM_BoundaryLabelsWithinLargeTree(benchmark::State& state) {
+  const std::vector<BoundaryDistanceQuery::Radii> radii = CalibratedRadii(GetWorkload(1));
+  double finite = 0, labels = 0;
+  for (const auto& r : radii)
+    for (int l = 0; l < GetWorkload(1).tree.num_labels(); ++l, ++labels)
+      finite += static_cast<double>((r.sought >> l) & 1u);
+  std::uint64_t mask = 0;
+  double members = 0;
+  Percentiles(
+      state,
+      [&](const Workload& w, std::size_t q) {
+        mask = w.l2->LabelsWithin(w.queries.x[q].data(), w.queries.controller[q],
+                                  radii[w.queries.controller[q]]);
+        benchmark::DoNotOptimize(mask);
+        members += std::popcount(mask);
+      },
+      1);
+  state.counters["finite_radii"] = finite / labels;
+  state.counters["mean_set_size"] = members / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_BoundaryLabelsWithinLargeTree);
 
 void BM_BoundaryBruteForce(benchmark::State& state) {
   const bool linf = state.range(0) == 1;

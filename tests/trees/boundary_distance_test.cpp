@@ -75,6 +75,67 @@ Metric RandomMetric() {
   return m;
 }
 
+// A radius for label y at x of kind k (mod 9), from y's exact distance d: d itself (a tie), one
+// ulp either side, 0, +inf, -0, a negative one, NaN, and a grid value (ties with faces).
+double RadiusOfKind(int k, double d) {
+  const double inf = std::numeric_limits<double>::infinity();
+  switch (k % 9) {
+    case 0:
+      return d;
+    case 1:
+      return std::nextafter(d, 0.0);
+    case 2:
+      return std::nextafter(d, inf);
+    case 3:
+      return 0.0;
+    case 4:
+      return inf;
+    case 5:
+      return -0.0;
+    case 6:
+      return -1.0;
+    case 7:
+      return std::numeric_limits<double>::quiet_NaN();
+    default:
+      return 0.125 * (k % 17);
+  }
+}
+
+// {y : distance[y] <= radii[y]}, the set LabelsWithin must return bit for bit.
+std::uint64_t MaskOf(const std::vector<double>& distance, const double* radii) {
+  std::uint64_t m = 0;
+  for (std::size_t y = 0; y < distance.size(); ++y)
+    if (distance[y] <= radii[y]) m |= std::uint64_t{1} << y;
+  return m;
+}
+
+// LabelsWithin (both forms) against QueryAllLabels and the brute force at x, with these radii.
+std::uint64_t ExpectLabelsWithinExact(const BoundaryDistanceQuery& q, const double* x, int c,
+                                      const double* radii) {
+  BoundaryResult all, brute;
+  q.QueryAllLabels(x, c, &all);
+  q.QueryBruteForce(x, c, &brute);
+  BoundaryDistanceQuery::Radii prepared;
+  q.PrepareRadii(radii, &prepared);
+  const std::uint64_t within = q.LabelsWithin(x, c, prepared);
+  EXPECT_EQ(within, MaskOf(all.label_distance, radii));
+  EXPECT_EQ(within, MaskOf(brute.label_distance, radii));
+  EXPECT_EQ(q.LabelsWithin(x, c, radii), within);
+  return within;
+}
+
+// Every kind of radius on every label, shifted per label so that kinds mix within one query.
+void ExpectLabelsWithinExactForAllKinds(const BoundaryDistanceQuery& q, const double* x, int c) {
+  BoundaryResult brute;
+  q.QueryBruteForce(x, c, &brute);
+  std::vector<double> radii(brute.label_distance.size());
+  for (int k = 0; k < 18; ++k) {
+    for (std::size_t y = 0; y < radii.size(); ++y)
+      radii[y] = RadiusOfKind(k + static_cast<int>(y) * 5, brute.label_distance[y]);
+    ExpectLabelsWithinExact(q, x, c, radii.data());
+  }
+}
+
 RC_GTEST_PROP(BoxPartitionProperty, EqualsTheTreeEverywhereIncludingThresholds, ()) {
   const RandomCase r = GenerateCase();
   const BoxPartition p(r.tree);
@@ -161,6 +222,27 @@ RC_GTEST_PROP(BoundaryDistanceProperty, FastQueryEqualsBruteForce, ()) {
     const std::uint64_t outer = query.LabelsWithin(brute, radius * (1 + 1e-12));
     RC_ASSERT((inner & ~fast.within_radius) == 0u);
     RC_ASSERT((fast.within_radius & ~outer) == 0u);
+  }
+}
+
+RC_GTEST_PROP(BoundaryDistanceProperty, LabelsWithinEqualsAllLabelsAndBruteForce, ()) {
+  const RandomCase r = GenerateCase();
+  const BoundaryDistanceQuery query(r.tree, RandomMetric());
+  BoundaryResult all, brute;
+  std::vector<double> radii(r.tree.num_labels());
+  BoundaryDistanceQuery::Radii prepared;
+  for (std::size_t q = 0; q < r.queries.size(); ++q) {
+    const double* x = r.queries[q].data();
+    const int c = r.query_controllers[q];
+    query.QueryAllLabels(x, c, &all);
+    query.QueryBruteForce(x, c, &brute);
+    for (std::size_t y = 0; y < radii.size(); ++y)
+      radii[y] = RadiusOfKind(*rc::gen::inRange(0, 40), brute.label_distance[y]);
+    query.PrepareRadii(radii.data(), &prepared);
+    const std::uint64_t within = query.LabelsWithin(x, c, prepared);
+    RC_ASSERT(within == MaskOf(all.label_distance, radii.data()));
+    RC_ASSERT(within == MaskOf(brute.label_distance, radii.data()));
+    RC_ASSERT(query.LabelsWithin(x, c, radii.data()) == within);
   }
 }
 
@@ -302,6 +384,7 @@ TEST(BoundaryDistanceTest, SearchEqualsBruteForceOnRandomTrees) {
       const std::uint64_t outer = q.LabelsWithin(brute, radius * (1 + 1e-12));
       ASSERT_EQ(inner & ~fast.within_radius, 0u) << trial << " " << k;
       ASSERT_EQ(fast.within_radius & ~outer, 0u) << trial << " " << k;
+      ExpectLabelsWithinExactForAllKinds(q, x.data(), c);
       ++compared;
     }
   }
@@ -335,6 +418,7 @@ void ExpectSearchEqualsBruteForce(const BoundaryDistanceQuery& q, const double* 
   const std::uint64_t outer = q.LabelsWithin(brute, radius * (1 + 1e-12));
   ASSERT_EQ(inner & ~fast.within_radius, 0u);
   ASSERT_EQ(fast.within_radius & ~outer, 0u);
+  ExpectLabelsWithinExactForAllKinds(q, x, c);
 }
 
 std::vector<std::array<double, 3>> EdgeQueries(std::uint64_t seed, double span) {
@@ -497,6 +581,60 @@ TEST(BoundaryDistanceTest, HandComputedDistancesWithAngleWrap) {
   q.Query(mid, 0, 3.0, &r);
   EXPECT_EQ(r.within_radius, 0b11u);
   EXPECT_TRUE(r.witness_verified);
+  // Own radii: neg is at 0, pos at exactly 3 (L2 of a single term: no rounding).
+  const double inf = std::numeric_limits<double>::infinity();
+  const double at_three[2] = {0.0, 3.0}, below_three[2] = {0.0, std::nextafter(3.0, 0.0)};
+  const double none[2] = {-1.0, 2.9}, only_inf[2] = {-1.0, inf};
+  EXPECT_EQ(ExpectLabelsWithinExact(q, mid, 0, at_three), 0b11u);
+  EXPECT_EQ(ExpectLabelsWithinExact(q, mid, 0, below_three), 0b01u);
+  EXPECT_EQ(ExpectLabelsWithinExact(q, mid, 0, none), 0b00u);
+  EXPECT_EQ(ExpectLabelsWithinExact(q, mid, 0, only_inf), 0b10u);
+}
+
+TEST(BoundaryDistanceTest, PreparedL2LimitIsTheLargestSquareWithinTheRadius) {
+  // PrepareRadii's limit v for radius r: sqrt(v) <= r < sqrt(nextup(v)), down to subnormal
+  // squares and up to squares that overflow.
+  SampleSet s;
+  s.controller_names = {"a"};
+  s.label_names = {"f0"};
+  s.Add({0, 0, 0}, 0, 0);
+  const DecisionTree t = DecisionTree::Fit(s);
+  const BoundaryDistanceQuery q(t, Metric{});
+  const double inf = std::numeric_limits<double>::infinity();
+  std::mt19937_64 rng(3);
+  std::vector<double> radii{0.0,
+                            5e-324,
+                            1e-170,
+                            1.5e-162,
+                            1e-160,
+                            0.1,
+                            0.5,
+                            1.0 / 3,
+                            2.0,
+                            1e150,
+                            1.4e154,
+                            1e200,
+                            std::numeric_limits<double>::max()};
+  for (int k = 0; k < 2000; ++k) {
+    std::uniform_real_distribution<double> exponent(-330, 308);
+    radii.push_back(std::pow(10.0, exponent(rng)));
+  }
+  BoundaryDistanceQuery::Radii prepared;
+  for (double r : radii) {
+    q.PrepareRadii(&r, &prepared);
+    const double v = prepared.limit[0];
+    ASSERT_EQ(prepared.sought, 1u) << r;
+    ASSERT_LE(std::sqrt(v), r) << r;
+    if (v < std::numeric_limits<double>::max()) {
+      ASSERT_GT(std::sqrt(std::nextafter(v, inf)), r) << r;
+    }
+  }
+  const double special[3] = {inf, -1e-300, std::numeric_limits<double>::quiet_NaN()};
+  for (double r : special) {
+    q.PrepareRadii(&r, &prepared);
+    EXPECT_EQ(prepared.always, r == inf ? 1u : 0u);
+    EXPECT_EQ(prepared.sought, 0u);
+  }
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <array>
 #include <atomic>
 #include <cstdlib>
+#include <limits>
 #include <new>
 #include <random>
 #include <vector>
@@ -72,18 +73,25 @@ TEST(QueryAllocationTest, BoundaryQueriesAllocateNothingWithAWarmResult) {
     BoundaryResult all, nearest;
     query.QueryAllLabels(queries[0].data(), 0, &all);  // sizes the result once
     query.Query(queries[0].data(), 0, 0.25, &nearest);
+    const double radii[4] = {0.1, 0.3, std::numeric_limits<double>::infinity(), 0.0};
+    BoundaryDistanceQuery::Radii prepared;
+    query.PrepareRadii(radii, &prepared);
     const long before = g_allocations.load();
     double sum = 0;
+    std::uint64_t masks = 0;
     for (int round = 0; round < 3; ++round) {
       for (std::size_t i = 0; i < queries.size(); ++i) {
         const int c = static_cast<int>(i % 3);
         query.QueryAllLabels(queries[i].data(), c, &all);
         query.Query(queries[i].data(), c, 0.25, &nearest);
+        masks |= query.LabelsWithin(queries[i].data(), c, prepared);
+        masks |= query.LabelsWithin(queries[i].data(), c, radii);
         sum += all.label_distance[1] + nearest.distance;
       }
     }
     EXPECT_EQ(g_allocations.load() - before, 0);
     EXPECT_GT(sum, 0.0);
+    EXPECT_NE(masks, 0u);
   }
   // The counter does see allocations.
   const long before = g_allocations.load();
