@@ -218,19 +218,23 @@ void BM_BoundaryAllLabelsLargeTree(benchmark::State& state) {
 }
 BENCHMARK(BM_BoundaryAllLabelsLargeTree);
 
-// Per-controller radii as the recovery loop's thresholds: a split conformal calibration at
-// miscoverage 0.05 (the scenarios' default) on 4096 further samples of the workload's
-// distribution: per (controller, label) the ceil((n + 1)(1 - a))-th smallest distance of a
-// sample to its own label (+inf if n is too small), times (1 + 16 eps) as the loop applies it.
-std::vector<BoundaryDistanceQuery::Radii> CalibratedRadii(const Workload& w) {
+// Per-controller radii from 4096 further samples of the workload's distribution. Calibrated
+// (`median` false): the recovery loop's thresholds, a split conformal calibration at miscoverage
+// 0.05 (the scenarios' default): per (controller, label) the ceil((n + 1)(1 - a))-th smallest
+// distance of a sample to its own label (+inf if n is too small), times (1 + 16 eps) as the loop
+// applies it. Median (`median` true, larger radii, less pruning): per (controller, label) the
+// median distance of all the controller's samples to the label.
+std::vector<BoundaryDistanceQuery::Radii> SampleRadii(const Workload& w, bool median) {
   const SampleSet cal = bench::SyntheticSamples(4096, 13);
   const int num_controllers = w.tree.num_controllers(), num_labels = w.tree.num_labels();
   std::vector<std::vector<std::vector<double>>> scores(
       num_controllers, std::vector<std::vector<double>>(num_labels));
   BoundaryResult r;
   for (std::size_t i = 0; i < cal.size(); ++i) {
-    w.l2->QueryAllLabels(cal.x[i].data(), cal.controller[i], &r);
-    scores[cal.controller[i]][cal.label[i]].push_back(r.label_distance[cal.label[i]]);
+    const int c = cal.controller[i], y = cal.label[i];
+    w.l2->QueryAllLabels(cal.x[i].data(), c, &r);
+    for (int l = 0; l < num_labels; ++l)
+      if (median || l == y) scores[c][l].push_back(r.label_distance[l]);
   }
   std::vector<BoundaryDistanceQuery::Radii> radii(num_controllers);
   std::vector<double> q(num_labels);
@@ -239,10 +243,10 @@ std::vector<BoundaryDistanceQuery::Radii> CalibratedRadii(const Workload& w) {
       auto& s = scores[c][l];
       std::sort(s.begin(), s.end());
       const auto n = static_cast<long>(s.size());
-      const long rank = ((n + 1) * 19 + 19) / 20;  // ceil((n + 1) 0.95), exactly
-      const double t =
-          rank > n ? std::numeric_limits<double>::infinity() : s[std::max<long>(rank, 1) - 1];
-      q[l] = t * (1 + 16 * std::numeric_limits<double>::epsilon());
+      const long rank = median ? (n + 1) / 2 : ((n + 1) * 19 + 19) / 20;  // ceil((n + 1) 0.95)
+      const double t = n == 0 || rank > n ? std::numeric_limits<double>::infinity()
+                                          : s[std::max<long>(rank, 1) - 1];
+      q[l] = median ? t : t * (1 + 16 * std::numeric_limits<double>::epsilon());
     }
     w.l2->PrepareRadii(q.data(), &radii[c]);
   }
@@ -250,29 +254,30 @@ std::vector<BoundaryDistanceQuery::Radii> CalibratedRadii(const Workload& w) {
 }
 
 // The loop's plausible-set query on the same tree and queries as BM_BoundaryAllLabelsLargeTree:
-// the labels within their calibrated radius (the same set as comparing the all-labels
-// distances with the thresholds).
+// the labels within their own radius (the same set as comparing the all-labels distances with
+// the radii). Arg: 0 calibrated radii, 1 median radii (SampleRadii).
 void BM_BoundaryLabelsWithinLargeTree(benchmark::State& state) {
-  const std::vector<BoundaryDistanceQuery::Radii> radii = CalibratedRadii(GetWorkload(1));
-  double finite = 0, labels = 0;
+  const Workload& large = GetWorkload(1);
+  const std::vector<BoundaryDistanceQuery::Radii> radii = SampleRadii(large, state.range(0) == 1);
+  double finite = 0, pairs = 0;
   for (const auto& r : radii)
-    for (int l = 0; l < GetWorkload(1).tree.num_labels(); ++l, ++labels)
+    for (int l = 0; l < large.tree.num_labels(); ++l, ++pairs)
       finite += static_cast<double>((r.sought >> l) & 1u);
-  std::uint64_t mask = 0;
   double members = 0;
   Percentiles(
       state,
       [&](const Workload& w, std::size_t q) {
-        mask = w.l2->LabelsWithin(w.queries.x[q].data(), w.queries.controller[q],
-                                  radii[w.queries.controller[q]]);
+        const std::uint64_t mask = w.l2->LabelsWithin(
+            w.queries.x[q].data(), w.queries.controller[q], radii[w.queries.controller[q]]);
         benchmark::DoNotOptimize(mask);
         members += std::popcount(mask);
       },
       1);
-  state.counters["finite_radii"] = finite / labels;
+  state.counters["finite_radii"] = finite / pairs;
   state.counters["mean_set_size"] = members / static_cast<double>(state.iterations());
+  state.SetLabel(state.range(0) == 1 ? "median radii" : "calibrated radii");
 }
-BENCHMARK(BM_BoundaryLabelsWithinLargeTree);
+BENCHMARK(BM_BoundaryLabelsWithinLargeTree)->Arg(0)->Arg(1);
 
 void BM_BoundaryBruteForce(benchmark::State& state) {
   const bool linf = state.range(0) == 1;
