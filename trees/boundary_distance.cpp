@@ -459,8 +459,9 @@ std::uint64_t BoundaryDistanceQuery::Within(const double* x, int controller,
   q.x = x;
   q.w = metric_.weights.data();
   q.label_limit = radii.limit.data();
-  // Labels without a box for this controller stay pending: nothing in the tree holds them.
-  q.pending = radii.sought;
+  // A label without a box for this controller is out (distance +inf, radius finite): not
+  // pending, so that the search can stop once the others are decided.
+  q.pending = radii.sought & specialised_[controller].nodes[0].labels;
   RunSearch(&q);
   return q.within | radii.always;
 }
