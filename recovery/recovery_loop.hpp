@@ -163,6 +163,8 @@ class RecoveryLoop final : public sim::Policy {
   std::vector<int> controller_of_label_;  // tree label code -> library index (-1: none)
   std::unique_ptr<ExactState> exact_;
   std::vector<std::vector<double>> set_threshold_;  // [tree controller code][label]: q_cy
+  // Uncertainty::kBoundary: per tree controller code the radii q_cy (1 + 16 eps), prepared once.
+  std::vector<trees::BoundaryDistanceQuery::Radii> set_radii_;
   int safety_steps_ = 0;
   SafetyCheck safety_check_ = SafetyCheck::kHorizon;  // options_' or the scenario's
   double eta_star_ = 0;
