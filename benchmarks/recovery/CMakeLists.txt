@@ -1,2 +1,2 @@
 dtmr_add_benchmark(recovery_period_benchmark period_benchmark.cpp)
-target_link_libraries(recovery_period_benchmark PRIVATE dtmr::recovery)
+target_link_libraries(recovery_period_benchmark PRIVATE dtmr::recovery dtmr::allocation_counter)

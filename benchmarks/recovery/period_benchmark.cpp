@@ -8,39 +8,17 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
-#include <cstdlib>
 #include <memory>
-#include <new>
 #include <vector>
 
 #include "common/atomic_file.hpp"
+#include "common/testing/allocation_counter.hpp"
 #include "recovery/model.hpp"
 #include "recovery/recovery_loop.hpp"
 #include "recovery/training.hpp"
 #include "sim/plant.hpp"
 #include "sim/scenario.hpp"
-
-// Every heap allocation of the process is counted (allocations_per_period: those of Act).
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-// GCC cannot see that the replaced new/delete pair both use malloc/free.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
-#pragma GCC diagnostic pop
 
 namespace {
 
@@ -89,12 +67,12 @@ void Period(benchmark::State& state, recovery::RecoveryOptions options) {
       steps = 0;
     }
     const mpc::State observed = plant->Observe();
-    const long allocations_before = g_allocations.load(std::memory_order_relaxed);
+    const long allocations_before = test_support::HeapAllocations();
     const auto start = std::chrono::steady_clock::now();
     const sim::Action a = loop->Act(observed, plant->time());
     const double s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    allocations += g_allocations.load(std::memory_order_relaxed) - allocations_before;
+    allocations += test_support::HeapAllocations() - allocations_before;
     state.SetIterationTime(s);
     times.push_back(s);
     plant->Step(a.input);

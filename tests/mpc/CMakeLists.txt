@@ -1,5 +1,6 @@
 dtmr_add_test(NAME mpc_tracking_problem_test SOURCES tracking_problem_test.cpp DEPS dtmr::mpc)
-dtmr_add_test(NAME mpc_interior_point_qp_test SOURCES interior_point_qp_test.cpp DEPS dtmr::mpc)
+dtmr_add_test(NAME mpc_interior_point_qp_test SOURCES interior_point_qp_test.cpp
+  DEPS dtmr::mpc dtmr::allocation_counter)
 dtmr_add_test(NAME mpc_controller_test SOURCES mpc_controller_test.cpp DEPS dtmr::mpc
   SLOW MpcControllerTest.WarmStartReducesIterations
        MpcControllerTest.StructuredSqpReachesIpoptsOptimumOnManyProblems)

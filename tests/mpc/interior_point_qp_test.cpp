@@ -1,35 +1,14 @@
 #include "mpc/interior_point_qp.hpp"
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
 #include <random>
 
 #include <gtest/gtest.h>
 #include <Eigen/LU>
 
+#include "common/testing/allocation_counter.hpp"
 #include "mpc/nlp_solver.hpp"
 #include "mpc/riccati_kkt.hpp"
 #include "mpc/tracking_problem.hpp"
-
-// Counts heap allocations of this test binary (to check that the solve loops allocate nothing).
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-// GCC cannot see that the replaced new/delete pair both use malloc/free.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-void* operator new(std::size_t size) {
-  ++g_allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
 
 namespace dtmr::mpc::internal {
 namespace {
@@ -331,15 +310,15 @@ TEST(InteriorPointQpTest, SqpSolveAllocatesNothing) {
   s.Resize(p);
   std::vector<Input> inputs(50, Input(1.0, 0.0));
   p.FillFromInputs(inputs, s.z.data());
-  const long before = g_allocations.load();
+  const long before = test_support::HeapAllocations();
   const NlpResult r = solver->Solve(p, &s);
-  const long after = g_allocations.load();
+  const long after = test_support::HeapAllocations();
   EXPECT_NE(r.status, NlpStatus::kFailed);
   EXPECT_GT(r.inner_iterations, 0);
   EXPECT_EQ(after - before, 0);
   // The counter does see allocations.
   const std::vector<double> probe(8);
-  EXPECT_GT(g_allocations.load(), after);
+  EXPECT_GT(test_support::HeapAllocations(), after);
 }
 
 }  // namespace

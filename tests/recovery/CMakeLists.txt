@@ -31,4 +31,4 @@ dtmr_set_warnings(recovery_parallel_period_test)
 dtmr_discover_tests(recovery_parallel_period_test PROPERTIES FIXTURES_REQUIRED corridor_model)
 add_dependencies(recovery_parallel_period_test dtmr)
 dtmr_add_test(NAME recovery_solve_allocation_test SOURCES solve_allocation_test.cpp
-  DEPS dtmr::recovery)
+  DEPS dtmr::recovery dtmr::allocation_counter)

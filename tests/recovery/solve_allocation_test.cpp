@@ -3,33 +3,12 @@
 // or started cold after a gap. Own executable: it replaces the global operator new.
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
 #include <string>
 #include <vector>
 
+#include "common/testing/allocation_counter.hpp"
 #include "recovery/controller_bank.hpp"
 #include "sim/scenario.hpp"
-
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-// GCC cannot see that the replaced new/delete pair both use malloc/free.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-void* operator new(std::size_t size) {
-  ++g_allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
-#pragma GCC diagnostic pop
 
 namespace dtmr::recovery {
 namespace {
@@ -52,10 +31,10 @@ TEST(SolveAllocationTest, TheBanksParallelMpcSolvesAllocateNothingInSteadyState)
   for (int period = 0; period < 40; ++period) {
     // Every 10th period the first MPC sits out, so that the next period solves it cold.
     const std::vector<int>& cs = period % 10 == 9 ? some : all;
-    const long before = g_allocations.load();
+    const long before = test_support::HeapAllocations();
     bank.SolveEach(cs, period, x, 0.1 * period, plans.data());
     if (period >= 3) {  // the plans have held a plan of the horizon; the solvers are warm
-      counted += g_allocations.load() - before;
+      counted += test_support::HeapAllocations() - before;
       solves += static_cast<long>(cs.size());
       cold += period % 10 == 0;
     }

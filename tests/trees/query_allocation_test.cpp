@@ -4,34 +4,13 @@
 
 #include <algorithm>
 #include <array>
-#include <atomic>
-#include <cstdlib>
 #include <limits>
-#include <new>
 #include <random>
 #include <vector>
 
+#include "common/testing/allocation_counter.hpp"
 #include "trees/boundary_distance.hpp"
 #include "trees/knn_perturbation.hpp"
-
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-// GCC cannot see that the replaced new/delete pair both use malloc/free.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-void* operator new(std::size_t size) {
-  ++g_allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
-#pragma GCC diagnostic pop
 
 namespace dtmr::trees {
 namespace {
@@ -76,7 +55,7 @@ TEST(QueryAllocationTest, BoundaryQueriesAllocateNothingWithAWarmResult) {
     const double radii[4] = {0.1, 0.3, std::numeric_limits<double>::infinity(), 0.0};
     BoundaryDistanceQuery::Radii prepared;
     query.PrepareRadii(radii, &prepared);
-    const long before = g_allocations.load();
+    const long before = test_support::HeapAllocations();
     double sum = 0;
     std::uint64_t masks = 0;
     for (int round = 0; round < 3; ++round) {
@@ -89,14 +68,14 @@ TEST(QueryAllocationTest, BoundaryQueriesAllocateNothingWithAWarmResult) {
         sum += all.label_distance[1] + nearest.distance;
       }
     }
-    EXPECT_EQ(g_allocations.load() - before, 0);
+    EXPECT_EQ(test_support::HeapAllocations() - before, 0);
     EXPECT_GT(sum, 0.0);
     EXPECT_NE(masks, 0u);
   }
   // The counter does see allocations.
-  const long before = g_allocations.load();
+  const long before = test_support::HeapAllocations();
   const std::vector<double> probe(8);
-  EXPECT_GT(g_allocations.load(), before);
+  EXPECT_GT(test_support::HeapAllocations(), before);
 }
 
 TEST(QueryAllocationTest, KnnQueriesAllocateNothing) {
@@ -105,7 +84,7 @@ TEST(QueryAllocationTest, KnnQueriesAllocateNothing) {
   const auto queries = Queries();
   KnnResult r;
   std::vector<double> distances(knn.num_labels());
-  const long before = g_allocations.load();
+  const long before = test_support::HeapAllocations();
   double sum = 0;
   for (std::size_t i = 0; i < queries.size(); ++i) {
     const int c = static_cast<int>(i % 3);
@@ -113,7 +92,7 @@ TEST(QueryAllocationTest, KnnQueriesAllocateNothing) {
     knn.LabelDistances(queries[i].data(), c, distances.data());
     sum += r.radius + distances[0];
   }
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(test_support::HeapAllocations() - before, 0);
   EXPECT_GT(sum, 0.0);
 }
 
