@@ -15,6 +15,7 @@
 #include "common/job_runner.hpp"
 #include "common/svg.hpp"
 #include "common/throw.hpp"
+#include "recovery/calibration.hpp"
 #include "recovery/run_io.hpp"
 #include "recovery/training_episode.hpp"
 #include "sim/episode_io.hpp"
@@ -115,12 +116,12 @@ void AuditEvidence(const sim::Scenario& scenario, const Model& model,
     // Both schemes on the same window, at the stated level and over the grid.
     const int code = model.ControllerCode(d.alpha_controller);
     // The loop's sets hold the tree's label at the window (recovery_loop.cpp, UpdateEvidence).
-    const int detection = model.LabelCode(d.tree_detection);
+    const int tree_label = model.LabelCode(d.tree_detection);
     ++out->windows;
     for (int s = 0; s < 2; ++s) {
       LabelScores(kSchemes[s], model.knn(), model.boundary(), d.alpha.data(), code, scores.data());
       auto member = [&](int l, const std::vector<std::vector<double>>& qs) {
-        return l == detection || scores[l] <= qs[code][l] * (1 + 16 * 2.220446049250313e-16);
+        return l == tree_label || WithinThreshold(scores[l], qs[code][l]);
       };
       Add(&out->misses[s][*truth], !member(y, q[s]));
       for (int l = 0; l < num_labels; ++l) out->size_sum[s] += member(l, q[s]);

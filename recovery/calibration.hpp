@@ -24,6 +24,7 @@
 // (n_cy < (1 - a) / a) gets q_cy = +inf: y is always plausible under c.
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -34,6 +35,15 @@
 #include "trees/knn_perturbation.hpp"
 
 namespace dtmr::recovery {
+
+// A plausible set's membership rule, for the loop and the audit alike: a label's computed score up
+// to q (1 + 16 eps) counts as within its threshold q, so that rounding never drops a label.
+inline double ThresholdRadius(double q) {
+  return q * (1 + 16 * std::numeric_limits<double>::epsilon());
+}
+inline bool WithinThreshold(double score, double q) {
+  return score <= ThresholdRadius(q);
+}
 
 // The scores of every label at one window; `scores` holds one value per label.
 void LabelScores(Uncertainty scheme, const trees::KnnPerturbation& knn,

@@ -15,6 +15,7 @@
 #include "common/input_error.hpp"
 #include "common/throw.hpp"
 #include "reach/safe_set.hpp"
+#include "recovery/calibration.hpp"
 #include "recovery/training_episode.hpp"
 
 namespace dtmr::recovery {
@@ -34,14 +35,6 @@ std::string JoinNames(const std::vector<std::string>& names) {
     out += Cell(n);
   }
   return out;
-}
-
-// A computed score up to q (1 + 16 eps) counts as within q: rounding never drops a label.
-double ThresholdRadius(double q) {
-  return q * (1 + 16 * std::numeric_limits<double>::epsilon());
-}
-bool WithinThreshold(double score, double q) {
-  return score <= ThresholdRadius(q);
 }
 
 // RecoveryOptions::solve_threads: 0 is one per hardware thread (at least 1).
@@ -189,8 +182,8 @@ std::string RecoveryLoop::name() const {
   return ToString(PolicyOf(options_.mode, options_.uncertainty));
 }
 
-std::uint64_t RecoveryLoop::PlausibleMask(const Evidence& e, int code, int detection) const {
-  std::uint64_t mask = std::uint64_t{1} << detection;
+std::uint64_t RecoveryLoop::PlausibleMask(const Evidence& e, int code, int tree_label) const {
+  std::uint64_t mask = std::uint64_t{1} << tree_label;
   if (!options_.trust_detection && options_.uncertainty == Uncertainty::kBoundary) {
     // The same set as comparing every label's distance with its radius, without finding every
     // label's distance: the search stops once each label is known in or out.

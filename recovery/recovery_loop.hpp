@@ -133,7 +133,8 @@ class RecoveryLoop final : public sim::Policy {
   class PeriodCandidates;  // the candidates examined in one period (recovery_loop.cpp)
   struct ExactState;       // CGAL types, kept out of this header
 
-  std::uint64_t PlausibleMask(const Evidence& e, int code, int detection) const;
+  // The calibrated set at a clean window, plus the tree's label there and the operator's failures.
+  std::uint64_t PlausibleMask(const Evidence& e, int code, int tree_label) const;
   void UpdateEvidence(const mpc::State& observed, DecisionRecord* rec);
   std::vector<int> CandidateControllers() const;
   // The safety decision of controller c's plan, solved this period.

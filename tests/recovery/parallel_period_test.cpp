@@ -4,7 +4,6 @@
 // model the ctest fixture `recovery_train_corridor` trains.
 #include <gtest/gtest.h>
 
-#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -13,14 +12,10 @@
 #include "recovery/recovery_loop.hpp"
 #include "sim/runner.hpp"
 #include "sim/scenario.hpp"
+#include "tests/recovery/corridor_fixture.hpp"
 
 namespace dtmr::recovery {
 namespace {
-
-namespace fs = std::filesystem;
-
-const std::string kScenario = std::string(DTMR_SOURCE_DIR) + "/tests/recovery/data/corridor.yaml";
-const fs::path kModel = fs::path(DTMR_BINARY_DIR) / "tests" / "recovery" / "corridor_model";
 
 // Everything of an episode that depends on the plans: per period the decision record (but its
 // wall time) and the applied input, state and predicted states, as exact text.
@@ -48,16 +43,8 @@ std::string Trace(const sim::EpisodeResult& r, const std::vector<DecisionRecord>
   return out + names.front();
 }
 
-class ParallelPeriodTest : public ::testing::Test {
+class ParallelPeriodTest : public CorridorModelTest {
  protected:
-  static void SetUpTestSuite() {
-    scenario_ = new sim::Scenario(sim::LoadScenario(kScenario));
-    model_ = Model::Load(kModel, scenario_).release();
-  }
-  static void TearDownTestSuite() {
-    delete model_;
-    delete scenario_;
-  }
   static std::string Episode(const std::string& failure, std::uint64_t seed,
                              RecoveryOptions options, int threads, int* max_candidates) {
     options.solve_threads = threads;
@@ -72,11 +59,7 @@ class ParallelPeriodTest : public ::testing::Test {
     }
     return Trace(r, loop.decisions(), loop.controller_names());
   }
-  static sim::Scenario* scenario_;
-  static Model* model_;
 };
-sim::Scenario* ParallelPeriodTest::scenario_ = nullptr;
-Model* ParallelPeriodTest::model_ = nullptr;
 
 TEST_F(ParallelPeriodTest, EveryThreadCountGivesTheSameDecisionsAndPlansBitForBit) {
   RecoveryOptions all;  // every failure plausible: every MPC is a candidate every period

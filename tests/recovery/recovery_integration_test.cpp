@@ -27,6 +27,7 @@
 #include "recovery/training_episode.hpp"
 #include "sim/controller_factory.hpp"
 #include "sim/scenario.hpp"
+#include "tests/recovery/corridor_fixture.hpp"
 #include "trees/samples.hpp"
 
 namespace dtmr::recovery {
@@ -34,37 +35,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const std::string kScenario = std::string(DTMR_SOURCE_DIR) + "/tests/recovery/data/corridor.yaml";
-const fs::path kModel = fs::path(DTMR_BINARY_DIR) / "tests" / "recovery" / "corridor_model";
+const std::string kScenario = kCorridorScenario;
+const fs::path kModel = kCorridorModel;
 
-class RecoveryLoopTest : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    scenario_ = new sim::Scenario(sim::LoadScenario(kScenario));
-    model_ = Model::Load(kModel, scenario_).release();
-  }
-  static void TearDownTestSuite() {
-    delete model_;
-    delete scenario_;
-  }
-  static sim::EpisodeResult Run(std::uint64_t seed, const std::string& failure,
-                                RecoveryOptions options, std::vector<DecisionRecord>* decisions,
-                                int* toggles = nullptr) {
-    sim::EpisodeOptions o;
-    o.failure = failure;
-    o.seed = seed;
-    o.onset = scenario_->failure_onset;
-    RecoveryLoop loop(*scenario_, *model_, options);
-    auto r = sim::RunEpisode(*scenario_, loop, o);
-    if (decisions) *decisions = loop.decisions();
-    if (toggles) *toggles = loop.toggles();
-    return r;
-  }
-  static sim::Scenario* scenario_;
-  static Model* model_;
-};
-sim::Scenario* RecoveryLoopTest::scenario_ = nullptr;
-Model* RecoveryLoopTest::model_ = nullptr;
+class RecoveryLoopTest : public CorridorModelTest {};
 
 // The log replayed against what the loop promises, on several failures and seeds of both schemes:
 //  - only converged plans are applied (an unconverged plan is undecided, never safe);
@@ -263,16 +237,12 @@ TEST_F(RecoveryLoopTest, DtOnlyDeploysTheTreeLabelsController) {
   for (const int confirm : {1, 3}) {
     sim::Scenario s = *scenario_;
     s.recovery.detection_confirm = confirm;
-    sim::EpisodeOptions eo;
-    eo.failure = "wind";
-    eo.seed = 4;
-    eo.onset = s.failure_onset;
-    RecoveryLoop loop(s, *model_, o);
-    sim::RunEpisode(s, loop, eo);
+    std::vector<DecisionRecord> d;
+    Run(4, "wind", o, &d, nullptr, &s);
     int detections = 0;
     std::string label;  // the tree's label at the last clean window
     std::vector<std::string> chosen;
-    for (const auto& r : loop.decisions()) {
+    for (const auto& r : d) {
       chosen.push_back(r.chosen);
       if (r.evidence == EvidenceSource::kFresh) label = r.tree_detection;
       if (r.rule == SelectionRule::kWarmup) {
@@ -413,15 +383,7 @@ TEST_F(RecoveryLoopTest, DetectionConfirmationDelaysTheMonitorNotThePlausibleSet
     for (const std::string failure : {"wind", "s30"}) {
       std::vector<DecisionRecord> paper, filtered;
       Run(seed, failure, RecoveryOptions{}, &paper);
-      {
-        sim::EpisodeOptions o;
-        o.failure = failure;
-        o.seed = seed;
-        o.onset = confirmed.failure_onset;
-        RecoveryLoop loop(confirmed, *model_, RecoveryOptions{});
-        sim::RunEpisode(confirmed, loop, o);
-        filtered = loop.decisions();
-      }
+      Run(seed, failure, RecoveryOptions{}, &filtered, nullptr, &confirmed);
       ASSERT_EQ(paper.size(), filtered.size());
       std::vector<std::string> tree_labels;  // the clean windows' labels so far
       for (std::size_t i = 0; i < paper.size(); ++i) {
@@ -469,14 +431,10 @@ TEST_F(RecoveryLoopTest, HeldEvidenceTakesTheUnionOfTheLastCleanSets) {
     held.recovery.held_sets = h;
     long held_rows = 0, grown = 0;
     for (std::uint64_t seed = 1; seed <= 16; ++seed) {
-      sim::EpisodeOptions o;
-      o.failure = seed % 2 ? "wind" : "s30";
-      o.seed = seed;
-      o.onset = held.failure_onset;
-      RecoveryLoop loop(held, *model_, RecoveryOptions{});
-      sim::RunEpisode(held, loop, o);
+      std::vector<DecisionRecord> d;
+      Run(seed, seed % 2 ? "wind" : "s30", RecoveryOptions{}, &d, nullptr, &held);
       std::vector<std::set<std::string>> recent;  // the last h clean windows' sets
-      for (const DecisionRecord& r : loop.decisions()) {
+      for (const DecisionRecord& r : d) {
         const std::set<std::string> set(r.plausible.begin(), r.plausible.end());
         if (r.evidence == EvidenceSource::kFresh) {
           recent.push_back(set);
