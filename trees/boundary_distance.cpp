@@ -23,62 +23,71 @@ bool Metric::IsValid(std::string* why) const {
   return true;
 }
 
-BoundaryDistanceQuery::BoundaryDistanceQuery(const DecisionTree& tree, const Metric& metric)
-    : tree_(tree), metric_(metric), partition_(tree) {
+BoundaryDistanceQuery::BoundaryDistanceQuery(const DecisionTree& tree, const Metric& metric,
+                                             const LabelRegions& regions)
+    : tree_(tree), metric_(metric), regions_(regions), partition_(tree, regions) {
   std::string why;
   DTMR_THROW_UNLESS(metric.IsValid(&why), why);
   DTMR_THROW_UNLESS(tree.num_labels() <= kMaxLabels, "too many labels");
-  const auto& nodes = tree.nodes();
   specialised_.resize(tree.num_controllers());
-  for (int c = 0; c < tree.num_controllers(); ++c) {
-    const auto& boxes = partition_.Boxes(c);
-    std::vector<int> box_of_leaf(nodes.size(), -1);
-    for (std::size_t b = 0; b < boxes.size(); ++b) box_of_leaf[boxes[b].leaf] = static_cast<int>(b);
-    // Whether tree node n has a non-empty region for controller c, and its labels.
-    std::vector<std::uint64_t> labels(nodes.size(), 0);
-    std::function<std::uint64_t(int)> collect = [&](int n) -> std::uint64_t {
-      const TreeNode& t = nodes[n];
-      std::uint64_t m = 0;
-      if (t.is_leaf()) {
-        m = box_of_leaf[n] >= 0 ? std::uint64_t{1} << t.label : 0;
-      } else if (t.feature == kControllerFeature) {
-        m = collect(((t.left_controllers >> c) & 1u) ? t.left : t.right);
-      } else {
-        m = collect(t.left) | collect(t.right);
-      }
-      return labels[n] = m;
-    };
-    collect(0);
-    // Preorder, empty subtrees and controller splits removed: the left child of an inner node
-    // is the next node.
-    Specialised& s = specialised_[c];
-    std::function<void(int, int)> emit = [&](int n, int depth) {
-      const TreeNode& t = nodes[n];
-      if (t.is_leaf()) {
-        max_depth_ = std::max(max_depth_, depth);
-        Node leaf;
-        leaf.child = box_of_leaf[n];
-        leaf.labels = labels[n];
-        s.nodes.push_back(leaf);
-        return;
-      }
-      if (t.feature == kControllerFeature)
-        return emit(((t.left_controllers >> c) & 1u) ? t.left : t.right, depth);
-      if (labels[t.left] == 0) return emit(t.right, depth);
-      if (labels[t.right] == 0) return emit(t.left, depth);
-      const int self = static_cast<int>(s.nodes.size());
-      Node inner;
-      inner.axis = t.feature;
-      inner.threshold = t.threshold;
-      inner.labels = labels[n];
-      s.nodes.push_back(inner);
-      emit(t.left, depth + 1);
-      s.nodes[self].child = static_cast<int>(s.nodes.size());
-      emit(t.right, depth + 1);
-    };
-    DTMR_THROW_UNLESS(labels[0] != 0, "controller " << c << " has no non-empty leaf");
-    emit(0, 0);
+  for (int c = 0; c < tree.num_controllers(); ++c) Specialise(c, false, &specialised_[c]);
+  if (regions.support_share) {
+    region_specialised_.resize(tree.num_controllers());
+    for (int c = 0; c < tree.num_controllers(); ++c) Specialise(c, true, &region_specialised_[c]);
   }
+}
+
+void BoundaryDistanceQuery::Specialise(int c, bool by_region, Specialised* out) {
+  const auto& nodes = tree_.nodes();
+  const auto& boxes = partition_.Boxes(c);
+  std::vector<int> box_of_leaf(nodes.size(), -1);
+  for (std::size_t b = 0; b < boxes.size(); ++b) box_of_leaf[boxes[b].leaf] = static_cast<int>(b);
+  // Whether tree node n has a non-empty region for controller c, and its labels (the leaves'
+  // own labels, or the labels whose regions they are in).
+  std::vector<std::uint64_t> labels(nodes.size(), 0);
+  std::function<std::uint64_t(int)> collect = [&](int n) -> std::uint64_t {
+    const TreeNode& t = nodes[n];
+    std::uint64_t m = 0;
+    if (t.is_leaf()) {
+      const int b = box_of_leaf[n];
+      m = b < 0 ? 0 : by_region ? boxes[b].region : std::uint64_t{1} << t.label;
+    } else if (t.feature == kControllerFeature) {
+      m = collect(((t.left_controllers >> c) & 1u) ? t.left : t.right);
+    } else {
+      m = collect(t.left) | collect(t.right);
+    }
+    return labels[n] = m;
+  };
+  collect(0);
+  // Preorder, empty subtrees and controller splits removed: the left child of an inner node
+  // is the next node.
+  Specialised& s = *out;
+  std::function<void(int, int)> emit = [&](int n, int depth) {
+    const TreeNode& t = nodes[n];
+    if (t.is_leaf()) {
+      max_depth_ = std::max(max_depth_, depth);
+      Node leaf;
+      leaf.child = box_of_leaf[n];
+      leaf.labels = labels[n];
+      s.nodes.push_back(leaf);
+      return;
+    }
+    if (t.feature == kControllerFeature)
+      return emit(((t.left_controllers >> c) & 1u) ? t.left : t.right, depth);
+    if (labels[t.left] == 0) return emit(t.right, depth);
+    if (labels[t.right] == 0) return emit(t.left, depth);
+    const int self = static_cast<int>(s.nodes.size());
+    Node inner;
+    inner.axis = t.feature;
+    inner.threshold = t.threshold;
+    inner.labels = labels[n];
+    s.nodes.push_back(inner);
+    emit(t.left, depth + 1);
+    s.nodes[self].child = static_cast<int>(s.nodes.size());
+    emit(t.right, depth + 1);
+  };
+  DTMR_THROW_UNLESS(labels[0] != 0, "controller " << c << " has no non-empty leaf");
+  emit(0, 0);
 }
 
 double BoundaryDistanceQuery::BoxRaw(const double* x, const LeafBox& box) const {
@@ -166,13 +175,20 @@ struct BoundaryDistanceQuery::Search {
 
   // At a leaf the region is the leaf's box, so the bound is its distance (BoxRaw's operations,
   // bit for bit).
+  // A leaf of the decision regions has one label, of the support regions possibly several.
   void Leaf(const Node& node, double d) {
     const int label = __builtin_ctzll(node.labels), box = node.child;
     if constexpr (kWithin) {
-      if (d <= label_limit[label]) within |= node.labels, pending &= ~node.labels;
+      for (std::uint64_t m = node.labels & pending; m != 0; m &= m - 1) {
+        const std::uint64_t bit = m & (~m + 1);
+        if (d <= label_limit[__builtin_ctzll(m)]) within |= bit, pending &= ~bit;
+      }
     } else if constexpr (kAllLabels) {
-      if (d < label_best[label] || (d == label_best[label] && box < label_box[label]))
-        label_best[label] = d, label_box[label] = box;
+      for (std::uint64_t m = node.labels; m != 0; m &= m - 1) {
+        const int l = __builtin_ctzll(m);
+        if (d < label_best[l] || (d == label_best[l] && box < label_box[l]))
+          label_best[l] = d, label_box[l] = box;
+      }
     } else {
       if (d <= limit) within |= node.labels;
       if (d < best ||
@@ -214,8 +230,9 @@ struct BoundaryDistanceQuery::Search {
     }
     own_bit = nodes[n].labels;
     if constexpr (kWithin) {
-      // x's own box: value 0 (QueryAllLabels' distance 0 for the predicted label).
-      if (0.0 <= label_limit[__builtin_ctzll(own_bit)]) within |= own_bit;
+      // x's own box: value 0 for its labels (QueryAllLabels' distance 0).
+      for (std::uint64_t m = own_bit; m != 0; m &= m - 1)
+        if (0.0 <= label_limit[__builtin_ctzll(m)]) within |= m & (~m + 1);
       pending &= ~own_bit;
     }
     while (top > 0 && !Done()) {
@@ -318,15 +335,17 @@ void BoundaryDistanceQuery::QueryAll(const double* x, int controller, BoundaryRe
   out->label_distance.assign(tree_.num_labels(), inf);
   out->nearest_box.assign(tree_.num_labels(), -1);
   Search<kKind, internal::Sought::kAllLabels> q;
-  q.nodes = specialised_[controller].nodes.data();
+  q.nodes = RegionTree(controller).nodes.data();
   q.x = x;
   q.w = metric_.weights.data();
   q.label_best = out->label_distance.data();
   q.label_box = out->nearest_box.data();
   const int own = RunSearch(&q);
   const LeafBox& box = partition_.Boxes(controller)[own];
-  out->label_distance[box.label] = 0.0;
-  out->nearest_box[box.label] = own;
+  for (std::uint64_t m = RegionOf(box); m != 0; m &= m - 1) {
+    out->label_distance[__builtin_ctzll(m)] = 0.0;
+    out->nearest_box[__builtin_ctzll(m)] = own;
+  }
   FinishWith(x, controller, box.leaf, box.label, out);
 }
 
@@ -338,9 +357,12 @@ void BoundaryDistanceQuery::QueryBruteForce(const double* x, int controller,
   const auto& boxes = partition_.Boxes(controller);
   for (std::size_t b = 0; b < boxes.size(); ++b) {
     const double d = BoxRaw(x, boxes[b]);
-    if (d < out->label_distance[boxes[b].label]) {
-      out->label_distance[boxes[b].label] = d;
-      out->nearest_box[boxes[b].label] = static_cast<int>(b);
+    for (std::uint64_t m = RegionOf(boxes[b]); m != 0; m &= m - 1) {
+      const int l = __builtin_ctzll(m);
+      if (d < out->label_distance[l]) {
+        out->label_distance[l] = d;
+        out->nearest_box[l] = static_cast<int>(b);
+      }
     }
   }
   Finish(x, controller, out);
@@ -392,12 +414,15 @@ void BoundaryDistanceQuery::SetWitness(const double* x, int controller, int box_
     }
     out->witness[a] = w;
   }
-  // Inside its box the tree predicts the box's label (the partition is the tree's); Predict
-  // only where the witness left the box (not seen, but checked).
+  // Inside its box the tree predicts the box's label (the partition is the tree's), and the box
+  // is in the regions of RegionOf(box); Predict only where the witness left the box (not seen,
+  // but checked), which speaks for the decision regions only.
+  const std::uint64_t bit = std::uint64_t{1} << out->nearest_other_label;
   out->witness_verified =
       box.Contains(out->witness.data())
-          ? box.label == out->nearest_other_label
-          : tree_.Predict(out->witness.data(), controller) == out->nearest_other_label;
+          ? (RegionOf(box) & bit) != 0
+          : !regions_.support_share &&
+                tree_.Predict(out->witness.data(), controller) == out->nearest_other_label;
 }
 
 std::uint64_t BoundaryDistanceQuery::LabelsWithin(const BoundaryResult& result, double r) const {
@@ -455,13 +480,13 @@ template <MetricKind kKind>
 std::uint64_t BoundaryDistanceQuery::Within(const double* x, int controller,
                                             const Radii& radii) const {
   Search<kKind, internal::Sought::kWithin> q;
-  q.nodes = specialised_[controller].nodes.data();
+  q.nodes = RegionTree(controller).nodes.data();
   q.x = x;
   q.w = metric_.weights.data();
   q.label_limit = radii.limit.data();
   // A label without a box for this controller is out (distance +inf, radius finite): not
   // pending, so that the search can stop once the others are decided.
-  q.pending = radii.sought & specialised_[controller].nodes[0].labels;
+  q.pending = radii.sought & RegionTree(controller).nodes[0].labels;
   RunSearch(&q);
   return q.within | radii.always;
 }

@@ -4,6 +4,12 @@
 // box of another label with a witness point inside it, the labels within a radius, and the labels
 // within a radius of their own (the recovery loop's plausible set).
 //
+// A label's boxes are its region (LabelRegions): by default the decision regions, where the tree
+// predicts the label; with a support share, also the leaves where the label makes up that share
+// of the training samples. The per-label distances (QueryAllLabels, QueryBruteForce) and
+// LabelsWithin use the query's regions; Query (the nearest other label, the labels within a
+// radius, the witness) always uses the decision regions: it is about the tree's decision.
+//
 // What is exact: the boxes are the tree's own regions with its exact double thresholds (no
 // sampling, no perturbation); the distance is the infimum over the (half-open) box, evaluated in
 // double precision per axis (gap, times weight, squared, summed, sqrt): a few ulps of rounding,
@@ -55,8 +61,10 @@ enum class Sought { kNearestOther, kAllLabels, kWithin };
 class BoundaryDistanceQuery {
  public:
   // Keeps a reference to `tree`, which must outlive the query object.
-  BoundaryDistanceQuery(const DecisionTree& tree, const Metric& metric);
-  BoundaryDistanceQuery(DecisionTree&&, const Metric&) = delete;  // a temporary tree would dangle
+  BoundaryDistanceQuery(const DecisionTree& tree, const Metric& metric,
+                        const LabelRegions& regions = {});
+  BoundaryDistanceQuery(DecisionTree&&, const Metric&,
+                        const LabelRegions& = {}) = delete;  // a temporary tree would dangle
 
   // The per-control-period query: the nearest other label, its distance and witness, and the
   // labels within `radius`. Prunes a subtree unless it may hold a nearer other label or a label
@@ -65,7 +73,8 @@ class BoundaryDistanceQuery {
   // radius (1 + 16 eps) counts, so no label whose exact distance is <= radius is left out.
   void Query(const double* x, int controller, double radius, BoundaryResult* out) const;
 
-  // The distance to every label (slower: a label far away must still be found).
+  // The distance to every label's region (slower: a label far away must still be found); 0 for
+  // every label whose region holds x.
   void QueryAllLabels(const double* x, int controller, BoundaryResult* out) const;
   // The first API (callers in recovery/ use it): same as QueryAllLabels. For a plausible set per
   // control period prefer Query(x, controller, radius, out) and out->within_radius.
@@ -100,6 +109,7 @@ class BoundaryDistanceQuery {
   void QueryBruteForce(const double* x, int controller, BoundaryResult* out) const;
 
   const BoxPartition& partition() const { return partition_; }
+  const LabelRegions& regions() const { return regions_; }
   const Metric& metric() const { return metric_; }
   const DecisionTree& tree() const { return tree_; }
 
@@ -111,7 +121,7 @@ class BoundaryDistanceQuery {
   // node), without controller splits and empty subtrees.
   struct Node {
     double threshold = 0;
-    std::uint64_t labels = 0;  // labels of the leaves below
+    std::uint64_t labels = 0;  // labels (or regions, in a region tree) of the leaves below
     int axis = -1;             // -1: leaf
     int child = -1;            // inner: the right child; leaf: index into Boxes(controller)
   };
@@ -128,6 +138,15 @@ class BoundaryDistanceQuery {
   double BoxRaw(const double* x, const LeafBox& box) const;
   template <MetricKind kKind, internal::Sought kSought>
   struct Search;  // state of one query
+  // Builds the tree of controller c, its leaves labelled by their label or their region.
+  void Specialise(int c, bool by_region, Specialised* out);
+  // The specialised tree whose leaves carry the regions (the decision tree's without a share).
+  const Specialised& RegionTree(int c) const {
+    return regions_.support_share ? region_specialised_[c] : specialised_[c];
+  }
+  std::uint64_t RegionOf(const LeafBox& box) const {
+    return regions_.support_share ? box.region : std::uint64_t{1} << box.label;
+  }
   template <class S>
   int RunSearch(S* search) const;
   template <MetricKind kKind>
@@ -142,8 +161,10 @@ class BoundaryDistanceQuery {
 
   const DecisionTree& tree_;
   Metric metric_;
+  LabelRegions regions_;
   BoxPartition partition_;
-  std::vector<Specialised> specialised_;
+  std::vector<Specialised> specialised_;         // leaves: their own label
+  std::vector<Specialised> region_specialised_;  // leaves: their regions (with a share only)
   int max_depth_ = 0;  // inner nodes on the longest path of the specialised trees
 };
 

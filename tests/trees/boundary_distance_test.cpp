@@ -443,6 +443,100 @@ std::vector<Metric> EdgeMetrics() {
   return {l2, linf};
 }
 
+// The support regions: on fitted trees with mixed leaves (min_samples_leaf > 1, noisy labels),
+// the search's per-label distances equal the brute force over the regions, bit for bit; a label
+// is at distance 0 exactly where its region holds x; LabelsWithin is exact for every kind of
+// radius; and Query, which is about the decision, is that of the decision-region query.
+TEST(BoundaryDistanceTest, SupportRegionsSearchEqualsBruteForce) {
+  std::mt19937_64 rng(77);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  int mixed_leaves = 0, zero_other = 0;
+  for (int trial = 0; trial < 6; ++trial) {
+    SampleSet s;
+    s.controller_names = {"a", "b"};
+    s.label_names = {"f0", "f1", "f2", "f3"};
+    for (int i = 0; i < 1200; ++i) {
+      const int c = static_cast<int>(rng() % 2), y = static_cast<int>(rng() % 4);
+      // f3 overlaps f0 (a label the tree cannot separate), the others are apart.
+      const int centre = y == 3 ? 0 : y;
+      s.Add({0.4 * (centre % 2) + 0.2 * gauss(rng), 0.4 * (centre / 2) + 0.2 * gauss(rng),
+             WrapAngle(0.3 * gauss(rng))},
+            c, y);
+    }
+    TreeOptions o;
+    o.min_samples_leaf = 5 + 5 * (trial % 3);
+    o.max_depth = 6;
+    const DecisionTree tree = DecisionTree::Fit(s, o);
+    Metric m;
+    m.kind = trial % 2 ? MetricKind::kLinf : MetricKind::kL2;
+    m.weights = {1.0, 2.0, 0.5};
+    LabelRegions regions;
+    regions.support_share = trial < 3 ? 0.05 : 0.3;
+    const BoundaryDistanceQuery q(tree, m, regions), decision(tree, m);
+    for (int c = 0; c < 2; ++c) {
+      for (const LeafBox& b : q.partition().Boxes(c)) {
+        EXPECT_NE(b.region & (std::uint64_t{1} << b.label), 0u);  // its own label always
+        mixed_leaves += std::popcount(b.region) > 1;
+      }
+    }
+    BoundaryResult all, brute, fast, fast_decision;
+    for (int k = 0; k < 300; ++k) {
+      const int c = static_cast<int>(rng() % 2);
+      std::array<double, 3> x{uni(rng), uni(rng), 3.14 * uni(rng)};
+      if (k % 3 == 1) x[0] *= 5, x[1] *= 5;
+      q.QueryBruteForce(x.data(), c, &brute);
+      q.QueryAllLabels(x.data(), c, &all);
+      const LeafBox& own = q.partition().Boxes(c)[q.partition().Locate(x.data(), c)];
+      for (int l = 0; l < tree.num_labels(); ++l) {
+        ASSERT_EQ(std::bit_cast<std::uint64_t>(all.label_distance[l]),
+                  std::bit_cast<std::uint64_t>(brute.label_distance[l]))
+            << "trial " << trial << " query " << k << " label " << l;
+        // 0 exactly inside the label's region (a random x is on no face)
+        ASSERT_EQ(all.label_distance[l] == 0.0, ((own.region >> l) & 1u) != 0) << l;
+      }
+      ASSERT_EQ(all.nearest_other_label, brute.nearest_other_label);
+      ASSERT_EQ(all.witness, brute.witness);
+      ASSERT_TRUE(all.nearest_other_label < 0 || all.witness_verified);
+      zero_other += all.nearest_other_label >= 0 && all.distance == 0.0;
+      ExpectLabelsWithinExactForAllKinds(q, x.data(), c);
+      q.Query(x.data(), c, 0.1, &fast);
+      decision.Query(x.data(), c, 0.1, &fast_decision);
+      ASSERT_EQ(fast.nearest_other_label, fast_decision.nearest_other_label);
+      ASSERT_EQ(fast.within_radius, fast_decision.within_radius);
+      ASSERT_EQ(fast.witness, fast_decision.witness);
+      ASSERT_EQ(fast.witness_verified, fast_decision.witness_verified);
+    }
+  }
+  EXPECT_GT(mixed_leaves, 0);  // the trees have leaves in several regions
+  EXPECT_GT(zero_other, 0);    // and queries inside another label's support
+}
+
+TEST(BoundaryDistanceTest, SupportShareIsValidatedAndOneLeafRegionIsItsSupport) {
+  LabelRegions bad;
+  bad.support_share = 0.0;
+  std::string why;
+  EXPECT_FALSE(bad.IsValid(&why));
+  EXPECT_NE(why.find("support_share"), std::string::npos);
+  bad.support_share = 1.5;
+  EXPECT_FALSE(bad.IsValid(nullptr));
+  // One leaf with counts 70 / 25 / 5 of labels f0, f1, f2: share 0.05 takes all three, 0.25 two,
+  // 0.3 only the leaf's label.
+  std::vector<TreeNode> nodes(1);
+  nodes[0].label = 0;
+  const DecisionTree t =
+      DecisionTree::FromParts(nodes, {70, 25, 5}, {"f0", "f1", "f2"}, {"a"}, {1, 1, 1}, "one-leaf");
+  LabelRegions r;
+  EXPECT_EQ(r.OfLeaf(t, 0), 0b001u);
+  r.support_share = 0.05;
+  EXPECT_EQ(r.OfLeaf(t, 0), 0b111u);
+  r.support_share = 0.25;
+  EXPECT_EQ(r.OfLeaf(t, 0), 0b011u);
+  r.support_share = 0.3;
+  EXPECT_EQ(r.OfLeaf(t, 0), 0b001u);
+  EXPECT_THROW(BoundaryDistanceQuery(t, Metric{}, bad), std::exception);
+}
+
 TEST(BoundaryDistanceTest, OneLeafTree) {
   // No split: the one box is the whole domain; no other label anywhere (also a declared label
   // without a box).
