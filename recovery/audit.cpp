@@ -119,7 +119,8 @@ void AuditEvidence(const sim::Scenario& scenario, const Model& model,
     const int tree_label = model.LabelCode(d.tree_detection);
     ++out->windows;
     for (int s = 0; s < 2; ++s) {
-      LabelScores(kSchemes[s], model.knn(), model.boundary(), d.alpha.data(), code, scores.data());
+      LabelScores(kSchemes[s], model.knn(), model.set_boundary(), d.alpha.data(), code,
+                  scores.data());
       auto member = [&](int l, const std::vector<std::vector<double>>& qs) {
         return l == tree_label || WithinThreshold(scores[l], qs[code][l]);
       };

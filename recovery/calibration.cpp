@@ -66,6 +66,7 @@ PlausibleSetCalibration PlausibleSetCalibration::Fit(const std::vector<LabelledW
     if (SplitMix(&rng) % static_cast<std::uint64_t>(d.seen) == 0) d.window = i;
   }
   PlausibleSetCalibration out;
+  out.boundary_regions_ = boundary.regions();
   for (auto& s : out.scores_) {
     s.assign(num_controllers, std::vector<std::vector<double>>(num_labels));
   }
@@ -126,8 +127,12 @@ std::string PlausibleSetCalibration::ToJson(const std::vector<std::string>& cont
   json j;
   j["format"] = "dtmr-calibration";
   j["version"] = 2;
+  const auto& share = boundary_regions_.support_share;
   j["score"] = {{"knn", "distance to the label's nearest training sample / delta*"},
-                {"boundary", "exact box distance to the label's nearest region"}};
+                {"boundary", share ? "exact box distance to the nearest leaf where the label makes "
+                                     "up at least the support share of the training samples"
+                                   : "exact box distance to the label's nearest region"}};
+  if (share) j["boundary_regions"] = {{"support_share", reach::ExactRationalString(*share)}};
   j["unit"] = "one window per calibration episode, controller and label";
   json by = json::object();
   for (Uncertainty scheme : {Uncertainty::kKnn, Uncertainty::kBoundary}) {
@@ -160,7 +165,7 @@ PlausibleSetCalibration PlausibleSetCalibration::FromJson(
   if (!j.is_object()) throw fail("", "expected a JSON object");
   for (auto it = j.begin(); it != j.end(); ++it) {
     if (it.key() != "format" && it.key() != "version" && it.key() != "score" &&
-        it.key() != "unit" && it.key() != "scores") {
+        it.key() != "unit" && it.key() != "scores" && it.key() != "boundary_regions") {
       throw fail(it.key(), "unknown key");
     }
   }
@@ -170,6 +175,22 @@ PlausibleSetCalibration PlausibleSetCalibration::FromJson(
   if (j.value("version", json()) != 2) throw fail("version", "must be 2");
   if (!j.contains("scores") || !j["scores"].is_object()) throw fail("scores", "must be an object");
   PlausibleSetCalibration out;
+  if (j.contains("boundary_regions")) {
+    const json& r = j["boundary_regions"];
+    const std::string key = "boundary_regions.support_share";
+    if (!r.is_object() || r.size() != 1 || !r.contains("support_share")) {
+      throw fail("boundary_regions", "must be an object with the one key support_share");
+    }
+    mpq_class q;
+    if (!r["support_share"].is_string() ||
+        !reach::ParseRational(r["support_share"].get<std::string>(), &q) || q <= 0 || q > 1) {
+      throw fail(key, "must be a rational string in (0, 1]");
+    }
+    out.boundary_regions_.support_share = q.get_d();
+    if (mpq_class(*out.boundary_regions_.support_share) != q) {
+      throw fail(key, "must be a double's exact value (as dtmr train writes it)");
+    }
+  }
   for (Uncertainty scheme : {Uncertainty::kKnn, Uncertainty::kBoundary}) {
     const std::string key = std::string("scores.") + ToString(scheme);
     const json& by_controller = j["scores"].value(ToString(scheme), json());

@@ -8,7 +8,9 @@
 //     perturbation distance of the training sample nearest to x (trees/knn_perturbation.hpp).
 //     The paper's set is {y : d_y <= delta*}, i.e. a threshold of 1 on this score;
 //   - boundary (exact): the box distance from x to the nearest region of label y in the tree's
-//     partition for controller c (0 inside it; trees/boundary_distance.hpp).
+//     partition for controller c (0 inside it; trees/boundary_distance.hpp). The regions are the
+//     boundary query's (trees::LabelRegions): the decision regions, or with
+//     `training.boundary_support_share` the support regions, recorded in calibration.json.
 // The metric is the tree's (weights 1 / training std per axis, circular on dtheta) for both.
 //
 // Calibration, per controller and label (Mondrian conformal): from each calibration episode
@@ -67,6 +69,9 @@ class PlausibleSetCalibration {
   const std::vector<double>& scores(Uncertainty scheme, int controller, int label) const {
     return scores_[static_cast<int>(scheme)][controller][label];
   }
+  // The label regions the boundary scores were computed on (the boundary query's at Fit).
+  const trees::LabelRegions& boundary_regions() const { return boundary_regions_; }
+
   // q_cy at miscoverage a, [controller][label] (+inf with too few scores for the level).
   std::vector<std::vector<double>> Thresholds(Uncertainty scheme, double a) const;
   // The calibration windows of the rarest label (over all controllers), and the number of
@@ -84,6 +89,7 @@ class PlausibleSetCalibration {
  private:
   // [scheme][controller][label] -> sorted scores.
   std::array<std::vector<std::vector<std::vector<double>>>, 2> scores_;
+  trees::LabelRegions boundary_regions_;
 };
 
 }  // namespace dtmr::recovery

@@ -25,6 +25,10 @@ Model::Model(trees::DecisionTree tree, trees::SampleSet samples, reach::Deviatio
   trees::Metric metric;
   metric.weights = tree_->metric_weights();
   boundary_ = std::make_unique<trees::BoundaryDistanceQuery>(*tree_, metric);
+  if (plausible_.boundary_regions().support_share) {
+    set_boundary_ = std::make_unique<trees::BoundaryDistanceQuery>(*tree_, metric,
+                                                                   plausible_.boundary_regions());
+  }
 }
 
 int Model::ControllerCode(const std::string& name) const {

@@ -36,7 +36,13 @@ class Model {
   const trees::DecisionTree& tree() const { return *tree_; }
   const trees::SampleSet& samples() const { return samples_; }
   const trees::KnnPerturbation& knn() const { return *knn_; }
+  // The tree's decision regions (explanations, margins, the nearest other label).
   const trees::BoundaryDistanceQuery& boundary() const { return *boundary_; }
+  // The regions the plausible sets' boundary scores use: the calibration's (its
+  // boundary_regions), which are boundary()'s unless training named a support share.
+  const trees::BoundaryDistanceQuery& set_boundary() const {
+    return set_boundary_ ? *set_boundary_ : *boundary_;
+  }
   const reach::DeviationBounds& bounds() const { return bounds_; }
   const PlausibleSetCalibration& plausible() const { return plausible_; }
   int deviation_steps() const { return deviation_steps_; }
@@ -57,6 +63,7 @@ class Model {
   PlausibleSetCalibration plausible_;
   std::unique_ptr<trees::KnnPerturbation> knn_;
   std::unique_ptr<trees::BoundaryDistanceQuery> boundary_;
+  std::unique_ptr<trees::BoundaryDistanceQuery> set_boundary_;  // null: boundary_'s regions
   int deviation_steps_ = 10;
   double median_delta_ = 0;
   double matched_eta_star_ = 0;

@@ -167,7 +167,7 @@ RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
       std::vector<double> radii(set_threshold_[c].size());
       std::transform(set_threshold_[c].begin(), set_threshold_[c].end(), radii.begin(),
                      ThresholdRadius);
-      model.boundary().PrepareRadii(radii.data(), &set_radii_[c]);
+      model.set_boundary().PrepareRadii(radii.data(), &set_radii_[c]);
     }
   }
   // Before the first clean window nothing is known: every failure is plausible.
@@ -187,10 +187,10 @@ std::uint64_t RecoveryLoop::PlausibleMask(const Evidence& e, int code, int tree_
   if (!options_.trust_detection && options_.uncertainty == Uncertainty::kBoundary) {
     // The same set as comparing every label's distance with its radius, without finding every
     // label's distance: the search stops once each label is known in or out.
-    mask |= model_.boundary().LabelsWithin(e.alpha.data(), code, set_radii_[code]);
+    mask |= model_.set_boundary().LabelsWithin(e.alpha.data(), code, set_radii_[code]);
   } else if (!options_.trust_detection) {
     double scores[trees::kMaxLabels];
-    LabelScores(options_.uncertainty, model_.knn(), model_.boundary(), e.alpha.data(), code,
+    LabelScores(options_.uncertainty, model_.knn(), model_.set_boundary(), e.alpha.data(), code,
                 scores);
     for (int y = 0; y < model_.tree().num_labels(); ++y) {
       if (WithinThreshold(scores[y], set_threshold_[code][y])) mask |= std::uint64_t{1} << y;

@@ -425,7 +425,9 @@ TrainingResult Train(const sim::Scenario& scenario, const TrainingOptions& optio
   result.median_delta = sorted[sorted.size() / 2];
   trees::Metric metric;
   metric.weights = result.tree.metric_weights();
-  const trees::BoundaryDistanceQuery boundary(result.tree, metric);
+  trees::LabelRegions regions;
+  regions.support_share = scenario.training.boundary_support_share;
+  const trees::BoundaryDistanceQuery boundary(result.tree, metric, regions);
   result.plausible = PlausibleSetCalibration::Fit(
       result.windows, result.window_is_calibration, static_cast<int>(result.controllers.size()),
       labels, perturbation, boundary, sim::DeriveSeed(options.seed, 0xCA11B));

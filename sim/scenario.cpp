@@ -684,7 +684,7 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& file) {
     r.ExpectMap(n, "training",
                 {"episodes", "calibration_episodes", "start_jitter_xy", "start_jitter_theta",
                  "duration", "dwell", "stop_probability", "stop_dwell", "onset", "focus",
-                 "plan_class_edges", "balance_controllers"});
+                 "plan_class_edges", "balance_controllers", "boundary_support_share"});
     auto& t = s.training;
     if (n["episodes"]) t.episodes = r.Integer(n["episodes"], "training.episodes", 1, 1000000);
     if (n["calibration_episodes"]) {
@@ -728,6 +728,14 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& file) {
     if (n["focus"]) t.focus = r.InRange(n["focus"], "training.focus", 0.0, 1.0);
     if (n["balance_controllers"]) {
       t.balance_controllers = r.Bool(n["balance_controllers"], "training.balance_controllers");
+    }
+    if (n["boundary_support_share"]) {
+      const YAML::Node v = n["boundary_support_share"];
+      t.boundary_support_share = r.Number(v, "training.boundary_support_share");
+      if (!(*t.boundary_support_share > 0 && *t.boundary_support_share <= 1)) {
+        r.Fail(v, "training.boundary_support_share",
+               "must be in (0, 1], got " + FormatDouble(*t.boundary_support_share));
+      }
     }
     if (n["plan_class_edges"]) {
       const YAML::Node e = n["plan_class_edges"];

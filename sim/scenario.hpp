@@ -129,6 +129,10 @@ struct TrainingSpec {
   // that a controller with few windows (a hold) is not outvoted by the others' labels where its
   // alpha means something else; false: every window weighs its class weight only.
   bool balance_controllers = false;
+  // The boundary scheme's regions (trees::LabelRegions): none, the tree's decision regions; a
+  // share s in (0, 1], also every leaf where a failure makes up at least s of the training
+  // samples (its support). Recorded in the model's calibration.json.
+  std::optional<double> boundary_support_share;
 };
 
 struct Scenario {

@@ -99,6 +99,70 @@ TEST(PlausibleSetCalibration, CoversEachLabelAtTheStatedLevel) {
   EXPECT_LT(total_size, 2 * 2 * repetitions * 2 * 0.95);
 }
 
+// The boundary scores on the support regions (trees::LabelRegions) keep the stated coverage, the
+// calibration records the share, and calibration.json carries it exactly (a bad share is refused
+// with its key).
+TEST(PlausibleSetCalibration, SupportRegionsCoverAndTheShareRoundTrips) {
+  Blobs blobs(29);
+  trees::SampleSet fit;
+  fit.controller_names = {"a", "b"};
+  fit.label_names = {"nominal", "f"};
+  for (int i = 0; i < 2000; ++i) fit.Add(blobs.Draw(i % 2), (i / 2) % 2, i % 2);
+  trees::TreeOptions t;
+  t.max_depth = 6;
+  t.min_samples_leaf = 10;
+  const auto tree = trees::DecisionTree::Fit(fit, t);
+  const trees::KnnPerturbation knn(fit, {});
+  trees::Metric m;
+  m.weights = tree.metric_weights();
+  trees::LabelRegions regions;
+  regions.support_share = 0.05;
+  const trees::BoundaryDistanceQuery support(tree, m, regions);
+  const double a = 0.1;
+  const int n = 38, repetitions = 400;
+  int covered = 0;
+  PlausibleSetCalibration last;
+  for (int r = 0; r < repetitions; ++r) {
+    std::vector<LabelledWindow> windows;
+    for (int e = 0; e < n; ++e) {
+      for (int label = 0; label < 2; ++label) windows.push_back(blobs.Window(label, e));
+    }
+    last = PlausibleSetCalibration::Fit(windows, std::vector<bool>(windows.size(), true), 2, 2, knn,
+                                        support, 500 + r);
+    const auto q = last.Thresholds(Uncertainty::kBoundary, a);
+    for (int label = 0; label < 2; ++label) {
+      const LabelledWindow w = blobs.Window(label, r);
+      double scores[2];
+      LabelScores(Uncertainty::kBoundary, knn, support, w.evidence.alpha.data(),
+                  w.evidence.controller, scores);
+      covered += scores[label] <= q[w.evidence.controller][label];
+    }
+  }
+  EXPECT_GE(covered, BinomialLowerQuantile(2 * repetitions, 1 - a, 1e-6))
+      << "support-region coverage " << covered / (2.0 * repetitions);
+  ASSERT_TRUE(last.boundary_regions().support_share.has_value());
+  EXPECT_EQ(*last.boundary_regions().support_share, 0.05);
+  const std::vector<std::string> controllers{"a", "b"}, labels{"nominal", "f"};
+  const std::string text = last.ToJson(controllers, labels);
+  EXPECT_NE(text.find("\"support_share\": \"3602879701896397/72057594037927936\""),
+            std::string::npos);
+  const auto back = PlausibleSetCalibration::FromJson(text, "c.json", controllers, labels);
+  EXPECT_EQ(back.boundary_regions().support_share, regions.support_share);
+  EXPECT_EQ(back.ToJson(controllers, labels), text);
+  for (const char* bad : {"\"0\"", "\"3/2\"", "0.05", "\"1/3\""}) {
+    std::string broken = text;
+    const std::string from = "\"3602879701896397/72057594037927936\"";
+    broken.replace(broken.find(from), from.size(), bad);
+    try {
+      PlausibleSetCalibration::FromJson(broken, "c.json", controllers, labels);
+      ADD_FAILURE() << bad << " accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("boundary_regions.support_share"), std::string::npos)
+          << e.what();
+    }
+  }
+}
+
 TEST(PlausibleSetCalibration, ThresholdsNeedEnoughScoresAndJsonRoundTrips) {
   Blobs blobs(3);
   trees::SampleSet fit;

@@ -234,6 +234,17 @@ TEST(ScenarioTest, BalanceControllersIsABoolean) {
             std::string::npos);
 }
 
+TEST(ScenarioTest, BoundarySupportShareIsAShareInZeroOne) {
+  EXPECT_FALSE(ParseScenario(kBase, "ok.yaml").training.boundary_support_share.has_value());
+  const std::string base = kBase + "training: {boundary_support_share: 0.05}\n";
+  EXPECT_EQ(ParseScenario(base, "ok.yaml").training.boundary_support_share, 0.05);
+  for (const char* bad : {"0", "1.5", "-0.1", "some"}) {
+    EXPECT_NE(ErrorOf(Replace(base, "0.05", bad)).find("training.boundary_support_share"),
+              std::string::npos)
+        << bad;
+  }
+}
+
 TEST(ScenarioTest, YamlSyntaxError) {
   EXPECT_EQ(ErrorOf(Replace(kBase, "goal: [8, 0]", "goal: [8, 0")).substr(0, 36),
             "bad.yaml:7: YAML syntax error: end o");
