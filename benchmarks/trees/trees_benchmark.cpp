@@ -57,6 +57,7 @@ struct Workload {
   SampleSet train, queries;
   DecisionTree tree;
   std::unique_ptr<BoundaryDistanceQuery> l2, linf;
+  std::unique_ptr<BoundaryDistanceQuery> support;  // L2, support regions at share 0.05
   std::unique_ptr<KnnPerturbation> knn_l2, knn_linf;
 };
 
@@ -76,6 +77,9 @@ std::unique_ptr<Workload> MakeWorkload(int which) {
     Metric m;
     m.weights = w->tree.metric_weights();
     w->l2 = std::make_unique<BoundaryDistanceQuery>(w->tree, m);
+    LabelRegions regions;
+    regions.support_share = 0.05;
+    w->support = std::make_unique<BoundaryDistanceQuery>(w->tree, m, regions);
     KnnOptions k;
     k.neighbors = 10;
     k.metric = m;
@@ -224,7 +228,8 @@ BENCHMARK(BM_BoundaryAllLabelsLargeTree);
 // distance of a sample to its own label (+inf if n is too small), times (1 + 16 eps) as the loop
 // applies it. Median (`median` true, larger radii, less pruning): per (controller, label) the
 // median distance of all the controller's samples to the label.
-std::vector<BoundaryDistanceQuery::Radii> SampleRadii(const Workload& w, bool median) {
+std::vector<BoundaryDistanceQuery::Radii> SampleRadii(const Workload& w, bool median,
+                                                      const BoundaryDistanceQuery& query) {
   const SampleSet cal = bench::SyntheticSamples(4096, 13);
   const int num_controllers = w.tree.num_controllers(), num_labels = w.tree.num_labels();
   std::vector<std::vector<std::vector<double>>> scores(
@@ -232,7 +237,7 @@ std::vector<BoundaryDistanceQuery::Radii> SampleRadii(const Workload& w, bool me
   BoundaryResult r;
   for (std::size_t i = 0; i < cal.size(); ++i) {
     const int c = cal.controller[i], y = cal.label[i];
-    w.l2->QueryAllLabels(cal.x[i].data(), c, &r);
+    query.QueryAllLabels(cal.x[i].data(), c, &r);
     for (int l = 0; l < num_labels; ++l)
       if (median || l == y) scores[c][l].push_back(r.label_distance[l]);
   }
@@ -248,17 +253,21 @@ std::vector<BoundaryDistanceQuery::Radii> SampleRadii(const Workload& w, bool me
                                           : s[std::max<long>(rank, 1) - 1];
       q[l] = median ? t : t * (1 + 16 * std::numeric_limits<double>::epsilon());
     }
-    w.l2->PrepareRadii(q.data(), &radii[c]);
+    query.PrepareRadii(q.data(), &radii[c]);
   }
   return radii;
 }
 
 // The loop's plausible-set query on the same tree and queries as BM_BoundaryAllLabelsLargeTree:
 // the labels within their own radius (the same set as comparing the all-labels distances with
-// the radii). Arg: 0 calibrated radii, 1 median radii (SampleRadii).
+// the radii). Arg: 0 calibrated radii, 1 median radii (SampleRadii), 2 calibrated radii on the
+// support regions (share 0.05: leaves in several labels' regions).
 void BM_BoundaryLabelsWithinLargeTree(benchmark::State& state) {
   const Workload& large = GetWorkload(1);
-  const std::vector<BoundaryDistanceQuery::Radii> radii = SampleRadii(large, state.range(0) == 1);
+  const bool support = state.range(0) == 2;
+  const BoundaryDistanceQuery& query = support ? *large.support : *large.l2;
+  const std::vector<BoundaryDistanceQuery::Radii> radii =
+      SampleRadii(large, state.range(0) == 1, query);
   double finite = 0, pairs = 0;
   for (const auto& r : radii)
     for (int l = 0; l < large.tree.num_labels(); ++l, ++pairs)
@@ -267,17 +276,20 @@ void BM_BoundaryLabelsWithinLargeTree(benchmark::State& state) {
   Percentiles(
       state,
       [&](const Workload& w, std::size_t q) {
-        const std::uint64_t mask = w.l2->LabelsWithin(
-            w.queries.x[q].data(), w.queries.controller[q], radii[w.queries.controller[q]]);
+        const std::uint64_t mask = (support ? *w.support : *w.l2)
+                                       .LabelsWithin(w.queries.x[q].data(), w.queries.controller[q],
+                                                     radii[w.queries.controller[q]]);
         benchmark::DoNotOptimize(mask);
         members += std::popcount(mask);
       },
       1);
   state.counters["finite_radii"] = finite / pairs;
   state.counters["mean_set_size"] = members / static_cast<double>(state.iterations());
-  state.SetLabel(state.range(0) == 1 ? "median radii" : "calibrated radii");
+  state.SetLabel(support               ? "calibrated radii, support regions"
+                 : state.range(0) == 1 ? "median radii"
+                                       : "calibrated radii");
 }
-BENCHMARK(BM_BoundaryLabelsWithinLargeTree)->Arg(0)->Arg(1);
+BENCHMARK(BM_BoundaryLabelsWithinLargeTree)->Arg(0)->Arg(1)->Arg(2);
 
 void BM_BoundaryBruteForce(benchmark::State& state) {
   const bool linf = state.range(0) == 1;

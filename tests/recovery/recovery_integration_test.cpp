@@ -529,6 +529,63 @@ TEST_F(RecoveryLoopTest, AnAutomaticEtaStarIsTheMatchedControllersQuantile) {
   }
 }
 
+// A model whose calibration names a support share (training.boundary_support_share) puts the
+// boundary scheme's sets on the support regions: at every clean window the loop's set is the
+// tree's label and the labels whose support-region distance is within their threshold, and the
+// decision regions stay those of boundary(). The model is the fixture's with the share written
+// into its calibration.json and every boundary score set to 0, so that each threshold is 0 and a
+// set is exactly the labels whose region holds alpha: what is tested is which regions the loop
+// measures against, not the coverage (calibration_test).
+TEST_F(RecoveryLoopTest, BoundarySetsUseTheCalibrationsSupportRegions) {
+  const fs::path copy = fs::temp_directory_path() / ("dtmr_support_" + std::to_string(::getpid()));
+  fs::remove_all(copy);
+  fs::copy(kModel, copy);
+  nlohmann::json cal = nlohmann::json::parse(ReadFileToString(copy / "calibration.json"));
+  cal["boundary_regions"] = {{"support_share", "1/64"}};
+  for (auto& per_controller : cal["scores"]["boundary"]) {
+    for (auto& scores : per_controller) {
+      for (auto& v : scores) v = "0";
+    }
+  }
+  WriteFileAtomically(copy / "calibration.json", cal.dump(1));
+  const auto model = Model::Load(copy, scenario_);
+  fs::remove_all(copy);
+  ASSERT_EQ(model->set_boundary().regions().support_share, 1.0 / 64);
+  EXPECT_FALSE(model->boundary().regions().support_share.has_value());
+  EXPECT_FALSE(model_->set_boundary().regions().support_share.has_value());
+  RecoveryOptions o;
+  o.uncertainty = Uncertainty::kBoundary;
+  const auto q =
+      model->plausible().Thresholds(Uncertainty::kBoundary, scenario_->recovery.plausible_alpha);
+  const auto& labels = model->tree().label_names();
+  int clean = 0, differs = 0;
+  for (const std::string failure : {"wind", "s30"}) {
+    RecoveryLoop loop(*scenario_, *model, o);
+    sim::EpisodeOptions e;
+    e.failure = failure;
+    e.seed = 4;
+    e.onset = scenario_->failure_onset;
+    sim::RunEpisode(*scenario_, loop, e);
+    for (const auto& r : loop.decisions()) {
+      if (r.evidence != EvidenceSource::kFresh) continue;
+      ++clean;
+      const int c = model->ControllerCode(r.alpha_controller);
+      trees::BoundaryResult support, decision;
+      model->set_boundary().QueryAllLabels(r.alpha.data(), c, &support);
+      model->boundary().QueryAllLabels(r.alpha.data(), c, &decision);
+      std::set<std::string> expected{r.tree_detection}, by_decision{r.tree_detection};
+      for (std::size_t l = 0; l < labels.size(); ++l) {
+        if (WithinThreshold(support.label_distance[l], q[c][l])) expected.insert(labels[l]);
+        if (WithinThreshold(decision.label_distance[l], q[c][l])) by_decision.insert(labels[l]);
+      }
+      EXPECT_EQ(std::set<std::string>(r.plausible.begin(), r.plausible.end()), expected) << r.t;
+      differs += expected != by_decision;
+    }
+  }
+  EXPECT_GT(clean, 50);
+  EXPECT_GT(differs, 0) << "the support regions changed no set: the test shows nothing";
+}
+
 // Memory does not grow with the number of periods (10^5, issue 12) when the caller streams the
 // decisions.
 TEST_F(RecoveryLoopTest, TheLoopRunsInConstantMemory) {
