@@ -280,11 +280,13 @@ class DecisionTree:
         return e
 
     # -- uncertainty --------------------------------------------------------------------------
-    def _boundary_query(self, norm, weights):
-        key = (norm, None if weights is None else tuple(np.asarray(weights, dtype=float)))
+    def _boundary_query(self, norm, weights, support_share=None):
+        key = (norm, None if weights is None else tuple(np.asarray(weights, dtype=float)),
+               support_share)
         q = self._boundary.get(key)
         if q is None:
-            q = _core.BoundaryQuery(self._core(), norm=norm, weights=weights)
+            q = _core.BoundaryQuery(self._core(), norm=norm, weights=weights,
+                                    support_share=support_share)
             self._boundary[key] = q
         return q
 
@@ -328,11 +330,15 @@ class DecisionTree:
             result.witness_verified[outside] = True
         return result
 
-    def label_distances(self, X, controller=None, norm="l2", weights=None):
+    def label_distances(self, X, controller=None, norm="l2", weights=None, support_share=None):
         """Distance from each row of X to the nearest region of every class, (n, n_classes):
-        0 for the predicted class, inf for a class with no region under that controller."""
+        0 for the predicted class, inf for a class with no region under that controller.
+        support_share in (0, 1]: a class's region is also every leaf where it makes up at least
+        that share of the training samples (its support; None: the decision regions), as the
+        boundary scheme's plausible sets with training.boundary_support_share."""
         X = _as_rows(X)
-        return self._boundary_query(norm, weights).all_labels(X, self._codes(controller, len(X)))
+        return self._boundary_query(norm, weights, support_share).all_labels(
+            X, self._codes(controller, len(X)))
 
     def perturbation_set(self, X, controller=None, neighbors=10, norm="l2", weights=None,
                          train=None):

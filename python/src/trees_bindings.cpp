@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <optional>
 
 #include "arrays.hpp"
 #include "bindings.hpp"
@@ -289,16 +290,24 @@ struct BoundaryHandle {
 
 void BindBoundary(py::module_& t) {
   py::class_<BoundaryHandle> c(t, "BoundaryQuery", R"doc(
-Exact boundary distance on a tree's box partition (trees::BoundaryDistanceQuery).)doc");
-  c.def(py::init([](const TreeHandle& tree, const std::string& norm, const py::object& weights) {
+Exact boundary distance on a tree's box partition (trees::BoundaryDistanceQuery). support_share
+(None: the decision regions) makes all_labels measure to each label's support regions, the leaves
+where it is at least that share of the training samples (trees::LabelRegions).)doc");
+  c.def(py::init([](const TreeHandle& tree, const std::string& norm, const py::object& weights,
+                    std::optional<double> support_share) {
           BoundaryHandle h;
           h.tree = tree.tree;
           const trees::Metric metric = MakeMetric(*tree.tree, norm, weights);
+          trees::LabelRegions regions;
+          regions.support_share = support_share;
+          std::string why;
+          if (!regions.IsValid(&why)) throw py::value_error(why);
           py::gil_scoped_release release;
-          h.query = std::make_unique<trees::BoundaryDistanceQuery>(*h.tree, metric);
+          h.query = std::make_unique<trees::BoundaryDistanceQuery>(*h.tree, metric, regions);
           return h;
         }),
-        py::arg("tree"), py::arg("norm") = "l2", py::arg("weights") = py::none());
+        py::arg("tree"), py::arg("norm") = "l2", py::arg("weights") = py::none(),
+        py::arg("support_share") = py::none());
   c.def_property_readonly("weights", [](const BoundaryHandle& h) {
     const auto& w = h.query->metric().weights;
     return Adopt(std::vector<double>(w.begin(), w.end()), {3});

@@ -6,8 +6,9 @@ import numpy as np
 PI = np.pi
 
 
-def leaf_boxes(tree, controller):
-    """(lo, hi, label code) of every non-empty leaf box lo < x <= hi reached by `controller`."""
+def leaf_boxes(tree, controller, with_leaf=False):
+    """(lo, hi, label code) of every non-empty leaf box lo < x <= hi reached by `controller`
+    (with the leaf's node id last if with_leaf)."""
     nodes = tree.tree_.nodes
     code = tree.controllers_.index(controller)
     boxes, stack = [], [(0, np.array([-np.inf, -np.inf, -PI]), np.array([np.inf, np.inf, PI]))]
@@ -16,7 +17,7 @@ def leaf_boxes(tree, controller):
         f = nodes["feature"][n]
         if f < 0:
             if (lo < hi).all():
-                boxes.append((lo, hi, nodes["label"][n]))
+                boxes.append((lo, hi, nodes["label"][n]) + ((n,) if with_leaf else ()))
             continue
         if f == 3:
             left = (int(nodes["left_controllers"][n]) >> code) & 1
@@ -65,4 +66,18 @@ def brute_label_distances(tree, x, controller, w, norm):
     out = np.full(tree.n_classes_, np.inf)
     for lo, hi, label in _boxes[key]:
         out[label] = min(out[label], box_distance(x, lo, hi, w, norm))
+    return out
+
+
+def brute_support_distances(tree, x, controller, w, norm, share):
+    """Distance from x to the nearest leaf box in every label's support region: the leaf's own
+    label, and every label with a training count > 0 and at least `share` of the leaf's samples."""
+    counts = tree.tree_.nodes["class_counts"]
+    out = np.full(tree.n_classes_, np.inf)
+    for lo, hi, label, leaf in leaf_boxes(tree, controller, with_leaf=True):
+        d = box_distance(x, lo, hi, w, norm)
+        total = counts[leaf].sum()
+        for y in range(tree.n_classes_):
+            if y == label or (counts[leaf][y] > 0 and counts[leaf][y] >= share * total):
+                out[y] = min(out[y], d)
     return out

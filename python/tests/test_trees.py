@@ -6,7 +6,7 @@ import pytest
 import dtmr
 from dtmr.trees import DecisionTree
 from conftest import run_cli, ticks_during_long
-from reference import brute_label_distances, point_distance
+from reference import brute_label_distances, brute_support_distances, point_distance
 
 PI = np.pi
 CONTROLLERS = np.array(["ca", "cb", "cc"])
@@ -96,6 +96,21 @@ def test_save_load_round_trip(fitted, queries, tmp_path):
     qx, qc = queries
     np.testing.assert_array_equal(again.predict(qx, controller=qc), tree.predict(qx, controller=qc))
     assert DecisionTree.from_json(tree.to_json()).get_n_leaves() == tree.get_n_leaves()
+
+
+@pytest.mark.parametrize("share", [0.05, 0.3])
+def test_support_region_distances_equal_brute_force(fitted, queries, share):
+    tree, _ = fitted
+    qx, qc = queries
+    support = tree.label_distances(qx, controller=qc, support_share=share)
+    decision = tree.label_distances(qx, controller=qc)
+    for i in range(len(qx)):
+        ref = brute_support_distances(tree, qx[i], qc[i], tree.metric_weights_, "l2", share)
+        np.testing.assert_allclose(support[i], ref, rtol=1e-14)
+    assert (support <= decision).all()        # a support region holds the decision region
+    assert (support < decision).any()         # and more, on this noisy data
+    with pytest.raises(ValueError, match="support_share"):
+        tree.label_distances(qx[:2], controller=qc[:2], support_share=0.0)
 
 
 def test_integer_labels_and_single_controller():
