@@ -104,4 +104,9 @@ recovery: {gamma: 0.75, eta_star: 0.25, p_meet_given_good: 0.8, p_meet_given_bad
 # more late in the horizon; the one quantile then inflated the early steps too (c1 at 0.1 s in
 # the from-rest class: 0.13 m instead of 0.04 m), and the robot stalled beside the ledge, where
 # the backup check needs those early steps (benchmarks/RESULTS.md, "Fit episodes").
-training: {episodes: 60, calibration_episodes: 300, start_jitter_xy: 0.1, start_jitter_theta: 0.05, dwell: [5.5, 9.0], stop_dwell: [5.5, 7.0], stop_probability: 0.2, focus: 0.5, plan_class_edges: [1.0, 1.5, 2.0, 2.5]}
+# boundary_support_share 0.05: the boundary scheme measures to a failure's support (the leaves
+# where it is >= 5% of the training samples), not only to the leaves labelled with it. f5 (10%
+# loss) lands in nominal's leaves, so its distance to its own leaves needed a radius of ~2 to be
+# covered, and it was in nearly every set, also under the wind, and still missed beyond its level
+# (benchmarks/RESULTS.md, "Support regions").
+training: {episodes: 60, calibration_episodes: 300, start_jitter_xy: 0.1, start_jitter_theta: 0.05, dwell: [5.5, 9.0], stop_dwell: [5.5, 7.0], stop_probability: 0.2, focus: 0.5, plan_class_edges: [1.0, 1.5, 2.0, 2.5], boundary_support_share: 0.05}
