@@ -63,4 +63,7 @@ noise: {process_xy: 0.005, process_theta: 0.005, measurement_xy: 0.005, measurem
 recovery: {gamma: 0.75, eta_star: auto, p_meet_given_good: 0.8, p_meet_given_bad: 0.3, neighbors: 10, safety_horizon: 2.0}
 # Training: segments outlast the 3 s horizon and each episode favours one controller (focus), so
 # that every controller-failure pair has plans realised over the whole horizon for its joint tube.
-training: {episodes: 20, calibration_episodes: 200, start_jitter_xy: 0.05, start_jitter_theta: 0.05, dwell: [3.5, 7.0], stop_dwell: [3.5, 5.0], stop_probability: 0.1, focus: 0.5}
+# boundary_support_share 0.05: the boundary scheme measures to the leaves where a loss is >= 5% of
+# the training samples; with the tree's decision leaves alone s30 was missed beyond its level
+# (0.058) with larger sets (benchmarks/RESULTS.md, "Support regions").
+training: {episodes: 20, calibration_episodes: 200, start_jitter_xy: 0.05, start_jitter_theta: 0.05, dwell: [3.5, 7.0], stop_dwell: [3.5, 5.0], stop_probability: 0.1, focus: 0.5, boundary_support_share: 0.05}
