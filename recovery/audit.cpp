@@ -437,6 +437,15 @@ AuditReport RunAudit(const sim::Scenario& scenario, const Model& model,
                              std::to_string(all.n) + " plans left their tube, level " +
                              FormatDouble(level));
     }
+    // The joint tubes' level holds for every pair on its own (calibrated per pair and plan
+    // class): a pair beyond it is flagged too. The per-step estimator states no level per plan.
+    if (bounds.estimator() != reach::Estimator::kJointConformal) continue;
+    for (const auto& [pair, r] : rep.tube_violations[name]) {
+      if (pair.first == "*" || r.n == 0 || !(r.Wilson().lo > level)) continue;
+      rep.exceeded.push_back("tubes (" + name + ") of " + pair.first + "/" + pair.second + ": " +
+                             std::to_string(r.k) + " of " + std::to_string(r.n) +
+                             " plans left their tube, level " + FormatDouble(level));
+    }
   }
   for (int s = 0; s < 2; ++s) {
     for (const auto& [f, r] : rep.set_misses[s]) {

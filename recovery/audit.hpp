@@ -11,7 +11,9 @@
 //   - the monitor: false alarms (a failure detected while nominal acts) and detection delays
 //     (onset to the true failure in the plausible set, and to the detection).
 // Every rate comes with a Wilson 95% interval; a rate "exceeds its level" when the whole
-// interval lies beyond it (AuditReport::exceeded).
+// interval lies beyond it (AuditReport::exceeded): the tubes overall for each estimator with a
+// level, and the joint-conformal tubes pair by pair too (their level is per pair), the sets per
+// failure, the false alarms.
 #include <array>
 #include <cstdint>
 #include <functional>

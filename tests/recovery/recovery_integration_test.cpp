@@ -788,6 +788,9 @@ TEST(AuditCommand, FlagsADeliberatelyShrunkTube) {
   EXPECT_EQ(Dtmr(common + " --model " + shrunk.string() + " --out " + (out / "b").string()), 1);
   const std::string flagged = ReadFileToString(out / "b" / "audit.md");
   EXPECT_NE(flagged.find("- tubes (joint-conformal):"), std::string::npos) << flagged;
+  // The joint tubes' level is per pair too: the pairs beyond it are named.
+  EXPECT_NE(flagged.find("- tubes (joint-conformal) of "), std::string::npos) << flagged;
+  EXPECT_EQ(flagged.find("- tubes (conformal) of "), std::string::npos) << flagged;
   EXPECT_EQ(Dtmr(common + " --model " + kModel.string() + " --plausible-alpha 1.5 --out " +
                  (out / "c").string()),
             2);
