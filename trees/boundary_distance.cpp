@@ -342,7 +342,7 @@ void BoundaryDistanceQuery::QueryAll(const double* x, int controller, BoundaryRe
   q.label_box = out->nearest_box.data();
   const int own = RunSearch(&q);
   const LeafBox& box = partition_.Boxes(controller)[own];
-  for (std::uint64_t m = RegionOf(box); m != 0; m &= m - 1) {
+  for (std::uint64_t m = box.region; m != 0; m &= m - 1) {
     out->label_distance[__builtin_ctzll(m)] = 0.0;
     out->nearest_box[__builtin_ctzll(m)] = own;
   }
@@ -357,7 +357,7 @@ void BoundaryDistanceQuery::QueryBruteForce(const double* x, int controller,
   const auto& boxes = partition_.Boxes(controller);
   for (std::size_t b = 0; b < boxes.size(); ++b) {
     const double d = BoxRaw(x, boxes[b]);
-    for (std::uint64_t m = RegionOf(boxes[b]); m != 0; m &= m - 1) {
+    for (std::uint64_t m = boxes[b].region; m != 0; m &= m - 1) {
       const int l = __builtin_ctzll(m);
       if (d < out->label_distance[l]) {
         out->label_distance[l] = d;
@@ -415,12 +415,13 @@ void BoundaryDistanceQuery::SetWitness(const double* x, int controller, int box_
     out->witness[a] = w;
   }
   // Inside its box the tree predicts the box's label (the partition is the tree's), and the box
-  // is in the regions of RegionOf(box); Predict only where the witness left the box (not seen,
-  // but checked), which speaks for the decision regions only.
+  // belongs to the regions of the labels in box.region (its own label's always); Predict only
+  // where the witness left the box (not seen, but checked), which speaks for the decision
+  // regions only.
   const std::uint64_t bit = std::uint64_t{1} << out->nearest_other_label;
   out->witness_verified =
       box.Contains(out->witness.data())
-          ? (RegionOf(box) & bit) != 0
+          ? (box.region & bit) != 0
           : !regions_.support_share &&
                 tree_.Predict(out->witness.data(), controller) == out->nearest_other_label;
 }

@@ -144,9 +144,6 @@ class BoundaryDistanceQuery {
   const Specialised& RegionTree(int c) const {
     return regions_.support_share ? region_specialised_[c] : specialised_[c];
   }
-  std::uint64_t RegionOf(const LeafBox& box) const {
-    return regions_.support_share ? box.region : std::uint64_t{1} << box.label;
-  }
   template <class S>
   int RunSearch(S* search) const;
   template <MetricKind kKind>

@@ -46,16 +46,25 @@ class Blobs {
   std::mt19937_64 rng_;
 };
 
-TEST(PlausibleSetCalibration, CoversEachLabelAtTheStatedLevel) {
-  Blobs blobs(17);
+// 2000 fit samples of the blobs, labels and controllers alternating, and a depth-6 tree on them.
+trees::SampleSet BlobFitSamples(Blobs* blobs) {
   trees::SampleSet fit;
   fit.controller_names = {"a", "b"};
   fit.label_names = {"nominal", "f"};
-  for (int i = 0; i < 2000; ++i) fit.Add(blobs.Draw(i % 2), (i / 2) % 2, i % 2);
+  for (int i = 0; i < 2000; ++i) fit.Add(blobs->Draw(i % 2), (i / 2) % 2, i % 2);
+  return fit;
+}
+trees::DecisionTree BlobTree(const trees::SampleSet& fit) {
   trees::TreeOptions t;
   t.max_depth = 6;
   t.min_samples_leaf = 10;
-  const auto tree = trees::DecisionTree::Fit(fit, t);
+  return trees::DecisionTree::Fit(fit, t);
+}
+
+TEST(PlausibleSetCalibration, CoversEachLabelAtTheStatedLevel) {
+  Blobs blobs(17);
+  const trees::SampleSet fit = BlobFitSamples(&blobs);
+  const auto tree = BlobTree(fit);
   trees::KnnOptions k;
   k.neighbors = 10;
   k.metric.weights = tree.metric_weights();
@@ -104,14 +113,8 @@ TEST(PlausibleSetCalibration, CoversEachLabelAtTheStatedLevel) {
 // with its key).
 TEST(PlausibleSetCalibration, SupportRegionsCoverAndTheShareRoundTrips) {
   Blobs blobs(29);
-  trees::SampleSet fit;
-  fit.controller_names = {"a", "b"};
-  fit.label_names = {"nominal", "f"};
-  for (int i = 0; i < 2000; ++i) fit.Add(blobs.Draw(i % 2), (i / 2) % 2, i % 2);
-  trees::TreeOptions t;
-  t.max_depth = 6;
-  t.min_samples_leaf = 10;
-  const auto tree = trees::DecisionTree::Fit(fit, t);
+  const trees::SampleSet fit = BlobFitSamples(&blobs);
+  const auto tree = BlobTree(fit);
   const trees::KnnPerturbation knn(fit, {});
   trees::Metric m;
   m.weights = tree.metric_weights();
