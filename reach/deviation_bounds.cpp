@@ -10,6 +10,7 @@
 #include "common/atomic_file.hpp"
 #include "common/input_error.hpp"
 #include "common/json.hpp"
+#include "common/reservoir.hpp"
 #include "common/throw.hpp"
 #include "reach/rational.hpp"
 
@@ -22,13 +23,6 @@ constexpr double kUnitRoundoff = 0x1.0p-53;
 // A value known to be >= the exact one up to `error`, moved up past it.
 double RoundUp(double value, double error) {
   return std::nextafter(value + error, kInf);
-}
-
-std::uint64_t SplitMix(std::uint64_t* state) {
-  std::uint64_t z = (*state += 0x9E3779B97F4A7C15ull);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
 }
 
 // The smallest score s of the sorted `scores` with rank ceil((n + 1)(1 - alpha)), +inf if the
@@ -263,7 +257,7 @@ void DeviationRecorder::Record(Scores* s, Open* o, const std::vector<std::array<
   if (!full) return;
   // Reservoir sampling: after k full plans each has been kept with probability 1 / k.
   ++o->full_plans;
-  if (SplitMix(&rng_) % static_cast<std::uint64_t>(o->full_plans) == 0) o->drawn = dev;
+  if (ReservoirKeeps(&rng_, static_cast<std::uint64_t>(o->full_plans))) o->drawn = dev;
 }
 
 void DeviationRecorder::EndEpisode() {

@@ -53,14 +53,6 @@ struct EpisodeAudit {
   std::optional<double> set_delay, detection_delay;
 };
 
-// The label of the window ending at t (L periods): the failure over all of it, or none.
-std::optional<std::string> WindowLabel(double t, double window, double onset,
-                                       const std::string& failure) {
-  if (onset >= t - 1e-9) return std::string("nominal");
-  if (onset <= t - window + 1e-9) return failure;
-  return std::nullopt;
-}
-
 void AuditTubes(const sim::Scenario& scenario, const sim::EpisodeResult& r, double onset,
                 const std::map<std::string, reach::DeviationBounds>& tubes, EpisodeAudit* out) {
   ForEachRealisedPlan(
@@ -105,11 +97,12 @@ void AuditEvidence(const sim::Scenario& scenario, const Model& model,
       if (in_set && !out->set_delay) out->set_delay = d.t - onset;
       if (d.detection == failure && !out->detection_delay) out->detection_delay = d.t - onset;
     }
-    const auto truth = WindowLabel(d.t, window, onset, failure);
-    if (!truth) continue;
-    const int y = model.LabelCode(*truth);
+    const int y =
+        WindowLabel(d.t, window, onset, model.LabelCode("nominal"), model.LabelCode(failure));
+    if (y < 0) continue;
+    const std::string& truth = labels[y];
     const bool set_covers =
-        std::find(d.plausible.begin(), d.plausible.end(), *truth) != d.plausible.end();
+        std::find(d.plausible.begin(), d.plausible.end(), truth) != d.plausible.end();
     if (d.evidence == EvidenceSource::kHeld) Add(&out->held, !set_covers);
     if (d.evidence != EvidenceSource::kFresh) continue;
     Add(&out->fresh, !set_covers);
@@ -124,7 +117,7 @@ void AuditEvidence(const sim::Scenario& scenario, const Model& model,
       auto member = [&](int l, const std::vector<std::vector<double>>& qs) {
         return l == tree_label || WithinThreshold(scores[l], qs[code][l]);
       };
-      Add(&out->misses[s][*truth], !member(y, q[s]));
+      Add(&out->misses[s][truth], !member(y, q[s]));
       for (int l = 0; l < num_labels; ++l) out->size_sum[s] += member(l, q[s]);
       for (std::size_t g = 0; g < std::size(kLevels); ++g) {
         out->level_covered[s][g] += member(y, q_grid[s][g]);
@@ -132,7 +125,6 @@ void AuditEvidence(const sim::Scenario& scenario, const Model& model,
       }
     }
   }
-  (void)labels;
 }
 
 EpisodeOutcome OutcomeOf(int index, const sim::EpisodeOptions& eo, const sim::EpisodeResult& r,

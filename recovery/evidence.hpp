@@ -46,6 +46,16 @@ inline double Eta(const std::array<double, 3>& alpha) {
   return std::sqrt(alpha[0] * alpha[0] + alpha[1] * alpha[1] + alpha[2] * alpha[2]);
 }
 
+// The label of the clean window ending at t that spans `window` seconds: the failure that acted
+// over all of it. `nominal` if the onset is at or after t, `failure` if at or before t - window,
+// -1 if the window spans the onset (it is neither). One rule for the training windows, the loop's
+// calibration windows and the audit (1e-9 s absorbs the periods' rounding).
+inline int WindowLabel(double t, double window, double onset, int nominal, int failure) {
+  if (onset >= t - 1e-9) return nominal;
+  if (onset <= t - window + 1e-9) return failure;
+  return -1;
+}
+
 // The monitor's detection over time: an alarm with confirmation. The detection is either the
 // nominal label or a failure label; it crosses between the two only once the tree has given the
 // other kind at `confirm` clean windows in a row (nominal -> a failure: `confirm` failure labels

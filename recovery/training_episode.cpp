@@ -101,12 +101,7 @@ void ExtractWindows(const sim::Scenario& scenario, const ControllerBank& bank,
     w.evidence = e;
     w.episode = options.episode;
     w.t = s.t;
-    // The window covers [t - L dt, t): all before the onset, all after it, or across it.
-    if (onset >= s.t - 1e-9) {
-      w.label = 0;  // nominal
-    } else if (onset <= s.t - lag * dt + 1e-9) {
-      w.label = options.failure_label;
-    }
+    w.label = WindowLabel(s.t, lag * dt, onset, /*nominal=*/0, options.failure_label);
     out->windows.push_back(w);
   }
 }
