@@ -9,7 +9,7 @@ configure_file(embedded_scenarios.hpp.in ${DTMR_EMBEDDED_HEADER} @ONLY)
 
 add_executable(dtmr main.cpp options.cpp simulate_command.cpp demo_command.cpp tree_command.cpp
                recovery_command.cpp certify_command.cpp check_command.cpp trusted_command.cpp
-               audit_command.cpp job_options.cpp campaign_report.cpp)
+               audit_command.cpp calibrate_command.cpp job_options.cpp campaign_report.cpp)
 target_include_directories(dtmr PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(dtmr PRIVATE dtmr::sim dtmr::trees dtmr::recovery dtmr::verify dtmr::proofs
                                    CLI11::CLI11)

@@ -18,5 +18,6 @@ void AddCertifyCommands(CLI::App& app, Context& context);   // bounds, certify
 void AddCheckCommands(CLI::App& app, Context& context);     // check
 void AddTrustedCommand(CLI::App& app, Context& context);    // trusted
 void AddAuditCommand(CLI::App& app, Context& context);      // audit
+void AddCalibrateCommand(CLI::App& app, Context& context);  // calibrate
 
 }  // namespace dtmr::cli

@@ -121,6 +121,7 @@ int RunCommand(int argc, char** argv) {
   dtmr::cli::AddCheckCommands(app, context);
   dtmr::cli::AddTrustedCommand(app, context);
   dtmr::cli::AddAuditCommand(app, context);
+  dtmr::cli::AddCalibrateCommand(app, context);
   // Every command takes --quiet (no progress display); option callbacks run before the command's.
   std::vector<CLI::App*> leaves;
   for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) {

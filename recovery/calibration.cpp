@@ -2,14 +2,17 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <map>
+#include <optional>
 #include <tuple>
 
 #include <nlohmann/json.hpp>
 
 #include "common/input_error.hpp"
 #include "common/json.hpp"
+#include "common/reservoir.hpp"
 #include "common/throw.hpp"
 #include "reach/deviation_bounds.hpp"
 #include "reach/rational.hpp"
@@ -19,11 +22,117 @@ namespace dtmr::recovery {
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-std::uint64_t SplitMix(std::uint64_t* state) {
-  std::uint64_t z = (*state += 0x9E3779B97F4A7C15ull);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
+using ScoreTable = std::vector<std::vector<std::vector<double>>>;  // [controller][label]
+// Builds the InputError of a key of calibration.json.
+using ErrorAt = std::function<InputError(const std::string& key, const std::string& why)>;
+
+nlohmann::json ScoresToJson(const ScoreTable& scores, const std::vector<std::string>& controllers,
+                            const std::vector<std::string>& labels) {
+  using nlohmann::json;
+  json per_controller = json::object();
+  for (std::size_t c = 0; c < controllers.size(); ++c) {
+    json per = json::object();
+    for (std::size_t l = 0; l < labels.size(); ++l) {
+      json a = json::array();
+      for (double v : scores[c][l]) {
+        a.push_back(std::isfinite(v) ? json(reach::ExactRationalString(v)) : json());
+      }
+      per[labels[l]] = std::move(a);
+    }
+    per_controller[controllers[c]] = std::move(per);
+  }
+  return per_controller;
+}
+
+ScoreTable ScoresFromJson(const nlohmann::json& by_controller, const std::string& key,
+                          const std::vector<std::string>& controllers,
+                          const std::vector<std::string>& labels, const ErrorAt& fail) {
+  using nlohmann::json;
+  if (!by_controller.is_object()) {
+    throw fail(key, "must be an object with one object per controller");
+  }
+  ScoreTable dst(controllers.size(), std::vector<std::vector<double>>(labels.size()));
+  for (auto ct = by_controller.begin(); ct != by_controller.end(); ++ct) {
+    const auto c = std::find(controllers.begin(), controllers.end(), ct.key());
+    const std::string ckey = key + "." + ct.key();
+    if (c == controllers.end()) throw fail(ckey, "not a controller of the model");
+    if (!ct->is_object()) throw fail(ckey, "must be an object with one array per failure");
+    for (auto it = ct->begin(); it != ct->end(); ++it) {
+      const auto l = std::find(labels.begin(), labels.end(), it.key());
+      const std::string lkey = ckey + "." + it.key();
+      if (l == labels.end()) throw fail(lkey, "not a failure of the model");
+      if (!it->is_array()) throw fail(lkey, "must be an array");
+      auto& v = dst[c - controllers.begin()][l - labels.begin()];
+      for (const json& e : *it) {
+        mpq_class q;
+        if (e.is_null()) {
+          v.push_back(kInf);
+        } else if (e.is_string() && reach::ParseRational(e.get<std::string>(), &q) && q >= 0) {
+          v.push_back(reach::RoundUpToDouble(q));
+        } else {
+          throw fail(lkey, "must hold non-negative rational strings or null");
+        }
+      }
+      if (!std::is_sorted(v.begin(), v.end())) throw fail(lkey, "must be sorted");
+    }
+  }
+  return dst;
+}
+
+// One round of calibration.json's "loop.<scheme>" array.
+PlausibleSetCalibration::LoopScores LoopRoundFromJson(const nlohmann::json& l,
+                                                      const std::string& key,
+                                                      const std::vector<std::string>& controllers,
+                                                      const std::vector<std::string>& labels,
+                                                      const ErrorAt& fail) {
+  using nlohmann::json;
+  if (!l.is_object()) throw fail(key, "must be an object with episodes, seed and scores");
+  for (auto k = l.begin(); k != l.end(); ++k) {
+    if (k.key() != "episodes" && k.key() != "seed" && k.key() != "scores") {
+      throw fail(key + "." + k.key(), "unknown key");
+    }
+  }
+  PlausibleSetCalibration::LoopScores s;
+  const json& episodes = l.value("episodes", json());
+  if (!episodes.is_number_integer() || episodes.get<long>() < 1 ||
+      episodes.get<long>() > 100000000) {
+    throw fail(key + ".episodes", "must be an integer in [1, 10^8]");
+  }
+  s.episodes = episodes.get<int>();
+  const json& seed = l.value("seed", json());
+  const std::string digits = seed.is_string() ? seed.get<std::string>() : "";
+  bool ok =
+      !digits.empty() && digits.size() <= 20 &&
+      std::all_of(digits.begin(), digits.end(), [](char ch) { return ch >= '0' && ch <= '9'; });
+  if (ok) {
+    try {
+      s.seed = std::stoull(digits);
+    } catch (const std::out_of_range&) {
+      ok = false;
+    }
+  }
+  if (!ok) throw fail(key + ".seed", "must be a decimal string (an unsigned 64-bit seed)");
+  s.scores = ScoresFromJson(l.value("scores", json()), key + ".scores", controllers, labels, fail);
+  return s;
+}
+
+// calibration.json's "loop": per scheme, the rounds of `dtmr calibrate` in order.
+std::vector<std::pair<Uncertainty, PlausibleSetCalibration::LoopScores>> LoopScoresFromJson(
+    const nlohmann::json& loop, const std::vector<std::string>& controllers,
+    const std::vector<std::string>& labels, const ErrorAt& fail) {
+  if (!loop.is_object()) throw fail("loop", "must be an object with one array per scheme");
+  std::vector<std::pair<Uncertainty, PlausibleSetCalibration::LoopScores>> out;
+  for (auto it = loop.begin(); it != loop.end(); ++it) {
+    const std::string key = "loop." + it.key();
+    const std::optional<Uncertainty> scheme = ParseUncertainty(it.key());
+    if (!scheme) throw fail(key, "not a scheme (knn or boundary)");
+    if (!it->is_array() || it->empty()) throw fail(key, "must be a non-empty array of rounds");
+    for (std::size_t r = 0; r < it->size(); ++r) {
+      out.emplace_back(*scheme, LoopRoundFromJson((*it)[r], key + "." + std::to_string(r),
+                                                  controllers, labels, fail));
+    }
+  }
+  return out;
 }
 }  // namespace
 
@@ -63,7 +172,7 @@ PlausibleSetCalibration PlausibleSetCalibration::Fit(const std::vector<LabelledW
     if (!is_calibration[i] || windows[i].label < 0) continue;
     Draw& d = draws[{windows[i].episode, windows[i].evidence.controller, windows[i].label}];
     ++d.seen;
-    if (SplitMix(&rng) % static_cast<std::uint64_t>(d.seen) == 0) d.window = i;
+    if (ReservoirKeeps(&rng, static_cast<std::uint64_t>(d.seen))) d.window = i;
   }
   PlausibleSetCalibration out;
   out.boundary_regions_ = boundary.regions();
@@ -88,16 +197,46 @@ PlausibleSetCalibration PlausibleSetCalibration::Fit(const std::vector<LabelledW
   return out;
 }
 
+namespace {
+// The split-conformal quantile of sorted scores at miscoverage a; nullopt with too few scores.
+std::optional<double> ConformalQuantile(const std::vector<double>& sorted, double a) {
+  const long n = static_cast<long>(sorted.size());
+  const long rank = reach::ConformalRank(n, a);
+  if (n == 0 || rank > n) return std::nullopt;
+  return sorted[std::max<long>(rank, 1) - 1];
+}
+}  // namespace
+
+void PlausibleSetCalibration::AddLoopRound(Uncertainty scheme, LoopScores loop) {
+  const auto& schedule = scores_[static_cast<int>(scheme)];
+  DTMR_THROW_UNLESS(loop.episodes >= 1, "loop episodes must be >= 1, got " << loop.episodes);
+  DTMR_THROW_UNLESS(loop.scores.size() == schedule.size(),
+                    "loop scores for " << loop.scores.size() << " controllers, the calibration has "
+                                       << schedule.size());
+  for (std::size_t c = 0; c < loop.scores.size(); ++c) {
+    DTMR_THROW_UNLESS(loop.scores[c].size() == schedule[c].size(),
+                      "loop scores for " << loop.scores[c].size() << " labels, the calibration has "
+                                         << schedule[c].size());
+    for (auto& v : loop.scores[c]) std::sort(v.begin(), v.end());
+  }
+  loop_[static_cast<int>(scheme)].push_back(std::move(loop));
+}
+
 std::vector<std::vector<double>> PlausibleSetCalibration::Thresholds(Uncertainty scheme,
                                                                      double a) const {
   DTMR_THROW_UNLESS(a > 0 && a < 1, "miscoverage must be in (0, 1), got " << a);
+  const auto& rounds = loop_[static_cast<int>(scheme)];
   std::vector<std::vector<double>> q;
-  for (const auto& per_controller : scores_[static_cast<int>(scheme)]) {
+  const auto& schedule = scores_[static_cast<int>(scheme)];
+  for (std::size_t c = 0; c < schedule.size(); ++c) {
     q.emplace_back();
-    for (const auto& s : per_controller) {
-      const long n = static_cast<long>(s.size());
-      const long rank = reach::ConformalRank(n, a);
-      q.back().push_back(n == 0 || rank > n ? kInf : s[std::max<long>(rank, 1) - 1]);
+    for (std::size_t l = 0; l < schedule[c].size(); ++l) {
+      std::optional<double> largest = ConformalQuantile(schedule[c][l], a);
+      for (const LoopScores& round : rounds) {
+        const std::optional<double> from_round = ConformalQuantile(round.scores[c][l], a);
+        if (from_round) largest = std::max(largest.value_or(0), *from_round);
+      }
+      q.back().push_back(largest.value_or(kInf));
     }
   }
   return q;
@@ -135,22 +274,21 @@ std::string PlausibleSetCalibration::ToJson(const std::vector<std::string>& cont
   if (share) j["boundary_regions"] = {{"support_share", reach::ExactRationalString(*share)}};
   j["unit"] = "one window per calibration episode, controller and label";
   json by = json::object();
+  json loop = json::object();
   for (Uncertainty scheme : {Uncertainty::kKnn, Uncertainty::kBoundary}) {
-    json per_controller = json::object();
-    for (std::size_t c = 0; c < controllers.size(); ++c) {
-      json per = json::object();
-      for (std::size_t l = 0; l < labels.size(); ++l) {
-        json a = json::array();
-        for (double v : scores_[static_cast<int>(scheme)][c][l]) {
-          a.push_back(std::isfinite(v) ? json(reach::ExactRationalString(v)) : json());
-        }
-        per[labels[l]] = std::move(a);
-      }
-      per_controller[controllers[c]] = std::move(per);
+    by[ToString(scheme)] = ScoresToJson(scores_[static_cast<int>(scheme)], controllers, labels);
+    const auto& rounds = loop_[static_cast<int>(scheme)];
+    if (rounds.empty()) continue;
+    json a = json::array();
+    for (const LoopScores& l : rounds) {
+      a.push_back({{"episodes", l.episodes},
+                   {"seed", std::to_string(l.seed)},
+                   {"scores", ScoresToJson(l.scores, controllers, labels)}});
     }
-    by[ToString(scheme)] = std::move(per_controller);
+    loop[ToString(scheme)] = std::move(a);
   }
   j["scores"] = std::move(by);
+  if (!loop.empty()) j["loop"] = std::move(loop);
   return j.dump(1) + "\n";
 }
 
@@ -165,7 +303,8 @@ PlausibleSetCalibration PlausibleSetCalibration::FromJson(
   if (!j.is_object()) throw fail("", "expected a JSON object");
   for (auto it = j.begin(); it != j.end(); ++it) {
     if (it.key() != "format" && it.key() != "version" && it.key() != "score" &&
-        it.key() != "unit" && it.key() != "scores" && it.key() != "boundary_regions") {
+        it.key() != "unit" && it.key() != "scores" && it.key() != "boundary_regions" &&
+        it.key() != "loop") {
       throw fail(it.key(), "unknown key");
     }
   }
@@ -192,36 +331,13 @@ PlausibleSetCalibration PlausibleSetCalibration::FromJson(
     }
   }
   for (Uncertainty scheme : {Uncertainty::kKnn, Uncertainty::kBoundary}) {
-    const std::string key = std::string("scores.") + ToString(scheme);
-    const json& by_controller = j["scores"].value(ToString(scheme), json());
-    if (!by_controller.is_object()) {
-      throw fail(key, "must be an object with one object per controller");
-    }
-    auto& dst = out.scores_[static_cast<int>(scheme)];
-    dst.assign(controllers.size(), std::vector<std::vector<double>>(labels.size()));
-    for (auto ct = by_controller.begin(); ct != by_controller.end(); ++ct) {
-      const auto c = std::find(controllers.begin(), controllers.end(), ct.key());
-      const std::string ckey = key + "." + ct.key();
-      if (c == controllers.end()) throw fail(ckey, "not a controller of the model");
-      if (!ct->is_object()) throw fail(ckey, "must be an object with one array per failure");
-      for (auto it = ct->begin(); it != ct->end(); ++it) {
-        const auto l = std::find(labels.begin(), labels.end(), it.key());
-        const std::string lkey = ckey + "." + it.key();
-        if (l == labels.end()) throw fail(lkey, "not a failure of the model");
-        if (!it->is_array()) throw fail(lkey, "must be an array");
-        auto& v = dst[c - controllers.begin()][l - labels.begin()];
-        for (const json& e : *it) {
-          mpq_class q;
-          if (e.is_null()) {
-            v.push_back(kInf);
-          } else if (e.is_string() && reach::ParseRational(e.get<std::string>(), &q) && q >= 0) {
-            v.push_back(reach::RoundUpToDouble(q));
-          } else {
-            throw fail(lkey, "must hold non-negative rational strings or null");
-          }
-        }
-        if (!std::is_sorted(v.begin(), v.end())) throw fail(lkey, "must be sorted");
-      }
+    out.scores_[static_cast<int>(scheme)] =
+        ScoresFromJson(j["scores"].value(ToString(scheme), json()),
+                       std::string("scores.") + ToString(scheme), controllers, labels, fail);
+  }
+  if (j.contains("loop")) {
+    for (auto& [scheme, round] : LoopScoresFromJson(j["loop"], controllers, labels, fail)) {
+      out.loop_[static_cast<int>(scheme)].push_back(std::move(round));
     }
   }
   return out;

@@ -24,6 +24,23 @@
 // proportions than the calibration episodes did. Windows of one episode are dependent, hence one
 // per episode and cell. A cell with too few calibration episodes for the level
 // (n_cy < (1 - a) / a) gets q_cy = +inf: y is always plausible under c.
+//
+// The loop's own windows (`dtmr calibrate`, recovery/loop_calibration.hpp). The calibration
+// episodes are driven by training's random schedule, and the run-time loop deploys a controller
+// in other states than the schedule does (c3 kept on jackal_lab's nominal robot at speed, after
+// a false alarm): the windows of one cell (c, y) then differ, and the guarantee above, which is
+// for windows exchangeable with the schedule's, says nothing about the loop's. A model may also
+// hold scores measured the same way (one window per episode and cell) on episodes driven by the
+// loop itself, per scheme (the loop of that scheme's full policy). A cell's threshold is then the
+// larger of the two quantiles: the set covers y at >= 1 - a both for windows exchangeable with
+// the schedule's and for windows exchangeable with those of the loop that ran the calibration
+// (a cell with too few scores of one source takes the other's quantile; +inf if neither has
+// enough). The loop that ran them decided with the thresholds in force before, and the new ones
+// (never smaller) can move its windows again. Hence rounds: each round's loop runs with the
+// thresholds of the schedule and every earlier round, and its scores are kept as one more
+// source, so the thresholds never fall from round to round. A round that raises no threshold ran
+// with exactly the final thresholds: its windows are then exchangeable with the deployed loop's,
+// and the guarantee holds for them (`dtmr calibrate --rounds`).
 #include <array>
 #include <cstdint>
 #include <limits>
@@ -72,7 +89,22 @@ class PlausibleSetCalibration {
   // The label regions the boundary scores were computed on (the boundary query's at Fit).
   const trees::LabelRegions& boundary_regions() const { return boundary_regions_; }
 
-  // q_cy at miscoverage a, [controller][label] (+inf with too few scores for the level).
+  // One round of scores of the loop's own windows ([controller][label], each sorted; `dtmr
+  // calibrate`), with the episodes and base seed they came from.
+  struct LoopScores {
+    int episodes = 0;
+    std::uint64_t seed = 0;
+    std::vector<std::vector<std::vector<double>>> scores;
+  };
+  // Appends a round for `scheme` (episodes >= 1, the calibration's shape; sorts the scores).
+  void AddLoopRound(Uncertainty scheme, LoopScores round);
+  const std::vector<LoopScores>& loop_rounds(Uncertainty scheme) const {
+    return loop_[static_cast<int>(scheme)];
+  }
+
+  // q_cy at miscoverage a, [controller][label]: the largest quantile over the sources, the
+  // schedule's and each loop round's (a source with too few scores for the level is left out;
+  // +inf when none has enough).
   std::vector<std::vector<double>> Thresholds(Uncertainty scheme, double a) const;
   // The calibration windows of the rarest label (over all controllers), and the number of
   // (controller, label) cells with fewer than `needed` windows.
@@ -89,6 +121,7 @@ class PlausibleSetCalibration {
  private:
   // [scheme][controller][label] -> sorted scores.
   std::array<std::vector<std::vector<std::vector<double>>>, 2> scores_;
+  std::array<std::vector<LoopScores>, 2> loop_;  // [scheme][round]
   trees::LabelRegions boundary_regions_;
 };
 

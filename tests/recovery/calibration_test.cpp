@@ -9,7 +9,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <random>
+
+#include <nlohmann/json.hpp>
 
 #include "common/input_error.hpp"
 
@@ -166,7 +169,9 @@ TEST(PlausibleSetCalibration, SupportRegionsCoverAndTheShareRoundTrips) {
   }
 }
 
-TEST(PlausibleSetCalibration, ThresholdsNeedEnoughScoresAndJsonRoundTrips) {
+// Two controllers, two labels; calibration episode e (of 9) has controller e % 2 and label e % 2:
+// label 0 only under controller 0 (5 windows), label 1 only under controller 1 (4).
+PlausibleSetCalibration TwoCellCalibration() {
   Blobs blobs(3);
   trees::SampleSet fit;
   fit.controller_names = {"a", "b"};
@@ -177,10 +182,12 @@ TEST(PlausibleSetCalibration, ThresholdsNeedEnoughScoresAndJsonRoundTrips) {
   const trees::BoundaryDistanceQuery boundary(tree, {});
   std::vector<LabelledWindow> windows;
   for (int e = 0; e < 9; ++e) windows.push_back(blobs.Window(e % 2, e));
-  const auto cal = PlausibleSetCalibration::Fit(windows, std::vector<bool>(windows.size(), true), 2,
-                                                2, knn, boundary, 1);
-  // Episode e has controller e % 2 and label e % 2: label 0 only under controller 0 (5 windows),
-  // label 1 only under controller 1 (4).
+  return PlausibleSetCalibration::Fit(windows, std::vector<bool>(windows.size(), true), 2, 2, knn,
+                                      boundary, 1);
+}
+
+TEST(PlausibleSetCalibration, ThresholdsNeedEnoughScoresAndJsonRoundTrips) {
+  const auto cal = TwoCellCalibration();
   EXPECT_EQ(cal.MinimumLabelCount(), 4);
   EXPECT_EQ(cal.CellsBelow(1), 2);  // (0, 1) and (1, 0) have none
   // With 4 scores, a = 0.1 needs 9: unbounded, the label is always plausible.
@@ -196,6 +203,83 @@ TEST(PlausibleSetCalibration, ThresholdsNeedEnoughScoresAndJsonRoundTrips) {
                InputError);
   EXPECT_THROW(PlausibleSetCalibration::FromJson(text, "c.json", {"a", "z"}, labels), InputError);
   EXPECT_THROW(PlausibleSetCalibration::FromJson("{}", "c.json", controllers, labels), InputError);
+}
+
+// Loop rounds (dtmr calibrate): a cell's threshold is the largest quantile of its sources, the
+// schedule and each round; a source with too few scores for the level is left out; +inf only when
+// none has enough.
+TEST(PlausibleSetCalibration, LoopRoundsTakeTheLargestQuantileOfAllSources) {
+  auto cal = TwoCellCalibration();
+  const double a = 0.25;  // 3 scores suffice
+  const auto before = cal.Thresholds(Uncertainty::kKnn, a);
+  const auto boundary_before = cal.Thresholds(Uncertainty::kBoundary, a);
+  ASSERT_TRUE(std::isfinite(before[0][0]));
+  ASSERT_TRUE(std::isinf(before[0][1]));  // no schedule scores
+  // Two rounds: a threshold is the largest quantile of all sources with enough scores.
+  PlausibleSetCalibration::LoopScores loop;
+  loop.episodes = 7;
+  loop.seed = 42;
+  loop.scores.assign(2, std::vector<std::vector<double>>(2));
+  loop.scores[0][0] = {100, 1, 3, 2};  // unsorted on purpose; the 4th smallest of 4 at a = 0.25
+  loop.scores[0][1] = {0.5, 0.25, 0.5};
+  loop.scores[1][1] = {1e9};  // too few: the schedule's quantile stays
+  cal.AddLoopRound(Uncertainty::kKnn, loop);
+  PlausibleSetCalibration::LoopScores second = loop;
+  second.seed = 43;
+  second.scores[0][0] = {0, 0, 0};  // a lower quantile never lowers a threshold
+  second.scores[0][1] = {0.75, 0.75, 0.75};
+  cal.AddLoopRound(Uncertainty::kKnn, second);
+  const auto after = cal.Thresholds(Uncertainty::kKnn, a);
+  EXPECT_EQ(after[0][0], std::max(before[0][0], 100.0));
+  EXPECT_EQ(after[0][1], 0.75);  // the rounds' alone: the larger
+  EXPECT_EQ(after[1][1], before[1][1]);
+  EXPECT_TRUE(std::isinf(after[1][0]));  // neither source
+  // The other scheme is untouched.
+  EXPECT_EQ(cal.Thresholds(Uncertainty::kBoundary, a), boundary_before);
+  EXPECT_TRUE(cal.loop_rounds(Uncertainty::kBoundary).empty());
+  ASSERT_EQ(cal.loop_rounds(Uncertainty::kKnn).size(), 2u);
+  EXPECT_EQ(cal.loop_rounds(Uncertainty::kKnn)[0].scores[0][0],
+            (std::vector<double>{1, 2, 3, 100}));
+
+  const std::vector<std::string> controllers{"a", "b"}, labels{"nominal", "f"};
+  const std::string text = cal.ToJson(controllers, labels);
+  const auto back = PlausibleSetCalibration::FromJson(text, "c.json", controllers, labels);
+  EXPECT_EQ(back.ToJson(controllers, labels), text);
+  EXPECT_EQ(back.Thresholds(Uncertainty::kKnn, a), after);
+  EXPECT_EQ(back.loop_rounds(Uncertainty::kKnn)[1].seed, 43u);
+  // Strict: each bad loop entry is refused, naming its key.
+  const nlohmann::json good = nlohmann::json::parse(text);
+  const std::vector<std::pair<std::function<void(nlohmann::json&)>, std::string>> bad{
+      {[](nlohmann::json& j) { j["loop"]["svm"] = j["loop"]["knn"]; }, "loop.svm"},
+      {[](nlohmann::json& j) { j["loop"]["knn"][1]["episodes"] = 0; }, "loop.knn.1.episodes"},
+      {[](nlohmann::json& j) { j["loop"]["knn"][0]["seed"] = "4x"; }, "loop.knn.0.seed"},
+      {[](nlohmann::json& j) { j["loop"]["knn"][0]["seed"] = "-4"; }, "loop.knn.0.seed"},
+      {[](nlohmann::json& j) { j["loop"]["knn"][0]["seed"] = 4; }, "loop.knn.0.seed"},
+      {[](nlohmann::json& j) { j["loop"]["knn"][0]["extra"] = 1; }, "loop.knn.0.extra"},
+      {[](nlohmann::json& j) {
+         j["loop"]["knn"][0]["scores"]["a"]["f"] = {"1", "0"};
+       },
+       "loop.knn.0.scores.a.f"},
+      {[](nlohmann::json& j) { j["loop"]["knn"] = nlohmann::json::array(); }, "loop.knn"},
+      {[](nlohmann::json& j) { j["loop"] = 3; }, "loop"},
+  };
+  for (const auto& [edit, key] : bad) {
+    nlohmann::json j = good;
+    edit(j);
+    try {
+      PlausibleSetCalibration::FromJson(j.dump(), "c.json", controllers, labels);
+      ADD_FAILURE() << key << ": accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+    }
+  }
+  PlausibleSetCalibration::LoopScores wrong;
+  wrong.episodes = 1;
+  wrong.scores.assign(3, std::vector<std::vector<double>>(2));
+  EXPECT_THROW(cal.AddLoopRound(Uncertainty::kKnn, wrong), std::invalid_argument);
+  wrong.scores.assign(2, std::vector<std::vector<double>>(2));
+  wrong.episodes = 0;
+  EXPECT_THROW(cal.AddLoopRound(Uncertainty::kKnn, wrong), std::invalid_argument);
 }
 
 }  // namespace

@@ -21,6 +21,7 @@
 #include "common/input_error.hpp"
 #include "mpc/brake_controller.hpp"
 #include "recovery/evidence.hpp"
+#include "recovery/loop_calibration.hpp"
 #include "recovery/model.hpp"
 #include "recovery/recovery_loop.hpp"
 #include "recovery/training.hpp"
@@ -798,6 +799,73 @@ TEST(AuditCommand, FlagsADeliberatelyShrunkTube) {
       Dtmr(common + " --model " + kModel.string() + " --episodes 0 --out " + (out / "c").string()),
       2);
   fs::remove_all(out);
+}
+
+// dtmr calibrate: loop episodes scored one window per episode and cell, the same for any thread
+// count; the command keeps the schedule's scores, adds the loop's, and a threshold can only rise.
+TEST_F(RecoveryLoopTest, CalibratingOnTheLoopsWindowsOnlyRaisesThresholds) {
+  LoopCalibrationOptions o;
+  o.episodes = 8;
+  o.threads = 1;
+  const auto one = RunLoopCalibration(*scenario_, *model_, o);
+  o.threads = 2;
+  const auto two = RunLoopCalibration(*scenario_, *model_, o);
+  ASSERT_EQ(one.size(), 2u);
+  for (std::size_t s = 0; s < one.size(); ++s) {
+    EXPECT_EQ(one[s].scheme, o.schemes[s]);
+    EXPECT_EQ(one[s].scores.scores, two[s].scores.scores);
+    EXPECT_GT(one[s].windows, 50);
+    long drawn = 0;
+    for (const auto& per_controller : one[s].scores.scores) {
+      for (const auto& v : per_controller) {
+        EXPECT_LE(static_cast<int>(v.size()), o.episodes);  // one per episode and cell
+        EXPECT_TRUE(std::is_sorted(v.begin(), v.end()));
+        drawn += static_cast<long>(v.size());
+      }
+    }
+    EXPECT_GE(drawn, o.episodes);  // every episode has a clean window of some cell
+  }
+
+  const fs::path copy = fs::temp_directory_path() / ("dtmr_loopcal_" + std::to_string(::getpid()));
+  fs::remove_all(copy);
+  fs::copy(kModel, copy);
+  const std::string args = "calibrate --scenario " + kScenario + " --episodes 24 --threads 2";
+  ASSERT_EQ(Dtmr(args + " --model " + copy.string() + " --rounds 2"), 0);
+  const auto loaded = Model::Load(copy, scenario_);
+  int raised = 0;
+  for (Uncertainty scheme : kAllUncertainties) {
+    const auto& rounds = loaded->plausible().loop_rounds(scheme);
+    ASSERT_EQ(rounds.size(), 2u);
+    EXPECT_EQ(rounds[0].episodes, 24);
+    EXPECT_EQ(rounds[1].seed, rounds[0].seed + 1);  // new episodes each round
+    for (double a : {0.05, 0.1, 0.2}) {
+      const auto before = model_->plausible().Thresholds(scheme, a);
+      const auto after = loaded->plausible().Thresholds(scheme, a);
+      for (std::size_t c = 0; c < before.size(); ++c) {
+        for (std::size_t l = 0; l < before[c].size(); ++l) {
+          EXPECT_GE(after[c][l], before[c][l]) << ToString(scheme) << " " << c << " " << l;
+          raised += after[c][l] > before[c][l];
+        }
+      }
+    }
+    // The schedule's scores are those of training.
+    for (std::size_t c = 0; c < model_->tree().controller_names().size(); ++c) {
+      for (int l = 0; l < model_->tree().num_labels(); ++l) {
+        EXPECT_EQ(loaded->plausible().scores(scheme, c, l),
+                  model_->plausible().scores(scheme, c, l));
+      }
+    }
+  }
+  EXPECT_GT(raised, 0) << "no threshold moved: the test shows nothing";
+  // Bad input: exit 2, and calibration.json is left as it was.
+  const std::string written = ReadFileToString(copy / "calibration.json");
+  EXPECT_EQ(Dtmr(args + " --model " + copy.string() + " --episodes 0"), 2);
+  EXPECT_EQ(Dtmr(args + " --model " + copy.string() + " --schemes svm"), 2);
+  EXPECT_EQ(Dtmr(args + " --model " + copy.string() + " --schemes knn knn"), 2);
+  EXPECT_EQ(ReadFileToString(copy / "calibration.json"), written);
+  fs::remove(copy / "calibration.json");
+  EXPECT_EQ(Dtmr(args + " --model " + copy.string()), 2);
+  fs::remove_all(copy);
 }
 
 }  // namespace
