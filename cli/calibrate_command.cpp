@@ -67,8 +67,8 @@ int RunCalibrateCommand(CalibrateArgs a) {
                 << std::setw(9) << recovery::ToString(s.scheme) << s.scores.episodes
                 << " episodes (full-" << recovery::ToString(s.scheme) << ", seed " << s.scores.seed
                 << "), " << s.windows << " clean windows; " << s.cells_calibrated
-                << " cells with enough windows, " << s.cells_raised << " thresholds raised"
-                << (s.cells_raised == 0 ? " (a fixed point)" : "") << "\n";
+                << " cells with enough windows; thresholds raised in " << s.cells_raised
+                << ", lowered in " << s.cells_lowered << "\n";
     }
     if (round < a.rounds) model = recovery::Model::Load(a.model, &scenario);
   }

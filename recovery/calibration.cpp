@@ -231,12 +231,18 @@ std::vector<std::vector<double>> PlausibleSetCalibration::Thresholds(Uncertainty
   for (std::size_t c = 0; c < schedule.size(); ++c) {
     q.emplace_back();
     for (std::size_t l = 0; l < schedule[c].size(); ++l) {
-      std::optional<double> largest = ConformalQuantile(schedule[c][l], a);
+      std::vector<double> pooled;
       for (const LoopScores& round : rounds) {
-        const std::optional<double> from_round = ConformalQuantile(round.scores[c][l], a);
-        if (from_round) largest = std::max(largest.value_or(0), *from_round);
+        const auto& v = round.scores[c][l];
+        const std::size_t middle = pooled.size();
+        pooled.insert(pooled.end(), v.begin(), v.end());
+        std::inplace_merge(pooled.begin(), pooled.begin() + middle, pooled.end());
       }
-      q.back().push_back(largest.value_or(kInf));
+      const std::optional<double> from_schedule = ConformalQuantile(schedule[c][l], a);
+      const std::optional<double> from_loop = ConformalQuantile(pooled, a);
+      q.back().push_back(from_schedule || from_loop
+                             ? std::max(from_schedule.value_or(0), from_loop.value_or(0))
+                             : kInf);
     }
   }
   return q;

@@ -31,16 +31,19 @@
 // a false alarm): the windows of one cell (c, y) then differ, and the guarantee above, which is
 // for windows exchangeable with the schedule's, says nothing about the loop's. A model may also
 // hold scores measured the same way (one window per episode and cell) on episodes driven by the
-// loop itself, per scheme (the loop of that scheme's full policy). A cell's threshold is then the
-// larger of the two quantiles: the set covers y at >= 1 - a both for windows exchangeable with
-// the schedule's and for windows exchangeable with those of the loop that ran the calibration
-// (a cell with too few scores of one source takes the other's quantile; +inf if neither has
-// enough). The loop that ran them decided with the thresholds in force before, and the new ones
-// (never smaller) can move its windows again. Hence rounds: each round's loop runs with the
-// thresholds of the schedule and every earlier round, and its scores are kept as one more
-// source, so the thresholds never fall from round to round. A round that raises no threshold ran
-// with exactly the final thresholds: its windows are then exchangeable with the deployed loop's,
-// and the guarantee holds for them (`dtmr calibrate --rounds`).
+// loop itself, per scheme (the loop of that scheme's full policy), in rounds. A cell's threshold is
+// then the larger of two quantiles, the schedule's and that of the loop scores of all rounds
+// pooled: the set covers y at >= 1 - a both for windows exchangeable with the schedule's and for
+// windows drawn like the rounds' (one episode drawn uniformly among all rounds' episodes, one
+// window of the cell in it). A source with too few scores for the level is left out (+inf if
+// neither has enough). Why rounds: the loop that ran a round decided with the thresholds in force
+// before it, and the new ones move the loop's windows again (a raised threshold changes which
+// controllers are safe, and the loop visits cells the round barely saw); each round runs with the
+// thresholds of the schedule and the earlier rounds, so as the thresholds settle the pooled
+// windows approach those of the deployed loop. Pooling rather than a maximum over rounds: each
+// round's quantile of ~20-400 scores is noisy, and a maximum over rounds only ever grows with
+// their number (on jackal_lab three rounds made the kNN sets 3.78 of 4 labels wide). Neither is
+// exact for the final loop; `dtmr audit` on fresh seeds measures what remains.
 #include <array>
 #include <cstdint>
 #include <limits>
@@ -102,9 +105,9 @@ class PlausibleSetCalibration {
     return loop_[static_cast<int>(scheme)];
   }
 
-  // q_cy at miscoverage a, [controller][label]: the largest quantile over the sources, the
-  // schedule's and each loop round's (a source with too few scores for the level is left out;
-  // +inf when none has enough).
+  // q_cy at miscoverage a, [controller][label]: the larger of the schedule's quantile and that
+  // of all loop rounds' scores pooled (a source with too few scores for the level is left out;
+  // +inf when neither has enough).
   std::vector<std::vector<double>> Thresholds(Uncertainty scheme, double a) const;
   // The calibration windows of the rarest label (over all controllers), and the number of
   // (controller, label) cells with fewer than `needed` windows.

@@ -188,9 +188,9 @@ std::vector<LoopCalibrationSummary> RunLoopCalibration(const sim::Scenario& scen
     const auto after = with.Thresholds(sum.scheme, a);
     for (int c = 0; c < num_controllers; ++c) {
       for (int l = 0; l < num_labels; ++l) {
-        if (static_cast<long>(sum.scores.scores[c][l].size()) < needed) continue;
-        ++sum.cells_calibrated;
         sum.cells_raised += after[c][l] > before[c][l];
+        sum.cells_lowered += after[c][l] < before[c][l];
+        sum.cells_calibrated += static_cast<long>(sum.scores.scores[c][l].size()) >= needed;
       }
     }
     out.push_back(std::move(sum));

@@ -11,9 +11,9 @@
 // audit, failure labels in turn, a seed stream disjoint from training's, calibration's and the
 // audit's) and scores, per episode and cell, one clean window drawn uniformly (reservoir
 // sampling in time order, as training's calibration does): the true label's score under the
-// scheme: one round. PlausibleSetCalibration keeps each round as a source of its own and takes,
-// per cell, the largest quantile of the schedule and the rounds (recovery/calibration.hpp states
-// the guarantee, and why rounds).
+// scheme: one round. PlausibleSetCalibration pools the rounds and takes, per cell, the larger of
+// the schedule's and the pooled rounds' quantile (recovery/calibration.hpp states the guarantee,
+// and why rounds).
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -46,10 +46,10 @@ struct LoopCalibrationSummary {
   Uncertainty scheme = Uncertainty::kKnn;
   PlausibleSetCalibration::LoopScores scores;  // the round
   long windows = 0;  // clean labelled windows seen (all episodes, before the draw)
-  // Cells with enough scores in this round for the scenario's level, and of those, the cells
-  // whose threshold the round raises above the model's (0: the round ran with the final
-  // thresholds of its scheme).
-  int cells_calibrated = 0, cells_raised = 0;
+  // Cells with enough scores in this round for the scenario's level; the cells whose threshold
+  // at that level the round raises, or lowers, against the model's (pooled with earlier rounds,
+  // a round can lower one back towards the schedule's).
+  int cells_calibrated = 0, cells_raised = 0, cells_lowered = 0;
 };
 
 // Runs one round (options.episodes per scheme) and returns its scores per scheme; the model is

@@ -205,17 +205,17 @@ TEST(PlausibleSetCalibration, ThresholdsNeedEnoughScoresAndJsonRoundTrips) {
   EXPECT_THROW(PlausibleSetCalibration::FromJson("{}", "c.json", controllers, labels), InputError);
 }
 
-// Loop rounds (dtmr calibrate): a cell's threshold is the largest quantile of its sources, the
-// schedule and each round; a source with too few scores for the level is left out; +inf only when
-// none has enough.
-TEST(PlausibleSetCalibration, LoopRoundsTakeTheLargestQuantileOfAllSources) {
+// Loop rounds (dtmr calibrate): a cell's threshold is the larger of the schedule's quantile and
+// that of all rounds' scores pooled; a source with too few scores for the level is left out; +inf
+// only when neither has enough.
+TEST(PlausibleSetCalibration, LoopRoundsArePooledAndTheLargerQuantileIsTaken) {
   auto cal = TwoCellCalibration();
   const double a = 0.25;  // 3 scores suffice
   const auto before = cal.Thresholds(Uncertainty::kKnn, a);
   const auto boundary_before = cal.Thresholds(Uncertainty::kBoundary, a);
   ASSERT_TRUE(std::isfinite(before[0][0]));
   ASSERT_TRUE(std::isinf(before[0][1]));  // no schedule scores
-  // Two rounds: a threshold is the largest quantile of all sources with enough scores.
+  // Two rounds, pooled.
   PlausibleSetCalibration::LoopScores loop;
   loop.episodes = 7;
   loop.seed = 42;
@@ -226,12 +226,13 @@ TEST(PlausibleSetCalibration, LoopRoundsTakeTheLargestQuantileOfAllSources) {
   cal.AddLoopRound(Uncertainty::kKnn, loop);
   PlausibleSetCalibration::LoopScores second = loop;
   second.seed = 43;
-  second.scores[0][0] = {0, 0, 0};  // a lower quantile never lowers a threshold
-  second.scores[0][1] = {0.75, 0.75, 0.75};
+  second.scores[0][0] = {0, 0, 0};  // pooled {0, 0, 0, 1, 2, 3, 100}: the 6th of 7 at a = 0.25
+  second.scores[0][1] = {0.75, 0.75, 0.75};  // pooled: the 6th of 6
+  second.scores[1][1] = {1e9};               // pooled: 2, still too few
   cal.AddLoopRound(Uncertainty::kKnn, second);
   const auto after = cal.Thresholds(Uncertainty::kKnn, a);
-  EXPECT_EQ(after[0][0], std::max(before[0][0], 100.0));
-  EXPECT_EQ(after[0][1], 0.75);  // the rounds' alone: the larger
+  EXPECT_EQ(after[0][0], std::max(before[0][0], 3.0));
+  EXPECT_EQ(after[0][1], 0.75);  // the rounds' alone
   EXPECT_EQ(after[1][1], before[1][1]);
   EXPECT_TRUE(std::isinf(after[1][0]));  // neither source
   // The other scheme is untouched.
