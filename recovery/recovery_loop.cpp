@@ -97,7 +97,9 @@ RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
                   {scenario.recovery.p_meet_given_good, scenario.recovery.p_meet_given_bad}),
       evidence_(model.deviation_steps()),
       detection_filter_(scenario.recovery.detection_confirm, model.LabelCode("nominal")),
-      recent_sets_(scenario.recovery.held_sets),
+      recent_sets_(options_.uncertainty == Uncertainty::kBoundary
+                       ? scenario.recovery.held_sets.boundary
+                       : scenario.recovery.held_sets.knn),
       progress_(scenario.reference) {
   std::string why;
   DTMR_THROW_UNLESS(options_.IsValid(&why), "invalid recovery options: " << why);

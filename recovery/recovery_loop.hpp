@@ -175,7 +175,7 @@ class RecoveryLoop final : public sim::Policy {
   std::vector<std::optional<double>> latest_eta_;
   EvidenceBuffer evidence_;
   ConfirmedDetection detection_filter_;  // the scenario's recovery.detection_confirm
-  RecentPlausibleSets recent_sets_;      // the last recovery.held_sets clean windows' (full policy)
+  RecentPlausibleSets recent_sets_;  // the last recovery.held_sets.<scheme> clean windows' (full)
   sim::ProgressTracker progress_;
   int last_detection_ = -1;   // the monitor's (confirmed) label code; -1 before the first window
   int last_tree_label_ = -1;  // the tree's label at the last clean window (dt-only acts on it)

@@ -60,7 +60,12 @@ noise: {process_xy: 0.005, process_theta: 0.005, measurement_xy: 0.005, measurem
 # and the full policy kept c3 on the nominal robot with 8x the path error; with auto it converges
 # to the nominal controller (1.01x after two laps) and still corrects the losses
 # (benchmarks/RESULTS.md, "jackal_ellipse").
-recovery: {gamma: 0.75, eta_star: auto, p_meet_given_good: 0.8, p_meet_given_bad: 0.3, neighbors: 10, safety_horizon: 2.0}
+# held_sets 2: while the evidence spans a switch the set is the union of the last two clean
+# windows' sets; with one, the held sets missed the true failure 2.0x as often as the clean ones
+# (boundary), with two 0.3x, the decisions otherwise unchanged (benchmarks/RESULTS.md, "The loop's
+# own windows"). The models of the RESULTS are `dtmr train` followed by
+# `dtmr calibrate --episodes 400 --rounds 3`.
+recovery: {gamma: 0.75, eta_star: auto, p_meet_given_good: 0.8, p_meet_given_bad: 0.3, neighbors: 10, safety_horizon: 2.0, held_sets: 2}
 # Training: segments outlast the 3 s horizon and each episode favours one controller (focus), so
 # that every controller-failure pair has plans realised over the whole horizon for its joint tube.
 # boundary_support_share 0.05: the boundary scheme measures to the leaves where a loss is >= 5% of

@@ -60,7 +60,11 @@ noise: {process_xy: 0.005, process_theta: 0.005, measurement_xy: 0.005, measurem
 # detection_confirm 2: the monitor's alarm rises or ends only after two clean windows in a row
 # agree; the plausible sets are not delayed (docs/recovery.md; benchmarks/RESULTS.md, "The
 # monitor's detection").
-recovery: {gamma: 0.75, eta_star: 0.1, p_meet_given_good: 0.8, p_meet_given_bad: 0.3, neighbors: 10, safety_horizon: 2.0, safety_check: backup, detection_confirm: 2}
+# held_sets 2: while the evidence spans a switch the set is the union of the last two clean
+# windows' sets; with one, the held sets missed the true failure 2.3x as often as the clean ones
+# (kNN), with two 0.1x, outcomes unchanged (benchmarks/RESULTS.md, "The loop's own windows").
+# The models of the RESULTS are `dtmr train` followed by `dtmr calibrate --episodes 400 --rounds 3`.
+recovery: {gamma: 0.75, eta_star: 0.1, p_meet_given_good: 0.8, p_meet_given_bad: 0.3, neighbors: 10, safety_horizon: 2.0, safety_check: backup, detection_confirm: 2, held_sets: 2}
 # Training: segments outlast the 3 s horizon and each episode favours one controller (focus), so
 # that every controller-failure pair has plans realised over the whole horizon for its joint tube.
 training: {episodes: 20, calibration_episodes: 200, start_jitter_xy: 0.05, start_jitter_theta: 0.05, dwell: [3.5, 7.0], stop_dwell: [3.5, 5.0], stop_probability: 0.1, focus: 0.5}

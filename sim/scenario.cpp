@@ -636,8 +636,20 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& file) {
       s.recovery.detection_confirm =
           r.Integer(n["detection_confirm"], "recovery.detection_confirm", 1, 1000);
     }
-    if (n["held_sets"]) {
-      s.recovery.held_sets = r.Integer(n["held_sets"], "recovery.held_sets", 1, 1000);
+    if (const YAML::Node h = n["held_sets"]) {
+      if (h.IsMap()) {
+        r.ExpectMap(h, "recovery.held_sets", {"knn", "boundary"});
+        if (h["knn"]) {
+          s.recovery.held_sets.knn = r.Integer(h["knn"], "recovery.held_sets.knn", 1, 1000);
+        }
+        if (h["boundary"]) {
+          s.recovery.held_sets.boundary =
+              r.Integer(h["boundary"], "recovery.held_sets.boundary", 1, 1000);
+        }
+      } else {
+        const int both = r.Integer(h, "recovery.held_sets", 1, 1000);
+        s.recovery.held_sets = {both, both};
+      }
     }
     if (n["gamma"]) s.recovery.gamma = r.InRange(n["gamma"], "recovery.gamma", 0.0, 1.0);
     if (n["eta_star"]) {

@@ -82,10 +82,16 @@ struct RecoverySpec {
   // span the switch it caused, keeps it raised for a whole window (docs/recovery.md).
   int detection_confirm = 1;
   // While the evidence is held (windows that span a switch), the plausible set is the union of
-  // the sets of the last `held_sets` clean windows (1: the last one's, as before). A set that
-  // misses the true failure tends to be the one that makes the loop switch, and is then held for
-  // a whole window; the union keeps such an isolated miss from being held (docs/recovery.md).
-  int held_sets = 1;
+  // the sets of the last h clean windows (1: the last one's, as before), h per uncertainty
+  // scheme (`held_sets: h` for both, or `{knn: h, boundary: h}`). A set that misses the true
+  // failure tends to be the one that makes the loop switch, and is then held for a whole window;
+  // the union keeps such an isolated miss from being held, at the cost of larger sets while
+  // switching, which differs by scheme (docs/recovery.md).
+  struct HeldSets {
+    int knn = 1;
+    int boundary = 1;
+  };
+  HeldSets held_sets;
   // MPC controllers whose hold manoeuvre (HoldControllerName: the controller tracking a waiting
   // reference point, mpc::MpcOptions::hold) joins the library as a fail-safe where the stop is
   // none: a wind controller holds against the wind while a stopped robot drifts.

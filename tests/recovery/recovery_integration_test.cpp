@@ -424,16 +424,26 @@ TEST_F(RecoveryLoopTest, DetectionConfirmationDelaysTheMonitorNotThePlausibleSet
 
 // recovery.held_sets in the loop: a period of held evidence takes the union of the plausible sets
 // of the last h clean windows (replayed from the log: a fresh row's set is its window's), and a
-// clean window its own set alone; h = 1 holds the last set, as the paper's loop does. (The
-// corridor's sets rarely change just before a switch; the union itself is tested below.)
+// clean window its own set alone; h = 1 holds the last set, as the paper's loop does. h is the
+// loop's scheme's: the other scheme's count differs in each case, so that taking it would show.
+// (The corridor's sets rarely change just before a switch; the union itself is tested below.)
 TEST_F(RecoveryLoopTest, HeldEvidenceTakesTheUnionOfTheLastCleanSets) {
-  for (const int h : {1, 3}) {
+  struct Case {
+    Uncertainty scheme;
+    int h, other;
+  };
+  for (const Case c : {Case{Uncertainty::kKnn, 1, 3}, Case{Uncertainty::kKnn, 3, 1},
+                       Case{Uncertainty::kBoundary, 3, 1}}) {
     sim::Scenario held = *scenario_;
-    held.recovery.held_sets = h;
+    const bool knn = c.scheme == Uncertainty::kKnn;
+    held.recovery.held_sets = {knn ? c.h : c.other, knn ? c.other : c.h};
+    RecoveryOptions options;
+    options.uncertainty = c.scheme;
+    const int h = c.h;
     long held_rows = 0, grown = 0;
     for (std::uint64_t seed = 1; seed <= 16; ++seed) {
       std::vector<DecisionRecord> d;
-      Run(seed, seed % 2 ? "wind" : "s30", RecoveryOptions{}, &d, nullptr, &held);
+      Run(seed, seed % 2 ? "wind" : "s30", options, &d, nullptr, &held);
       std::vector<std::set<std::string>> recent;  // the last h clean windows' sets
       for (const DecisionRecord& r : d) {
         const std::set<std::string> set(r.plausible.begin(), r.plausible.end());
@@ -444,13 +454,13 @@ TEST_F(RecoveryLoopTest, HeldEvidenceTakesTheUnionOfTheLastCleanSets) {
           ASSERT_FALSE(recent.empty());
           std::set<std::string> want;
           for (const auto& s : recent) want.insert(s.begin(), s.end());
-          ASSERT_EQ(set, want) << "h " << h << " t " << r.t;
+          ASSERT_EQ(set, want) << ToString(c.scheme) << " h " << h << " t " << r.t;
           ++held_rows;
           grown += set.size() > recent.back().size();
         }
       }
     }
-    EXPECT_GT(held_rows, 20) << h;
+    EXPECT_GT(held_rows, 20) << ToString(c.scheme) << " " << h;
     if (h == 1) {
       EXPECT_EQ(grown, 0);
     }

@@ -204,13 +204,25 @@ TEST(ScenarioTest, TheDetectionConfirmationIsAWindowCount) {
       std::string::npos);
 }
 
-TEST(ScenarioTest, HeldSetsIsAWindowCount) {
-  EXPECT_EQ(ParseScenario(kBase, "ok.yaml").recovery.held_sets, 1);
+TEST(ScenarioTest, HeldSetsIsAWindowCountForBothSchemesOrEach) {
+  const sim::Scenario plain = ParseScenario(kBase, "ok.yaml");
+  EXPECT_EQ(plain.recovery.held_sets.knn, 1);
+  EXPECT_EQ(plain.recovery.held_sets.boundary, 1);
   const std::string base = kBase + "recovery: {held_sets: 4}\n";
-  EXPECT_EQ(ParseScenario(base, "ok.yaml").recovery.held_sets, 4);
+  const sim::Scenario both = ParseScenario(base, "ok.yaml");
+  EXPECT_EQ(both.recovery.held_sets.knn, 4);
+  EXPECT_EQ(both.recovery.held_sets.boundary, 4);
+  const sim::Scenario each =
+      ParseScenario(Replace(base, "held_sets: 4", "held_sets: {boundary: 2}"), "ok.yaml");
+  EXPECT_EQ(each.recovery.held_sets.knn, 1);
+  EXPECT_EQ(each.recovery.held_sets.boundary, 2);
   EXPECT_NE(
       ErrorOf(Replace(base, "sets: 4", "sets: 0")).find("bad.yaml:16: key 'recovery.held_sets'"),
       std::string::npos);
+  EXPECT_NE(ErrorOf(Replace(base, "sets: 4", "sets: {boundary: 0}"))
+                .find("key 'recovery.held_sets.boundary'"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(Replace(base, "sets: 4", "sets: {svm: 2}")).find("svm"), std::string::npos);
 }
 
 TEST(ScenarioTest, EtaStarIsANumberOrAuto) {
