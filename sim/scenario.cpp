@@ -4,12 +4,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <set>
 
 #include "common/atomic_file.hpp"
 #include "common/exact_double.hpp"
 #include "common/input_error.hpp"
+#include "common/utf8.hpp"
 #include "geometry/clearance.hpp"
 #include "proofs/sha256.hpp"
 
@@ -352,6 +354,19 @@ std::vector<std::string> Scenario::FailureNames(bool training_only) const {
 
 Scenario ParseScenario(const std::string& yaml_text, const std::string& file) {
   Reader r(file);
+  // YAML is Unicode text; yaml-cpp passes other bytes through, and a name holding them would
+  // make every JSON file that names it (certificates, trusted inputs, reports) unwritable.
+  if (const std::size_t bad = FirstInvalidUtf8(yaml_text); bad != std::string::npos) {
+    const std::size_t newline = bad == 0 ? std::string::npos : yaml_text.rfind('\n', bad - 1);
+    const std::size_t column = newline == std::string::npos ? bad + 1 : bad - newline;
+    const int line =
+        1 + static_cast<int>(std::count(yaml_text.begin(), yaml_text.begin() + bad, '\n'));
+    char hex[8];
+    std::snprintf(hex, sizeof hex, "0x%02X", static_cast<unsigned char>(yaml_text[bad]));
+    throw InputError(
+        file, line, "",
+        "not UTF-8 text: byte " + std::string(hex) + " at column " + std::to_string(column));
+  }
   YAML::Node root;
   try {
     root = YAML::Load(yaml_text);

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "common/input_error.hpp"
 
 namespace dtmr::sim {
@@ -202,6 +204,18 @@ TEST(ScenarioTest, TheDetectionConfirmationIsAWindowCount) {
   EXPECT_NE(
       ErrorOf(Replace(base, "confirm: 3", "confirm: 1.5")).find("key 'recovery.detection_confirm'"),
       std::string::npos);
+}
+
+// A name with bytes that are not UTF-8 would make every JSON file naming it unwritable (the
+// JSON library throws when it writes): the scenario is rejected where it is read.
+TEST(ScenarioTest, TextThatIsNotUtf8IsRejectedWithItsLineAndColumn) {
+  const std::string bad = kBase + "name: \353ackal\n";  // 0xEB, a lead byte alone
+  const std::string error = ErrorOf(bad);
+  const int line = 1 + static_cast<int>(std::count(kBase.begin(), kBase.end(), '\n'));
+  EXPECT_NE(error.find("bad.yaml:" + std::to_string(line) + ":"), std::string::npos) << error;
+  EXPECT_NE(error.find("not UTF-8 text: byte 0xEB at column 7"), std::string::npos) << error;
+  EXPECT_EQ(ParseScenario(kBase + "name: \xC3\xA9t\xC3\xA9\n", "ok.yaml").name,
+            "\xC3\xA9t\xC3\xA9");
 }
 
 TEST(ScenarioTest, HeldSetsIsAWindowCountForBothSchemesOrEach) {
