@@ -88,13 +88,14 @@ noise: {process_xy: 0.01, process_theta: 0.005, measurement_xy: 0.01, measuremen
 # detection_confirm 2: the monitor's alarm rises or ends only after two clean windows in a row
 # agree; the plausible sets are not delayed (docs/recovery.md; benchmarks/RESULTS.md, "The
 # monitor's detection").
-# held_sets 2: while the evidence spans a switch the set is the union of the last two clean
-# windows' sets. With one, the held sets of a model calibrated on the loop's windows missed the
-# true failure 2.0x (kNN) and 2.8x (boundary) as often as the clean ones; with two 0.3x and 0.7x,
-# goals 129 and 134 of 200 audit episodes against 131 and 133 (benchmarks/RESULTS.md, "The
-# loop's own windows"; before that calibration two sets cost kNN four f1 goals of 34). The
-# models of the RESULTS are `dtmr train` followed by `dtmr calibrate --episodes 400 --rounds 3`.
-recovery: {gamma: 0.75, eta_star: 0.25, p_meet_given_good: 0.8, p_meet_given_bad: 0.3, neighbors: 10, safety_horizon: 2.5, safety_check: backup, detection_confirm: 2, held_sets: 2}
+# held_sets: the boundary scheme holds the union of the last two clean windows' sets while the
+# evidence spans a switch, kNN the last one. On a model calibrated on the loop's windows the
+# boundary's held sets missed the true failure 2.8x as often as the clean ones with one set and
+# 0.7x with two, goals unchanged (200-seed campaign: >= 0.98 under every failure but f3 and f4,
+# f3 stuck 0.52 -> 0.42); kNN's fell from 2.0x to 0.3x too, but its goals did not hold (f2 0.99
+# -> 0.94, f1 0.98 -> 0.96), so kNN keeps one (benchmarks/RESULTS.md, "The loop's own windows").
+# The models of the RESULTS are `dtmr train` followed by `dtmr calibrate --episodes 400 --rounds 3`.
+recovery: {gamma: 0.75, eta_star: 0.25, p_meet_given_good: 0.8, p_meet_given_bad: 0.3, neighbors: 10, safety_horizon: 2.5, safety_check: backup, detection_confirm: 2, held_sets: {knn: 1, boundary: 2}}
 # Training: segments outlast the 5 s horizon and each episode favours one controller (focus), so
 # that every controller-failure pair has plans realised over the whole horizon to calibrate its
 # joint tube on, also under f1, f2 and f4, where most controllers collide early; 300
