@@ -1,6 +1,7 @@
 #include "recovery/calibration.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -101,17 +102,12 @@ PlausibleSetCalibration::LoopScores LoopRoundFromJson(const nlohmann::json& l,
   s.episodes = episodes.get<int>();
   const json& seed = l.value("seed", json());
   const std::string digits = seed.is_string() ? seed.get<std::string>() : "";
-  bool ok =
-      !digits.empty() && digits.size() <= 20 &&
-      std::all_of(digits.begin(), digits.end(), [](char ch) { return ch >= '0' && ch <= '9'; });
-  if (ok) {
-    try {
-      s.seed = std::stoull(digits);
-    } catch (const std::out_of_range&) {
-      ok = false;
-    }
+  // Digits only: from_chars of an unsigned type takes no sign, no space and nothing out of range.
+  const char* end = digits.data() + digits.size();
+  const auto [stop, ec] = std::from_chars(digits.data(), end, s.seed);
+  if (digits.empty() || ec != std::errc() || stop != end) {
+    throw fail(key + ".seed", "must be a decimal string (an unsigned 64-bit seed)");
   }
-  if (!ok) throw fail(key + ".seed", "must be a decimal string (an unsigned 64-bit seed)");
   s.scores = ScoresFromJson(l.value("scores", json()), key + ".scores", controllers, labels, fail);
   return s;
 }

@@ -255,6 +255,9 @@ TEST(PlausibleSetCalibration, LoopRoundsArePooledAndTheLargerQuantileIsTaken) {
       {[](nlohmann::json& j) { j["loop"]["knn"][1]["episodes"] = 0; }, "loop.knn.1.episodes"},
       {[](nlohmann::json& j) { j["loop"]["knn"][0]["seed"] = "4x"; }, "loop.knn.0.seed"},
       {[](nlohmann::json& j) { j["loop"]["knn"][0]["seed"] = "-4"; }, "loop.knn.0.seed"},
+      {[](nlohmann::json& j) { j["loop"]["knn"][0]["seed"] = "18446744073709551616"; },
+       "loop.knn.0.seed"},  // 2^64
+      {[](nlohmann::json& j) { j["loop"]["knn"][0]["seed"] = " 4"; }, "loop.knn.0.seed"},
       {[](nlohmann::json& j) { j["loop"]["knn"][0]["seed"] = 4; }, "loop.knn.0.seed"},
       {[](nlohmann::json& j) { j["loop"]["knn"][0]["extra"] = 1; }, "loop.knn.0.extra"},
       {[](nlohmann::json& j) {
