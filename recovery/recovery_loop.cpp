@@ -124,6 +124,9 @@ RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
   exact_.reset(new ExactState{reach::FreeSpace(scenario.map), {}, {}});
   for (const auto& label : model.tree().label_names()) {
     const mpc::FailureModel m = scenario.ModelOf(label);
+    // Does the model move a robot at rest (zero input)? Then rest is no fixed point under it.
+    const mpc::State at_rest = m.Derivative(mpc::State::Zero(), mpc::Input::Zero());
+    if (at_rest[0] != 0 || at_rest[1] != 0) drifting_.push_back(label);
     exact_->footprints.emplace(
         label, reach::Footprint(scenario.robot.radius,
                                 reach::ComputeMotionBounds(
@@ -274,6 +277,10 @@ int StopCheckSteps(const mpc::Plan& plan, int safety_steps) {
   return -1;
 }
 
+std::string StopDriftsWhy(const std::string& failure) {
+  return "no fail-safe under " + failure + ": its drift moves a robot at rest";
+}
+
 }  // namespace
 
 std::pair<reach::Verdict, std::string> RecoveryLoop::CheckPlan(
@@ -324,9 +331,14 @@ void RecoveryLoop::CheckBackup(int c, const std::vector<geometry::Point2>& predi
   }
   const std::map<std::string, reach::Footprint>& grown = GrownFootprints(margin);
   const mpc::Plan backup = bank_.StopPlanFrom(out->plan.states[1], out->plan.inputs[0]);
-  const int steps = StopCheckSteps(backup, safety_steps_);
+  int steps = StopCheckSteps(backup, safety_steps_);
   reach::Verdict verdict = reach::Verdict::kUnknown;
   std::string why = "braking after one period outlasts the horizon";
+  if (const std::string* d = DriftingFailure(plausible)) {
+    steps = -1;
+    verdict = reach::Verdict::kUnsafe;
+    why = StopDriftsWhy(*d);
+  }
   if (steps >= 0) {
     std::tie(verdict, why) =
         CheckPlan(bank_.stop_name(), Positions(backup), plausible, grown, steps);
@@ -371,6 +383,11 @@ RecoveryLoop::Candidate RecoveryLoop::Evaluate(int c, mpc::Plan plan,
     return out;
   }
   const std::vector<geometry::Point2> prediction = Positions(out.plan);
+  if (const std::string* d = stop ? DriftingFailure(plausible) : nullptr) {
+    out.verdict = reach::Verdict::kUnsafe;
+    out.why = StopDriftsWhy(*d);
+    return out;
+  }
   // A fail-safe answers for itself: the stop until it is at rest, a hold over the safety horizon.
   if (bank_.IsFailSafe(c)) {
     std::tie(out.verdict, out.why) =
@@ -494,6 +511,67 @@ int RecoveryLoop::SelectFailSafe(PeriodCandidates& evaluate,
   return best;
 }
 
+const std::string* RecoveryLoop::DriftingFailure(const std::vector<std::string>& plausible) const {
+  for (const auto& f : plausible) {
+    if (std::find(drifting_.begin(), drifting_.end(), f) != drifting_.end()) return &f;
+  }
+  return nullptr;
+}
+
+int RecoveryLoop::ClearSteps(const Candidate& e, const std::vector<std::string>& plausible) const {
+  if (!e.deployable) return 0;
+  const bool stop = e.controller == bank_.stop();
+  int hi = stop ? StopCheckSteps(e.plan, safety_steps_) : safety_steps_;
+  if (hi < 0) hi = static_cast<int>(e.plan.inputs.size());
+  const std::vector<geometry::Point2> prediction = Positions(e.plan);
+  int lo = 0;  // pieces 0..lo-1 proven clear
+  while (lo < hi) {
+    const int mid = (lo + hi + 1) / 2;
+    if (CheckPlan(bank_.name(e.controller), prediction, plausible, exact_->footprints, mid).first ==
+        reach::Verdict::kSafe) {
+      lo = mid;
+    } else {
+      hi = mid - 1;
+    }
+  }
+  return lo;
+}
+
+int RecoveryLoop::SelectLongestClear(PeriodCandidates& evaluate, DecisionRecord* rec,
+                                     mpc::Plan* plan) {
+  const std::vector<std::string>& plausible = rec->plausible;
+  std::vector<int> clear(bank_.size(), 0);
+  int longest = 0;
+  for (int c = 0; c < bank_.size(); ++c) {
+    clear[c] = ClearSteps(evaluate(c), plausible);
+    longest = std::max(longest, clear[c]);
+  }
+  int chosen = bank_.stop();
+  if (longest > 0) {
+    std::vector<CandidateState> states;
+    for (int c = 0; c < bank_.num_controllers(); ++c) {
+      CandidateState s;
+      s.controller = c;
+      s.safe = clear[c] == longest;
+      s.worst_case_deviation = WorstCase(c, plausible);
+      s.confidence = confidence_[c];
+      s.latest_eta = latest_eta_[c];
+      states.push_back(s);
+    }
+    const Selection sel = SelectController(states, scenario_.recovery.gamma, eta_star_);
+    if (sel.controller >= 0) {
+      chosen = sel.controller;
+    } else {
+      for (int f = bank_.stop(); f >= bank_.num_controllers(); --f) {
+        if (clear[f] == longest) chosen = f;
+      }
+    }
+  }
+  rec->clear_steps = clear[chosen];
+  *plan = evaluate(chosen).plan;
+  return chosen;
+}
+
 int RecoveryLoop::SelectFull(const mpc::State& observed, DecisionRecord* rec, mpc::Plan* plan) {
   const std::vector<std::string>& plausible = rec->plausible;
   PeriodCandidates evaluate(*this, observed, rec);
@@ -549,8 +627,7 @@ int RecoveryLoop::SelectFull(const mpc::State& observed, DecisionRecord* rec, mp
     return best;
   }
   rec->rule = SelectionRule::kNoSafeAction;
-  *plan = stop.plan;
-  return bank_.stop();
+  return SelectLongestClear(evaluate, rec, plan);
 }
 
 int RecoveryLoop::SelectDtOnly(const mpc::State& observed, DecisionRecord* rec, mpc::Plan* plan) {
@@ -611,7 +688,7 @@ std::string DecisionsCsvHeader(const std::vector<std::string>& controller_names)
       "t,evidence,evidence_note,alpha_dx,alpha_dy,alpha_dtheta,alpha_controller,eta,detection,"
       "tree_detection,explanation,plausible,candidates,safe,unsafe_why,worst_case,latest_eta,rule,"
       "reset,chosen,"
-      "stopped,stop_verdict,status,seconds";
+      "stopped,stop_verdict,clear_steps,status,seconds";
   for (const auto& c : controller_names) h += ",conf_" + c;
   return h + "\n";
 }
@@ -635,8 +712,9 @@ std::string DecisionsCsvRow(const DecisionRecord& d) {
      << ',' << Cell(d.explanation) << ',' << JoinNames(d.plausible) << ','
      << JoinNames(d.candidates) << ',' << JoinNames(d.safe) << ',' << JoinNames(d.unsafe) << ','
      << wc << ',' << le << ',' << ToString(d.rule) << ',' << (d.reset ? 1 : 0) << ',' << d.chosen
-     << ',' << (d.stopped ? 1 : 0) << ',' << Cell(d.stop_verdict) << ',' << mpc::ToString(d.status)
-     << ',' << FormatDouble(d.seconds);
+     << ',' << (d.stopped ? 1 : 0) << ',' << Cell(d.stop_verdict) << ','
+     << (d.clear_steps >= 0 ? std::to_string(d.clear_steps) : std::string()) << ','
+     << mpc::ToString(d.status) << ',' << FormatDouble(d.seconds);
   for (double c : d.confidences) os << ',' << FormatDouble(c);
   os << "\n";
   return os.str();

@@ -16,10 +16,12 @@
 //     the safety horizon or, by RecoveryOptions::safety_check, up to its backup stop.
 //  4. Selection by the paper's rule (recovery/selection.hpp). With no safe candidate, the stop
 //     (mpc::BrakeController), if its own reachable set under every plausible failure is safe
-//     until it is at rest; else the safe hold (scenario `recovery.holds`: a controller holding a
-//     waiting reference point against a drift) with the smallest worst case; else any other
-//     library controller that is safe (the fallback); else nothing is safe: the stop is applied
-//     and the period is logged as kNoSafeAction.
+//     until it is at rest and no plausible failure drifts (under wind rest is no fixed point:
+//     the stop is then no fail-safe, nor a backup); else the safe hold (scenario
+//     `recovery.holds`: a controller holding a waiting reference point against a drift) with the
+//     smallest worst case; else any other library controller that is safe (the fallback); else
+//     nothing is safe: the period is logged as kNoSafeAction, and the plan applied is the one
+//     whose reachable set is proven clear for the most steps (SelectLongestClear).
 //  5. The chosen plan's first input is applied; the period is pushed to the evidence buffer.
 // Policy kDtOnly deploys the controller of the tree's label at the last clean window (the
 // paper's monitor, whatever recovery.detection_confirm): no uncertainty, no reachability, no
@@ -93,6 +95,9 @@ struct DecisionRecord {
   bool reset = false;
   bool stopped = false;      // the stop was applied
   std::string stop_verdict;  // the stop's own verdict, when it was examined
+  // kNoSafeAction: the steps the applied plan's own reachable set is proven clear (no certificate:
+  // what the loop applies when nothing is safe, SelectLongestClear); -1 otherwise.
+  int clear_steps = -1;
   mpc::SolveStatus status = mpc::SolveStatus::kConverged;  // of the applied plan
   std::vector<double> confidences;                         // after this period, per controller
   std::vector<double> worst_case;                          // per candidate (candidates' order)
@@ -155,6 +160,17 @@ class RecoveryLoop final : public sim::Policy {
   int SelectFailSafe(PeriodCandidates& candidates, const std::vector<std::string>& plausible) const;
   int SelectDtOnly(const mpc::State& observed, DecisionRecord* rec, mpc::Plan* plan);
   double WorstCase(int c, const std::vector<std::string>& plausible) const;
+  // The first plausible failure under which rest is no fixed point (a drift: wind), or nullptr.
+  const std::string* DriftingFailure(const std::vector<std::string>& plausible) const;
+  // Nothing is safe (kNoSafeAction): of the library (every controller, hold and the stop, all
+  // examined by then), the members whose own reachable sets are proven clear for the most steps
+  // (ClearSteps); among the controllers of those the paper's rule chooses, else a hold or the
+  // stop of those; the stop if no plan is proven clear even for one step. Logged with the steps.
+  int SelectLongestClear(PeriodCandidates& evaluate, DecisionRecord* rec, mpc::Plan* plan);
+  // The largest k such that pieces 0..k-1 of the candidate's reachable set (its plan with its own
+  // tube, every plausible failure, up to its check horizon) are decided safe, exactly; 0 if none
+  // or the plan is not deployable. Monotone in k, so found by bisection.
+  int ClearSteps(const Candidate& e, const std::vector<std::string>& plausible) const;
 
   const sim::Scenario& scenario_;
   const Model& model_;
@@ -163,6 +179,7 @@ class RecoveryLoop final : public sim::Policy {
   std::vector<int> controller_code_;      // library index -> tree controller code
   std::vector<int> controller_of_label_;  // tree label code -> library index (-1: none)
   std::unique_ptr<ExactState> exact_;
+  std::vector<std::string> drifting_;  // the labels whose model drifts (rest is no fixed point)
   std::vector<std::vector<double>> set_threshold_;  // [tree controller code][label]: q_cy
   // Uncertainty::kBoundary: per tree controller code the radii q_cy (1 + 16 eps), prepared once.
   std::vector<trees::BoundaryDistanceQuery::Radii> set_radii_;

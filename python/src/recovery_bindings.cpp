@@ -96,6 +96,8 @@ py::dict DecisionDict(const recovery::DecisionRecord& d,
   r["chosen"] = d.chosen;
   r["stopped"] = d.stopped;
   r["stop_verdict"] = d.stop_verdict;
+  r["clear_steps"] =
+      d.clear_steps >= 0 ? py::object(py::int_(d.clear_steps)) : py::object(py::none());
   r["status"] = std::string(mpc::ToString(d.status));
   py::dict confidences, worst_case, latest_eta;
   for (std::size_t i = 0; i < d.confidences.size() && i < confidence_names.size(); ++i) {
@@ -523,7 +525,8 @@ unless fresh; alpha_controller; detection (the monitor's), tree_detection and ex
 tree's at a clean window); plausible, candidates, safe, unsafe (lists of names; unsafe as 'controller why'); rule ('confident', 'reset_lowest_eta',
 'lowest_worst_case', 'dwell', 'fail_safe', 'fallback', 'no_safe_action', 'detection',
 'warmup'); reset; chosen; stopped (the stop was applied); stop_verdict (the stop's own verdict
-when it was examined); status; confidences ({controller: value} after this period, the library
+when it was examined); clear_steps (no_safe_action: the steps the applied plan's own reachable
+set is proven clear; else None); status; confidences ({controller: value} after this period, the library
 without the stop); worst_case and latest_eta ({candidate: value}); seconds. Releases the GIL
 while it decides.)doc");
   c.def(

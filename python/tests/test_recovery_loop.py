@@ -87,6 +87,9 @@ def check_record_against_cell(rec, cell, loop):
     assert rec["rule"] == col("rule") and rec["rule"] in RULES
     assert rec["stopped"] == (col("stopped") == "1") and rec["reset"] == (col("reset") == "1")
     assert cells(rec["stop_verdict"]) == col("stop_verdict") and rec["status"] == col("status")
+    clear = col("clear_steps")
+    assert rec["clear_steps"] == (int(clear) if clear else None)
+    assert (rec["clear_steps"] is not None) == (rec["rule"] == "no_safe_action")
     assert list(rec["confidences"]) == loop.confidence_names
     for name, value in rec["confidences"].items():
         assert float(col(f"conf_{name}")) == value

@@ -170,9 +170,12 @@ TEST_F(RecoveryLoopTest, EveryAppliedPlanKeepsAStopThatComesToRestWithinTheHoriz
 }
 
 // The corridor with the wind controller's hold in its library (recovery.holds): the hold waits
-// at its anchor against the wind while the stop drifts; under the backup check, where the stop
-// is the only backup, the wind pushes the stopped robot into the post or the wall, and with the
-// hold as a fail-safe and a backup most of those episodes end well. A model of its own (2 s).
+// at its anchor against the wind while the stop drifts. Under the backup check, with the stop
+// no fail-safe while the wind is plausible, the hold is the fail-safe and the backup; without
+// the hold nothing is safe near the post and the loop applies what is proven clear the longest.
+// Either way the wind does not push the robot into the post or the wall, as it did when the
+// stop was the fail-safe under the wind (4-8 of these 8 episodes collided then,
+// benchmarks/RESULTS.md). A model of its own (2 s).
 TEST_F(RecoveryLoopTest, UnderWindAHoldIsTheFailSafeWhereTheStopDrifts) {
   std::string text = ReadFileToString(kScenario);
   const std::string key = "recovery: {eta_star: 0.2, neighbors: 5, safety_horizon: 1.5";
@@ -209,7 +212,7 @@ TEST_F(RecoveryLoopTest, UnderWindAHoldIsTheFailSafeWhereTheStopDrifts) {
   WriteModel(dir, held, to, Train(held, to));
   const auto model = Model::Load(dir, &held);
   fs::remove_all(dir);
-  int collided_without = 0, collided_with = 0, held_periods = 0;
+  int collided_without = 0, collided_with = 0, held_periods = 0, none_safe_without = 0;
   for (std::uint64_t seed = 1; seed <= 8; ++seed) {
     RecoveryOptions o;
     o.safety_check = SafetyCheck::kBackup;
@@ -219,12 +222,16 @@ TEST_F(RecoveryLoopTest, UnderWindAHoldIsTheFailSafeWhereTheStopDrifts) {
     eo.onset = held.failure_onset;
     RecoveryLoop without(*scenario_, *model_, o);
     collided_without += sim::RunEpisode(*scenario_, without, eo).collided;
+    for (const auto& d : without.decisions()) {
+      none_safe_without += d.rule == SelectionRule::kNoSafeAction;
+    }
     RecoveryLoop with(held, *model, o);
     collided_with += sim::RunEpisode(held, with, eo).collided;
     for (const auto& d : with.decisions()) held_periods += d.chosen == "hold-cw";
   }
-  EXPECT_GE(collided_without, 4);
-  EXPECT_LT(collided_with, collided_without);
+  EXPECT_LE(collided_without, 1);
+  EXPECT_GT(none_safe_without, 0);  // without a hold nothing is a fail-safe under the wind
+  EXPECT_LE(collided_with, 1);
   EXPECT_GT(held_periods, 0);
 }
 
@@ -289,6 +296,48 @@ TEST_F(RecoveryLoopTest, OperatorOverridesShapeThePlausibleSet) {
   for (const auto& r : d) {
     EXPECT_NE(std::find(r.plausible.begin(), r.plausible.end(), "s30"), r.plausible.end()) << r.t;
   }
+}
+
+// Rest is no fixed point under a drift: while the wind is plausible the stop is neither applied
+// as the fail-safe nor taken as a backup (its verdict says why), under every safety check and
+// both schemes. When nothing is safe the period says so and how long the applied plan is proven
+// clear, and only then.
+TEST_F(RecoveryLoopTest, UnderAPlausibleDriftTheStopIsNoFailSafe) {
+  const int horizon = scenario_->HorizonSteps();
+  int windy_stop_checks = 0, no_safe_action = 0;
+  for (const SafetyCheck check : {SafetyCheck::kHorizon, SafetyCheck::kBackup}) {
+    for (const Uncertainty u : {Uncertainty::kKnn, Uncertainty::kBoundary}) {
+      for (std::uint64_t seed : {1u, 2u}) {
+        RecoveryOptions o;
+        o.uncertainty = u;
+        o.safety_check = check;
+        std::vector<DecisionRecord> d;
+        Run(seed, "wind", o, &d);
+        for (const auto& r : d) {
+          SCOPED_TRACE(std::string(ToString(check)) + " seed " + std::to_string(seed) + " t " +
+                       std::to_string(r.t));
+          const bool windy =
+              std::find(r.plausible.begin(), r.plausible.end(), "wind") != r.plausible.end();
+          if (windy && !r.stop_verdict.empty()) {
+            ++windy_stop_checks;
+            EXPECT_EQ(r.stop_verdict, "no fail-safe under wind: its drift moves a robot at rest");
+          }
+          if (windy) {
+            EXPECT_FALSE(r.chosen == "stop" && r.rule == SelectionRule::kFailSafe);
+            for (const auto& why : r.unsafe) {
+              EXPECT_EQ(why.find("backup stop after one period: under"), std::string::npos) << why;
+            }
+          }
+          const bool none_safe = r.rule == SelectionRule::kNoSafeAction;
+          no_safe_action += none_safe;
+          EXPECT_EQ(r.clear_steps >= 0, none_safe);
+          EXPECT_LE(r.clear_steps, horizon);
+        }
+      }
+    }
+  }
+  EXPECT_GT(windy_stop_checks, 0);
+  EXPECT_GT(no_safe_action, 0);
 }
 
 // Stopping is evidence: a robot held by the stop for one window under the wind drifts south, and
