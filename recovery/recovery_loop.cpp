@@ -518,33 +518,47 @@ const std::string* RecoveryLoop::DriftingFailure(const std::vector<std::string>&
   return nullptr;
 }
 
-int RecoveryLoop::ClearSteps(const Candidate& e, const std::vector<std::string>& plausible) const {
-  if (!e.deployable) return 0;
-  const bool stop = e.controller == bank_.stop();
-  int hi = stop ? StopCheckSteps(e.plan, safety_steps_) : safety_steps_;
-  if (hi < 0) hi = static_cast<int>(e.plan.inputs.size());
-  const std::vector<geometry::Point2> prediction = Positions(e.plan);
-  int lo = 0;  // pieces 0..lo-1 proven clear
-  while (lo < hi) {
-    const int mid = (lo + hi + 1) / 2;
-    if (CheckPlan(bank_.name(e.controller), prediction, plausible, exact_->footprints, mid).first ==
-        reach::Verdict::kSafe) {
-      lo = mid;
-    } else {
-      hi = mid - 1;
-    }
-  }
-  return lo;
+bool RecoveryLoop::ClearFor(const Candidate& e, const std::vector<std::string>& plausible,
+                            int steps) const {
+  return e.deployable && steps <= ClearHorizon(e) &&
+         CheckPlan(bank_.name(e.controller), Positions(e.plan), plausible, exact_->footprints,
+                   steps)
+                 .first == reach::Verdict::kSafe;
+}
+
+int RecoveryLoop::ClearHorizon(const Candidate& e) const {
+  if (e.controller != bank_.stop()) return safety_steps_;
+  const int steps = StopCheckSteps(e.plan, safety_steps_);
+  return steps >= 0 ? steps : static_cast<int>(e.plan.inputs.size());
 }
 
 int RecoveryLoop::SelectLongestClear(PeriodCandidates& evaluate, DecisionRecord* rec,
                                      mpc::Plan* plan) {
   const std::vector<std::string>& plausible = rec->plausible;
-  std::vector<int> clear(bank_.size(), 0);
+  // The longest clear prefix over the library, and the members that reach it. A member is only
+  // checked at the current longest (a tie) and one step beyond it (longer: bisect upwards); the
+  // verdict of a prefix is monotone in its length, so this finds the same members as bisecting
+  // each one, with one or two exact checks for most.
   int longest = 0;
+  std::vector<char> tied(bank_.size(), 0);
   for (int c = 0; c < bank_.size(); ++c) {
-    clear[c] = ClearSteps(evaluate(c), plausible);
-    longest = std::max(longest, clear[c]);
+    const Candidate& e = evaluate(c);
+    if (ClearFor(e, plausible, longest + 1)) {
+      int lo = longest + 1, hi = ClearHorizon(e);  // clear for lo steps; at most hi
+      while (lo < hi) {
+        const int mid = (lo + hi + 1) / 2;
+        if (ClearFor(e, plausible, mid)) {
+          lo = mid;
+        } else {
+          hi = mid - 1;
+        }
+      }
+      longest = lo;
+      std::fill(tied.begin(), tied.end(), 0);
+      tied[c] = 1;
+    } else if (longest > 0 && ClearFor(e, plausible, longest)) {
+      tied[c] = 1;
+    }
   }
   int chosen = bank_.stop();
   if (longest > 0) {
@@ -552,7 +566,7 @@ int RecoveryLoop::SelectLongestClear(PeriodCandidates& evaluate, DecisionRecord*
     for (int c = 0; c < bank_.num_controllers(); ++c) {
       CandidateState s;
       s.controller = c;
-      s.safe = clear[c] == longest;
+      s.safe = tied[c];
       s.worst_case_deviation = WorstCase(c, plausible);
       s.confidence = confidence_[c];
       s.latest_eta = latest_eta_[c];
@@ -563,11 +577,11 @@ int RecoveryLoop::SelectLongestClear(PeriodCandidates& evaluate, DecisionRecord*
       chosen = sel.controller;
     } else {
       for (int f = bank_.stop(); f >= bank_.num_controllers(); --f) {
-        if (clear[f] == longest) chosen = f;
+        if (tied[f]) chosen = f;
       }
     }
   }
-  rec->clear_steps = clear[chosen];
+  rec->clear_steps = longest;  // the chosen member is a tied one (or the stop, longest 0)
   *plan = evaluate(chosen).plan;
   return chosen;
 }

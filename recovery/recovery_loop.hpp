@@ -164,13 +164,16 @@ class RecoveryLoop final : public sim::Policy {
   const std::string* DriftingFailure(const std::vector<std::string>& plausible) const;
   // Nothing is safe (kNoSafeAction): of the library (every controller, hold and the stop, all
   // examined by then), the members whose own reachable sets are proven clear for the most steps
-  // (ClearSteps); among the controllers of those the paper's rule chooses, else a hold or the
+  // (ClearFor); among the controllers of those the paper's rule chooses, else a hold or the
   // stop of those; the stop if no plan is proven clear even for one step. Logged with the steps.
   int SelectLongestClear(PeriodCandidates& evaluate, DecisionRecord* rec, mpc::Plan* plan);
-  // The largest k such that pieces 0..k-1 of the candidate's reachable set (its plan with its own
-  // tube, every plausible failure, up to its check horizon) are decided safe, exactly; 0 if none
-  // or the plan is not deployable. Monotone in k, so found by bisection.
-  int ClearSteps(const Candidate& e, const std::vector<std::string>& plausible) const;
+  // Whether the first `steps` pieces of the candidate's reachable set (its plan with its own tube,
+  // every plausible failure) are decided safe, exactly; false beyond its ClearHorizon or if the
+  // plan is not deployable. Monotone: clear for k steps implies clear for fewer.
+  bool ClearFor(const Candidate& e, const std::vector<std::string>& plausible, int steps) const;
+  // The steps a candidate's clear prefix is measured up to: the safety horizon, the stop's until
+  // it is at rest (its plan's length if it does not come to rest).
+  int ClearHorizon(const Candidate& e) const;
 
   const sim::Scenario& scenario_;
   const Model& model_;
