@@ -84,7 +84,10 @@ noise: {process_xy: 0.01, process_theta: 0.005, measurement_xy: 0.01, measuremen
 # The backup check (docs/recovery.md): a driving plan answers for its first period, the stop from
 # where that leads for the rest. The horizon check left the robot stopped at the first bend in
 # every episode (no plan has its whole 2.5 s tube clear of the wall there); the backup check
-# reaches the goal (benchmarks/RESULTS.md, "The safety check"). Under the wind f4 neither does.
+# reaches the goal (benchmarks/RESULTS.md, "The safety check"). Under the wind f4 neither does:
+# while the wind is plausible rest is no fixed point, so the stop is no fail-safe and no backup,
+# and with no hold in the library nothing is; the loop logs no_safe_action and applies the plan
+# proven clear the longest (benchmarks/RESULTS.md, "Rest under a drift").
 # detection_confirm 2: the monitor's alarm rises or ends only after two clean windows in a row
 # agree; the plausible sets are not delayed (docs/recovery.md; benchmarks/RESULTS.md, "The
 # monitor's detection").
