@@ -114,8 +114,19 @@ double ChordScaleUpper(double sigma, double dd_lower) {
 TubeFilter::TubeFilter(const std::vector<geometry::Point2>& prediction,
                        const std::vector<double>& sigma_a, const std::vector<double>& sigma_b,
                        TubeFrame frame, const FastFootprint& footprint,
-                       const FastFreeSpace& free_space, std::size_t boxes)
-    : footprint_(footprint), free_space_(free_space), boxes_(boxes) {
+                       const FastFreeSpace& free_space, std::size_t boxes) {
+  Reset(prediction, sigma_a, sigma_b, frame, footprint, free_space, boxes);
+}
+
+void TubeFilter::Reset(const std::vector<geometry::Point2>& prediction,
+                       const std::vector<double>& sigma_a, const std::vector<double>& sigma_b,
+                       TubeFrame frame, const FastFootprint& footprint,
+                       const FastFreeSpace& free_space, std::size_t boxes) {
+  footprint_ = &footprint;
+  free_space_ = &free_space;
+  boxes_ = boxes;
+  normals_piece_ = -1;   // the normals of the last tube's piece are not this tube's
+  normals_.reserve(16);  // a piece's hull of 8 corners has at most 8 edges
   usable_ = free_space.usable && PolygonInRange(footprint.polygon) && boxes >= 2 &&
             EncloseBoxes(prediction, sigma_a, sigma_b, frame);
 }
@@ -228,14 +239,14 @@ const std::vector<std::array<double, 2>>& TubeFilter::CoreNormals(int k) {
 }
 
 bool TubeFilter::Separated(int k, const FastPolygon& part, FilterCounts* counts) {
-  const FastPolygon& f = footprint_.polygon;
+  const FastPolygon& f = footprint_->polygon;
   bool separated = false;
   for (const auto& n : part.normals) {  // the part's edges: the piece beyond one of them
     if ((separated = SeparatedAlong(k, part, -n[0], -n[1], SupportUpper(f, -n[0], -n[1])))) break;
   }
   for (std::size_t j = 0; !separated && j < f.normals.size(); ++j) {  // the footprint's edges
     separated =
-        SeparatedAlong(k, part, f.normals[j][0], f.normals[j][1], footprint_.normal_support[j]);
+        SeparatedAlong(k, part, f.normals[j][0], f.normals[j][1], footprint_->normal_support[j]);
   }
   if (!separated) {  // the edges of the boxes' hull (box sides and bridges)
     for (const auto& n : CoreNormals(k)) {
@@ -261,7 +272,7 @@ bool LeftOrOn(double ax, double ay, double bx, double by, double px, double py) 
 }  // namespace
 
 bool TubeFilter::InWorkspace(int k, const geometry::Box2& box) const {
-  const FastPolygon& f = footprint_.polygon;
+  const FastPolygon& f = footprint_->polygon;
   // Edge a -> b of a convex counter-clockwise region holds the piece if it holds the piece's
   // bounding box, or if n . (q - a) >= 0 over the piece for every n in the interval of the inward
   // normal (-e_y, e_x): the corners' enclosures plus the footprint's vertices bound it below.
@@ -292,8 +303,8 @@ bool TubeFilter::InWorkspace(int k, const geometry::Box2& box) const {
     }
     return true;
   };
-  if (free_space_.workspace_convex) return region_holds(free_space_.workspace);
-  for (const auto& part : free_space_.free_parts) {
+  if (free_space_->workspace_convex) return region_holds(free_space_->workspace);
+  for (const auto& part : free_space_->free_parts) {
     if (region_holds(part)) return true;
   }
   return false;
@@ -310,7 +321,7 @@ bool TubeFilter::ProvesSafe(int k, FilterCounts* counts) {
 }
 
 bool TubeFilter::ProvesPiece(int k, FilterCounts* counts) {
-  const FastPolygon& f = footprint_.polygon;
+  const FastPolygon& f = footprint_->polygon;
   // The piece's bounding box, outward: the corners' enclosures plus the footprint's box.
   double x0 = std::numeric_limits<double>::infinity(), y0 = x0, x1 = -x0, y1 = -x0;
   for (int b = k; b <= k + 1; ++b) {
@@ -329,13 +340,13 @@ bool TubeFilter::ProvesPiece(int k, FilterCounts* counts) {
   auto disjoint = [&](double xmin, double ymin, double xmax, double ymax) {
     return box.xmax < xmin || xmax < box.xmin || box.ymax < ymin || ymax < box.ymin;
   };
-  const auto& all = free_space_.parts_box;
-  const int parts = static_cast<int>(free_space_.parts.size());
+  const auto& all = free_space_->parts_box;
+  const int parts = static_cast<int>(free_space_->parts.size());
   if (parts == 0 || disjoint(all.xmin, all.ymin, all.xmax, all.ymax)) {
     counts->pairs_by_boxes += parts;
     return true;
   }
-  for (const auto& part : free_space_.parts) {
+  for (const auto& part : free_space_->parts) {
     if (disjoint(part.xmin, part.ymin, part.xmax, part.ymax)) {
       ++counts->pairs_by_boxes;
       continue;

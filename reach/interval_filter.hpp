@@ -120,14 +120,24 @@ struct FilterCounts {
 
 // The filter of one tube (the inputs of ReachableSet::Build, already validated, with `boxes` its
 // number of boxes), piece by piece. Keeps references to the footprint and the free space, which
-// must outlive it; not copyable (it holds per-tube scratch), and not for concurrent use.
+// must outlive it (or the next Reset); not copyable (it holds per-tube scratch), and not for
+// concurrent use.
 class TubeFilter {
  public:
+  // No tube yet (not usable); Reset gives it one.
+  TubeFilter() = default;
   TubeFilter(const std::vector<geometry::Point2>& prediction, const std::vector<double>& sigma_a,
              const std::vector<double>& sigma_b, TubeFrame frame, const FastFootprint& footprint,
              const FastFreeSpace& free_space, std::size_t boxes);
   TubeFilter(const TubeFilter&) = delete;
   TubeFilter& operator=(const TubeFilter&) = delete;
+
+  // The filter of another tube, as constructing it would be, in this filter's buffers: a filter
+  // reused on tubes of at most as many boxes (and pieces of at most as many normals) allocates
+  // nothing (the run-time loop's period, reach::PlanChecker).
+  void Reset(const std::vector<geometry::Point2>& prediction, const std::vector<double>& sigma_a,
+             const std::vector<double>& sigma_b, TubeFrame frame, const FastFootprint& footprint,
+             const FastFreeSpace& free_space, std::size_t boxes);
 
   // Whether the filter can take this input at all (values within its range; plan chords in the
   // plan-chord frame not too short). If not, every piece goes to the exact path.
@@ -153,8 +163,8 @@ class TubeFilter {
   struct BoxCorners {  // corner c in [lo_x[c], hi_x[c]] x [lo_y[c], hi_y[c]]
     std::array<double, 4> lo_x, hi_x, lo_y, hi_y;
   };
-  const FastFootprint& footprint_;
-  const FastFreeSpace& free_space_;
+  const FastFootprint* footprint_ = nullptr;
+  const FastFreeSpace* free_space_ = nullptr;
   std::size_t boxes_ = 0;
   bool usable_ = false;
   std::vector<BoxCorners> corners_;

@@ -884,6 +884,16 @@ TubeDecision DecideTube(const std::vector<geometry::Point2>& prediction,
                         const std::vector<double>& sigma_a, const std::vector<double>& sigma_b,
                         TubeFrame frame, const Footprint& footprint,
                         const ExactFreeSpace& free_space, int pieces, bool use_filter) {
+  TubeFilter filter;
+  return DecideTube(prediction, sigma_a, sigma_b, frame, footprint, free_space, pieces, use_filter,
+                    &filter);
+}
+
+TubeDecision DecideTube(const std::vector<geometry::Point2>& prediction,
+                        const std::vector<double>& sigma_a, const std::vector<double>& sigma_b,
+                        TubeFrame frame, const Footprint& footprint,
+                        const ExactFreeSpace& free_space, int pieces, bool use_filter,
+                        TubeFilter* filter_scratch) {
   const std::size_t n1 = ValidateTube(prediction, sigma_a, sigma_b, pieces);
   TubeDecision d;
   d.pieces = static_cast<int>(n1) - 1;
@@ -896,8 +906,9 @@ TubeDecision DecideTube(const std::vector<geometry::Point2>& prediction,
       d.unsafe_summary = r.summary;
     }
   };
-  TubeFilter filter(prediction, sigma_a, sigma_b, frame, footprint.exact().fast, free_space.fast(),
-                    use_filter ? n1 : 0);
+  TubeFilter& filter = *filter_scratch;
+  filter.Reset(prediction, sigma_a, sigma_b, frame, footprint.exact().fast, free_space.fast(),
+               use_filter ? n1 : 0);
   if (!filter.usable()) {
     take(CheckReachableSet(
         ReachableSet::Build(prediction, sigma_a, sigma_b, frame, footprint, pieces), free_space));

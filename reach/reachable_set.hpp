@@ -207,6 +207,13 @@ TubeDecision DecideTube(const std::vector<geometry::Point2>& prediction,
                         const std::vector<double>& sigma_a, const std::vector<double>& sigma_b,
                         TubeFrame frame, const Footprint& footprint,
                         const ExactFreeSpace& free_space, int pieces = -1, bool use_filter = true);
+// The same decision, the filter's scratch taken from `filter` (TubeFilter::Reset): with the
+// filter's buffers grown, a tube the filter proves safe piece by piece allocates nothing.
+TubeDecision DecideTube(const std::vector<geometry::Point2>& prediction,
+                        const std::vector<double>& sigma_a, const std::vector<double>& sigma_b,
+                        TubeFrame frame, const Footprint& footprint,
+                        const ExactFreeSpace& free_space, int pieces, bool use_filter,
+                        TubeFilter* filter);
 
 }  // namespace internal
 

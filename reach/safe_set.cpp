@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 
 #include "common/throw.hpp"
 #include "reach/reachable_set.hpp"
@@ -27,6 +28,53 @@ int Rank(Verdict v) {
 
 }  // namespace
 
+PlanChecker::PlanChecker() : filter_(std::make_unique<internal::TubeFilter>()) {}
+PlanChecker::~PlanChecker() = default;
+
+Verdict PlanChecker::Decide(const std::string& controller,
+                            const std::vector<geometry::Point2>& prediction, bool usable,
+                            const std::vector<std::string>& plausible_failures,
+                            const DeviationBounds& bounds,
+                            const std::map<std::string, Footprint>& footprints,
+                            const FreeSpace& free_space, int check_steps, std::string* summary) {
+  for (const auto& f : plausible_failures) {
+    DTMR_THROW_UNLESS(footprints.count(f), "no footprint (chord margin) for failure " << f);
+  }
+  Verdict verdict = Verdict::kSafe;
+  summary->assign("safe under every plausible failure");
+  bool finite = usable && prediction.size() >= 2;
+  for (const auto& p : prediction) finite = finite && std::isfinite(p.x) && std::isfinite(p.y);
+  if (!finite) {
+    summary->assign("no usable, finite plan");
+    return Verdict::kNumericalFailure;
+  }
+  // A verdict worse than the controller's so far becomes its verdict, and its text the summary.
+  auto worse = [&](Verdict v, const std::string& f) {
+    if (Rank(v) <= Rank(verdict)) return false;
+    verdict = v;
+    summary->assign("under ").append(f).append(": ");
+    return true;
+  };
+  for (const std::string& f : plausible_failures) {
+    const PairBounds* b = bounds.FindForPlan(controller, f, prediction);
+    if (!b || !b->Bounded() || b->sigma_x.size() != prediction.size()) {
+      if (worse(Verdict::kUnknown, f)) {
+        summary->append(!b ? "no bounds" : !b->Bounded() ? "unbounded sigma" : "horizon differs");
+      }
+      continue;
+    }
+    // The interval filter, then the exact test of the pieces it leaves open: the verdict (and an
+    // unsafe summary) of Build + CheckReachableSet.
+    const auto d =
+        internal::DecideTube(prediction, b->sigma_x, b->sigma_y, bounds.frame(), footprints.at(f),
+                             free_space.exact(), check_steps, true, filter_.get());
+    exact_pieces_ += d.exact_pieces;
+    if (worse(d.verdict, f)) summary->append(d.unsafe_summary);  // d.Summary() when not safe
+    if (d.verdict == Verdict::kUnsafe) break;                    // cannot get better
+  }
+  return verdict;
+}
+
 SafeSetResult SafeControllerSet(const std::vector<CandidatePlan>& candidates,
                                 const std::vector<std::string>& plausible_failures,
                                 const DeviationBounds& bounds,
@@ -35,43 +83,13 @@ SafeSetResult SafeControllerSet(const std::vector<CandidatePlan>& candidates,
   for (const auto& f : plausible_failures) {
     DTMR_THROW_UNLESS(footprints.count(f), "no footprint (chord margin) for failure " << f);
   }
+  PlanChecker checker;
   SafeSetResult out;
   for (const auto& c : candidates) {
     ControllerSafety s;
     s.controller = c.controller;
-    s.verdict = Verdict::kSafe;
-    s.summary = "safe under every plausible failure";
-    bool finite = c.usable && c.prediction.size() >= 2;
-    for (const auto& p : c.prediction) finite = finite && std::isfinite(p.x) && std::isfinite(p.y);
-    if (!finite) {
-      s.verdict = Verdict::kNumericalFailure;
-      s.summary = "no usable, finite plan";
-    }
-    for (std::size_t i = 0; i < plausible_failures.size() && finite; ++i) {
-      const std::string& f = plausible_failures[i];
-      const PairBounds* b = bounds.FindForPlan(c.controller, f, c.prediction);
-      Verdict v;
-      std::string why;  // built only for a verdict that becomes the controller's
-      if (!b || !b->Bounded() || b->sigma_x.size() != c.prediction.size()) {
-        v = Verdict::kUnknown;
-        why = "under " + f + ": " +
-              (!b              ? "no bounds"
-               : !b->Bounded() ? "unbounded sigma"
-                               : "horizon differs");
-      } else {
-        // The interval filter, then the exact test of the pieces it leaves open: the verdict
-        // (and an unsafe summary) of Build + CheckReachableSet.
-        const auto d = internal::DecideTube(c.prediction, b->sigma_x, b->sigma_y, bounds.frame(),
-                                            footprints.at(f), free_space.exact(), check_steps);
-        v = d.verdict;
-        if (Rank(v) > Rank(s.verdict)) why = "under " + f + ": " + d.Summary();
-      }
-      if (Rank(v) > Rank(s.verdict)) {
-        s.verdict = v;
-        s.summary = why;
-      }
-      if (v == Verdict::kUnsafe) break;  // cannot get better
-    }
+    s.verdict = checker.Decide(c.controller, c.prediction, c.usable, plausible_failures, bounds,
+                               footprints, free_space, check_steps, &s.summary);
     if (s.verdict == Verdict::kSafe) out.safe.push_back(c.controller);
     out.controllers.push_back(std::move(s));
   }

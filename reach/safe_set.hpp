@@ -17,6 +17,7 @@
 
 #include <gmpxx.h>
 
+#include "common/class_semantics.hpp"
 #include "geometry/map.hpp"
 #include "geometry/polygon.hpp"
 #include "reach/deviation_bounds.hpp"
@@ -26,7 +27,8 @@ namespace dtmr::reach {
 class ExactFreeSpace;
 namespace internal {
 struct ExactFootprint;
-}
+class TubeFilter;
+}  // namespace internal
 
 enum class Verdict { kSafe, kUnsafe, kUnknown, kNumericalFailure };
 const char* ToString(Verdict verdict);
@@ -126,5 +128,32 @@ SafeSetResult SafeControllerSet(const std::vector<CandidatePlan>& candidates,
                                 const DeviationBounds& bounds,
                                 const std::map<std::string, Footprint>& footprints,
                                 const FreeSpace& free_space, int check_steps = -1);
+
+// SafeControllerSet one candidate at a time, into the caller's storage, with the interval filter's
+// scratch kept from one call to the next: the run-time loop's check of each plan, every period.
+// Once its buffers (and `summary`'s) have grown, a plan that the interval filter proves safe under
+// every plausible failure is decided without a heap allocation; a piece the filter leaves to the
+// exact test allocates (CGAL's exact numbers), and so does the text of an unsafe verdict. Not for
+// concurrent use: one checker per thread.
+class PlanChecker {
+ public:
+  PlanChecker();
+  ~PlanChecker();
+  DTMR_NO_COPY_NO_MOVE(PlanChecker);
+
+  // The verdict and summary that SafeControllerSet gives the candidate {controller, prediction,
+  // usable}, the summary written into `summary` (its buffer reused). Throws as it does. Adds to
+  // exact_pieces() the pieces that went to the exact test.
+  Verdict Decide(const std::string& controller, const std::vector<geometry::Point2>& prediction,
+                 bool usable, const std::vector<std::string>& plausible_failures,
+                 const DeviationBounds& bounds, const std::map<std::string, Footprint>& footprints,
+                 const FreeSpace& free_space, int check_steps, std::string* summary);
+  // Pieces decided by the exact test so far (the filter could not prove them safe).
+  long exact_pieces() const { return exact_pieces_; }
+
+ private:
+  std::unique_ptr<internal::TubeFilter> filter_;
+  long exact_pieces_ = 0;
+};
 
 }  // namespace dtmr::reach
