@@ -54,6 +54,12 @@ void ControllerBank::SolveInto(int c, int period, const mpc::State& observed, do
     if (starts) hold_anchor_[c] = HoldAnchor(reference_time, last_applied_[0]);
     reference_time = hold_anchor_[c];
   }
+  // The stop brakes from the input it was last notified of, which is last_applied_ (notified
+  // above when it starts, and by NotifyApplied while it keeps solving): its plan, in place.
+  if (c == stop_) {
+    StopPlanInto(observed, last_applied_, plan);
+    return;
+  }
   controller.SolveInto(observed, reference_time, plan);
 }
 
@@ -73,15 +79,30 @@ void ControllerBank::SolveEach(std::span<const int> controllers, int period,
 
 mpc::Plan ControllerBank::StopPlanFrom(const mpc::State& start, const mpc::Input& previous) const {
   mpc::Plan plan;
-  plan.status = mpc::SolveStatus::kConverged;
-  plan.inputs = mpc::BrakeController::BrakingInputs(limits_, previous, horizon_steps_, dt_);
-  plan.states.resize(horizon_steps_ + 1);
-  plan.states[0] = start;
+  StopPlanInto(start, previous, &plan);
+  return plan;
+}
+
+void ControllerBank::StopPlanInto(const mpc::State& start, const mpc::Input& previous,
+                                  mpc::Plan* plan) const {
+  // mpc::BrakeController::Solve with the bank's stop (the robot's limits, the nominal model, the
+  // scenario's horizon and period), its braking inputs (BrakingInputs) computed in place.
+  plan->status = mpc::SolveStatus::kConverged;
+  plan->cost = 0.0;
+  plan->iterations = 0;
+  plan->solve_seconds = 0.0;
+  plan->inputs.resize(horizon_steps_);
+  mpc::Input u = previous;
+  for (int k = 0; k < horizon_steps_; ++k) {
+    u = limits_.Clamp(mpc::Input::Zero(), u, dt_);  // the admissible input nearest to rest
+    plan->inputs[k] = u;
+  }
+  plan->states.resize(horizon_steps_ + 1);
+  plan->states[0] = start;
   const mpc::FailureModel& model = controllers_[stop_]->model();
   for (int k = 0; k < horizon_steps_; ++k) {
-    plan.states[k + 1] = mpc::DiscreteNext(model, plan.states[k], plan.inputs[k], dt_);
+    plan->states[k + 1] = mpc::DiscreteNext(model, plan->states[k], plan->inputs[k], dt_);
   }
-  return plan;
 }
 
 mpc::Plan ControllerBank::HoldPlanFrom(int h, const mpc::State& start, const mpc::Input& previous,

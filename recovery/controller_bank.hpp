@@ -55,6 +55,10 @@ class ControllerBank {
   // what the stop would plan if the robot reached `start` (a driving plan's backup). Changes no
   // controller's state.
   mpc::Plan StopPlanFrom(const mpc::State& start, const mpc::Input& previous) const;
+  // StopPlanFrom into `plan`, reusing its storage (no allocation once it has held a plan of the
+  // horizon). The stop's own solve (Solve, SolveInto, SolveEach) is this plan from the observed
+  // state after the last applied input: the plan of mpc::BrakeController::Solve, bit for bit.
+  void StopPlanInto(const mpc::State& start, const mpc::Input& previous, mpc::Plan* plan) const;
   // Hold h's plan from `start` after the input `previous`, with the reference at
   // `reference_time` (anchored as a starting hold is), solved cold by a copy of the hold kept
   // for this (a driving plan's backup where the stop drifts). Changes no library controller's
