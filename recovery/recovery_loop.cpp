@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <limits>
 #include <sstream>
+#include <string_view>
 #include <thread>
 #include <tuple>
 
@@ -43,6 +44,102 @@ int SolveThreads(int requested) {
   return std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
 }
 
+// The room a new text of a record's list, a candidate's reason or the record's own texts starts
+// with: a reason ("under f3: unsafe: piece 4 (steps 4-5) meets obstacle 2 ...") is ~120 characters.
+constexpr std::size_t kTextCapacity = 256;
+
+// The record's lists of names and reasons are refilled every period: their strings go to `spare`
+// when a list is cleared and come back from it when one grows, so that their buffers are kept.
+void ClearTexts(std::vector<std::string>* list, std::vector<std::string>* spare) {
+  for (auto& text : *list) spare->push_back(std::move(text));
+  list->clear();
+}
+
+std::string& AddText(std::vector<std::string>* list, std::vector<std::string>* spare) {
+  if (spare->empty()) {
+    list->emplace_back().reserve(kTextCapacity);
+  } else {
+    list->push_back(std::move(spare->back()));
+    spare->pop_back();
+    list->back().clear();
+  }
+  return list->back();
+}
+
+// Every field of `r` as a new record has it, its buffers kept (the loop's record of the period).
+void ClearRecord(DecisionRecord* r, std::vector<std::string>* spare) {
+  r->t = 0;
+  r->evidence = EvidenceSource::kNone;
+  r->evidence_note.clear();
+  r->alpha = {};
+  r->alpha_controller.clear();
+  r->eta = 0;
+  r->detection.clear();
+  r->tree_detection.clear();
+  r->explanation.clear();
+  for (auto* list : {&r->plausible, &r->candidates, &r->safe, &r->unsafe}) ClearTexts(list, spare);
+  r->chosen.clear();
+  r->rule = SelectionRule::kLowestWorstCase;
+  r->reset = false;
+  r->stopped = false;
+  r->stop_verdict.clear();
+  r->status = mpc::SolveStatus::kConverged;
+  r->confidences.clear();
+  r->worst_case.clear();
+  r->latest_eta.clear();
+  r->seconds = 0;
+}
+
+// The explanation text of every leaf that a point of its box and a controller of its set reach,
+// formatted once by the tree itself (the records then copy it): [node], "" for inner nodes and
+// for a leaf no point was found for (formatted when first reached).
+std::vector<std::string> LeafExplanations(const trees::DecisionTree& tree) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  struct Path {
+    int node = 0;
+    std::array<double, trees::kNumAxes> lower{-kInf, -kInf, -kInf}, upper{kInf, kInf, kInf};
+    std::uint64_t controllers = ~std::uint64_t{0};
+  };
+  const auto& nodes = tree.nodes();
+  std::vector<std::string> out(nodes.size());
+  const std::uint64_t all = tree.num_controllers() >= 64
+                                ? ~std::uint64_t{0}
+                                : (std::uint64_t{1} << tree.num_controllers()) - 1;
+  std::vector<Path> stack(1);
+  while (!stack.empty()) {
+    const Path path = stack.back();
+    stack.pop_back();
+    const trees::TreeNode& n = nodes[path.node];
+    if (!n.is_leaf()) {
+      Path left = path, right = path;
+      left.node = n.left;
+      right.node = n.right;
+      if (n.feature == trees::kControllerFeature) {
+        left.controllers &= n.left_controllers;
+        right.controllers &= ~n.left_controllers;
+      } else {
+        left.upper[n.feature] = std::min(path.upper[n.feature], n.threshold);
+        right.lower[n.feature] = std::max(path.lower[n.feature], n.threshold);
+      }
+      stack.push_back(left);
+      stack.push_back(right);
+      continue;
+    }
+    std::array<double, trees::kNumAxes> x{};  // lower < x <= upper
+    bool inside = (path.controllers & all) != 0;
+    for (int a = 0; a < trees::kNumAxes; ++a) {
+      x[a] = std::isfinite(path.upper[a])   ? path.upper[a]
+             : std::isfinite(path.lower[a]) ? std::nextafter(path.lower[a], kInf)
+                                            : 0.0;
+      inside = inside && path.lower[a] < x[a] && x[a] <= path.upper[a];
+    }
+    if (!inside) continue;
+    const trees::Explanation e = tree.Explain(x.data(), std::countr_zero(path.controllers & all));
+    if (e.leaf == path.node) out[path.node] = tree.ExplanationText(e);
+  }
+  return out;
+}
+
 }  // namespace
 
 const char* ToString(EvidenceSource source) {
@@ -71,6 +168,46 @@ struct RecoveryLoop::Candidate {
   reach::Verdict verdict = reach::Verdict::kUnknown;
   std::string why;
   bool safe() const { return deployable && verdict == reach::Verdict::kSafe; }
+};
+
+// The period's storage, kept from one period to the next (the header's allocation note).
+struct RecoveryLoop::Workspace {
+  enum Stage : char { kNone, kSolved, kExamined };
+  // Room for `library` controllers' plans of `horizon` steps: a controller first examined late
+  // (the stop) then allocates nothing either.
+  Workspace(int library, int horizon) : slots(library), stage(library, kNone) {
+    for (mpc::Plan* p : {&plan, &backup}) Reserve(horizon, p);
+    for (auto& c : slots) Reserve(horizon, &c.plan);
+    positions.reserve(horizon + 1);
+    backup_positions.reserve(horizon + 1);
+    log.plan.reserve(horizon + 1);
+    batch.reserve(library);
+    to_solve.reserve(library);
+    candidates.reserve(library);
+    states.reserve(library);
+    for (auto& c : slots) c.why.reserve(kTextCapacity);
+    horizon_why.reserve(kTextCapacity);
+    backup_why.reserve(kTextCapacity);
+    hold_why.reserve(kTextCapacity);
+    spare_texts.reserve(4 * library + 64);
+  }
+  static void Reserve(int horizon, mpc::Plan* p) {
+    p->inputs.reserve(horizon);
+    p->states.reserve(horizon + 1);
+  }
+  std::vector<Candidate> slots;        // [controller]: its candidate this period, its plan included
+  std::vector<Stage> stage;            // [controller]: how far it got this period
+  std::vector<mpc::Plan> batch;        // the plans of one SolveEach (swapped with the slots' plans)
+  std::vector<int> to_solve;           // the controllers of that SolveEach
+  std::vector<int> candidates;         // CandidateControllers()
+  std::vector<CandidateState> states;  // SelectFull's
+  std::vector<geometry::Point2> positions, backup_positions;  // a plan's x-y, a backup's
+  mpc::Plan plan;                                             // the plan applied this period
+  mpc::Plan backup;                                           // CheckBackup's stop plan
+  PeriodLog log;  // the period as pushed to the evidence buffer
+  std::string horizon_why, backup_why, hold_why;
+  std::vector<std::string> spare_texts;  // the record's texts kept for their buffers (AddText)
+  reach::PlanChecker checker;
 };
 
 bool RecoveryOptions::IsValid(std::string* why) const {
@@ -172,6 +309,18 @@ RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
       model.set_boundary().PrepareRadii(radii.data(), &set_radii_[c]);
     }
   }
+  work_ = std::make_unique<Workspace>(bank_.size(), scenario.HorizonSteps());
+  explanation_of_leaf_ = LeafExplanations(model.tree());
+  std::size_t longest = kTextCapacity;
+  for (const auto& text : explanation_of_leaf_) longest = std::max(longest, text.size());
+  record_.explanation.reserve(longest);
+  for (auto* text : {&record_.evidence_note, &record_.stop_verdict}) text->reserve(kTextCapacity);
+  for (auto* list : {&record_.plausible, &record_.candidates, &record_.safe, &record_.unsafe}) {
+    list->reserve(std::max(bank_.size(), model.tree().num_labels()));
+  }
+  record_.confidences.reserve(scenario.controllers.size());
+  record_.worst_case.reserve(bank_.size());
+  record_.latest_eta.reserve(bank_.size());
   // Before the first clean window nothing is known: every failure is plausible.
   last_plausible_ = model.tree().num_labels() >= 64
                         ? ~std::uint64_t{0}
@@ -182,6 +331,16 @@ RecoveryLoop::~RecoveryLoop() = default;
 
 std::string RecoveryLoop::name() const {
   return ToString(PolicyOf(options_.mode, options_.uncertainty));
+}
+
+long RecoveryLoop::exact_pieces() const {
+  return work_->checker.exact_pieces();
+}
+
+const std::string& RecoveryLoop::LeafExplanation(const trees::Explanation& e) {
+  std::string& text = explanation_of_leaf_[e.leaf];
+  if (text.empty()) text = model_.tree().ExplanationText(e);  // never empty once formatted
+  return text;
 }
 
 std::uint64_t RecoveryLoop::PlausibleMask(const Evidence& e, int code, int tree_label) const {
@@ -220,7 +379,7 @@ void RecoveryLoop::UpdateEvidence(const mpc::State& observed, DecisionRecord* re
     }
     const int tree_label = model_.tree().Predict(e.alpha.data(), code);
     rec->tree_detection = labels[tree_label];
-    rec->explanation = model_.tree().ExplanationText(model_.tree().Explain(e.alpha.data(), code));
+    rec->explanation = LeafExplanation(model_.tree().Explain(e.alpha.data(), code));
     last_tree_label_ = tree_label;
     last_detection_ = detection_filter_.Update(tree_label);
     // The set takes the tree's label at this window, not the filtered detection: the filter
@@ -238,7 +397,7 @@ void RecoveryLoop::UpdateEvidence(const mpc::State& observed, DecisionRecord* re
   }
   if (last_detection_ >= 0) rec->detection = labels[last_detection_];
   for (std::uint64_t m = last_plausible_; m; m &= m - 1) {
-    rec->plausible.push_back(labels[std::countr_zero(m)]);
+    AddText(&rec->plausible, &work_->spare_texts) = labels[std::countr_zero(m)];
   }
 }
 
@@ -257,11 +416,10 @@ double RecoveryLoop::WorstCase(int c, const std::vector<std::string>& plausible)
 
 namespace {
 
-std::vector<geometry::Point2> Positions(const mpc::Plan& plan) {
-  std::vector<geometry::Point2> out;
-  out.reserve(plan.states.size());
-  for (const auto& x : plan.states) out.push_back({x[0], x[1]});
-  return out;
+// The plan's positions x_p(0..N), into `out` (its storage reused).
+void FillPositions(const mpc::Plan& plan, std::vector<geometry::Point2>* out) {
+  out->clear();
+  for (const auto& x : plan.states) out->push_back({x[0], x[1]});
 }
 
 // The steps a stop plan is checked over: until it is at rest (its inputs exactly zero from there
@@ -276,16 +434,13 @@ int StopCheckSteps(const mpc::Plan& plan, int safety_steps) {
 
 }  // namespace
 
-std::pair<reach::Verdict, std::string> RecoveryLoop::CheckPlan(
-    const std::string& controller, const std::vector<geometry::Point2>& prediction,
-    const std::vector<std::string>& plausible, const std::map<std::string, reach::Footprint>& fp,
-    int steps) const {
-  reach::CandidatePlan rp;
-  rp.controller = controller;
-  rp.prediction = prediction;
-  const reach::SafeSetResult r =
-      reach::SafeControllerSet({rp}, plausible, model_.bounds(), fp, exact_->free_space, steps);
-  return {r.controllers[0].verdict, r.controllers[0].summary};
+reach::Verdict RecoveryLoop::CheckPlan(const std::string& controller,
+                                       const std::vector<geometry::Point2>& prediction,
+                                       const std::vector<std::string>& plausible,
+                                       const std::map<std::string, reach::Footprint>& fp, int steps,
+                                       std::string* why) {
+  return work_->checker.Decide(controller, prediction, true, plausible, model_.bounds(), fp,
+                               exact_->free_space, steps, why);
 }
 
 const std::map<std::string, reach::Footprint>& RecoveryLoop::GrownFootprints(double margin) {
@@ -311,7 +466,8 @@ void RecoveryLoop::CheckBackup(int c, const std::vector<geometry::Point2>& predi
     const reach::PairBounds* b = model_.bounds().FindForPlan(bank_.name(c), f, prediction);
     if (!b || !b->Bounded() || b->sigma_x.size() < 2) {
       out->verdict = reach::Verdict::kUnknown;
-      out->why = "backup stop: no bounded tube of " + bank_.name(c) + " under " + f;
+      out->why.assign("backup stop: no bounded tube of ").append(bank_.name(c)).append(" under ");
+      out->why.append(f);
       return;
     }
     margin = std::max(margin, std::nextafter(std::hypot(b->sigma_x[1], b->sigma_y[1]),
@@ -319,17 +475,19 @@ void RecoveryLoop::CheckBackup(int c, const std::vector<geometry::Point2>& predi
   }
   if (!(margin < 100)) {  // a tube this wide decides nothing (and bounds the cache key)
     out->verdict = reach::Verdict::kUnknown;
-    out->why = "backup stop: the tube at step 1 is wider than 100 m";
+    out->why.assign("backup stop: the tube at step 1 is wider than 100 m");
     return;
   }
   const std::map<std::string, reach::Footprint>& grown = GrownFootprints(margin);
-  const mpc::Plan backup = bank_.StopPlanFrom(out->plan.states[1], out->plan.inputs[0]);
+  mpc::Plan& backup = work_->backup;
+  bank_.StopPlanInto(out->plan.states[1], out->plan.inputs[0], &backup);
   const int steps = StopCheckSteps(backup, safety_steps_);
   reach::Verdict verdict = reach::Verdict::kUnknown;
-  std::string why = "braking after one period outlasts the horizon";
+  std::string& why = work_->backup_why;
+  why.assign("braking after one period outlasts the horizon");
   if (steps >= 0) {
-    std::tie(verdict, why) =
-        CheckPlan(bank_.stop_name(), Positions(backup), plausible, grown, steps);
+    FillPositions(backup, &work_->backup_positions);
+    verdict = CheckPlan(bank_.stop_name(), work_->backup_positions, plausible, grown, steps, &why);
     if (verdict == reach::Verdict::kSafe) return;
   }
   // Where the stop is no backup (it drifts), a hold from the same place may be: checked over the
@@ -342,67 +500,68 @@ void RecoveryLoop::CheckBackup(int c, const std::vector<geometry::Point2>& predi
       const mpc::Plan hold =
           bank_.HoldPlanFrom(h, out->plan.states[1], out->plan.inputs[0], ahead.ReferenceTime());
       if (!IsDeployable(hold.status) || hold.inputs.empty()) continue;
-      if (CheckPlan(bank_.name(h), Positions(hold), plausible, grown, safety_steps_).first ==
-          reach::Verdict::kSafe) {
+      FillPositions(hold, &work_->backup_positions);
+      if (CheckPlan(bank_.name(h), work_->backup_positions, plausible, grown, safety_steps_,
+                    &work_->hold_why) == reach::Verdict::kSafe) {
         return;
       }
     }
     why += " (and no hold from there is safe)";
   }
   out->verdict = verdict;
-  out->why = "backup stop after one period: " + why;
+  out->why.assign("backup stop after one period: ").append(why);
 }
 
-RecoveryLoop::Candidate RecoveryLoop::Evaluate(int c, mpc::Plan plan,
-                                               const std::vector<std::string>& plausible) {
-  Candidate out;
-  out.controller = c;
-  out.plan = std::move(plan);
-  out.deployable = IsDeployable(out.plan.status) && !out.plan.inputs.empty();
-  if (!out.deployable) {
-    out.why = std::string("plan not converged (") + mpc::ToString(out.plan.status) + ")";
-    return out;
+void RecoveryLoop::Evaluate(int c, const std::vector<std::string>& plausible, Candidate* out) {
+  out->controller = c;
+  out->verdict = reach::Verdict::kUnknown;
+  out->why.clear();
+  out->deployable = IsDeployable(out->plan.status) && !out->plan.inputs.empty();
+  if (!out->deployable) {
+    out->why.assign("plan not converged (").append(mpc::ToString(out->plan.status)).append(")");
+    return;
   }
   const bool stop = c == bank_.stop();
-  const int steps = stop ? StopCheckSteps(out.plan, safety_steps_) : safety_steps_;
+  const int steps = stop ? StopCheckSteps(out->plan, safety_steps_) : safety_steps_;
   if (steps < 0) {
-    out.verdict = reach::Verdict::kUnknown;
-    out.why = "braking outlasts the plan's horizon";
-    return out;
+    out->verdict = reach::Verdict::kUnknown;
+    out->why.assign("braking outlasts the plan's horizon");
+    return;
   }
-  const std::vector<geometry::Point2> prediction = Positions(out.plan);
+  std::vector<geometry::Point2>& prediction = work_->positions;
+  FillPositions(out->plan, &prediction);
   // A fail-safe answers for itself: the stop until it is at rest, a hold over the safety horizon.
   if (bank_.IsFailSafe(c)) {
-    std::tie(out.verdict, out.why) =
-        CheckPlan(bank_.name(c), prediction, plausible, exact_->footprints, steps);
-    return out;
+    out->verdict =
+        CheckPlan(bank_.name(c), prediction, plausible, exact_->footprints, steps, &out->why);
+    return;
   }
   const SafetyCheck check = safety_check_;
   // The horizon argument: the plan's own tube over the safety horizon.
   if (check != SafetyCheck::kBackup) {
-    std::tie(out.verdict, out.why) =
-        CheckPlan(bank_.name(c), prediction, plausible, exact_->footprints, steps);
-    const bool safe = out.verdict == reach::Verdict::kSafe;
+    out->verdict =
+        CheckPlan(bank_.name(c), prediction, plausible, exact_->footprints, steps, &out->why);
+    const bool safe = out->verdict == reach::Verdict::kSafe;
     if (check == SafetyCheck::kHorizon || (check == SafetyCheck::kHorizonOrBackup && safe)) {
-      return out;
+      return;
     }
     if (check == SafetyCheck::kHorizonAndBackup) {
-      if (safe) CheckBackup(c, prediction, plausible, &out);
-      return out;
+      if (safe) CheckBackup(c, prediction, plausible, out);
+      return;
     }
   }
   // The backup argument: its first period, and the stop (or a hold) from where that leads, which
   // answers for the rest.
-  const std::string horizon_why = out.why;
-  std::tie(out.verdict, out.why) =
-      CheckPlan(bank_.name(c), prediction, plausible, exact_->footprints, 1);
-  if (out.verdict == reach::Verdict::kSafe) CheckBackup(c, prediction, plausible, &out);
-  if (!out.safe() && !horizon_why.empty()) out.why = horizon_why + "; " + out.why;
-  return out;
+  std::string& horizon_why = work_->horizon_why;
+  horizon_why = out->why;
+  out->verdict = CheckPlan(bank_.name(c), prediction, plausible, exact_->footprints, 1, &out->why);
+  if (out->verdict == reach::Verdict::kSafe) CheckBackup(c, prediction, plausible, out);
+  if (!out->safe() && !horizon_why.empty()) out->why.insert(0, "; ").insert(0, horizon_why);
 }
 
-std::vector<int> RecoveryLoop::CandidateControllers() const {
-  std::vector<int> out;
+const std::vector<int>& RecoveryLoop::CandidateControllers() {
+  std::vector<int>& out = work_->candidates;
+  out.clear();
   for (std::uint64_t m = last_plausible_; m; m &= m - 1) {
     const int c = controller_of_label_[std::countr_zero(m)];
     if (c >= 0) out.push_back(c);
@@ -425,61 +584,59 @@ std::vector<int> RecoveryLoop::CandidateControllers() const {
 class RecoveryLoop::PeriodCandidates {
  public:
   PeriodCandidates(RecoveryLoop& loop, const mpc::State& observed, DecisionRecord* rec)
-      : loop_(loop), observed_(observed), rec_(rec) {
-    examined_.reserve(loop.bank_.size());
-    solved_.resize(loop.bank_.size());
-    has_solved_.assign(loop.bank_.size(), 0);
+      : loop_(loop), work_(*loop.work_), observed_(observed), rec_(rec) {
+    work_.stage.assign(loop.bank_.size(), Workspace::kNone);
   }
   DTMR_NO_COPY_NO_MOVE(PeriodCandidates);
 
   // Solves the MPCs of those of `controllers` not yet solved or examined, at once.
   void Solve(const std::vector<int>& controllers) {
-    to_solve_.clear();
+    std::vector<int>& to_solve = work_.to_solve;
+    to_solve.clear();
     for (int c : controllers) {
-      if (!has_solved_[c] && !Examined(c)) to_solve_.push_back(c);
+      if (work_.stage[c] == Workspace::kNone) to_solve.push_back(c);
     }
-    plans_.resize(to_solve_.size());
-    loop_.bank_.SolveEach(to_solve_, loop_.period_, observed_, loop_.progress_.ReferenceTime(),
-                          plans_.data());
-    for (std::size_t i = 0; i < to_solve_.size(); ++i) {
-      solved_[to_solve_[i]] = std::move(plans_[i]);
-      has_solved_[to_solve_[i]] = 1;
+    // Into the slots' plans (their storage reused): lent to the bank's array and taken back.
+    std::vector<mpc::Plan>& batch = work_.batch;
+    batch.resize(to_solve.size());
+    for (std::size_t i = 0; i < to_solve.size(); ++i) {
+      std::swap(batch[i], work_.slots[to_solve[i]].plan);
+    }
+    loop_.bank_.SolveEach(to_solve, loop_.period_, observed_, loop_.progress_.ReferenceTime(),
+                          batch.data());
+    for (std::size_t i = 0; i < to_solve.size(); ++i) {
+      std::swap(batch[i], work_.slots[to_solve[i]].plan);
+      work_.stage[to_solve[i]] = Workspace::kSolved;
     }
   }
 
   const Candidate& operator()(int c) {
-    if (const Candidate* e = Examined(c)) return *e;
+    Candidate& e = work_.slots[c];
+    if (work_.stage[c] == Workspace::kExamined) return e;
+    if (work_.stage[c] != Workspace::kSolved) {
+      loop_.bank_.SolveInto(c, loop_.period_, observed_, loop_.progress_.ReferenceTime(), &e.plan);
+    }
     const std::vector<std::string>& plausible = rec_->plausible;
-    mpc::Plan plan = has_solved_[c] ? std::move(solved_[c])
-                                    : loop_.bank_.Solve(c, loop_.period_, observed_,
-                                                        loop_.progress_.ReferenceTime());
-    examined_.push_back(loop_.Evaluate(c, std::move(plan), plausible));
-    const Candidate& e = examined_.back();
+    loop_.Evaluate(c, plausible, &e);
+    work_.stage[c] = Workspace::kExamined;
     const ControllerBank& bank = loop_.bank_;
-    rec_->candidates.push_back(bank.name(c));
-    (e.safe() ? rec_->safe : rec_->unsafe)
-        .push_back(e.safe() ? bank.name(c) : bank.name(c) + " " + e.why);
+    std::vector<std::string>* spare = &work_.spare_texts;
+    AddText(&rec_->candidates, spare) = bank.name(c);
+    if (e.safe()) {
+      AddText(&rec_->safe, spare) = bank.name(c);
+    } else {
+      AddText(&rec_->unsafe, spare).append(bank.name(c)).append(" ").append(e.why);
+    }
     rec_->worst_case.push_back(c == bank.stop() ? 0.0 : loop_.WorstCase(c, plausible));
     rec_->latest_eta.push_back(bank.IsFailSafe(c) ? std::nullopt : loop_.latest_eta_[c]);
     return e;
   }
 
  private:
-  const Candidate* Examined(int c) const {
-    for (const auto& e : examined_) {
-      if (e.controller == c) return &e;
-    }
-    return nullptr;
-  }
-
   RecoveryLoop& loop_;
+  Workspace& work_;
   const mpc::State& observed_;
   DecisionRecord* rec_;
-  std::vector<Candidate> examined_;
-  std::vector<mpc::Plan> solved_;  // [controller]: solved by Solve(), not yet examined
-  std::vector<char> has_solved_;
-  std::vector<int> to_solve_;
-  std::vector<mpc::Plan> plans_;
 };
 
 int RecoveryLoop::SelectFailSafe(PeriodCandidates& evaluate,
@@ -506,8 +663,9 @@ int RecoveryLoop::SelectFull(const mpc::State& observed, DecisionRecord* rec, mp
       return deployed_;
     }
   }
-  std::vector<CandidateState> states;
-  const std::vector<int> candidates = CandidateControllers();
+  std::vector<CandidateState>& states = work_->states;
+  states.clear();
+  const std::vector<int>& candidates = CandidateControllers();
   evaluate.Solve(candidates);  // every candidate is examined below: their MPCs at once
   for (int c : candidates) {
     const Candidate& e = evaluate(c);
@@ -531,7 +689,7 @@ int RecoveryLoop::SelectFull(const mpc::State& observed, DecisionRecord* rec, mp
   // tube under the plausible failures (under a drift a hold keeps closer to its plan than a
   // stop that drifts); else any library controller that is safe.
   const Candidate& stop = evaluate(bank_.stop());
-  rec->stop_verdict = stop.safe() ? "safe" : stop.why;
+  rec->stop_verdict.assign(stop.safe() ? std::string_view("safe") : std::string_view(stop.why));
   if (const int f = SelectFailSafe(evaluate, plausible); f >= 0) {
     rec->rule = SelectionRule::kFailSafe;
     *plan = evaluate(f).plan;
@@ -561,23 +719,31 @@ int RecoveryLoop::SelectDtOnly(const mpc::State& observed, DecisionRecord* rec, 
   if (last_tree_label_ >= 0) {
     rec->rule = SelectionRule::kDetection;
     if (controller_of_label_[last_tree_label_] >= 0) c = controller_of_label_[last_tree_label_];
-    rec->plausible = {model_.tree().label_names()[last_tree_label_]};
+    ClearTexts(&rec->plausible, &work_->spare_texts);
+    AddText(&rec->plausible, &work_->spare_texts) = model_.tree().label_names()[last_tree_label_];
   } else {
-    rec->plausible.clear();
+    ClearTexts(&rec->plausible, &work_->spare_texts);
   }
-  *plan = bank_.Solve(c, period_, observed, progress_.ReferenceTime());
+  bank_.SolveInto(c, period_, observed, progress_.ReferenceTime(), plan);
   if (IsDeployable(plan->status) && !plan->inputs.empty()) return c;
-  *plan = bank_.Solve(bank_.stop(), period_, observed, progress_.ReferenceTime());
+  bank_.SolveInto(bank_.stop(), period_, observed, progress_.ReferenceTime(), plan);
   return bank_.stop();
 }
 
 sim::Action RecoveryLoop::Act(const mpc::State& observed, double t) {
+  sim::Action action;
+  ActInto(observed, t, &action);
+  return action;
+}
+
+void RecoveryLoop::ActInto(const mpc::State& observed, double t, sim::Action* out) {
   const auto start = std::chrono::steady_clock::now();
-  DecisionRecord rec;
+  DecisionRecord& rec = record_;
+  ClearRecord(&rec, &work_->spare_texts);
   rec.t = t;
   progress_.Update({observed[0], observed[1]});
   UpdateEvidence(observed, &rec);
-  mpc::Plan plan;
+  mpc::Plan& plan = work_->plan;
   const int chosen = options_.mode == Mode::kFull ? SelectFull(observed, &rec, &plan)
                                                   : SelectDtOnly(observed, &rec, &plan);
   if (chosen != deployed_) {
@@ -585,21 +751,25 @@ sim::Action RecoveryLoop::Act(const mpc::State& observed, double t) {
     deployed_since_ = period_;
     deployed_ = chosen;
   }
-  sim::Action action;
+  sim::Action& action = *out;
   action.controller = bank_.name(chosen);
   action.input = plan.inputs.front();
   action.fail_safe = bank_.IsFailSafe(chosen);
-  evidence_.Push({chosen, plan.states});
+  // The period's log holds the plan's states while it is pushed (Push copies them into its ring).
+  PeriodLog& log = work_->log;
+  log.controller = chosen;
+  log.plan.swap(plan.states);
+  evidence_.Push(log);
+  log.plan.swap(plan.states);
   rec.chosen = action.controller;
   rec.stopped = action.fail_safe;
   rec.status = plan.status;
   rec.confidences = confidence_.values();
-  action.plan = std::move(plan);
+  action.plan = plan;  // a copy into the action's storage: the loop keeps its own
   ++period_;
   rec.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (options_.on_decision) options_.on_decision(rec);
-  if (options_.keep_decisions) decisions_.push_back(std::move(rec));
-  return action;
+  if (options_.keep_decisions) decisions_.push_back(rec);
 }
 
 void RecoveryLoop::NotifyApplied(const mpc::Input& applied) {

@@ -26,6 +26,21 @@
 // validation (the paper's magenta path).
 // Memory is bounded: the evidence buffer keeps L periods; decision records are streamed to
 // `on_decision` and kept only if `keep_decisions`.
+//
+// Allocation (issue 13): the loop owns the period's storage (the candidates' plans and
+// positions, the decision record, the reachability check's scratch) and reuses it, so that once
+// it has grown in the first periods, a period of ActInto with an action reused from the period
+// before allocates nothing on the heap, with keep_decisions false and no on_decision (or one
+// that does not allocate), as long as the interval filter proves every piece of the period's
+// reachable sets safe (tests/recovery/period_allocation_test.cpp: policy kFull, both schemes).
+// What still allocates: keeping records (keep_decisions copies each one); Act, which returns a
+// new action and so a new plan (its inputs and states); a piece that the filter leaves to the
+// exact test (CGAL's exact numbers: every unsafe verdict, pieces near contact, and tubes the
+// filter cannot take, such as the backup check's stop plans once they come to rest) and the text
+// of such a verdict; the first use of a backup footprint grown by a new margin (a cache); a
+// hold's backup plan (ControllerBank::HoldPlanFrom); a controller without an in-place solve
+// (pure pursuit); and an explanation, list entry or reason longer than its buffer so far.
+// exact_pieces() counts the pieces decided exactly.
 #include <functional>
 #include <memory>
 #include <optional>
@@ -74,7 +89,8 @@ struct RecoveryOptions {
 enum class EvidenceSource { kNone, kFresh, kHeld };
 const char* ToString(EvidenceSource source);  // "none", "fresh", "held"
 
-// One control period, as logged to decisions.csv.
+// One control period, as logged to decisions.csv. The loop refills one record every period,
+// keeping its buffers: a field added here is reset in ClearRecord (recovery_loop.cpp).
 struct DecisionRecord {
   double t = 0;
   EvidenceSource evidence = EvidenceSource::kNone;
@@ -109,7 +125,11 @@ class RecoveryLoop final : public sim::Policy {
   RecoveryLoop& operator=(const RecoveryLoop&) = delete;
 
   std::string name() const override;
+  // ActInto into a new action.
   sim::Action Act(const mpc::State& observed, double t) override;
+  // One period, its action written into `action`, whose storage (the plan's) is reused: with an
+  // action reused across periods, the allocation-free period of the header comment.
+  void ActInto(const mpc::State& observed, double t, sim::Action* action);
   void NotifyApplied(const mpc::Input& applied) override;
 
   const std::vector<DecisionRecord>& decisions() const { return decisions_; }
@@ -127,23 +147,32 @@ class RecoveryLoop final : public sim::Policy {
   // `eta_star: auto` the model's matched eta*.
   double eta_star() const { return eta_star_; }
   int periods() const { return period_; }
+  // Pieces of reachable sets decided by the exact test so far (the interval filter left them
+  // open); the periods that had one allocated inside CGAL.
+  long exact_pieces() const;
 
  private:
   struct Candidate;
   class PeriodCandidates;  // the candidates examined in one period (recovery_loop.cpp)
   struct ExactState;       // CGAL types, kept out of this header
+  struct Workspace;        // the period's storage, reused across periods (recovery_loop.cpp)
 
   // The calibrated set at a clean window, plus the tree's label there and the operator's failures.
   std::uint64_t PlausibleMask(const Evidence& e, int code, int tree_label) const;
   void UpdateEvidence(const mpc::State& observed, DecisionRecord* rec);
-  std::vector<int> CandidateControllers() const;
-  // The safety decision of controller c's plan, solved this period.
-  Candidate Evaluate(int c, mpc::Plan plan, const std::vector<std::string>& plausible);
-  // The exact safety decision of one plan under every plausible failure over `steps` steps.
-  std::pair<reach::Verdict, std::string> CheckPlan(
-      const std::string& controller, const std::vector<geometry::Point2>& prediction,
-      const std::vector<std::string>& plausible,
-      const std::map<std::string, reach::Footprint>& footprints, int steps) const;
+  // The period's candidates, in the workspace.
+  const std::vector<int>& CandidateControllers();
+  // The safety decision of controller c's plan, solved this period into out->plan.
+  void Evaluate(int c, const std::vector<std::string>& plausible, Candidate* out);
+  // The exact safety decision of one plan under every plausible failure over `steps` steps, its
+  // summary written into `why`.
+  reach::Verdict CheckPlan(const std::string& controller,
+                           const std::vector<geometry::Point2>& prediction,
+                           const std::vector<std::string>& plausible,
+                           const std::map<std::string, reach::Footprint>& footprints, int steps,
+                           std::string* why);
+  // The text of the tree's explanation (formatted once per leaf).
+  const std::string& LeafExplanation(const trees::Explanation& e);
   // Turns a safe driving candidate unsafe (or unknown) when neither the stop from its plan's
   // step 1, grown by its tube there, is safe to rest, nor a hold from there over the horizon.
   void CheckBackup(int c, const std::vector<geometry::Point2>& prediction,
@@ -163,6 +192,9 @@ class RecoveryLoop final : public sim::Policy {
   std::vector<int> controller_code_;      // library index -> tree controller code
   std::vector<int> controller_of_label_;  // tree label code -> library index (-1: none)
   std::unique_ptr<ExactState> exact_;
+  std::unique_ptr<Workspace> work_;
+  DecisionRecord record_;                           // this period's, refilled every period
+  std::vector<std::string> explanation_of_leaf_;    // [tree node]: its text ("": not yet)
   std::vector<std::vector<double>> set_threshold_;  // [tree controller code][label]: q_cy
   // Uncertainty::kBoundary: per tree controller code the radii q_cy (1 + 16 eps), prepared once.
   std::vector<trees::BoundaryDistanceQuery::Radii> set_radii_;
