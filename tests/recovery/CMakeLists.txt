@@ -32,3 +32,15 @@ dtmr_discover_tests(recovery_parallel_period_test PROPERTIES FIXTURES_REQUIRED c
 add_dependencies(recovery_parallel_period_test dtmr)
 dtmr_add_test(NAME recovery_solve_allocation_test SOURCES solve_allocation_test.cpp
   DEPS dtmr::recovery dtmr::allocation_counter)
+
+# The whole recovery period allocates nothing in steady state (its own executable: it replaces
+# the global operator new).
+add_executable(recovery_period_allocation_test period_allocation_test.cpp)
+target_link_libraries(recovery_period_allocation_test PRIVATE dtmr::recovery dtmr::allocation_counter
+                                                              GTest::gtest GTest::gtest_main)
+target_compile_definitions(recovery_period_allocation_test
+                           PRIVATE DTMR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                   DTMR_BINARY_DIR="${PROJECT_BINARY_DIR}")
+dtmr_set_warnings(recovery_period_allocation_test)
+dtmr_discover_tests(recovery_period_allocation_test PROPERTIES FIXTURES_REQUIRED corridor_model)
+add_dependencies(recovery_period_allocation_test dtmr)
