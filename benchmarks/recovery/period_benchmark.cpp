@@ -3,7 +3,9 @@
 // solves the MPC of every candidate and builds and decides its exact reachable polygon for every
 // plausible failure. The model is trained at start-up (2 episodes per failure and split; the sets
 // use miscoverage 0.5, which 2 calibration windows support). The plant step is
-// excluded from the timing (manual time). Also: the same period with the plausible set the
+// excluded from the timing (manual time). The period is RecoveryLoop::ActInto into an action
+// reused across periods (Act would allocate the returned plan); allocations_per_period counts the
+// global operator new inside it. Also: the same period with the plausible set the
 // monitor computes itself (kNN and boundary schemes), and the loop's parts on their own.
 #include <benchmark/benchmark.h>
 
@@ -56,7 +58,8 @@ void Period(benchmark::State& state, recovery::RecoveryOptions options) {
   std::unique_ptr<sim::Plant> plant;
   int steps = 0;
   std::vector<double> times;
-  long candidates = 0, allocations = 0;
+  long candidates = 0, allocations = 0, exact_pieces = 0;
+  sim::Action a;  // reused: the loop writes each period's action into its storage
   options.on_decision = [&](const recovery::DecisionRecord& d) {
     candidates += static_cast<long>(d.candidates.size());
   };
@@ -67,12 +70,14 @@ void Period(benchmark::State& state, recovery::RecoveryOptions options) {
       steps = 0;
     }
     const mpc::State observed = plant->Observe();
+    const long exact_before = loop->exact_pieces();
     const long allocations_before = test_support::HeapAllocations();
     const auto start = std::chrono::steady_clock::now();
-    const sim::Action a = loop->Act(observed, plant->time());
+    loop->ActInto(observed, plant->time(), &a);
     const double s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     allocations += test_support::HeapAllocations() - allocations_before;
+    exact_pieces += loop->exact_pieces() - exact_before;
     state.SetIterationTime(s);
     times.push_back(s);
     plant->Step(a.input);
@@ -86,6 +91,8 @@ void Period(benchmark::State& state, recovery::RecoveryOptions options) {
     state.counters["max_ms"] = 1e3 * times.back();
     state.counters["candidates_per_period"] = static_cast<double>(candidates) / times.size();
     state.counters["allocations_per_period"] = static_cast<double>(allocations) / times.size();
+    // Pieces the interval filter left to the exact test: they allocate (CGAL's exact numbers).
+    state.counters["exact_pieces_per_period"] = static_cast<double>(exact_pieces) / times.size();
   }
 }
 
