@@ -36,11 +36,11 @@
 // What still allocates: keeping records (keep_decisions copies each one); Act, which returns a
 // new action and so a new plan (its inputs and states); a piece that the filter leaves to the
 // exact test (CGAL's exact numbers: every unsafe verdict, pieces near contact, and tubes the
-// filter cannot take, such as the backup check's stop plans once they come to rest) and the text
-// of such a verdict; the first use of a backup footprint grown by a new margin (a cache); a
-// hold's backup plan (ControllerBank::HoldPlanFrom); a controller without an in-place solve
-// (pure pursuit); and an explanation, list entry or reason longer than its buffer so far.
-// exact_pieces() counts the pieces decided exactly.
+// filter cannot take, such as a backup stop plan whose chords shrink as it comes to rest, in the
+// plan-chord frame) and the text of such a verdict; the first use of a backup footprint grown by a
+// new margin (a cache); a hold's backup plan (ControllerBank::HoldPlanFrom); a controller without
+// an in-place solve (pure pursuit); and an explanation, list entry or reason longer than its buffer
+// so far. exact_pieces() counts the pieces decided exactly.
 #include <functional>
 #include <memory>
 #include <optional>
