@@ -691,6 +691,20 @@ bool RecoveryLoop::ClearFor(const Candidate& e, const std::vector<std::string>& 
                    steps, &work_->clear_why) == reach::Verdict::kSafe;
 }
 
+int RecoveryLoop::ClearPrefix(const Candidate& e, const std::vector<std::string>& plausible,
+                              int known) {
+  int lo = known, hi = ClearHorizon(e);  // clear for lo steps; at most hi
+  while (lo < hi) {
+    const int mid = (lo + hi + 1) / 2;
+    if (ClearFor(e, plausible, mid)) {
+      lo = mid;
+    } else {
+      hi = mid - 1;
+    }
+  }
+  return lo;
+}
+
 int RecoveryLoop::ClearHorizon(const Candidate& e) const {
   if (e.controller != bank_.stop()) return safety_steps_;
   const int steps = StopCheckSteps(e.plan, safety_steps_);
@@ -710,16 +724,7 @@ int RecoveryLoop::SelectLongestClear(PeriodCandidates& evaluate, DecisionRecord*
   for (int c = 0; c < bank_.size(); ++c) {
     const Candidate& e = evaluate(c);
     if (ClearFor(e, plausible, longest + 1)) {
-      int lo = longest + 1, hi = ClearHorizon(e);  // clear for lo steps; at most hi
-      while (lo < hi) {
-        const int mid = (lo + hi + 1) / 2;
-        if (ClearFor(e, plausible, mid)) {
-          lo = mid;
-        } else {
-          hi = mid - 1;
-        }
-      }
-      longest = lo;
+      longest = ClearPrefix(e, plausible, longest + 1);
       std::fill(tied.begin(), tied.end(), 0);
       tied[c] = 1;
     } else if (longest > 0 && ClearFor(e, plausible, longest)) {
@@ -809,7 +814,12 @@ int RecoveryLoop::SelectFull(const mpc::State& observed, DecisionRecord* rec, mp
     return best;
   }
   rec->rule = SelectionRule::kNoSafeAction;
-  return SelectLongestClear(evaluate, rec, plan);
+  if (DriftingFailure(plausible)) return SelectLongestClear(evaluate, rec, plan);
+  // No drift: a robot at rest stays at rest, so the stop (if not safe, then nearest to it) is
+  // applied, as uncertified as any other plan here but not carried anywhere by the failure.
+  rec->clear_steps = ClearPrefix(stop, plausible, 0);
+  *plan = stop.plan;
+  return bank_.stop();
 }
 
 int RecoveryLoop::SelectDtOnly(const mpc::State& observed, DecisionRecord* rec, mpc::Plan* plan) {

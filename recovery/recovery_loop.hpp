@@ -20,8 +20,9 @@
 //     the stop is then no fail-safe, nor a backup); else the safe hold (scenario
 //     `recovery.holds`: a controller holding a waiting reference point against a drift) with the
 //     smallest worst case; else any other library controller that is safe (the fallback); else
-//     nothing is safe: the period is logged as kNoSafeAction, and the plan applied is the one
-//     whose reachable set is proven clear for the most steps (SelectLongestClear).
+//     nothing is safe: the period is logged as kNoSafeAction, and the stop is applied, or while
+//     a drifting failure is plausible (the stop then surely moves) the plan whose reachable set
+//     is proven clear for the most steps (SelectLongestClear).
 //  5. The chosen plan's first input is applied; the period is pushed to the evidence buffer.
 // Policy kDtOnly deploys the controller of the tree's label at the last clean window (the
 // paper's monitor, whatever recovery.detection_confirm): no uncertainty, no reachability, no
@@ -112,7 +113,7 @@ struct DecisionRecord {
   bool stopped = false;      // the stop was applied
   std::string stop_verdict;  // the stop's own verdict, when it was examined
   // kNoSafeAction: the steps the applied plan's own reachable set is proven clear (no certificate:
-  // what the loop applies when nothing is safe, SelectLongestClear); -1 otherwise.
+  // the stop, or under a plausible drift SelectLongestClear's choice); -1 otherwise.
   int clear_steps = -1;
   mpc::SolveStatus status = mpc::SolveStatus::kConverged;  // of the applied plan
   std::vector<double> confidences;                         // after this period, per controller
@@ -191,15 +192,19 @@ class RecoveryLoop final : public sim::Policy {
   double WorstCase(int c, const std::vector<std::string>& plausible) const;
   // The first plausible failure under which rest is no fixed point (a drift: wind), or nullptr.
   const std::string* DriftingFailure(const std::vector<std::string>& plausible) const;
-  // Nothing is safe (kNoSafeAction): of the library (every controller, hold and the stop, all
-  // examined by then), the members whose own reachable sets are proven clear for the most steps
-  // (ClearFor); among the controllers of those the paper's rule chooses, else a hold or the
-  // stop of those; the stop if no plan is proven clear even for one step. Logged with the steps.
+  // Nothing is safe (kNoSafeAction) and a drifting failure is plausible: of the library (every
+  // controller, hold and the stop, all examined by then), the members whose own reachable sets are
+  // proven clear for the most steps (ClearFor); among the controllers of those the paper's rule
+  // chooses, else a hold or the stop of those; the stop if no plan is proven clear even for one
+  // step. Logged with the steps.
   int SelectLongestClear(PeriodCandidates& evaluate, DecisionRecord* rec, mpc::Plan* plan);
   // Whether the first `steps` pieces of the candidate's reachable set (its plan with its own tube,
   // every plausible failure) are decided safe, exactly; false beyond its ClearHorizon or if the
   // plan is not deployable. Monotone: clear for k steps implies clear for fewer.
   bool ClearFor(const Candidate& e, const std::vector<std::string>& plausible, int steps);
+  // The longest clear prefix of a candidate known to be clear for `known` steps (0: nothing
+  // known), by bisection up to its ClearHorizon.
+  int ClearPrefix(const Candidate& e, const std::vector<std::string>& plausible, int known);
   // The steps a candidate's clear prefix is measured up to: the safety horizon, the stop's until
   // it is at rest (its plan's length if it does not come to rest).
   int ClearHorizon(const Candidate& e) const;
