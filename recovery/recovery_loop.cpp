@@ -494,17 +494,18 @@ void RecoveryLoop::CheckBackup(int c, const std::vector<geometry::Point2>& predi
     return;
   }
   const std::map<std::string, reach::Footprint>& grown = GrownFootprints(margin);
-  mpc::Plan& backup = work_->backup;
-  bank_.StopPlanInto(out->plan.states[1], out->plan.inputs[0], &backup);
-  int steps = StopCheckSteps(backup, safety_steps_);
   reach::Verdict verdict = reach::Verdict::kUnknown;
   std::string& why = work_->backup_why;
-  why.assign("braking after one period outlasts the horizon");
+  int steps = -1;  // the backup stop's check steps; -1: no stop to check
   if (const std::string* d = DriftingFailure(plausible)) {
-    steps = -1;
-    verdict = reach::Verdict::kUnsafe;
+    verdict = reach::Verdict::kUnsafe;  // no stop plan is needed to say so
     AssignStopDrifts(*d, &why);
+  } else {
+    bank_.StopPlanInto(out->plan.states[1], out->plan.inputs[0], &work_->backup);
+    steps = StopCheckSteps(work_->backup, safety_steps_);
+    why.assign("braking after one period outlasts the horizon");
   }
+  const mpc::Plan& backup = work_->backup;
   if (steps >= 0) {
     FillPositions(backup, &work_->backup_positions);
     verdict = CheckPlan(bank_.stop_name(), work_->backup_positions, plausible, grown, steps, &why);
@@ -676,6 +677,17 @@ int RecoveryLoop::SelectFailSafe(PeriodCandidates& evaluate,
   return best;
 }
 
+CandidateState RecoveryLoop::SelectionState(int c, bool safe,
+                                            const std::vector<std::string>& plausible) const {
+  CandidateState s;
+  s.controller = c;
+  s.safe = safe;
+  s.worst_case_deviation = WorstCase(c, plausible);
+  s.confidence = confidence_[c];
+  s.latest_eta = latest_eta_[c];
+  return s;
+}
+
 const std::string* RecoveryLoop::DriftingFailure(const std::vector<std::string>& plausible) const {
   for (const auto& f : plausible) {
     if (std::find(drifting_.begin(), drifting_.end(), f) != drifting_.end()) return &f;
@@ -736,13 +748,7 @@ int RecoveryLoop::SelectLongestClear(PeriodCandidates& evaluate, DecisionRecord*
     std::vector<CandidateState>& states = work_->states;  // SelectFull is done with them
     states.clear();
     for (int c = 0; c < bank_.num_controllers(); ++c) {
-      CandidateState s;
-      s.controller = c;
-      s.safe = tied[c];
-      s.worst_case_deviation = WorstCase(c, plausible);
-      s.confidence = confidence_[c];
-      s.latest_eta = latest_eta_[c];
-      states.push_back(s);
+      states.push_back(SelectionState(c, tied[c], plausible));
     }
     const Selection sel = SelectController(states, scenario_.recovery.gamma, eta_star_);
     if (sel.controller >= 0) {
@@ -775,14 +781,7 @@ int RecoveryLoop::SelectFull(const mpc::State& observed, DecisionRecord* rec, mp
   const std::vector<int>& candidates = CandidateControllers();
   evaluate.Solve(candidates);  // every candidate is examined below: their MPCs at once
   for (int c : candidates) {
-    const Candidate& e = evaluate(c);
-    CandidateState s;
-    s.controller = c;
-    s.safe = e.safe();
-    s.worst_case_deviation = WorstCase(c, plausible);
-    s.confidence = confidence_[c];
-    s.latest_eta = latest_eta_[c];
-    states.push_back(s);
+    states.push_back(SelectionState(c, evaluate(c).safe(), plausible));
   }
   const Selection sel = SelectController(states, scenario_.recovery.gamma, eta_star_);
   if (sel.controller >= 0) {

@@ -190,6 +190,8 @@ class RecoveryLoop final : public sim::Policy {
   int SelectFailSafe(PeriodCandidates& candidates, const std::vector<std::string>& plausible) const;
   int SelectDtOnly(const mpc::State& observed, DecisionRecord* rec, mpc::Plan* plan);
   double WorstCase(int c, const std::vector<std::string>& plausible) const;
+  // Controller c as the paper's selection rule sees it (recovery/selection.hpp), `safe` given.
+  CandidateState SelectionState(int c, bool safe, const std::vector<std::string>& plausible) const;
   // The first plausible failure under which rest is no fixed point (a drift: wind), or nullptr.
   const std::string* DriftingFailure(const std::vector<std::string>& plausible) const;
   // Nothing is safe (kNoSafeAction) and a drifting failure is plausible: of the library (every
