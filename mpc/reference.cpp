@@ -81,6 +81,7 @@ ReferenceSample Reference::At(double t) const {
   r.y = p.y;
   r.theta = HeadingAt(finished ? total_ - 1e-9 : s);
   r.v = finished ? 0.0 : speed_;
+  r.finished = finished;
   // Turn rate from the heading change over the next short stretch (zero on straight segments).
   const double ds = std::min(0.05 * speed_ + 1e-3, 0.25);
   r.omega = finished ? 0.0 : WrapAngle(HeadingAt(s + ds) - r.theta) / ds * speed_;

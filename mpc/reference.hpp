@@ -11,6 +11,9 @@ namespace dtmr::mpc {
 struct ReferenceSample {
   double x = 0, y = 0, theta = 0;  // position and path heading
   double v = 0, omega = 0;         // feed-forward speed and turn rate
+  // The open path has ended: the sample holds its last point at rest, and `theta` is only the
+  // last segment's direction (no heading the robot must take there).
+  bool finished = false;
 };
 
 class Reference {

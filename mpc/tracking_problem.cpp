@@ -41,6 +41,7 @@ bool TrackingOptions::IsValid(std::string* why) const {
                                                     {"q_theta", q_theta},
                                                     {"q_terminal", q_terminal},
                                                     {"q_terminal_theta", q_terminal_theta},
+                                                    {"q_theta_at_goal", q_theta_at_goal},
                                                     {"r_v", r_v},
                                                     {"r_omega", r_omega},
                                                     {"rd_v", rd_v},
@@ -54,7 +55,8 @@ bool TrackingOptions::IsValid(std::string* why) const {
   // slacks, which the SQP's Gauss-Newton Hessian relies on.
   if (!(r_v > 0 && r_omega > 0)) return fail("r_v and r_omega must be > 0");
   if (!(std::isfinite(slack_l2) && slack_l2 > 0)) return fail("slack_l2 must be finite and > 0");
-  if (!(q_pos > 0 && q_theta > 0)) return fail("q_pos and q_theta must be > 0");
+  if (!(q_pos > 0 && q_theta > 0 && q_theta_at_goal > 0))
+    return fail("q_pos, q_theta and q_theta_at_goal must be > 0");
   if (max_obstacles < 0 || max_obstacles > 64) return fail("max_obstacles must be in [0, 64]");
   return true;
 }
@@ -285,7 +287,7 @@ double TrackingProblem::Objective(const double* z) const {
     const double* x = z + StateIndex(k);
     const double* u = z + InputIndex(k);
     const ReferenceSample& r = ref_[k];
-    f += o.q_pos * (sq(x[0] - r.x) + sq(x[1] - r.y)) + o.q_theta * sq(x[2] - r.theta);
+    f += o.q_pos * (sq(x[0] - r.x) + sq(x[1] - r.y)) + HeadingWeight(k) * sq(x[2] - r.theta);
     f += o.r_v * sq(u[0] - r.v) + o.r_omega * sq(u[1] - r.omega);
     if (k >= 1) {
       const double* up = z + InputIndex(k - 1);
@@ -296,7 +298,7 @@ double TrackingProblem::Objective(const double* z) const {
   }
   const double* x = z + StateIndex(n_);
   const ReferenceSample& r = ref_[n_];
-  f += o.q_terminal * (sq(x[0] - r.x) + sq(x[1] - r.y)) + o.q_terminal_theta * sq(x[2] - r.theta);
+  f += o.q_terminal * (sq(x[0] - r.x) + sq(x[1] - r.y)) + HeadingWeight(n_) * sq(x[2] - r.theta);
   for (int k = 1; k <= n_; ++k) {
     const double s = z[SlackIndex(k)];
     f += o.slack_l1 * s + o.slack_l2 * s * s;
@@ -312,7 +314,7 @@ void TrackingProblem::ObjectiveGradient(const double* z, double* g) const {
     const ReferenceSample& r = ref_[k];
     g[xi] += 2 * o.q_pos * (z[xi] - r.x);
     g[xi + 1] += 2 * o.q_pos * (z[xi + 1] - r.y);
-    g[xi + 2] += 2 * o.q_theta * (z[xi + 2] - r.theta);
+    g[xi + 2] += 2 * HeadingWeight(k) * (z[xi + 2] - r.theta);
     g[ui] += 2 * o.r_v * (z[ui] - r.v);
     g[ui + 1] += 2 * o.r_omega * (z[ui + 1] - r.omega);
     if (k >= 1) {
@@ -330,7 +332,7 @@ void TrackingProblem::ObjectiveGradient(const double* z, double* g) const {
   const ReferenceSample& r = ref_[n_];
   g[xn] += 2 * o.q_terminal * (z[xn] - r.x);
   g[xn + 1] += 2 * o.q_terminal * (z[xn + 1] - r.y);
-  g[xn + 2] += 2 * o.q_terminal_theta * (z[xn + 2] - r.theta);
+  g[xn + 2] += 2 * HeadingWeight(n_) * (z[xn + 2] - r.theta);
   for (int k = 1; k <= n_; ++k) {
     const int si = SlackIndex(k);
     g[si] += o.slack_l1 + 2 * o.slack_l2 * z[si];
@@ -425,7 +427,7 @@ void TrackingProblem::HessianValues(const double* z, double sigma, const double*
     const StageHessian& s = stage_hess_[k];
     v[s.xx] += sigma * 2 * o.q_pos;
     v[s.yy] += sigma * 2 * o.q_pos;
-    v[s.tt] += sigma * 2 * o.q_theta;
+    v[s.tt] += sigma * 2 * HeadingWeight(k);
     const bool rate_prev = k >= 1 || has_u_prev_;
     const bool rate_next = k + 1 < n_;
     const int rate_terms = (rate_prev ? 1 : 0) + (rate_next ? 1 : 0);
@@ -450,7 +452,7 @@ void TrackingProblem::HessianValues(const double* z, double sigma, const double*
   }
   v[term_xx_] += sigma * 2 * o.q_terminal;
   v[term_yy_] += sigma * 2 * o.q_terminal;
-  v[term_tt_] += sigma * 2 * o.q_terminal_theta;
+  v[term_tt_] += sigma * 2 * HeadingWeight(n_);
   for (int k = 1; k <= n_; ++k) v[slack_hess_[k - 1]] += sigma * 2 * o.slack_l2;
 }
 
@@ -463,7 +465,7 @@ void TrackingProblem::ConvexifiedHessianValues(const double* z, const double* la
     const State x(z[StateIndex(k)], z[StateIndex(k) + 1], z[StateIndex(k) + 2]);
     const Input u(z[InputIndex(k)], z[InputIndex(k) + 1]);
     Eigen::Matrix3d b = -WeightedStepHessian(model_, x, u, dt_, lambda + 3 + 3 * k);
-    const Eigen::Vector3d diag(2 * o.q_theta, 2 * o.r_v, 2 * o.r_omega);
+    const Eigen::Vector3d diag(2 * HeadingWeight(k), 2 * o.r_v, 2 * o.r_omega);
     b.diagonal() += diag;
     // Positive definite blocks (the common case) stay exact; the others are projected. The test
     // is Sylvester's (leading minors positive; b is symmetric), in closed form.

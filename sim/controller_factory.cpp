@@ -86,6 +86,7 @@ std::unique_ptr<mpc::Controller> Make(const Scenario& scenario, const Controller
     params.Take("q_theta", &t.q_theta);
     params.Take("q_terminal", &t.q_terminal);
     params.Take("q_terminal_theta", &t.q_terminal_theta);
+    params.Take("q_theta_at_goal", &t.q_theta_at_goal);
     params.Take("r_v", &t.r_v);
     params.Take("r_omega", &t.r_omega);
     params.Take("rd_v", &t.rd_v);

@@ -102,6 +102,37 @@ TEST(ClosedLoopTest, MatchedControllerReachesTheGoalWhereTheNominalOneCollides) 
   EXPECT_FALSE(nominal.result.collided);
 }
 
+// On the final approach under the wind, most of c4's horizon lies beyond the path's end, where a
+// robot held at the goal must face into the wind. With the path's heading weight kept there
+// (east, across the wind) the SQP oscillated between the two and stopped at its iteration limit
+// in 24 of the last 25 periods, plans the recovery loop never deploys (dt-only then never
+// reached the goal under f4); the heading weight at the goal (q_theta_at_goal) frees it.
+TEST(ClosedLoopTest, WindControllerConvergesOnTheFinalApproach) {
+  const Scenario s = LoadScenario(kPaperSim);
+  auto late_iteration_limits = [&](const ControllerSpec& spec, std::uint64_t seed) {
+    auto c = MakeController(s, spec);
+    FixedControllerPolicy policy(*c, s.reference, "none");
+    EpisodeOptions o;
+    o.failure = "f4";
+    o.onset = s.failure_onset;
+    o.seed = seed;
+    const EpisodeResult r = RunEpisode(s, policy, o);
+    EXPECT_TRUE(r.reached_goal) << seed;
+    int n = 0;
+    for (const StepRecord& step : r.steps) {
+      const double to_goal = std::hypot(step.state[0] - s.goal->x, step.state[1] - s.goal->y);
+      if (to_goal < 4.0 && step.status == mpc::SolveStatus::kMaxIterations) ++n;
+    }
+    return n;
+  };
+  ControllerSpec path_heading = *s.FindController("c4");
+  path_heading.params["q_theta_at_goal"] = path_heading.params.at("q_theta");
+  for (std::uint64_t seed : {1, 2}) {
+    EXPECT_EQ(late_iteration_limits(*s.FindController("c4"), seed), 0) << seed;
+    EXPECT_GT(late_iteration_limits(path_heading, seed), 10) << seed;
+  }
+}
+
 // The same closed loop (same seed, so the same noise) with the SQP, its RTI mode and Ipopt: the
 // trajectories agree, since the back ends solve the same problems.
 TEST(ClosedLoopTest, BackEndsGiveTheSameClosedLoop) {

@@ -96,6 +96,10 @@ class ProblemTest : public ::testing::Test {
     for (int k = 0; k <= 8; ++k) {
       ReferenceSample r;
       r.x = 0.1 * k, r.y = 0.05 * k, r.theta = 0.3 + 0.01 * k, r.v = 0.9, r.omega = 0.1;
+      if (k >= 6) {  // the path has ended: the last stages hold the goal, their heading free
+        r.x = 0.6, r.y = 0.3, r.theta = 0.36, r.v = r.omega = 0.0;
+        r.finished = true;
+      }
       problem_.SetReference(k, r);
     }
     for (int k = 1; k <= 8; ++k) {
@@ -112,6 +116,7 @@ class ProblemTest : public ::testing::Test {
   static TrackingOptions Options() {
     TrackingOptions o;
     o.rd_v = 3.0;
+    o.q_theta_at_goal = 0.3;  // unlike q_theta and q_terminal_theta, so a mix-up shows
     return o;
   }
   static RobotLimits Limits() {  // with acceleration limits: their rows are in every check
@@ -184,6 +189,26 @@ TEST_F(ProblemTest, JacobianAndHessianMatchFiniteDifferences) {
     zp[i] += 1e-6, zm[i] -= 1e-6;
     const Eigen::VectorXd fd = (lagrangian_gradient(zp) - lagrangian_gradient(zm)) / 2e-6;
     EXPECT_LT((fd - hess.col(i)).cwiseAbs().maxCoeff(), 1e-5) << "column " << i;
+  }
+}
+
+TEST_F(ProblemTest, HeadingsBeyondThePathsEndHaveTheirOwnWeight) {
+  // At the reference with zero slacks the objective is the input terms alone; a heading error d
+  // at stage k adds its stage's heading weight times d^2.
+  std::vector<double> z(problem_.num_variables(), 0.0);
+  for (int k = 0; k <= 8; ++k) {
+    const ReferenceSample& r = problem_.reference(k);
+    const int xi = TrackingProblem::StateIndex(k);
+    z[xi] = r.x, z[xi + 1] = r.y, z[xi + 2] = r.theta;
+  }
+  const double base = problem_.Objective(z.data());
+  const TrackingOptions& o = problem_.options();
+  for (const auto& [k, weight] : std::vector<std::pair<int, double>>{
+           {3, o.q_theta}, {6, o.q_theta_at_goal}, {8, o.q_theta_at_goal}}) {
+    auto zk = z;
+    zk[TrackingProblem::StateIndex(k) + 2] += 0.5;
+    EXPECT_NEAR(problem_.Objective(zk.data()) - base, weight * 0.25, 1e-12) << k;
+    EXPECT_EQ(problem_.HeadingWeight(k), weight) << k;
   }
 }
 
@@ -320,6 +345,10 @@ TEST(TrackingOptionsTest, RejectsBadWeights) {
   o = TrackingOptions{};
   o.max_obstacles = -1;
   EXPECT_FALSE(o.IsValid(&why));
+  o = TrackingOptions{};
+  o.q_theta_at_goal = 0;  // > 0 keeps the Hessian definite
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("q_theta_at_goal"), std::string::npos);
 }
 
 }  // namespace
