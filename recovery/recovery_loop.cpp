@@ -18,6 +18,7 @@
 #include "reach/safe_set.hpp"
 #include "recovery/calibration.hpp"
 #include "recovery/training_episode.hpp"
+#include "sim/controller_factory.hpp"
 
 namespace dtmr::recovery {
 
@@ -211,6 +212,7 @@ struct RecoveryLoop::Workspace {
   PeriodLog log;  // the period as pushed to the evidence buffer
   std::string horizon_why, backup_why, hold_why;
   std::vector<geometry::Point2> clear_positions;  // SelectLongestClear's plan positions
+  std::vector<char> members;                      // SelectLongestClear's members (library index)
   std::string clear_why;                          // and its (unused) verdict texts
   std::vector<char> tied;                         // [member]: among the longest clear
   std::vector<std::string> spare_texts;  // the record's texts kept for their buffers (AddText)
@@ -277,6 +279,9 @@ RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
                                     scenario.dt, scenario.robot.v_max, scenario.robot.omega_max,
                                     m.traction(), m.steering(), m.speed_loss(), m.yaw_drift())
                                     .chord_margin));
+  }
+  for (int c = 0; c < bank_.size(); ++c) {
+    planning_model_.push_back(sim::PlanningModelName(scenario, bank_.name(c)));
   }
   latest_eta_.resize(scenario.controllers.size());
   safety_steps_ = scenario.SafetyHorizonSteps();
@@ -397,6 +402,9 @@ void RecoveryLoop::UpdateEvidence(const mpc::State& observed, DecisionRecord* re
     if (options_.mode == Mode::kFull) {
       last_plausible_ = PlausibleMask(e, code, tree_label);
       recent_sets_.Push(last_plausible_);
+      if (std::find(drifting_.begin(), drifting_.end(), labels[tree_label]) != drifting_.end()) {
+        detected_drift_ = tree_label;
+      }
     }
   } else {
     // Held: the union of the last clean windows' sets (recovery.held_sets; the ring holds them).
@@ -405,6 +413,8 @@ void RecoveryLoop::UpdateEvidence(const mpc::State& observed, DecisionRecord* re
     rec->evidence_note = !e.available ? "fewer than one window of periods so far"
                                       : "the window spans a controller switch";
   }
+  // The drift detected stays detected while the sets keep it plausible.
+  if (detected_drift_ >= 0 && !((last_plausible_ >> detected_drift_) & 1)) detected_drift_ = -1;
   if (last_detection_ >= 0) rec->detection = labels[last_detection_];
   for (std::uint64_t m = last_plausible_; m; m &= m - 1) {
     AddText(&rec->plausible, &work_->spare_texts) = labels[std::countr_zero(m)];
@@ -730,10 +740,22 @@ int RecoveryLoop::SelectLongestClear(PeriodCandidates& evaluate, DecisionRecord*
   // checked at the current longest (a tie) and one step beyond it (longer: bisect upwards); the
   // verdict of a prefix is monotone in its length, so this finds the same members as bisecting
   // each one, with one or two exact checks for most.
+  // The members: while a drift the tree detected stays plausible, the controllers and holds
+  // that plan with its model, if one of them can be deployed; else the whole library.
+  std::vector<char>& member = work_->members;
+  member.assign(bank_.size(), 0);
+  int first_resisting = -1;
+  for (int c = 0; c < bank_.size() && detected_drift_ >= 0; ++c) {
+    const bool resists = planning_model_[c] == model_.tree().label_names()[detected_drift_];
+    member[c] = resists;
+    if (resists && first_resisting < 0 && evaluate(c).deployable) first_resisting = c;
+  }
+  if (first_resisting < 0) member.assign(bank_.size(), 1);
   int longest = 0;
   std::vector<char>& tied = work_->tied;
   tied.assign(bank_.size(), 0);
   for (int c = 0; c < bank_.size(); ++c) {
+    if (!member[c]) continue;
     const Candidate& e = evaluate(c);
     if (ClearFor(e, plausible, longest + 1)) {
       longest = ClearPrefix(e, plausible, longest + 1);
@@ -743,7 +765,7 @@ int RecoveryLoop::SelectLongestClear(PeriodCandidates& evaluate, DecisionRecord*
       tied[c] = 1;
     }
   }
-  int chosen = bank_.stop();
+  int chosen = first_resisting >= 0 ? first_resisting : bank_.stop();
   if (longest > 0) {
     std::vector<CandidateState>& states = work_->states;  // SelectFull is done with them
     states.clear();

@@ -21,8 +21,9 @@
 //     `recovery.holds`: a controller holding a waiting reference point against a drift) with the
 //     smallest worst case; else any other library controller that is safe (the fallback); else
 //     nothing is safe: the period is logged as kNoSafeAction, and the stop is applied, or while
-//     a drifting failure is plausible (the stop then surely moves) the plan whose reachable set
-//     is proven clear for the most steps (SelectLongestClear).
+//     a drifting failure is plausible (the stop then surely moves) the plan of a controller that
+//     models the drift whose reachable set is proven clear for the most steps
+//     (SelectLongestClear).
 //  5. The chosen plan's first input is applied; the period is pushed to the evidence buffer.
 // Policy kDtOnly deploys the controller of the tree's label at the last clean window (the
 // paper's monitor, whatever recovery.detection_confirm): no uncertainty, no reachability, no
@@ -194,11 +195,14 @@ class RecoveryLoop final : public sim::Policy {
   CandidateState SelectionState(int c, bool safe, const std::vector<std::string>& plausible) const;
   // The first plausible failure under which rest is no fixed point (a drift: wind), or nullptr.
   const std::string* DriftingFailure(const std::vector<std::string>& plausible) const;
-  // Nothing is safe (kNoSafeAction) and a drifting failure is plausible: of the library (every
-  // controller, hold and the stop, all examined by then), the members whose own reachable sets are
-  // proven clear for the most steps (ClearFor); among the controllers of those the paper's rule
-  // chooses, else a hold or the stop of those; the stop if no plan is proven clear even for one
-  // step. Logged with the steps.
+  // Nothing is safe (kNoSafeAction) and a drifting failure is plausible. The members searched are,
+  // while a drift the tree detected stays plausible (detected_drift_), the controllers and holds
+  // that plan with its model (a plan made without the drift is carried by it), if one of them has
+  // a deployable plan; else the whole library (every controller, hold and the stop). Of the
+  // members, those whose own reachable sets are proven clear for the most steps (ClearFor); among
+  // the controllers of those the paper's rule chooses, else a hold or the stop of those. If no
+  // member is proven clear even for one step: the first drift-modelling member with a deployable
+  // plan, else the stop. Logged with the steps.
   int SelectLongestClear(PeriodCandidates& evaluate, DecisionRecord* rec, mpc::Plan* plan);
   // Whether the first `steps` pieces of the candidate's reachable set (its plan with its own tube,
   // every plausible failure) are decided safe, exactly; false beyond its ClearHorizon or if the
@@ -219,6 +223,7 @@ class RecoveryLoop final : public sim::Policy {
   std::vector<int> controller_of_label_;  // tree label code -> library index (-1: none)
   std::unique_ptr<ExactState> exact_;
   std::vector<std::string> drifting_;  // the labels whose model drifts (rest is no fixed point)
+  std::vector<std::string> planning_model_;  // library index -> the model its plans are made with
   std::unique_ptr<Workspace> work_;
   DecisionRecord record_;                           // this period's, refilled every period
   std::vector<std::string> explanation_of_leaf_;    // [tree node]: its text ("": not yet)
@@ -238,6 +243,9 @@ class RecoveryLoop final : public sim::Policy {
   sim::ProgressTracker progress_;
   int last_detection_ = -1;   // the monitor's (confirmed) label code; -1 before the first window
   int last_tree_label_ = -1;  // the tree's label at the last clean window (dt-only acts on it)
+  // A drifting failure the tree detected at a clean window, while every set since keeps it
+  // plausible (-1: none); the longest-clear choice resists it (SelectLongestClear).
+  int detected_drift_ = -1;
   std::uint64_t last_plausible_ = 0;
   int deployed_ = -1;       // library index of the controller applied last period
   int deployed_since_ = 0;  // the period it was chosen in

@@ -87,7 +87,8 @@ noise: {process_xy: 0.01, process_theta: 0.005, measurement_xy: 0.01, measuremen
 # reaches the goal (benchmarks/RESULTS.md, "The safety check"). Under the wind f4 neither does:
 # while the wind is plausible rest is no fixed point, so the stop is no fail-safe and no backup,
 # and with no hold in the library nothing is; the loop logs no_safe_action and applies the plan
-# proven clear the longest (benchmarks/RESULTS.md, "Rest under a drift").
+# proven clear the longest, of c4 (the wind's controller) once the tree has detected the wind
+# (benchmarks/RESULTS.md, "Rest under a drift", "The wind at the goal").
 # detection_confirm 2: the monitor's alarm rises or ends only after two clean windows in a row
 # agree; the plausible sets are not delayed (docs/recovery.md; benchmarks/RESULTS.md, "The
 # monitor's detection").

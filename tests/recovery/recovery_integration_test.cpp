@@ -304,7 +304,7 @@ TEST_F(RecoveryLoopTest, OperatorOverridesShapeThePlausibleSet) {
 // clear, and only then.
 TEST_F(RecoveryLoopTest, UnderAPlausibleDriftTheStopIsNoFailSafe) {
   const int horizon = scenario_->HorizonSteps();
-  int windy_stop_checks = 0, no_safe_action = 0;
+  int windy_stop_checks = 0, no_safe_action = 0, windy_no_safe_action = 0;
   for (const SafetyCheck check : {SafetyCheck::kHorizon, SafetyCheck::kBackup}) {
     for (const Uncertainty u : {Uncertainty::kKnn, Uncertainty::kBoundary}) {
       for (std::uint64_t seed : {1u, 2u}) {
@@ -313,6 +313,7 @@ TEST_F(RecoveryLoopTest, UnderAPlausibleDriftTheStopIsNoFailSafe) {
         o.safety_check = check;
         std::vector<DecisionRecord> d;
         Run(seed, "wind", o, &d);
+        bool wind_detected = false;
         for (const auto& r : d) {
           SCOPED_TRACE(std::string(ToString(check)) + " seed " + std::to_string(seed) + " t " +
                        std::to_string(r.t));
@@ -330,6 +331,20 @@ TEST_F(RecoveryLoopTest, UnderAPlausibleDriftTheStopIsNoFailSafe) {
           }
           const bool none_safe = r.rule == SelectionRule::kNoSafeAction;
           no_safe_action += none_safe;
+          // With nothing safe while the wind the tree detected stays plausible, a plan made
+          // without the wind is carried by it: the loop applies the wind controller (a hold of
+          // it would do too; the corridor has none) unless its plan could not be deployed.
+          if (r.tree_detection == "wind") wind_detected = true;
+          if (!windy) wind_detected = false;
+          if (wind_detected && none_safe) {
+            const bool cw_undeployable = std::any_of(
+                r.unsafe.begin(), r.unsafe.end(),
+                [](const std::string& why) { return why.rfind("cw plan not converged", 0) == 0; });
+            if (!cw_undeployable) {
+              ++windy_no_safe_action;
+              EXPECT_EQ(r.chosen, "cw");
+            }
+          }
           EXPECT_EQ(r.clear_steps >= 0, none_safe);
           EXPECT_LE(r.clear_steps, horizon);
         }
@@ -338,6 +353,7 @@ TEST_F(RecoveryLoopTest, UnderAPlausibleDriftTheStopIsNoFailSafe) {
   }
   EXPECT_GT(windy_stop_checks, 0);
   EXPECT_GT(no_safe_action, 0);
+  EXPECT_GT(windy_no_safe_action, 0);
 }
 
 // Stopping is evidence: a robot held by the stop for one window under the wind drifts south, and
