@@ -18,6 +18,7 @@
 #include "common/atomic_file.hpp"
 #include "common/exact_double.hpp"
 #include "common/json.hpp"
+#include "recovery/loop_calibration.hpp"
 #include "sim/episode_io.hpp"
 #include "sim/random.hpp"
 
@@ -31,6 +32,9 @@ struct DemoArgs {
   int episodes = 2;
   std::uint64_t seed = 1;
   int campaign_seeds = 10;  // per failure and policy; 0: no campaign
+  // Loop episodes per scheme of one `dtmr calibrate` round after training; 0: the sets stay
+  // calibrated on the training schedule's windows alone.
+  int calibrate_episodes = 0;
 };
 
 struct NamedRun {
@@ -53,6 +57,21 @@ std::string Outcome(const sim::EpisodeResult& r) {
   return os.str();
 }
 
+// One `dtmr calibrate` round: the plausible sets calibrated on the loop's own windows as well.
+void CalibrateOnTheLoop(const sim::Scenario& scenario, const fs::path& model_dir,
+                        const DemoArgs& args) {
+  if (!Progress::quiet()) std::cerr << "[demo] " << scenario.name << ": calibrating\n";
+  const auto model = recovery::Model::Load(model_dir, &scenario);
+  recovery::LoopCalibrationOptions o;
+  o.episodes = args.calibrate_episodes;
+  const auto summaries = recovery::RunLoopCalibration(scenario, *model, o);
+  recovery::PlausibleSetCalibration calibration = model->plausible();
+  for (const auto& s : summaries) calibration.AddLoopRound(s.scheme, s.scores);
+  WriteFileAtomically(
+      model_dir / "calibration.json",
+      calibration.ToJson(model->tree().controller_names(), model->tree().label_names()));
+}
+
 // Trains a model for one scenario and runs the given policies; writes figures and returns the
 // report section.
 std::string Study(const std::string& name, const std::string& yaml, const fs::path& out,
@@ -71,6 +90,7 @@ std::string Study(const std::string& name, const std::string& yaml, const fs::pa
   if (reuse_model.empty()) {
     if (!Progress::quiet()) std::cerr << "[demo] " << name << ": training\n";
     TrainModel(scenario, o, model_dir.string());
+    if (args.calibrate_episodes > 0) CalibrateOnTheLoop(scenario, model_dir, args);
   }
   const auto model = recovery::Model::Load(model_dir, &scenario);
   const auto manifest = ReadJsonFile(model_dir / "manifest.json");
@@ -91,7 +111,13 @@ std::string Study(const std::string& name, const std::string& yaml, const fs::pa
      << "Model: " << manifest["episodes_run"] << " training episodes (" << args.episodes
      << " per controller-failure pair), " << manifest["samples"] << " samples, a tree of "
      << manifest["tree_leaves"] << " leaves (`" << fs::relative(model_dir, out).string()
-     << "/`).\n\n"
+     << "/`); plausible sets calibrated on "
+     << (args.calibrate_episodes > 0
+             ? "the recovery loop's own windows as well (" +
+                   std::to_string(args.calibrate_episodes) +
+                   " episodes per scheme, `dtmr calibrate`)"
+             : std::string("the training schedule's windows alone (`--calibrate-episodes`)"))
+     << ".\n\n"
      << "![trajectories](" << name << "/trajectories.svg)\n\n"
      << "| run | failure | outcome | min clearance [m] | mean tracking error [m] | fail-safe steps "
         "|\n"
@@ -241,6 +267,10 @@ void AddDemoCommand(CLI::App& app, Context& context) {
                    "Seeds per failure and policy of the paper_sim campaign (0: none)")
       ->capture_default_str()
       ->check(IntegerIn(0, 10000));
+  demo->add_option("--calibrate-episodes", a->calibrate_episodes,
+                   "Loop episodes per scheme of one dtmr calibrate round after training (0: none)")
+      ->capture_default_str()
+      ->check(IntegerIn(0, 100000));
   demo->callback([a, &context] { context.exit_code = RunDemo(*a); });
 }
 
