@@ -185,7 +185,7 @@ struct RecoveryLoop::Workspace {
     log.plan.reserve(horizon + 1);
     batch.reserve(library);
     to_solve.reserve(library);
-    candidates.reserve(library);
+    candidates.reserve(2 * library + 1);  // CandidateControllers before it removes duplicates
     states.reserve(library);
     for (auto& c : slots) c.why.reserve(kTextCapacity);
     horizon_why.reserve(kTextCapacity);
@@ -194,6 +194,7 @@ struct RecoveryLoop::Workspace {
     clear_why.reserve(kTextCapacity);
     clear_positions.reserve(horizon + 1);
     tied.reserve(library);
+    members.reserve(library);
     spare_texts.reserve(4 * library + 64);
   }
   static void Reserve(int horizon, mpc::Plan* p) {

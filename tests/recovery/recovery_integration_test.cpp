@@ -832,14 +832,23 @@ void ExpectEpisodeRowsMatchTheReport(const fs::path& dir, std::size_t episodes) 
       << md;
 }
 
-// The audit end to end: the fixture model passes it; the same model with its joint-conformal
-// tubes shrunk five-fold is flagged (exit 1), and bad arguments are exit 2.
+// The audit end to end: the fixture model, calibrated on the loop's windows as the shipped models
+// are (`dtmr calibrate`), passes it; the same model with its joint-conformal tubes shrunk
+// five-fold is flagged (exit 1), and bad arguments are exit 2. (Uncalibrated, the fixture's
+// kNN sets missed s30 in 0.10 of the audit's windows after a retraining on 2026-12-25, 0.02
+// before: its training schedule alone is too small to calibrate them.)
 TEST(AuditCommand, FlagsADeliberatelyShrunkTube) {
   const fs::path out = fs::temp_directory_path() / ("dtmr_audit_" + std::to_string(::getpid()));
   fs::remove_all(out);
+  const fs::path model = out / "calibrated";
+  fs::create_directories(out);
+  fs::copy(kModel, model);
+  ASSERT_EQ(Dtmr("calibrate --scenario " + kScenario + " --model " + model.string() +
+                 " --episodes 60 --threads 2"),
+            0);
   const std::string common = "audit --scenario " + kScenario + " --episodes 12 --threads 2";
-  EXPECT_EQ(
-      Dtmr(common + " --model " + kModel.string() + " --replay --out " + (out / "a").string()), 0);
+  EXPECT_EQ(Dtmr(common + " --model " + model.string() + " --replay --out " + (out / "a").string()),
+            0);
   const std::string md = ReadFileToString(out / "a" / "audit.md");
   EXPECT_NE(md.find("## Deviation tubes"), std::string::npos);
   EXPECT_NE(md.find("| joint-conformal | 0.05 |"), std::string::npos);
@@ -853,12 +862,12 @@ TEST(AuditCommand, FlagsADeliberatelyShrunkTube) {
   short_scenario.replace(at, 14, "duration: 6.0");
   WriteFileAtomically(out / "short.yaml", short_scenario);
   EXPECT_EQ(Dtmr("audit --scenario " + (out / "short.yaml").string() + " --episodes 3 --model " +
-                 kModel.string() + " --replay --out " + (out / "s").string()),
+                 model.string() + " --replay --out " + (out / "s").string()),
             0);
   ExpectEpisodeRowsMatchTheReport(out / "s", 3);
   EXPECT_EQ(ReadFileToString(out / "s" / "audit-episodes.csv").find(",goal,"), std::string::npos);
   const fs::path shrunk = out / "model";
-  fs::copy(kModel, shrunk);
+  fs::copy(model, shrunk);
   const fs::path joint = shrunk / "bounds-joint-conformal.json";
   WriteFileAtomically(joint, ShrinkBounds(ReadFileToString(joint)));
   EXPECT_EQ(Dtmr(common + " --model " + shrunk.string() + " --out " + (out / "b").string()), 1);
