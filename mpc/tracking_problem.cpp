@@ -156,6 +156,7 @@ TrackingProblem::TrackingProblem(int horizon_steps, double dt, const RobotLimits
       dt_(dt),
       limits_(limits),
       model_(model),
+      drifts_(model.Drifts()),
       options_(options),
       m_obs_(obstacle_rows) {
   std::string why;

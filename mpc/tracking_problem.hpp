@@ -50,10 +50,13 @@ struct TrackingOptions {
   double slack_l2 = 10000.0;      // quadratic penalty on the slacks [1/m^2]
   double safety_margin = 0.05;    // padding beyond the robot radius [m]
   int max_obstacles = 4;          // half-planes per stage (nearest convex parts / walls)
-  // Heading weight (stages and terminal) where the reference has reached the path's end: the
-  // path's last direction means nothing at the goal, and a robot held there against a drift
-  // must face into it (with the path's heading weight the SQP oscillates between the two and
-  // fails to converge on the final approach under a wind). > 0 keeps the Hessian definite.
+  // Heading weight (stages and terminal) where the reference has reached the path's end, for a
+  // controller whose model drifts (moves a robot at rest: a wind): a robot held at the goal
+  // against a drift must face into it, not along the path's last segment (with the path's
+  // heading weight the SQP oscillated between the two and did not converge on the final
+  // approach under a wind). Without a drift the path's weights stay: free there, the heading let
+  // a robot that stopped short of the goal rest beside it (turning gains nothing at first), a
+  // local minimum. > 0 keeps the Hessian definite.
   double q_theta_at_goal = 1e-4;
   bool IsValid(std::string* why) const;
 };
@@ -128,9 +131,10 @@ class TrackingProblem {
   void SetReference(int k, const ReferenceSample& r) { ref_[k] = r; }
   const ReferenceSample& reference(int k) const { return ref_[k]; }
   // The heading weight of stage k (k = N: the terminal one): q_theta_at_goal where the
-  // reference has reached the path's end, else q_theta (q_terminal_theta at N).
+  // reference has reached the path's end and the model drifts, else q_theta (q_terminal_theta
+  // at N).
   double HeadingWeight(int k) const {
-    if (ref_[k].finished) return options_.q_theta_at_goal;
+    if (ref_[k].finished && drifts_) return options_.q_theta_at_goal;
     return k == n_ ? options_.q_terminal_theta : options_.q_theta;
   }
   void SetHalfPlane(int k, int j, const HalfPlane& h) { planes_[InequalityRow(k, j)] = h; }
@@ -182,6 +186,7 @@ class TrackingProblem {
   double dt_;
   RobotLimits limits_;
   FailureModel model_;
+  bool drifts_ = false;  // the model moves a robot at rest (HeadingWeight)
   TrackingOptions options_;
   int m_obs_;
   int num_vars_;

@@ -78,6 +78,11 @@ bool FailureModel::IsNominal() const {
          wind_x_ == 0.0 && wind_y_ == 0.0;
 }
 
+bool FailureModel::Drifts() const {
+  const State at_rest = Derivative(State::Zero(), Input::Zero());
+  return at_rest[0] != 0 || at_rest[1] != 0;
+}
+
 State FailureModel::Derivative(const State& x, const Input& u) const {
   const double v = EffectiveSpeed(u);
   return State(v * std::cos(x[2]) + wind_x_, v * std::sin(x[2]) + wind_y_, EffectiveTurnRate(u));

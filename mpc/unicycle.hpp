@@ -86,6 +86,9 @@ class FailureModel {
 
   // Continuous dynamics x' = f(x, u) and its Jacobians.
   State Derivative(const State& x, const Input& u) const;
+  // Whether the model moves a robot at rest (its position derivative at zero input is not zero:
+  // a wind; ice only turns it): under it rest is no fixed point.
+  bool Drifts() const;
   Eigen::Matrix3d JacobianState(const State& x, const Input& u) const;
   Eigen::Matrix<double, 3, 2> JacobianInput(const State& x, const Input& u) const;
 

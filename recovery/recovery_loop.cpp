@@ -271,9 +271,7 @@ RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
   exact_.reset(new ExactState{reach::FreeSpace(scenario.map), {}, {}});
   for (const auto& label : model.tree().label_names()) {
     const mpc::FailureModel m = scenario.ModelOf(label);
-    // Does the model move a robot at rest (zero input)? Then rest is no fixed point under it.
-    const mpc::State at_rest = m.Derivative(mpc::State::Zero(), mpc::Input::Zero());
-    if (at_rest[0] != 0 || at_rest[1] != 0) drifting_.push_back(label);
+    if (m.Drifts()) drifting_.push_back(label);  // rest is no fixed point under it
     exact_->footprints.emplace(
         label, reach::Footprint(scenario.robot.radius,
                                 reach::ComputeMotionBounds(

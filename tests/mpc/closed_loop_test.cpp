@@ -106,7 +106,8 @@ TEST(ClosedLoopTest, MatchedControllerReachesTheGoalWhereTheNominalOneCollides) 
 // robot held at the goal must face into the wind. With the path's heading weight kept there
 // (east, across the wind) the SQP oscillated between the two and stopped at its iteration limit
 // in 24 of the last 25 periods, plans the recovery loop never deploys (dt-only then never
-// reached the goal under f4); the heading weight at the goal (q_theta_at_goal) frees it.
+// reached the goal under f4); the heading weight at the goal (q_theta_at_goal) of a controller
+// whose model drifts frees it.
 TEST(ClosedLoopTest, WindControllerConvergesOnTheFinalApproach) {
   const Scenario s = LoadScenario(kPaperSim);
   auto late_iteration_limits = [&](const ControllerSpec& spec, std::uint64_t seed) {

@@ -192,9 +192,10 @@ TEST_F(ProblemTest, JacobianAndHessianMatchFiniteDifferences) {
   }
 }
 
-TEST_F(ProblemTest, HeadingsBeyondThePathsEndHaveTheirOwnWeight) {
-  // At the reference with zero slacks the objective is the input terms alone; a heading error d
-  // at stage k adds its stage's heading weight times d^2.
+TEST_F(ProblemTest, HeadingsBeyondThePathsEndHaveTheirOwnWeightUnderADrift) {
+  // The fixture's model drifts (its wind). At the reference with zero slacks the objective is
+  // the input terms alone; a heading error d at stage k adds its stage's heading weight times
+  // d^2.
   std::vector<double> z(problem_.num_variables(), 0.0);
   for (int k = 0; k <= 8; ++k) {
     const ReferenceSample& r = problem_.reference(k);
@@ -210,6 +211,15 @@ TEST_F(ProblemTest, HeadingsBeyondThePathsEndHaveTheirOwnWeight) {
     EXPECT_NEAR(problem_.Objective(zk.data()) - base, weight * 0.25, 1e-12) << k;
     EXPECT_EQ(problem_.HeadingWeight(k), weight) << k;
   }
+  // Only a model that drifts frees the heading there: without a drift the path's weights stay.
+  EXPECT_TRUE(problem_.model().Drifts());
+  FailureTransform ice{FailureTransform::Type::kIce};
+  ice.spin_rate = -0.3;
+  TrackingProblem still(8, 0.1, Limits(), FailureModel::Compose({ice}), Options(), 2);
+  for (int k = 0; k <= 8; ++k) still.SetReference(k, problem_.reference(k));
+  EXPECT_FALSE(still.model().Drifts());
+  EXPECT_EQ(still.HeadingWeight(6), o.q_theta);
+  EXPECT_EQ(still.HeadingWeight(8), o.q_terminal_theta);
 }
 
 TEST_F(ProblemTest, ConstraintsAndJacobianTogetherEqualsThemSeparately) {
