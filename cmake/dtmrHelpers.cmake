@@ -72,14 +72,19 @@ function(dtmr_discover_tests target)
   endif()
 endfunction()
 
-# dtmr_add_test(NAME name SOURCES ... DEPS ... [LABELS ...] [SLOW case...]): one GoogleTest
-# executable registered with ctest (labels as dtmr_discover_tests).
+# dtmr_add_test(NAME name SOURCES ... DEPS ... [LABELS ...] [SLOW case...]
+#               [PROPERTIES name value...] [BUILD_AFTER target...]): one GoogleTest executable
+# registered with ctest (labels, slow cases and properties as dtmr_discover_tests), built after
+# the BUILD_AFTER targets (the dtmr program a test runs).
 function(dtmr_add_test)
-  cmake_parse_arguments(A "" "NAME" "SOURCES;DEPS;LABELS;SLOW" ${ARGN})
+  cmake_parse_arguments(A "" "NAME" "SOURCES;DEPS;LABELS;SLOW;PROPERTIES;BUILD_AFTER" ${ARGN})
   add_executable(${A_NAME} ${A_SOURCES})
   target_link_libraries(${A_NAME} PRIVATE ${A_DEPS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${A_NAME} PRIVATE DTMR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                DTMR_BINARY_DIR="${PROJECT_BINARY_DIR}")
   dtmr_set_warnings(${A_NAME})
-  dtmr_discover_tests(${A_NAME} LABELS ${A_LABELS} SLOW ${A_SLOW})
+  dtmr_discover_tests(${A_NAME} LABELS ${A_LABELS} SLOW ${A_SLOW} PROPERTIES ${A_PROPERTIES})
+  if(A_BUILD_AFTER)
+    add_dependencies(${A_NAME} ${A_BUILD_AFTER})
+  endif()
 endfunction()

@@ -194,7 +194,6 @@ struct RecoveryLoop::Workspace {
     clear_why.reserve(kTextCapacity);
     clear_positions.reserve(horizon + 1);
     tied.reserve(library);
-    members.reserve(library);
     spare_texts.reserve(4 * library + 64);
   }
   static void Reserve(int horizon, mpc::Plan* p) {
@@ -213,7 +212,6 @@ struct RecoveryLoop::Workspace {
   PeriodLog log;  // the period as pushed to the evidence buffer
   std::string horizon_why, backup_why, hold_why;
   std::vector<geometry::Point2> clear_positions;  // SelectLongestClear's plan positions
-  std::vector<char> members;                      // SelectLongestClear's members (library index)
   std::string clear_why;                          // and its (unused) verdict texts
   std::vector<char> tied;                         // [member]: among the longest clear
   std::vector<std::string> spare_texts;  // the record's texts kept for their buffers (AddText)
@@ -271,7 +269,8 @@ RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
   exact_.reset(new ExactState{reach::FreeSpace(scenario.map), {}, {}});
   for (const auto& label : model.tree().label_names()) {
     const mpc::FailureModel m = scenario.ModelOf(label);
-    if (m.Drifts()) drifting_.push_back(label);  // rest is no fixed point under it
+    label_drifts_.push_back(m.Drifts());  // rest is no fixed point under it
+    if (m.Drifts()) drifting_.push_back(label);
     exact_->footprints.emplace(
         label, reach::Footprint(scenario.robot.radius,
                                 reach::ComputeMotionBounds(
@@ -280,7 +279,7 @@ RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
                                     .chord_margin));
   }
   for (int c = 0; c < bank_.size(); ++c) {
-    planning_model_.push_back(sim::PlanningModelName(scenario, bank_.name(c)));
+    planning_label_.push_back(model.LabelCode(sim::PlanningModelName(scenario, bank_.name(c))));
   }
   latest_eta_.resize(scenario.controllers.size());
   safety_steps_ = scenario.SafetyHorizonSteps();
@@ -401,9 +400,7 @@ void RecoveryLoop::UpdateEvidence(const mpc::State& observed, DecisionRecord* re
     if (options_.mode == Mode::kFull) {
       last_plausible_ = PlausibleMask(e, code, tree_label);
       recent_sets_.Push(last_plausible_);
-      if (std::find(drifting_.begin(), drifting_.end(), labels[tree_label]) != drifting_.end()) {
-        detected_drift_ = tree_label;
-      }
+      if (label_drifts_[tree_label]) detected_drift_ = tree_label;
     }
   } else {
     // Held: the union of the last clean windows' sets (recovery.held_sets; the ring holds them).
@@ -735,26 +732,22 @@ int RecoveryLoop::ClearHorizon(const Candidate& e) const {
 int RecoveryLoop::SelectLongestClear(PeriodCandidates& evaluate, DecisionRecord* rec,
                                      mpc::Plan* plan) {
   const std::vector<std::string>& plausible = rec->plausible;
-  // The longest clear prefix over the library, and the members that reach it. A member is only
-  // checked at the current longest (a tie) and one step beyond it (longer: bisect upwards); the
-  // verdict of a prefix is monotone in its length, so this finds the same members as bisecting
-  // each one, with one or two exact checks for most.
   // The members: while a drift the tree detected stays plausible, the controllers and holds
   // that plan with its model, if one of them can be deployed; else the whole library.
-  std::vector<char>& member = work_->members;
-  member.assign(bank_.size(), 0);
   int first_resisting = -1;
-  for (int c = 0; c < bank_.size() && detected_drift_ >= 0; ++c) {
-    const bool resists = planning_model_[c] == model_.tree().label_names()[detected_drift_];
-    member[c] = resists;
-    if (resists && first_resisting < 0 && evaluate(c).deployable) first_resisting = c;
+  for (int c = 0; c < bank_.size() && detected_drift_ >= 0 && first_resisting < 0; ++c) {
+    if (planning_label_[c] == detected_drift_ && evaluate(c).deployable) first_resisting = c;
   }
-  if (first_resisting < 0) member.assign(bank_.size(), 1);
+  auto member = [&](int c) { return first_resisting < 0 || planning_label_[c] == detected_drift_; };
+  // The longest clear prefix over the members, and those that reach it. A member is only checked
+  // at the current longest (a tie) and one step beyond it (longer: bisect upwards); the verdict
+  // of a prefix is monotone in its length, so this finds the same members as bisecting each one,
+  // with one or two exact checks for most.
   int longest = 0;
   std::vector<char>& tied = work_->tied;
   tied.assign(bank_.size(), 0);
   for (int c = 0; c < bank_.size(); ++c) {
-    if (!member[c]) continue;
+    if (!member(c)) continue;
     const Candidate& e = evaluate(c);
     if (ClearFor(e, plausible, longest + 1)) {
       longest = ClearPrefix(e, plausible, longest + 1);
@@ -780,7 +773,8 @@ int RecoveryLoop::SelectLongestClear(PeriodCandidates& evaluate, DecisionRecord*
       }
     }
   }
-  rec->clear_steps = longest;  // the chosen member is a tied one (or the stop, longest 0)
+  // The chosen member is a tied one (longest 0: the first drift-modelling one, else the stop).
+  rec->clear_steps = longest;
   *plan = evaluate(chosen).plan;
   return chosen;
 }

@@ -223,7 +223,8 @@ class RecoveryLoop final : public sim::Policy {
   std::vector<int> controller_of_label_;  // tree label code -> library index (-1: none)
   std::unique_ptr<ExactState> exact_;
   std::vector<std::string> drifting_;  // the labels whose model drifts (rest is no fixed point)
-  std::vector<std::string> planning_model_;  // library index -> the model its plans are made with
+  std::vector<char> label_drifts_;     // [tree label code]: its model drifts (drifting_, by code)
+  std::vector<int> planning_label_;    // library index -> the label its plans are made with (-1)
   std::unique_ptr<Workspace> work_;
   DecisionRecord record_;                           // this period's, refilled every period
   std::vector<std::string> explanation_of_leaf_;    // [tree node]: its text ("": not yet)
