@@ -396,6 +396,8 @@ void EstimatePerStep(const DeviationRecorder::Scores& cal, double alpha, PairBou
 // sigma = q scale, rounded up, from the scale and the sorted calibration scores.
 void ApplyJointQuantile(double alpha, PairBounds* b) {
   b->quantile = ConformalQuantile(b->calibration_scores, alpha);
+  b->first_period_quantile =
+      b->first_period_scores.empty() ? kInf : ConformalQuantile(b->first_period_scores, alpha);
   b->sigma_x.clear();
   b->sigma_y.clear();
   for (std::size_t j = 0; j < b->scale_x.size(); ++j) {
@@ -434,9 +436,14 @@ void EstimateJoint(const DeviationRecorder::Scores* fit, const DeviationRecorder
     b->scale_y.push_back(scale[j][1]);
   }
   for (const auto& plan : cal.drawn_plan) {
-    if (!plan.empty()) b->calibration_scores.push_back(JointScore(plan, scale));
+    if (plan.empty()) continue;
+    b->calibration_scores.push_back(JointScore(plan, scale));
+    const std::vector<std::array<double, 2>> first(
+        plan.begin(), plan.begin() + std::min<std::size_t>(2, plan.size()));
+    b->first_period_scores.push_back(JointScore(first, scale));
   }
   std::sort(b->calibration_scores.begin(), b->calibration_scores.end());
+  std::sort(b->first_period_scores.begin(), b->first_period_scores.end());
   ApplyJointQuantile(options.alpha, b);
 }
 
@@ -567,6 +574,23 @@ DeviationBounds DeviationBounds::AtLevel(double alpha) const {
   return out;
 }
 
+DeviationBounds DeviationBounds::FirstPeriod() const {
+  DeviationBounds out = *this;
+  for (auto* pairs : {&out.pairs_, &out.class_pairs_}) {
+    for (auto& p : *pairs) {
+      const double q = p.first_period_quantile;
+      if (!std::isfinite(q) || p.first_period_scores.empty()) continue;
+      for (std::size_t j = 0; j < 2 && j < p.sigma_x.size(); ++j) {
+        for (int a = 0; a < 2; ++a) {
+          const double s = a == 0 ? p.scale_x[j] : p.scale_y[j];
+          if (std::isfinite(s)) (a == 0 ? p.sigma_x : p.sigma_y)[j] = std::nextafter(q * s, kInf);
+        }
+      }
+    }
+  }
+  return out;
+}
+
 std::string DeviationBounds::ToJson() const {
   using nlohmann::json;
   json j;
@@ -616,6 +640,12 @@ std::string DeviationBounds::ToJson() const {
       e[AxisKey(options_.frame, 1, true)] = rationals(p.scale_y);
       e["calibration_scores"] = rationals(p.calibration_scores);
       e["quantile"] = std::isfinite(p.quantile) ? json(ExactRationalString(p.quantile)) : json();
+      if (!p.first_period_scores.empty()) {
+        e["first_period_scores"] = rationals(p.first_period_scores);
+        e["first_period_quantile"] = std::isfinite(p.first_period_quantile)
+                                         ? json(ExactRationalString(p.first_period_quantile))
+                                         : json();
+      }
     }
     return e;
   };
@@ -754,7 +784,8 @@ DeviationBounds DeviationBounds::FromJson(const std::string& text, const std::st
       r.OnlyKeys(e, key,
                  {"controller", "failure", "episodes", "episodes_per_step", "samples_per_step",
                   AxisKey(frame, 0, false), AxisKey(frame, 1, false), AxisKey(frame, 0, true),
-                  AxisKey(frame, 1, true), "calibration_scores", "quantile", "plan_class"});
+                  AxisKey(frame, 1, true), "calibration_scores", "quantile", "first_period_scores",
+                  "first_period_quantile", "plan_class"});
     } else {
       r.OnlyKeys(e, key,
                  {"controller", "failure", "episodes", "episodes_per_step", "samples_per_step",
@@ -795,6 +826,19 @@ DeviationBounds DeviationBounds::FromJson(const std::string& text, const std::st
         throw r.Fail(key + ".calibration_scores", "must be sorted ascending");
       if (!e.contains("quantile")) throw r.Fail(key + ".quantile", "missing");
       p.quantile = r.Bound(e["quantile"], key + ".quantile", true);
+      if (e.contains("first_period_scores") != e.contains("first_period_quantile")) {
+        throw r.Fail(key + (e.contains("first_period_scores") ? ".first_period_quantile"
+                                                              : ".first_period_scores"),
+                     "first_period_scores and first_period_quantile come together");
+      }
+      if (e.contains("first_period_scores")) {
+        p.first_period_scores = r.Bounds(e, key, "first_period_scores", 0, true);
+        if (p.first_period_scores.empty() ||
+            !std::is_sorted(p.first_period_scores.begin(), p.first_period_scores.end()))
+          throw r.Fail(key + ".first_period_scores", "must be non-empty and sorted ascending");
+        p.first_period_quantile =
+            r.Bound(e["first_period_quantile"], key + ".first_period_quantile", true);
+      }
     }
     for (const char* name : {"episodes_per_step", "samples_per_step"}) {
       if (!e.contains(name)) continue;

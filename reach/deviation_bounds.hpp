@@ -45,6 +45,7 @@
 // "plan_class_pairs").
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <string>
 #include <utility>
@@ -108,6 +109,11 @@ struct PairBounds {
   std::vector<double> scale_x, scale_y;
   std::vector<double> calibration_scores;
   double quantile = 0;
+  // Joint-conformal only, the first period's tube (DeviationBounds::FirstPeriod): the scores of
+  // the same drawn plans over steps 0..1 alone (sorted) and their quantile; empty and +inf when
+  // not estimated (bounds.json without them): then the first period takes sigma.
+  std::vector<double> first_period_scores;
+  double first_period_quantile = std::numeric_limits<double>::infinity();
   bool Bounded() const;  // every entry finite
 };
 
@@ -201,6 +207,14 @@ class DeviationBounds {
   // Joint-conformal bounds at another level, from the stored calibration scores (exact same
   // scales); throws std::invalid_argument for another estimator or alpha outside (0, 1).
   DeviationBounds AtLevel(double alpha) const;
+  // The tubes for a check over steps 0..1 only (the first period of a driving plan, which the
+  // backup check answers for; docs/recovery.md): joint-conformal pairs with first-period scores
+  // take sigma(j) = q1 scale(j) at j <= 1, q1 the conformal quantile of the drawn plans' scores
+  // over steps 0..1; every other entry is sigma's. A fresh plan drawn as the calibration plans
+  // were leaves this tube at step 0 or 1 with probability <= alpha; beyond step 1 these bounds
+  // claim nothing of their own (they are sigma). The joint quantile is set by the whole horizon,
+  // so one plan that deviates late widens every step of sigma; q1 only sees the first period.
+  DeviationBounds FirstPeriod() const;
 
   // bounds.json (version 2): sigmas as exact "p/q" strings (null when unbounded), with the
   // estimator, the level, the frame, the sample counts and, for joint-conformal, the scales and

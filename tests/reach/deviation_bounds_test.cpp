@@ -123,9 +123,11 @@ class SyntheticPlans {
     rec->EndEpisode();
   }
   // One fresh plan's largest normalised deviation against sigma.
-  bool Covered(const PairBounds& b) {
+  bool Covered(const PairBounds& b) { return CoveredOver(b, 6); }
+  // The same over steps 0..last only.
+  bool CoveredOver(const PairBounds& b, std::size_t last) {
     const auto plan = Line(), truth = Truth();
-    for (std::size_t j = 0; j < truth.size(); ++j) {
+    for (std::size_t j = 0; j < truth.size() && j <= last; ++j) {
       const auto d = TubeDeviation(TubeFrame::kAxes, plan, j, truth[j]);
       if (d[0] > b.sigma_x[j] || d[1] > b.sigma_y[j]) return false;
     }
@@ -278,6 +280,75 @@ TEST(DeviationBounds, JointConformalJsonRoundTripAndReLevel) {
   EXPECT_EQ(relevel.pairs()[0].sigma_y, direct.pairs()[0].sigma_y);
   EXPECT_LT(relevel.pairs()[0].quantile, b.pairs()[0].quantile);
   EXPECT_THROW(back.AtLevel(1.0), std::invalid_argument);
+}
+
+// The first period's tube (the backup check's): the quantile of the drawn plans' scores over
+// steps 0..1 alone covers a fresh plan's steps 0 and 1 at the level, is never wider than sigma
+// there, and one plan that deviates late in its horizon widens sigma at step 1 but not it.
+TEST(DeviationBounds, FirstPeriodTubeCoversStepsZeroAndOneAtTheLevel) {
+  const double alpha = 0.1;
+  const int repetitions = 1500, n = 19;
+  SyntheticPlans gen(23);
+  BoundsOptions o;
+  o.estimator = Estimator::kJointConformal;
+  o.alpha = alpha;
+  int covered = 0;
+  for (int r = 0; r < repetitions; ++r) {
+    DeviationRecorder fit(6), cal(6);
+    for (int e = 0; e < 5; ++e) gen.Episode(&fit, 3);
+    for (int e = 0; e < n; ++e) gen.Episode(&cal, 2);
+    const auto b = DeviationBounds::Estimate(fit, cal, o);
+    const auto first = b.FirstPeriod();
+    const PairBounds& p = b.pairs()[0];
+    const PairBounds& q = first.pairs()[0];
+    ASSERT_EQ(q.first_period_scores.size(), p.calibration_scores.size());
+    for (std::size_t j = 0; j < p.sigma_x.size(); ++j) {
+      EXPECT_LE(q.sigma_x[j], p.sigma_x[j]);
+      EXPECT_LE(q.sigma_y[j], p.sigma_y[j]);
+      if (j > 1) {
+        EXPECT_EQ(q.sigma_y[j], p.sigma_y[j]);
+      }
+    }
+    covered += gen.CoveredOver(q, 1);
+  }
+  const int lower = BinomialLowerQuantile(repetitions, 1 - alpha, 1e-6);
+  EXPECT_GE(covered, lower) << "first-period coverage " << double(covered) / repetitions;
+
+  // 19 plans that follow the plan to within 1 cm, and one that is 1 m off at its last step: at
+  // alpha 0.05 the rank is 20 of 20, so the outlier sets the joint quantile.
+  DeviationRecorder fit(6), cal(6);
+  auto episode = [](DeviationRecorder* rec, double late) {
+    std::vector<Point2> plan, truth;
+    for (int j = 0; j <= 6; ++j) {
+      plan.push_back({0.5 * j, 0});
+      truth.push_back({0.5 * j, j == 6 ? late : 0.01});
+    }
+    rec->BeginEpisode(1);
+    rec->AddPlan("c", "f", plan, truth);
+    rec->EndEpisode();
+  };
+  for (int e = 0; e < 5; ++e) episode(&fit, 0.01);
+  for (int e = 0; e < 19; ++e) episode(&cal, 0.01);
+  episode(&cal, 1.0);
+  o.alpha = 0.05;
+  const auto b = DeviationBounds::Estimate(fit, cal, o);
+  const auto first = b.FirstPeriod();
+  EXPECT_GT(b.pairs()[0].sigma_y[1], 0.5);
+  EXPECT_LT(first.pairs()[0].sigma_y[1], 0.011);
+  EXPECT_GE(first.pairs()[0].sigma_y[1], 0.01);
+  // Stored and read back, and re-levelled, the first period is estimated alike; bounds without
+  // its scores keep sigma there.
+  const std::string text = b.ToJson();
+  const auto back = DeviationBounds::FromJson(text, "b.json");
+  EXPECT_EQ(back.ToJson(), text);
+  EXPECT_EQ(back.FirstPeriod().pairs()[0].sigma_y, first.pairs()[0].sigma_y);
+  EXPECT_EQ(back.AtLevel(0.05).FirstPeriod().pairs()[0].sigma_y, first.pairs()[0].sigma_y);
+  nlohmann::json j = nlohmann::json::parse(text);
+  j["pairs"][0].erase("first_period_scores");
+  EXPECT_THROW(DeviationBounds::FromJson(j.dump(), "b.json"), InputError);
+  j["pairs"][0].erase("first_period_quantile");
+  const auto old = DeviationBounds::FromJson(j.dump(), "b.json");
+  EXPECT_EQ(old.FirstPeriod().pairs()[0].sigma_y, b.pairs()[0].sigma_y);
 }
 
 // TubeDeviation rounds up: checked against the exact value with rationals (squared, so no sqrt),
