@@ -37,12 +37,18 @@ Plan BrakeController::Solve(const State& observed, double /*t*/) {
   Plan plan;
   plan.status = SolveStatus::kConverged;
   plan.inputs = BrakingInputs(limits_, previous_, horizon_steps_, dt_);
-  plan.states.resize(horizon_steps_ + 1);
-  plan.states[0] = observed;
-  for (int k = 0; k < horizon_steps_; ++k) {
-    plan.states[k + 1] = DiscreteNext(model_, plan.states[k], plan.inputs[k], dt_);
-  }
+  Rollout(model_, observed, plan.inputs, dt_, &plan.states);
   return plan;
+}
+
+void BrakeController::Rollout(const FailureModel& model, const State& start,
+                              std::span<const Input> inputs, double dt,
+                              std::vector<State>* states) {
+  states->resize(inputs.size() + 1);
+  (*states)[0] = start;
+  for (std::size_t k = 0; k < inputs.size(); ++k) {
+    (*states)[k + 1] = DiscreteNext(model, (*states)[k], inputs[k], dt);
+  }
 }
 
 }  // namespace dtmr::mpc

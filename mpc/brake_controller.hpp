@@ -5,7 +5,9 @@
 // and the states their closed-form rollout (DiscreteNext), so a stopped or stopping robot has a
 // prediction like any other, its deviations are evidence (drift under wind, spin under ice), and
 // its reachable sets come from its own deviation bounds (pairs `stop x f`).
+#include <span>
 #include <string>
+#include <vector>
 
 #include "mpc/controller.hpp"
 
@@ -26,6 +28,13 @@ class BrakeController final : public Controller {
   // The braking inputs u(0..steps-1) from `previous` (the input held over the last period).
   static std::vector<Input> BrakingInputs(const RobotLimits& limits, const Input& previous,
                                           int steps, double dt);
+  // The states of `inputs` applied from `start` in `model` (DiscreteNext), into `states`
+  // (inputs.size() + 1 of them; its storage reused). The stop's inputs do not depend on the state
+  // it meets, so its plan rolled out in a failure's model is where the stop takes the robot
+  // under that failure, up to the noise: the centre of its tube under that failure
+  // (docs/recovery.md, "The stop under each failure").
+  static void Rollout(const FailureModel& model, const State& start, std::span<const Input> inputs,
+                      double dt, std::vector<State>* states);
 
  private:
   std::string name_;

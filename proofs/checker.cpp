@@ -390,7 +390,9 @@ void CheckTrusted(const Certificate& c, const TrustedInputs& t) {
     throw Invalid("speed_bound or turn_rate_bound is below the failure's effective bound");
   // The plan's own model: |p_{k+1} - p_k - wind dt| <= |traction| v_max dt, with a slack of
   // 2^-10 for the solver's tolerance on the input bounds (a plausibility test, SOUNDNESS.md A0).
-  const auto& g = t.failures.at(t.controllers.at(c.st.controller));
+  // The stop's plan under f is its braking rolled out in f's model (SOUNDNESS.md, "The
+  // fail-safe"), so its model there is f's.
+  const auto& g = c.st.controller == "stop" ? f : t.failures.at(t.controllers.at(c.st.controller));
   const Q step = abs(g.at("traction")) * v * t.dt * (1 + Q(1, 1024));
   for (std::size_t k = 0; k + 1 < c.pred.size(); ++k) {
     const QPoint e = c.pred[k + 1] - c.pred[k] - t.dt * QPoint{g.at("wind_x"), g.at("wind_y")};

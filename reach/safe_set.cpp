@@ -1,6 +1,7 @@
 #include "reach/safe_set.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <memory>
 
@@ -26,6 +27,13 @@ int Rank(Verdict v) {
   return 3;
 }
 
+// A plan the reachability stage can use: two positions or more, all finite.
+bool UsablePrediction(const std::vector<geometry::Point2>& prediction) {
+  bool finite = prediction.size() >= 2;
+  for (const auto& p : prediction) finite = finite && std::isfinite(p.x) && std::isfinite(p.y);
+  return finite;
+}
+
 }  // namespace
 
 PlanChecker::PlanChecker() : filter_(std::make_unique<internal::TubeFilter>()) {}
@@ -37,13 +45,38 @@ Verdict PlanChecker::Decide(const std::string& controller,
                             const DeviationBounds& bounds,
                             const std::map<std::string, Footprint>& footprints,
                             const FreeSpace& free_space, int check_steps, std::string* summary) {
+  constexpr std::size_t kMaxFailures = 64;  // the loop's plausible sets are 64-bit masks
+  DTMR_THROW_UNLESS(
+      plausible_failures.size() <= kMaxFailures,
+      "at most " << kMaxFailures << " plausible failures, got " << plausible_failures.size());
+  if (!usable || !UsablePrediction(prediction)) {
+    summary->assign("no usable, finite plan");
+    return Verdict::kNumericalFailure;
+  }
+  std::array<const std::vector<geometry::Point2>*, kMaxFailures> same;
+  same.fill(&prediction);
+  return Decide(
+      controller,
+      std::span<const std::vector<geometry::Point2>* const>(same.data(), plausible_failures.size()),
+      usable, plausible_failures, bounds, footprints, free_space, check_steps, summary);
+}
+
+Verdict PlanChecker::Decide(const std::string& controller,
+                            std::span<const std::vector<geometry::Point2>* const> predictions,
+                            bool usable, const std::vector<std::string>& plausible_failures,
+                            const DeviationBounds& bounds,
+                            const std::map<std::string, Footprint>& footprints,
+                            const FreeSpace& free_space, int check_steps, std::string* summary) {
+  DTMR_THROW_UNLESS(predictions.size() == plausible_failures.size(),
+                    predictions.size() << " predictions for " << plausible_failures.size()
+                                       << " plausible failures");
   for (const auto& f : plausible_failures) {
     DTMR_THROW_UNLESS(footprints.count(f), "no footprint (chord margin) for failure " << f);
   }
   Verdict verdict = Verdict::kSafe;
   summary->assign("safe under every plausible failure");
-  bool finite = usable && prediction.size() >= 2;
-  for (const auto& p : prediction) finite = finite && std::isfinite(p.x) && std::isfinite(p.y);
+  bool finite = usable;
+  for (const auto* prediction : predictions) finite = finite && UsablePrediction(*prediction);
   if (!finite) {
     summary->assign("no usable, finite plan");
     return Verdict::kNumericalFailure;
@@ -55,7 +88,9 @@ Verdict PlanChecker::Decide(const std::string& controller,
     summary->assign("under ").append(f).append(": ");
     return true;
   };
-  for (const std::string& f : plausible_failures) {
+  for (std::size_t i = 0; i < plausible_failures.size(); ++i) {
+    const std::string& f = plausible_failures[i];
+    const std::vector<geometry::Point2>& prediction = *predictions[i];
     const PairBounds* b = bounds.FindForPlan(controller, f, prediction);
     if (!b || !b->Bounded() || b->sigma_x.size() != prediction.size()) {
       if (worse(Verdict::kUnknown, f)) {

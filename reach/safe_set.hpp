@@ -12,6 +12,7 @@
 #include <array>
 #include <map>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -148,6 +149,14 @@ class PlanChecker {
                  bool usable, const std::vector<std::string>& plausible_failures,
                  const DeviationBounds& bounds, const std::map<std::string, Footprint>& footprints,
                  const FreeSpace& free_space, int check_steps, std::string* summary);
+  // The same with a prediction of its own under each plausible failure: predictions[i] is the
+  // centre of the tube under plausible_failures[i] (the stop's plan rolled out in that failure's
+  // model, docs/recovery.md). The verdicts combine as above, worst first.
+  Verdict Decide(const std::string& controller,
+                 std::span<const std::vector<geometry::Point2>* const> predictions, bool usable,
+                 const std::vector<std::string>& plausible_failures, const DeviationBounds& bounds,
+                 const std::map<std::string, Footprint>& footprints, const FreeSpace& free_space,
+                 int check_steps, std::string* summary);
   // Pieces decided by the exact test so far (the filter could not prove them safe).
   long exact_pieces() const { return exact_pieces_; }
 

@@ -56,7 +56,7 @@ struct EpisodeAudit {
 void AuditTubes(const sim::Scenario& scenario, const sim::EpisodeResult& r, double onset,
                 const std::map<std::string, reach::DeviationBounds>& tubes, EpisodeAudit* out) {
   ForEachRealisedPlan(
-      r, r.failure, onset, scenario.dt,
+      scenario, r, r.failure, onset,
       [&](const std::string& c, const std::string& f, const std::vector<geometry::Point2>& plan,
           const std::vector<geometry::Point2>& truth) {
         for (const auto& [name, bounds] : tubes) {

@@ -97,12 +97,8 @@ void ControllerBank::StopPlanInto(const mpc::State& start, const mpc::Input& pre
     u = limits_.Clamp(mpc::Input::Zero(), u, dt_);  // the admissible input nearest to rest
     plan->inputs[k] = u;
   }
-  plan->states.resize(horizon_steps_ + 1);
-  plan->states[0] = start;
-  const mpc::FailureModel& model = controllers_[stop_]->model();
-  for (int k = 0; k < horizon_steps_; ++k) {
-    plan->states[k + 1] = mpc::DiscreteNext(model, plan->states[k], plan->inputs[k], dt_);
-  }
+  mpc::BrakeController::Rollout(controllers_[stop_]->model(), start, plan->inputs, dt_,
+                                &plan->states);
 }
 
 mpc::Plan ControllerBank::HoldPlanFrom(int h, const mpc::State& start, const mpc::Input& previous,

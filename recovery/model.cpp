@@ -112,6 +112,13 @@ std::unique_ptr<Model> Model::Load(const std::filesystem::path& dir,
   PlausibleSetCalibration plausible = PlausibleSetCalibration::FromJson(
       ReadFileToString(calibration_path), calibration_path.string(), tree.controller_names(),
       tree.label_names());
+  if (!m.contains("stop_tube_centre") || m["stop_tube_centre"] != kStopTubeCentre) {
+    throw InputError(manifest_path, 0, "stop_tube_centre",
+                     std::string("must be \"") + kStopTubeCentre +
+                         "\": the stop's tubes of this model are centred on another prediction "
+                         "(a model of dtmr before 2026-12-25 centres them on its nominal plan); "
+                         "train it again");
+  }
   auto make = [&] {
     auto model = std::make_unique<Model>(std::move(tree), std::move(samples), std::move(bounds),
                                          std::move(plausible), neighbors, lag,

@@ -20,6 +20,12 @@
 
 namespace dtmr::recovery {
 
+// What the stop's tubes (pairs `stop x f`) of a model are centred on, the manifest's
+// "stop_tube_centre": its braking inputs rolled out in each failure's model
+// (docs/recovery.md, "The stop under each failure"). A model whose manifest says otherwise was
+// calibrated against another prediction, and loading it is an error.
+inline constexpr const char* kStopTubeCentre = "rolled out in each failure's model";
+
 // Movable, not copyable. The boundary-distance query keeps a reference to the tree, so the tree
 // lives on the heap at a fixed address: a move hands over the pointers and every reference stays
 // valid (a moved-from Model may only be destroyed or assigned to).

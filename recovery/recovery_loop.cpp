@@ -15,6 +15,7 @@
 #include "common/exact_double.hpp"
 #include "common/input_error.hpp"
 #include "common/throw.hpp"
+#include "mpc/brake_controller.hpp"
 #include "reach/safe_set.hpp"
 #include "recovery/calibration.hpp"
 #include "recovery/training_episode.hpp"
@@ -177,7 +178,7 @@ struct RecoveryLoop::Workspace {
   enum Stage : char { kNone, kSolved, kExamined };
   // Room for `library` controllers' plans of `horizon` steps: a controller first examined late
   // (the stop) then allocates nothing either.
-  Workspace(int library, int horizon) : slots(library), stage(library, kNone) {
+  Workspace(int library, int labels, int horizon) : slots(library), stage(library, kNone) {
     for (mpc::Plan* p : {&plan, &backup}) Reserve(horizon, p);
     for (auto& c : slots) Reserve(horizon, &c.plan);
     positions.reserve(horizon + 1);
@@ -193,6 +194,10 @@ struct RecoveryLoop::Workspace {
     hold_why.reserve(kTextCapacity);
     clear_why.reserve(kTextCapacity);
     clear_positions.reserve(horizon + 1);
+    stop_states.reserve(horizon + 1);
+    stop_positions.resize(labels);
+    for (auto& p : stop_positions) p.reserve(horizon + 1);
+    stop_predictions.reserve(labels);
     tied.reserve(library);
     spare_texts.reserve(4 * library + 64);
   }
@@ -214,6 +219,9 @@ struct RecoveryLoop::Workspace {
   std::vector<geometry::Point2> clear_positions;  // SelectLongestClear's plan positions
   std::string clear_why;                          // and its (unused) verdict texts
   std::vector<char> tied;                         // [member]: among the longest clear
+  std::vector<mpc::State> stop_states;  // CheckStop's: the stop rolled out in one failure's model
+  std::vector<std::vector<geometry::Point2>> stop_positions;           // [plausible i]: its x-y
+  std::vector<const std::vector<geometry::Point2>*> stop_predictions;  // [plausible i]
   std::vector<std::string> spare_texts;  // the record's texts kept for their buffers (AddText)
   reach::PlanChecker checker;
 };
@@ -269,6 +277,7 @@ RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
   exact_.reset(new ExactState{reach::FreeSpace(scenario.map), {}, {}});
   for (const auto& label : model.tree().label_names()) {
     const mpc::FailureModel m = scenario.ModelOf(label);
+    label_models_.push_back(m);
     label_drifts_.push_back(m.Drifts());  // rest is no fixed point under it
     if (m.Drifts()) drifting_.push_back(label);
     exact_->footprints.emplace(
@@ -322,7 +331,9 @@ RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
       model.set_boundary().PrepareRadii(radii.data(), &set_radii_[c]);
     }
   }
-  work_ = std::make_unique<Workspace>(bank_.size(), scenario.HorizonSteps());
+  first_period_bounds_ = model.bounds().FirstPeriod();
+  work_ = std::make_unique<Workspace>(bank_.size(), static_cast<int>(label_models_.size()),
+                                      scenario.HorizonSteps());
   explanation_of_leaf_ = LeafExplanations(model.tree());
   std::size_t longest = kTextCapacity;
   for (const auto& text : explanation_of_leaf_) longest = std::max(longest, text.size());
@@ -464,6 +475,37 @@ reach::Verdict RecoveryLoop::CheckPlan(const std::string& controller,
                                exact_->free_space, steps, why);
 }
 
+reach::Verdict RecoveryLoop::CheckFirstPeriod(const std::string& controller,
+                                              const std::vector<geometry::Point2>& prediction,
+                                              const std::vector<std::string>& plausible,
+                                              std::string* why) {
+  return work_->checker.Decide(controller, prediction, true, plausible, first_period_bounds_,
+                               exact_->footprints, exact_->free_space, 1, why);
+}
+
+reach::Verdict RecoveryLoop::CheckStop(const mpc::Plan& stop,
+                                       const std::vector<std::string>& plausible,
+                                       const std::map<std::string, reach::Footprint>& fp, int steps,
+                                       std::string* why) {
+  Workspace& w = *work_;
+  DTMR_THROW_UNLESS(plausible.size() <= w.stop_positions.size() && !stop.states.empty(),
+                    plausible.size()
+                        << " plausible failures, " << w.stop_positions.size()
+                        << " labels; a stop plan of " << stop.states.size() << " states");
+  w.stop_predictions.clear();
+  for (std::size_t i = 0; i < plausible.size(); ++i) {
+    const int label = model_.LabelCode(plausible[i]);
+    DTMR_THROW_UNLESS(label >= 0, "the model has no failure '" << plausible[i] << "'");
+    mpc::BrakeController::Rollout(label_models_[label], stop.states[0], stop.inputs, scenario_.dt,
+                                  &w.stop_states);
+    w.stop_positions[i].clear();
+    for (const auto& x : w.stop_states) w.stop_positions[i].push_back({x[0], x[1]});
+    w.stop_predictions.push_back(&w.stop_positions[i]);
+  }
+  return w.checker.Decide(bank_.stop_name(), w.stop_predictions, true, plausible, model_.bounds(),
+                          fp, exact_->free_space, steps, why);
+}
+
 const std::map<std::string, reach::Footprint>& RecoveryLoop::GrownFootprints(double margin) {
   // Whole millimetres, rounded up: the grown disc contains the disc grown by `margin`.
   const long mm = static_cast<long>(std::ceil(margin * 1000));
@@ -484,7 +526,7 @@ void RecoveryLoop::CheckBackup(int c, const std::vector<geometry::Point2>& predi
   // Where the robot may be after one period: the plan's step 1, within c's tube there.
   double margin = 0;
   for (const auto& f : plausible) {
-    const reach::PairBounds* b = model_.bounds().FindForPlan(bank_.name(c), f, prediction);
+    const reach::PairBounds* b = first_period_bounds_.FindForPlan(bank_.name(c), f, prediction);
     if (!b || !b->Bounded() || b->sigma_x.size() < 2) {
       out->verdict = reach::Verdict::kUnknown;
       out->why.assign("backup stop: no bounded tube of ").append(bank_.name(c)).append(" under ");
@@ -513,8 +555,7 @@ void RecoveryLoop::CheckBackup(int c, const std::vector<geometry::Point2>& predi
   }
   const mpc::Plan& backup = work_->backup;
   if (steps >= 0) {
-    FillPositions(backup, &work_->backup_positions);
-    verdict = CheckPlan(bank_.stop_name(), work_->backup_positions, plausible, grown, steps, &why);
+    verdict = CheckStop(backup, plausible, grown, steps, &why);
     if (verdict == reach::Verdict::kSafe) return;
   }
   // Where the stop is no backup (it drifts), a hold from the same place may be: checked over the
@@ -560,9 +601,13 @@ void RecoveryLoop::Evaluate(int c, const std::vector<std::string>& plausible, Ca
     AssignStopDrifts(*d, &out->why);
     return;
   }
+  // A fail-safe answers for itself: the stop until it is at rest, a hold over the safety horizon.
+  if (stop) {
+    out->verdict = CheckStop(out->plan, plausible, exact_->footprints, steps, &out->why);
+    return;
+  }
   std::vector<geometry::Point2>& prediction = work_->positions;
   FillPositions(out->plan, &prediction);
-  // A fail-safe answers for itself: the stop until it is at rest, a hold over the safety horizon.
   if (bank_.IsFailSafe(c)) {
     out->verdict =
         CheckPlan(bank_.name(c), prediction, plausible, exact_->footprints, steps, &out->why);
@@ -586,7 +631,7 @@ void RecoveryLoop::Evaluate(int c, const std::vector<std::string>& plausible, Ca
   // answers for the rest.
   std::string& horizon_why = work_->horizon_why;
   horizon_why = out->why;
-  out->verdict = CheckPlan(bank_.name(c), prediction, plausible, exact_->footprints, 1, &out->why);
+  out->verdict = CheckFirstPeriod(bank_.name(c), prediction, plausible, &out->why);
   if (out->verdict == reach::Verdict::kSafe) CheckBackup(c, prediction, plausible, out);
   if (!out->safe() && !horizon_why.empty()) out->why.insert(0, "; ").insert(0, horizon_why);
 }
@@ -704,6 +749,10 @@ const std::string* RecoveryLoop::DriftingFailure(const std::vector<std::string>&
 bool RecoveryLoop::ClearFor(const Candidate& e, const std::vector<std::string>& plausible,
                             int steps) {
   if (!e.deployable || steps > ClearHorizon(e)) return false;
+  if (e.controller == bank_.stop()) {
+    return CheckStop(e.plan, plausible, exact_->footprints, steps, &work_->clear_why) ==
+           reach::Verdict::kSafe;
+  }
   FillPositions(e.plan, &work_->clear_positions);
   return CheckPlan(bank_.name(e.controller), work_->clear_positions, plausible, exact_->footprints,
                    steps, &work_->clear_why) == reach::Verdict::kSafe;
@@ -827,13 +876,11 @@ int RecoveryLoop::SelectFull(const mpc::State& observed, DecisionRecord* rec, mp
     *plan = evaluate(best).plan;
     return best;
   }
+  // Nothing is safe: the plan proven clear the longest (under a detected drift, among that drift's
+  // controllers). Not even rest is a fixed point: the process noise carries a stopped robot too,
+  // and one left at rest where nothing is safe was carried into the ledge (docs/recovery.md).
   rec->rule = SelectionRule::kNoSafeAction;
-  if (DriftingFailure(plausible)) return SelectLongestClear(evaluate, rec, plan);
-  // No drift: a robot at rest stays at rest, so the stop (if not safe, then nearest to it) is
-  // applied, as uncertified as any other plan here but not carried anywhere by the failure.
-  rec->clear_steps = ClearPrefix(stop, plausible, 0);
-  *plan = stop.plan;
-  return bank_.stop();
+  return SelectLongestClear(evaluate, rec, plan);
 }
 
 int RecoveryLoop::SelectDtOnly(const mpc::State& observed, DecisionRecord* rec, mpc::Plan* plan) {

@@ -178,6 +178,17 @@ class RecoveryLoop final : public sim::Policy {
                            const std::vector<std::string>& plausible,
                            const std::map<std::string, reach::Footprint>& footprints, int steps,
                            std::string* why);
+  // CheckPlan over steps 0..1 with the first period's tubes (reach::DeviationBounds::FirstPeriod):
+  // the part of a driving plan that the backup check answers for by itself.
+  reach::Verdict CheckFirstPeriod(const std::string& controller,
+                                  const std::vector<geometry::Point2>& prediction,
+                                  const std::vector<std::string>& plausible, std::string* why);
+  // CheckPlan for a plan of the stop: under each plausible failure its inputs rolled out in that
+  // failure's model are the centre of the stop's tube (docs/recovery.md, "The stop under each
+  // failure").
+  reach::Verdict CheckStop(const mpc::Plan& stop, const std::vector<std::string>& plausible,
+                           const std::map<std::string, reach::Footprint>& footprints, int steps,
+                           std::string* why);
   // The text of the tree's explanation (formatted once per leaf).
   const std::string& LeafExplanation(const trees::Explanation& e);
   // Turns a safe driving candidate unsafe (or unknown) when neither the stop from its plan's
@@ -224,7 +235,9 @@ class RecoveryLoop final : public sim::Policy {
   std::unique_ptr<ExactState> exact_;
   std::vector<std::string> drifting_;  // the labels whose model drifts (rest is no fixed point)
   std::vector<char> label_drifts_;     // [tree label code]: its model drifts (drifting_, by code)
-  std::vector<int> planning_label_;    // library index -> the label its plans are made with (-1)
+  std::vector<mpc::FailureModel> label_models_;  // [tree label code]: its failure model
+  reach::DeviationBounds first_period_bounds_;   // the model's bounds().FirstPeriod()
+  std::vector<int> planning_label_;  // library index -> the label its plans are made with (-1)
   std::unique_ptr<Workspace> work_;
   DecisionRecord record_;                           // this period's, refilled every period
   std::vector<std::string> explanation_of_leaf_;    // [tree node]: its text ("": not yet)

@@ -525,6 +525,7 @@ std::string ManifestJson(const sim::Scenario& scenario, const TrainingOptions& o
   m["neighbors"] = scenario.recovery.neighbors;
   m["median_delta"] = result.median_delta;
   m["matched_eta_star"] = result.matched_eta_star;
+  m["stop_tube_centre"] = kStopTubeCentre;
   m["nominal_weight"] = result.nominal_weight;
   m["false_alarm_target"] = scenario.recovery.false_alarm;
   m["false_alarm_cv"] = result.false_alarm_cv;

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "common/throw.hpp"
+#include "sim/controller_factory.hpp"
 #include "sim/random.hpp"
 #include "sim/reference_clock.hpp"
 
@@ -108,12 +109,15 @@ void ExtractWindows(const sim::Scenario& scenario, const ControllerBank& bank,
 
 }  // namespace
 
-void ForEachRealisedPlan(const sim::EpisodeResult& r, const std::string& failure, double onset,
-                         double dt,
+void ForEachRealisedPlan(const sim::Scenario& scenario, const sim::EpisodeResult& r,
+                         const std::string& failure, double onset,
                          const std::function<void(const std::string&, const std::string&,
                                                   const std::vector<geometry::Point2>&,
                                                   const std::vector<geometry::Point2>&)>& visit) {
+  const double dt = scenario.dt;
   const std::size_t n = r.steps.size();
+  const mpc::FailureModel nominal, acting = scenario.ModelOf(failure);
+  std::vector<mpc::State> stop_states;
   // Positions up to step k_on were reached under nominal dynamics only.
   const std::size_t k_on = std::isfinite(onset)
                                ? static_cast<std::size_t>(std::floor(onset / dt + 1e-9))
@@ -132,7 +136,12 @@ void ForEachRealisedPlan(const sim::EpisodeResult& r, const std::string& failure
     }
     plan.clear();
     truth.clear();
-    for (const auto& x : s.predicted) plan.push_back({x[0], x[1]});
+    const std::vector<mpc::State>* predicted = &s.predicted;
+    if (s.controller == sim::kStopController) {
+      sim::StopPlanUnder(scenario, r, t, before ? nominal : acting, &stop_states);
+      predicted = &stop_states;
+    }
+    for (const auto& x : *predicted) plan.push_back({x[0], x[1]});
     for (std::size_t j = 0; j <= j_max; ++j) {
       truth.push_back({r.steps[t + j].state[0], r.steps[t + j].state[1]});
     }
@@ -194,7 +203,7 @@ TrainingEpisode RunTrainingEpisode(const sim::Scenario& scenario, ControllerBank
   if (recorder) {
     recorder->BeginEpisode(options.seed);
     ForEachRealisedPlan(
-        r, options.failure, o.onset, scenario.dt,
+        scenario, r, options.failure, o.onset,
         [&](const std::string& c, const std::string& f, const std::vector<geometry::Point2>& plan,
             const std::vector<geometry::Point2>& truth) { recorder->AddPlan(c, f, plan, truth); });
     recorder->EndEpisode();

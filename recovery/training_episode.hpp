@@ -57,8 +57,11 @@ struct TrainingEpisodeOptions {
 // deployed and the failure it was made under still acted (the unit of the deviation tubes):
 // visit(controller, failure, plan positions, true positions). A plan made before the onset is a
 // nominal plan, and its realisation stops at the last position reached under nominal dynamics.
-void ForEachRealisedPlan(const sim::EpisodeResult& episode, const std::string& failure,
-                         double onset, double dt,
+// The stop's plans are visited rolled out in the model of the failure they were made under
+// (sim::StopPlanUnder): its tube under a failure is centred on where it brakes under that
+// failure (docs/recovery.md, "The stop under each failure").
+void ForEachRealisedPlan(const sim::Scenario& scenario, const sim::EpisodeResult& episode,
+                         const std::string& failure, double onset,
                          const std::function<void(const std::string&, const std::string&,
                                                   const std::vector<geometry::Point2>&,
                                                   const std::vector<geometry::Point2>&)>& visit);

@@ -98,8 +98,14 @@ noise: {process_xy: 0.01, process_theta: 0.005, measurement_xy: 0.01, measuremen
 # 0.7x with two, goals unchanged (200-seed campaign: >= 0.98 under every failure but f3 and f4,
 # f3 stuck 0.52 -> 0.42); kNN's fell from 2.0x to 0.3x too, but its goals did not hold (f2 0.99
 # -> 0.94, f1 0.98 -> 0.96), so kNN keeps one (benchmarks/RESULTS.md, "The loop's own windows").
+# holds: [c3]: the ice's fail-safe. A stop on ice spins the robot at rest (-0.3 rad/s), and the
+# process noise walks it; the loop stopped in the passage above the ledge and, its heading turned
+# towards the ledge, could certify no plan to leave (the stop's tubes centred on the ice's own
+# braking are narrow enough to let it get there). hold-c3 holds the reference point on the route
+# with the ice modelled: it keeps the heading and pulls the robot back to the route
+# (benchmarks/RESULTS.md, "The stop under each failure").
 # The models of the RESULTS are `dtmr train` followed by `dtmr calibrate --episodes 400 --rounds 3`.
-recovery: {gamma: 0.75, eta_star: 0.25, p_meet_given_good: 0.8, p_meet_given_bad: 0.3, neighbors: 10, safety_horizon: 2.5, safety_check: backup, detection_confirm: 2, held_sets: {knn: 1, boundary: 2}}
+recovery: {gamma: 0.75, eta_star: 0.25, p_meet_given_good: 0.8, p_meet_given_bad: 0.3, neighbors: 10, safety_horizon: 2.5, safety_check: backup, detection_confirm: 2, held_sets: {knn: 1, boundary: 2}, holds: [c3]}
 # Training: segments outlast the 5 s horizon and each episode favours one controller (focus), so
 # that every controller-failure pair has plans realised over the whole horizon to calibrate its
 # joint tube on, also under f1, f2 and f4, where most controllers collide early; 300

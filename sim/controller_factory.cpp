@@ -152,6 +152,16 @@ std::string PlanningModelName(const Scenario& scenario, const std::string& libra
   return spec ? spec->model : std::string();
 }
 
+void StopPlanUnder(const Scenario& scenario, const EpisodeResult& episode, std::size_t k,
+                   const mpc::FailureModel& model, std::vector<mpc::State>* states) {
+  DTMR_THROW_UNLESS(k < episode.steps.size() && !episode.steps[k].predicted.empty(),
+                    "no plan at step " << k << " of an episode of " << episode.steps.size());
+  const mpc::Input previous = k > 0 ? episode.steps[k - 1].input : mpc::Input::Zero();
+  const std::vector<mpc::Input> inputs = mpc::BrakeController::BrakingInputs(
+      scenario.robot, previous, scenario.HorizonSteps(), scenario.dt);
+  mpc::BrakeController::Rollout(model, episode.steps[k].predicted[0], inputs, scenario.dt, states);
+}
+
 std::unique_ptr<mpc::Controller> MakeController(const Scenario& scenario, const std::string& name) {
   if (name == kStopController) {
     return std::make_unique<mpc::BrakeController>(

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "mpc/controller.hpp"
+#include "sim/runner.hpp"
 #include "sim/scenario.hpp"
 
 namespace dtmr::sim {
@@ -23,6 +24,14 @@ std::vector<std::string> LibraryControllerNames(const Scenario& scenario);
 // The failure a library controller plans with, by library name: "nominal" for the stop, the
 // scenario controller's `model` otherwise (a hold's is its controller's); "" if there is none.
 std::string PlanningModelName(const Scenario& scenario, const std::string& library_name);
+
+// The stop's plan at step k of `episode`, rolled out in `model` (mpc::BrakeController::Rollout):
+// its braking inputs from the input applied over step k - 1 (from rest at step 0), from the state
+// its logged plan starts at, into `states`. In the stop's own nominal model it is the logged plan,
+// bit for bit (where the step's controller is the stop); in a failure's, the centre of the stop's
+// tube under that failure (docs/recovery.md, "The stop under each failure").
+void StopPlanUnder(const Scenario& scenario, const EpisodeResult& episode, std::size_t k,
+                   const mpc::FailureModel& model, std::vector<mpc::State>* states);
 
 // The controller keeps a reference to `scenario.reference`: the scenario must outlive it (the
 // overloads for a temporary scenario are deleted).

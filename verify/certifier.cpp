@@ -46,17 +46,42 @@ bool CertifyOptions::IsValid(std::string* why) const {
   return footprint.IsValid(why);
 }
 
-void RecordEpisode(const sim::EpisodeResult& episode, const std::string& controller,
-                   const std::string& failure, reach::DeviationRecorder* recorder) {
+namespace {
+
+// The centre of controller's tube under `failure` at step k of a run of it under that failure:
+// its logged plan, or for the stop its plan rolled out in the failure's model
+// (sim::StopPlanUnder; docs/recovery.md, "The stop under each failure"). Empty if the step has
+// no usable plan.
+std::vector<geometry::Point2> TubeCentre(const sim::Scenario& scenario,
+                                         const sim::EpisodeResult& episode, std::size_t k,
+                                         const std::string& controller,
+                                         const std::string& failure) {
+  const sim::StepRecord& s = episode.steps[k];
+  std::vector<geometry::Point2> plan;
+  if (!mpc::IsUsable(s.status) || s.predicted.empty()) return plan;
+  std::vector<mpc::State> stop;
+  const std::vector<mpc::State>* states = &s.predicted;
+  if (controller == sim::kStopController) {
+    sim::StopPlanUnder(scenario, episode, k, scenario.ModelOf(failure), &stop);
+    states = &stop;
+  }
+  for (const auto& x : *states) plan.push_back({x[0], x[1]});
+  return plan;
+}
+
+}  // namespace
+
+void RecordEpisode(const sim::Scenario& scenario, const sim::EpisodeResult& episode,
+                   const std::string& controller, const std::string& failure,
+                   reach::DeviationRecorder* recorder) {
   std::vector<std::vector<geometry::Point2>> predicted;
   std::vector<geometry::Point2> realised;
-  for (const auto& s : episode.steps) {
+  for (std::size_t k = 0; k < episode.steps.size(); ++k) {
+    const sim::StepRecord& s = episode.steps[k];
     realised.push_back({s.state[0], s.state[1]});
-    std::vector<geometry::Point2> plan;
-    if (mpc::IsUsable(s.status)) {
-      const std::size_t n =
-          std::min<std::size_t>(s.predicted.size(), recorder->horizon_steps() + 1);
-      for (std::size_t j = 0; j < n; ++j) plan.push_back({s.predicted[j][0], s.predicted[j][1]});
+    std::vector<geometry::Point2> plan = TubeCentre(scenario, episode, k, controller, failure);
+    if (plan.size() > static_cast<std::size_t>(recorder->horizon_steps()) + 1) {
+      plan.resize(recorder->horizon_steps() + 1);
     }
     predicted.push_back(std::move(plan));
   }
@@ -96,7 +121,7 @@ reach::DeviationRecorder CollectDeviations(const sim::Scenario& scenario,
         controller->Reset();
         sim::FixedControllerPolicy policy(*controller, scenario.reference, "none");
         const auto result = sim::RunEpisode(scenario, policy, eo);
-        RecordEpisode(result, name, failure, &recorder);
+        RecordEpisode(scenario, result, name, failure, &recorder);
         if (progress) progress(++done, total);
       }
       ++pair;
@@ -360,12 +385,10 @@ std::vector<ReferenceStep> RunReference(const sim::Scenario& scenario,
   eo.seed = seed;
   const auto episode = sim::RunEpisode(scenario, policy, eo);
   std::vector<ReferenceStep> run;
-  for (const auto& s : episode.steps) {
+  for (std::size_t k = 0; k < episode.steps.size(); ++k) {
     ReferenceStep r;
-    r.observed = s.observed;
-    if (mpc::IsUsable(s.status)) {
-      for (const auto& x : s.predicted) r.plan.push_back({x[0], x[1]});
-    }
+    r.observed = episode.steps[k].observed;
+    r.plan = TubeCentre(scenario, episode, k, controller, failure);
     run.push_back(std::move(r));
   }
   return run;

@@ -21,9 +21,11 @@ struct CampaignOptions {
   bool IsValid(std::string* why) const;
 };
 
-// Feeds one episode's log (true positions, predictions) to the recorder.
-void RecordEpisode(const sim::EpisodeResult& episode, const std::string& controller,
-                   const std::string& failure, reach::DeviationRecorder* recorder);
+// Feeds one episode's log (true positions, predictions) to the recorder; the stop's plans rolled
+// out in the failure's model (sim::StopPlanUnder), as training records them.
+void RecordEpisode(const sim::Scenario& scenario, const sim::EpisodeResult& episode,
+                   const std::string& controller, const std::string& failure,
+                   reach::DeviationRecorder* recorder);
 
 // Runs every controller under every trained failure ("nominal" included), failure from t = 0,
 // with the training start jitter. `progress(done, total)` is called after each episode.

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 
 #include "geometry/chord_margin.hpp"
@@ -59,6 +60,37 @@ TEST(SafeControllerSet, KeepsOnlyControllersSafeUnderEveryPlausibleFailure) {
   EXPECT_EQ(SafeControllerSet(turning, {"f1"}, bounds, tiny, free_space).safe.size(), 0u);
   EXPECT_EQ(SafeControllerSet(turning, {"f1"}, bounds, tiny, free_space, 1).safe,
             std::vector<std::string>{"b"});
+}
+
+// A prediction per plausible failure (the stop, rolled out in each failure's model): each tube is
+// centred on its own failure's prediction, the verdicts combine worst first, and the same
+// prediction for every failure is the one-prediction decision.
+TEST(PlanChecker, DecidesEachFailuresTubeAroundItsOwnPrediction) {
+  const auto map = geometry::Map::Create({{-5, -5}, {10, -5}, {10, 5}, {-5, 5}},
+                                         {{{0, 1}, {4, 1}, {4, 2}, {0, 2}}});
+  const FreeSpace free_space(map);
+  const auto bounds = Bounds({{"a", "f1", 0.1}, {"a", "f2", 0.1}});
+  const Footprint disc(0.3, 0);
+  const std::map<std::string, Footprint> fp{{"f1", disc}, {"f2", disc}};
+  const std::vector<Point2> low{{0, 0}, {1, 0}, {2, 0}}, high{{0, 0.7}, {1, 0.7}, {2, 0.7}};
+  const std::vector<std::string> both{"f1", "f2"};
+  PlanChecker checker;
+  std::string why;
+  auto decide = [&](const std::vector<Point2>& under_f1, const std::vector<Point2>& under_f2) {
+    const std::array<const std::vector<Point2>*, 2> p{&under_f1, &under_f2};
+    return checker.Decide("a", p, true, both, bounds, fp, free_space, -1, &why);
+  };
+  EXPECT_EQ(decide(low, low), Verdict::kSafe);
+  EXPECT_EQ(decide(low, high), Verdict::kUnsafe);  // 0.7 + 0.1 + 0.3 > 1: the wall, under f2
+  EXPECT_NE(why.find("under f2"), std::string::npos) << why;
+  EXPECT_EQ(decide(high, low), Verdict::kUnsafe);
+  EXPECT_NE(why.find("under f1"), std::string::npos) << why;
+  EXPECT_EQ(checker.Decide("a", high, true, both, bounds, fp, free_space, -1, &why),
+            Verdict::kUnsafe);
+  EXPECT_EQ(checker.Decide("a", low, true, both, bounds, fp, free_space, -1, &why), Verdict::kSafe);
+  const std::array<const std::vector<Point2>*, 1> one{&low};
+  EXPECT_THROW(checker.Decide("a", one, true, both, bounds, fp, free_space, -1, &why),
+               std::invalid_argument);
 }
 
 // The same decision through the public, CGAL-free DecidePlan: an obstacle in the corner of the

@@ -409,6 +409,89 @@ TEST_F(RecoveryLoopTest, WindowsThatSpanASwitchAreNotEvidence) {
   EXPECT_FALSE(buffer.Current(mpc::State::Zero()).clean);
 }
 
+// Drives c0 until `switch_time`, then brakes with the stop: a stop from speed.
+class DriveThenStopPolicy final : public sim::Policy {
+ public:
+  DriveThenStopPolicy(const sim::Scenario& s, double switch_time)
+      : drive_(sim::MakeController(s, "c0")),
+        stop_(sim::MakeController(s, sim::kStopController)),
+        switch_time_(switch_time) {}
+  std::string name() const override { return "drive-then-stop"; }
+  sim::Action Act(const mpc::State& observed, double t) override {
+    mpc::Controller& c = t < switch_time_ - 1e-9 ? *drive_ : *stop_;
+    sim::Action a;
+    a.controller = c.name();
+    a.plan = c.Solve(observed, t);
+    a.input = a.plan.inputs.at(0);
+    return a;
+  }
+  void NotifyApplied(const mpc::Input& applied) override {
+    drive_->NotifyApplied(applied);
+    stop_->NotifyApplied(applied);
+  }
+
+ private:
+  std::unique_ptr<mpc::Controller> drive_, stop_;
+  double switch_time_;
+};
+
+// The stop's tube under a failure is centred on its braking inputs rolled out in that failure's
+// model: in its own nominal model that is the logged plan, bit for bit, and under the wind it
+// follows the drifting robot to within the noise, where the logged plan, at rest, is 0.3 m/s
+// behind it. Training and the audit see the stop's plans so (ForEachRealisedPlan).
+TEST(StopTubeCentre, IsTheStopRolledOutInTheModelOfTheFailureItBrakesUnder) {
+  const sim::Scenario scenario = sim::LoadScenario(kScenario);
+  for (const std::string failure : {"wind", "s30"}) {
+    DriveThenStopPolicy policy(scenario, 2.0);
+    sim::EpisodeOptions o;
+    o.failure = failure;
+    o.onset = 0.5;
+    o.seed = 3;
+    o.duration = 6.0;
+    const sim::EpisodeResult r = sim::RunEpisode(scenario, policy, o);
+    std::vector<mpc::State> rolled;
+    int stops = 0;
+    for (std::size_t k = 0; k < r.steps.size(); ++k) {
+      if (r.steps[k].controller != sim::kStopController) continue;
+      ++stops;
+      sim::StopPlanUnder(scenario, r, k, mpc::FailureModel(), &rolled);
+      ASSERT_EQ(rolled.size(), r.steps[k].predicted.size());
+      for (std::size_t j = 0; j < rolled.size(); ++j) {
+        ASSERT_EQ(rolled[j], r.steps[k].predicted[j]) << failure << " step " << k << ", " << j;
+      }
+    }
+    ASSERT_GT(stops, 30) << failure;
+    ASSERT_GT(r.steps[20].input[0], 0.5) << "the stop brakes from speed";
+    double centred = 0, logged = 0;  // the largest deviation of the stop's realised steps
+    int plans = 0;
+    ForEachRealisedPlan(
+        scenario, r, failure, o.onset,
+        [&](const std::string& c, const std::string& f, const std::vector<geometry::Point2>& plan,
+            const std::vector<geometry::Point2>& truth) {
+          if (c != sim::kStopController) return;
+          EXPECT_EQ(f, failure);
+          ++plans;
+          for (std::size_t j = 0; j < truth.size(); ++j) {
+            centred = std::max(centred, std::hypot(plan[j].x - truth[j].x, plan[j].y - truth[j].y));
+          }
+        });
+    for (std::size_t k = 0; k < r.steps.size(); ++k) {
+      if (r.steps[k].controller != sim::kStopController) continue;
+      for (std::size_t j = 0; j < r.steps[k].predicted.size() && k + j < r.steps.size(); ++j) {
+        const auto& p = r.steps[k].predicted[j];
+        const auto& q = r.steps[k + j].state;
+        logged = std::max(logged, std::hypot(p[0] - q[0], p[1] - q[1]));
+      }
+    }
+    EXPECT_GT(plans, 30) << failure;
+    EXPECT_LT(centred, 0.1) << failure;  // the noise: both failures see the same draws
+    if (failure == "wind") {
+      EXPECT_GT(logged, 0.4) << failure;
+    }
+    EXPECT_LE(centred, logged) << failure << ": " << centred << " vs " << logged;
+  }
+}
+
 TEST(ConfirmedDetection, TheAlarmCrossesOnlyAfterKWindowsInARow) {
   constexpr int kNominal = 0;
   ConfirmedDetection paper(1, kNominal);

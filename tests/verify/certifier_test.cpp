@@ -41,7 +41,7 @@ reach::DeviationRecorder Episodes(const sim::Scenario& s, const std::string& c,
                                    jitter.Uniform(-0.05, 0.05));
     controller->Reset();
     sim::FixedControllerPolicy policy(*controller, s.reference);
-    RecordEpisode(sim::RunEpisode(s, policy, o), c, f, &rec);
+    RecordEpisode(s, sim::RunEpisode(s, policy, o), c, f, &rec);
   }
   return rec;
 }
@@ -87,8 +87,10 @@ TEST(Certifier, CertifiesEveryPairAndWritesTheTables) {
   co.episodes = 2;
   co.duration = 15;
   const auto bounds = reach::DeviationBounds::Estimate(CollectDeviations(s, co), {});
-  // Every library controller, the fail-safe stop included, under every training failure.
-  EXPECT_EQ(bounds.pairs().size(), (s.controllers.size() + 1) * s.FailureNames(true).size());
+  // Every library controller, the holds and the fail-safe stop included, under every training
+  // failure.
+  EXPECT_EQ(bounds.pairs().size(),
+            sim::LibraryControllerNames(s).size() * s.FailureNames(true).size());
   const fs::path dir = fs::path(DTMR_BINARY_DIR) / "tests" / "verify" / "certify_out";
   fs::remove_all(dir);
   CertifyOptions opt;
@@ -145,6 +147,10 @@ obstacles:
   c0: {type: mpc, model: nominal, backend: sqp, params: {q_pos: 10, q_theta: 1, r_v: 1, r_omega: 0.5, safety_margin: 0.05}}
   pp: {type: pure_pursuit, model: nominal}
 )");
+  // paper_sim's hold is of c3, which this map does not have.
+  const std::string holds = ", holds: [c3]}";
+  const auto at = yaml.find(holds);
+  if (at != std::string::npos) yaml.replace(at, holds.size(), "}");
   auto s = sim::ParseScenario(yaml, "ell.yaml");
   s.duration = 12.0;  // reference runs of 120 steps keep the tests quick
   return s;

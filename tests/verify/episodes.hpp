@@ -36,7 +36,7 @@ inline std::vector<reach::DeviationRecorder> RecordEpisodes(
         controller->Reset();
         sim::FixedControllerPolicy policy(*controller, scenario.reference, "none");
         const auto result = sim::RunEpisode(scenario, policy, eo);
-        for (auto& r : recorders) RecordEpisode(result, name, failure, &r);
+        for (auto& r : recorders) RecordEpisode(scenario, result, name, failure, &r);
       }
       ++pair;
     }
