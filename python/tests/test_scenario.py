@@ -30,7 +30,7 @@ def test_loads_paper_sim(paper_sim):
     assert s.recovery["gamma"] == 0.75 and s.recovery["safety_horizon"] == 2.5
     assert 0 < s.recovery["plausible_alpha"] < 1 and 0 < s.recovery["false_alarm"] < 1
     assert "boundary_radius" not in s.recovery
-    assert s.library == s.controllers + ["stop"]
+    assert s.library == s.controllers + ["hold-c3", "stop"]  # recovery.holds: [c3]
     t = s.training
     assert t["episodes"] >= 1 and t["calibration_episodes"] >= 1
     assert len(t["dwell"]) == len(t["stop_dwell"]) == len(t["onset"]) == 2
