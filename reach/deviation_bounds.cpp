@@ -34,11 +34,13 @@ double ConformalQuantile(const std::vector<double>& sorted, double alpha) {
   return rank > n ? kInf : sorted[std::max<long>(rank, 1) - 1];
 }
 
-// The largest normalised deviation of a plan: max over steps and axes of dev / scale, rounded up.
+// The largest normalised deviation of a plan over its steps 0..last: max over those steps and
+// both axes of dev / scale, rounded up.
 double JointScore(const std::vector<std::array<double, 2>>& plan,
-                  const std::vector<std::array<double, 2>>& scale) {
+                  const std::vector<std::array<double, 2>>& scale,
+                  std::size_t last = std::numeric_limits<std::size_t>::max()) {
   double score = 0;
-  for (std::size_t j = 0; j < plan.size(); ++j) {
+  for (std::size_t j = 0; j < plan.size() && j <= last; ++j) {
     for (int a = 0; a < 2; ++a) {
       const double s = scale[j][a];
       if (!std::isfinite(s)) return kInf;  // a step no fit plan reached: unbounded
@@ -438,9 +440,7 @@ void EstimateJoint(const DeviationRecorder::Scores* fit, const DeviationRecorder
   for (const auto& plan : cal.drawn_plan) {
     if (plan.empty()) continue;
     b->calibration_scores.push_back(JointScore(plan, scale));
-    const std::vector<std::array<double, 2>> first(
-        plan.begin(), plan.begin() + std::min<std::size_t>(2, plan.size()));
-    b->first_period_scores.push_back(JointScore(first, scale));
+    b->first_period_scores.push_back(JointScore(plan, scale, 1));
   }
   std::sort(b->calibration_scores.begin(), b->calibration_scores.end());
   std::sort(b->first_period_scores.begin(), b->first_period_scores.end());

@@ -15,6 +15,7 @@ Model::Model(trees::DecisionTree tree, trees::SampleSet samples, reach::Deviatio
     : tree_(std::make_unique<const trees::DecisionTree>(std::move(tree))),
       samples_(std::move(samples)),
       bounds_(std::move(bounds)),
+      first_period_bounds_(bounds_.FirstPeriod()),
       plausible_(std::move(plausible)),
       deviation_steps_(deviation_steps),
       median_delta_(median_delta) {

@@ -50,6 +50,8 @@ class Model {
     return set_boundary_ ? *set_boundary_ : *boundary_;
   }
   const reach::DeviationBounds& bounds() const { return bounds_; }
+  // bounds().FirstPeriod(): the tubes of a driving plan's first period (the backup check's).
+  const reach::DeviationBounds& first_period_bounds() const { return first_period_bounds_; }
   const PlausibleSetCalibration& plausible() const { return plausible_; }
   int deviation_steps() const { return deviation_steps_; }
   // The directory it was loaded from ("" for a model built in memory), for messages.
@@ -66,6 +68,7 @@ class Model {
   std::unique_ptr<const trees::DecisionTree> tree_;  // referenced by boundary_: declared first
   trees::SampleSet samples_;
   reach::DeviationBounds bounds_;
+  reach::DeviationBounds first_period_bounds_;  // bounds_.FirstPeriod()
   PlausibleSetCalibration plausible_;
   std::unique_ptr<trees::KnnPerturbation> knn_;
   std::unique_ptr<trees::BoundaryDistanceQuery> boundary_;

@@ -331,7 +331,6 @@ RecoveryLoop::RecoveryLoop(const sim::Scenario& scenario, const Model& model,
       model.set_boundary().PrepareRadii(radii.data(), &set_radii_[c]);
     }
   }
-  first_period_bounds_ = model.bounds().FirstPeriod();
   work_ = std::make_unique<Workspace>(bank_.size(), static_cast<int>(label_models_.size()),
                                       scenario.HorizonSteps());
   explanation_of_leaf_ = LeafExplanations(model.tree());
@@ -479,8 +478,9 @@ reach::Verdict RecoveryLoop::CheckFirstPeriod(const std::string& controller,
                                               const std::vector<geometry::Point2>& prediction,
                                               const std::vector<std::string>& plausible,
                                               std::string* why) {
-  return work_->checker.Decide(controller, prediction, true, plausible, first_period_bounds_,
-                               exact_->footprints, exact_->free_space, 1, why);
+  return work_->checker.Decide(controller, prediction, true, plausible,
+                               model_.first_period_bounds(), exact_->footprints, exact_->free_space,
+                               1, why);
 }
 
 reach::Verdict RecoveryLoop::CheckStop(const mpc::Plan& stop,
@@ -526,7 +526,8 @@ void RecoveryLoop::CheckBackup(int c, const std::vector<geometry::Point2>& predi
   // Where the robot may be after one period: the plan's step 1, within c's tube there.
   double margin = 0;
   for (const auto& f : plausible) {
-    const reach::PairBounds* b = first_period_bounds_.FindForPlan(bank_.name(c), f, prediction);
+    const reach::PairBounds* b =
+        model_.first_period_bounds().FindForPlan(bank_.name(c), f, prediction);
     if (!b || !b->Bounded() || b->sigma_x.size() < 2) {
       out->verdict = reach::Verdict::kUnknown;
       out->why.assign("backup stop: no bounded tube of ").append(bank_.name(c)).append(" under ");

@@ -236,7 +236,6 @@ class RecoveryLoop final : public sim::Policy {
   std::vector<std::string> drifting_;  // the labels whose model drifts (rest is no fixed point)
   std::vector<char> label_drifts_;     // [tree label code]: its model drifts (drifting_, by code)
   std::vector<mpc::FailureModel> label_models_;  // [tree label code]: its failure model
-  reach::DeviationBounds first_period_bounds_;   // the model's bounds().FirstPeriod()
   std::vector<int> planning_label_;  // library index -> the label its plans are made with (-1)
   std::unique_ptr<Workspace> work_;
   DecisionRecord record_;                           // this period's, refilled every period
